@@ -1,0 +1,168 @@
+"""The ``ikopt`` command: ``run``, ``validate`` and ``info``.
+
+Bad input gives one line on stderr naming the file, the key and the value, and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ikopt.errors import IkoptError
+
+EXIT_BAD_INPUT = 2
+
+
+class ProgressBar:
+    """A one-line text progress bar on stderr (shown only on a terminal or with --progress)."""
+
+    def __init__(self, label: str, enabled: bool) -> None:
+        self.label, self.enabled, self.start = label, enabled, time.perf_counter()
+
+    def __call__(self, done: int, total: int) -> None:
+        if not self.enabled or total <= 0:
+            return
+        width = 30
+        filled = int(width * done / total)
+        elapsed = time.perf_counter() - self.start
+        sys.stderr.write(
+            f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total} {elapsed:5.1f}s"
+        )
+        if done >= total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="ikopt", description=__doc__.splitlines()[0])
+    parser.add_argument("-v", "--verbose", action="store_true", help="log progress details")
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="solve a run config and write its result folder")
+    run.add_argument("config", type=Path)
+    run.add_argument("--out", type=Path, default=None, help="result folder (overrides the config)")
+    run.add_argument("--seed", type=int, default=None, help="random seed (overrides the config)")
+    run.add_argument("--no-figures", action="store_true", help="skip the figures")
+    run.add_argument("--progress", action="store_true", help="show progress even when not a tty")
+    val = sub.add_parser("validate", help="check a problem or run config without solving")
+    val.add_argument("config", type=Path)
+    info = sub.add_parser("info", help="describe a robot: joints, limits, masses, backend")
+    info.add_argument("robot", help="built-in name (planar3r, planar3r_floating, panda, ...) or a problem YAML")
+    return parser
+
+
+def cmd_run(args) -> int:
+    from ikopt.config.loader import load_run  # noqa: PLC0415
+    from ikopt.planners import make_planner  # noqa: PLC0415
+    from ikopt.report.writer import write_result  # noqa: PLC0415
+
+    run = load_run(args.config, out_dir=args.out, seed=args.seed)
+    planner = make_planner(run.planner, run.settings, seed=run.seed)
+    bar = ProgressBar(run.planner, sys.stderr.isatty() or args.progress)
+    start = time.perf_counter()
+    result = planner.solve(run.problem, progress=bar)
+    result.timings.setdefault("total", time.perf_counter() - start)
+    inputs = {"config": str(args.config), "seed": run.seed, "planner": run.planner,
+              "settings": _settings_dict(run.settings)}  # fmt: skip
+    out = write_result(run.out_dir, result, run.problem, inputs, run.figures and not args.no_figures)
+    s = result.evaluation.summary()
+    print(f"{run.problem.name}: {result.planner} {result.status.value} - {result.message}")
+    print(
+        f"  objective {s['objective']:.6g}  kinetic-energy integral {s['kinetic_energy_integral_Js']:.6g} J s"
+        f"  torque integral {s['torque_integral_N2m2s']:.6g} N^2 m^2 s"
+    )
+    print(f"  max tracking error {s['max_tracking_error_m']:.3g} m  "
+          f"max limit violation {s['max_limit_violation']:.3g}")  # fmt: skip
+    print(f"  written to {out}/ in {result.timings['total']:.2f} s")
+    return 0
+
+
+def _settings_dict(settings) -> dict:
+    import dataclasses  # noqa: PLC0415
+
+    if dataclasses.is_dataclass(settings):
+        return {k: (str(v) if isinstance(v, Path) else v) for k, v in dataclasses.asdict(settings).items()}
+    return {}
+
+
+def cmd_validate(args) -> int:
+    from ikopt.config.loader import load_any, RunConfig  # noqa: PLC0415
+
+    loaded = load_any(args.config)
+    problem = loaded.problem if isinstance(loaded, RunConfig) else loaded
+    what = f"run config ({loaded.planner})" if isinstance(loaded, RunConfig) else "problem"
+    print(
+        f"{args.config}: valid {what}: {problem.name}, robot {problem.robot.name} "
+        f"({problem.robot.nv} joints), task {type(problem.task).__name__} "
+        f"{problem.task.length:.4g} m in {problem.task.duration:g} s"
+    )
+    return 0
+
+
+def _fmt(x: float) -> str:
+    return "-" if not np.isfinite(x) else f"{x:.6g}"
+
+
+def cmd_info(args) -> int:
+    from ikopt.model import active_backend_name, load_builtin  # noqa: PLC0415
+
+    if args.robot.endswith((".yaml", ".yml")):
+        from ikopt.config.loader import load_any, RunConfig  # noqa: PLC0415
+
+        loaded = load_any(args.robot)
+        robot = (loaded.problem if isinstance(loaded, RunConfig) else loaded).robot
+    else:
+        robot = load_builtin(args.robot)
+    model = robot.model
+    print(f"robot: {robot.name}  ({robot.source})")
+    print(f"joints: {robot.nv} (nq = {robot.nq}), task space: {robot.task_space.value} "
+          f"(m = {robot.m}, redundancy {robot.redundancy}), end effector: {robot.ee_frame}")  # fmt: skip
+    print(f"gravity [m/s^2]: {np.round(model.gravity.linear, 6).tolist()}")
+    print(f"symbolic backend: {active_backend_name()}")
+    print()
+    print(f"{'joint':<22}{'type':<14}{'lower[rad]':>12}{'upper[rad]':>12}{'vel[rad/s]':>12}"
+          f"{'torque[Nm]':>12}{'friction':>10}{'actuated':>10}")  # fmt: skip
+    lim = robot.limits
+    for k in range(1, model.njoints):
+        joint = model.joints[k]
+        iq, iv = joint.idx_q, joint.idx_v
+        print(
+            f"{model.names[k]:<22}{joint.shortname().replace('JointModel', ''):<14}"
+            f"{_fmt(lim.lower[iq]):>12}{_fmt(lim.upper[iq]):>12}{_fmt(lim.velocity[iv]):>12}"
+            f"{_fmt(lim.torque[iv]):>12}{_fmt(robot.friction[iv]):>10}{'yes' if robot.actuated[iv] else 'no':>10}"
+        )
+    print()
+    print(f"{'link':<22}{'mass[kg]':>10}{'length[m]':>11}{'inertia[kg m^2]':>17}  {'com[m]'}")
+    for link in robot.links:
+        izz = link.inertia[2][2]
+        length = "-" if link.length is None else f"{link.length:.6g}"
+        com = [round(c, 6) for c in link.com]
+        print(f"{link.name:<22}{link.mass:>10.6g}{length:>11}{izz:>17.6g}  {com}")
+    return 0
+
+
+COMMANDS = {"run": cmd_run, "validate": cmd_validate, "info": cmd_info}
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+    try:
+        return COMMANDS[args.command](args)
+    except IkoptError as exc:
+        print(f"ikopt: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("ikopt: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,167 @@
+"""Typed reading of YAML mappings into frozen dataclasses.
+
+Every field's type drives its check and conversion; an unknown key, a missing required key or a
+value of the wrong type raises :class:`~ikopt.errors.ConfigError` naming the file, the dotted key
+and the value. Field metadata may carry ``unit`` (shown in messages and docs) and ``check``
+(a predicate with a ``reason``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ikopt.errors import ConfigError
+
+MISSING = dataclasses.MISSING
+
+
+def read_yaml(path: Path) -> dict:
+    """Read a YAML mapping with ``safe_load``; errors name the file."""
+    if not path.is_file():
+        raise ConfigError(str(path), "<file>", str(path), "no such file")
+    try:
+        with path.open(encoding="utf-8") as stream:
+            data = yaml.safe_load(stream)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else "?"
+        raise ConfigError(str(path), "<yaml>", where, f"not valid YAML ({exc.__class__.__name__})")
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(str(path), "<top>", type(data).__name__, "the file must hold a mapping")
+    return data
+
+
+def field(default: Any = MISSING, unit: str = "", doc: str = "", check=None, reason: str = ""):
+    """A dataclass field with its unit, documentation and an optional value check."""
+    meta = {"unit": unit, "doc": doc, "check": check, "reason": reason}
+    if default is MISSING:
+        return dataclasses.field(metadata=meta)
+    if isinstance(default, (list, dict, set)):
+        raise TypeError("use a tuple or a frozen dataclass for mutable defaults")
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def positive(x) -> bool:
+    return x > 0
+
+
+def non_negative(x) -> bool:
+    return x >= 0
+
+
+class Reader:
+    """Converts raw YAML values; ``source`` is the file name used in messages."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, key: str, value: Any, reason: str) -> typing.NoReturn:
+        raise ConfigError(self.source, key, value, reason)
+
+    def dataclass(self, cls, data: Any, key: str):
+        if not isinstance(data, dict):
+            self.fail(key or "<top>", data, f"expected a mapping of {cls.__name__} keys")
+        hints = typing.get_type_hints(cls)
+        fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+        for name in data:
+            if name not in fields:
+                known = ", ".join(sorted(fields))
+                self.fail(_join(key, str(name)), data[name], f"unknown key (known: {known})")
+        values = {}
+        for name, f in fields.items():
+            sub = _join(key, name)
+            if name not in data:
+                if f.default is MISSING and f.default_factory is MISSING:
+                    self.fail(sub, None, "required key is missing")
+                continue
+            value = self.value(hints[name], data[name], sub)
+            check = f.metadata.get("check")
+            if check is not None and value is not None and not check(value):
+                unit = f.metadata.get("unit", "")
+                self.fail(sub, data[name], f.metadata.get("reason") or f"invalid value {unit}")
+            values[name] = value
+        return cls(**values)
+
+    def value(self, tp, raw: Any, key: str):
+        origin = typing.get_origin(tp)
+        args = typing.get_args(tp)
+        if origin in (typing.Union, types.UnionType):
+            if raw is None and type(None) in args:
+                return None
+            options = [a for a in args if a is not type(None)]
+            errors = []
+            for option in options:
+                try:
+                    return self.value(option, raw, key)
+                except ConfigError as exc:
+                    errors.append(exc.reason)
+            self.fail(key, raw, " or ".join(dict.fromkeys(errors)))
+        if tp is Any:
+            return raw
+        if origin is tuple:
+            if not isinstance(raw, (list, tuple)):
+                self.fail(key, raw, "expected a list")
+            if len(args) == 2 and args[1] is Ellipsis:
+                return tuple(self.value(args[0], r, f"{key}[{i}]") for i, r in enumerate(raw))
+            if len(raw) != len(args):
+                self.fail(key, raw, f"expected a list of {len(args)} values")
+            return tuple(self.value(a, r, f"{key}[{i}]") for i, (a, r) in enumerate(zip(args, raw)))
+        if origin is dict:
+            if not isinstance(raw, dict):
+                self.fail(key, raw, "expected a mapping")
+            return {str(k): self.value(args[1], v, _join(key, str(k))) for k, v in raw.items()}
+        if dataclasses.is_dataclass(tp):
+            return self.dataclass(tp, raw, key)
+        if isinstance(tp, type) and issubclass(tp, Enum):
+            choices = [e.value for e in tp]
+            if raw not in choices:
+                self.fail(key, raw, f"expected one of {', '.join(map(str, choices))}")
+            return tp(raw)
+        if tp is bool:
+            if not isinstance(raw, bool):
+                self.fail(key, raw, "expected true or false")
+            return raw
+        if tp is int:
+            if isinstance(raw, bool) or not isinstance(raw, int):
+                self.fail(key, raw, "expected an integer")
+            return raw
+        if tp is float:
+            if isinstance(raw, str) and raw.strip().lower() in ("inf", ".inf", "+inf"):
+                return math.inf
+            if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+                self.fail(key, raw, "expected a number")
+            if math.isnan(raw):
+                self.fail(key, raw, "expected a number, not NaN")
+            return float(raw)
+        if tp is str:
+            if not isinstance(raw, str):
+                self.fail(key, raw, "expected a string")
+            return raw
+        if tp is Path:
+            if not isinstance(raw, str) or not raw:
+                self.fail(key, raw, "expected a path")
+            return Path(raw)
+        raise TypeError(f"unsupported field type {tp!r} at {key}")
+
+
+def _join(prefix: str, name: str) -> str:
+    return f"{prefix}.{name}" if prefix else name
+
+
+def describe_fields(cls) -> list[tuple[str, str, str, Any]]:
+    """``(key, unit, doc, default)`` of a dataclass's YAML keys, for documentation."""
+    rows = []
+    for f in dataclasses.fields(cls):
+        default = f.default if f.default is not MISSING else "required"
+        rows.append((f.name, f.metadata.get("unit", ""), f.metadata.get("doc", ""), default))
+    return rows

@@ -1,0 +1,178 @@
+"""The YAML schema of problems and run configs, as frozen dataclasses (units per key).
+
+Only :mod:`ikopt.config.loader` reads these from raw YAML; everything below works on the objects
+it builds (:class:`~ikopt.problem.Problem`, planner settings)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
+from ikopt.config.parse import field, non_negative, positive
+from ikopt.model.chain import BaseKind, JointType
+from ikopt.model.robot import TaskSpace
+
+Vec3 = tuple[float, float, float]
+Mat3 = tuple[Vec3, Vec3, Vec3]
+Vector = tuple[float, ...]
+inf = math.inf
+
+
+@dataclass(frozen=True)
+class BodyYaml:
+    mass: float = field(unit="[kg]", check=non_negative, reason="a mass cannot be negative")
+    com: float | Vec3 = field(0.0, unit="[m]", doc="centre of mass in the joint frame (scalar: along x)")
+    inertia: float | Vec3 | Mat3 = field(
+        0.0, unit="[kg m^2]", doc="about the centre of mass: scalar (about z), diagonal or 3x3"
+    )
+
+
+@dataclass(frozen=True)
+class LinkYaml:
+    mass: float = field(unit="[kg]", check=non_negative, reason="a mass cannot be negative")
+    joint: JointType = field(JointType.REVOLUTE_Z, doc="joint moving this link")
+    length: float | None = field(
+        None, unit="[m]", check=positive, reason="a length must be positive",
+        doc="planar shorthand: next joint at (length, 0, 0)",
+    )  # fmt: skip
+    offset: Vec3 | None = field(None, unit="[m]", doc="next joint (or end effector) in this frame")
+    rpy: Vec3 = field((0.0, 0.0, 0.0), unit="[rad]", doc="orientation of the next joint frame")
+    com: float | Vec3 = field(0.0, unit="[m]", doc="centre of mass (scalar: along x)")
+    inertia: float | Vec3 | Mat3 = field(
+        0.0, unit="[kg m^2]", doc="about the centre of mass: scalar (about z), diagonal or 3x3"
+    )
+    lower: float = field(-inf, unit="[rad]")
+    upper: float = field(inf, unit="[rad]")
+    velocity: float = field(inf, unit="[rad/s]", check=positive, reason="must be positive")
+    torque: float = field(inf, unit="[N m]", check=positive, reason="must be positive")
+    power: float = field(inf, unit="[W]", check=positive, reason="must be positive")
+    friction: float = field(0.0, unit="[N m s/rad]", check=non_negative, reason="cannot be negative")
+    name: str = field("", doc="joint name")
+
+
+@dataclass(frozen=True)
+class ChainYaml:
+    links: tuple[LinkYaml, ...] = field(doc="links from the base outwards")
+    name: str = field("chain")
+    task_space: TaskSpace = field(TaskSpace.XY, doc="xy (planar) or xyz")
+    gravity: Vec3 = field((0.0, 0.0, 0.0), unit="[m/s^2]")
+    base: BaseKind = field(BaseKind.FIXED, doc="fixed or planar_floating")
+    base_body: BodyYaml | None = field(None, doc="the floating base's body")
+    reaction_wheel_inertia: float | None = field(
+        None, unit="[kg m^2]", check=positive, reason="must be positive"
+    )
+
+
+@dataclass(frozen=True)
+class RobotYaml:
+    builtin: str | None = field(None, doc="planar3r, planar3r_floating, panda, ur5, ur10, z1")
+    chain: ChainYaml | None = field(None)
+    urdf: Path | None = field(None, doc="URDF file, relative to the problem file")
+    ee_frame: str | None = field(None, doc="end-effector frame (URDF)")
+    task_space: TaskSpace | None = field(None, doc="xy or xyz (URDF default xyz)")
+    locked_joints: tuple[str, ...] = field((), doc="URDF joints frozen at zero")
+    gravity: Vec3 | None = field(None, unit="[m/s^2]", doc="override the model's gravity")
+    friction: float | Vector | None = field(
+        None, unit="[N m s/rad]", doc="viscous friction per joint (scalar: all joints)"
+    )
+
+
+class TaskKind(Enum):
+    LINE = "line"  # smooth rest-to-rest segment (eq. 3-34)
+    CIRCLE = "circle"  # closed circle with the smooth profile
+    CONSTANT_SPEED_LINE = "constant_speed_line"  # eq. 3-35
+
+
+@dataclass(frozen=True)
+class TaskYaml:
+    kind: TaskKind = field(doc="line, circle or constant_speed_line")
+    duration: float = field(unit="[s]", check=positive, reason="must be positive")
+    start: Vector | None = field(None, unit="[m]", doc="start point (or give start_configuration)")
+    start_configuration: Vector | None = field(None, unit="[rad]", doc="start point = fk(this)")
+    end: Vector | None = field(None, unit="[m]", doc="line end point")
+    direction: float | Vector | None = field(
+        None, unit="[rad] or [-]", doc="line direction: angle in the x-y plane or a vector"
+    )
+    length: float | None = field(None, unit="[m]", check=positive, reason="must be positive")
+    diameter: float | None = field(None, unit="[m]", check=positive, reason="must be positive")
+    centre_direction: Vector | None = field(None, doc="circle: unit vector start -> centre")
+    normal: Vec3 | None = field(None, doc="circle plane normal (3-D tasks)")
+    speed: float | None = field(None, unit="[m/s]", check=positive, reason="must be positive")
+
+
+class CostKind(Enum):
+    KINETIC_ENERGY = "kinetic_energy"  # integral of kinetic energy [J s] (eq. 4-3)
+    TORQUE = "torque"  # integral of the squared torque norm [N^2 m^2 s] (eq. 4-4)
+    TORQUE_FRICTION = "torque_friction"  # the same with viscous friction (eq. 4-5)
+
+
+@dataclass(frozen=True)
+class CostYaml:
+    kind: CostKind = field(doc="kinetic_energy, torque or torque_friction")
+    weight: float = field(1.0, unit="[-]", check=positive, reason="must be positive")
+
+
+@dataclass(frozen=True)
+class PositionLimitsYaml:
+    lower: Vector = field(unit="[rad]")
+    upper: Vector = field(unit="[rad]")
+
+
+@dataclass(frozen=True)
+class ConstraintsYaml:
+    joint_position: bool | PositionLimitsYaml = field(
+        False, unit="[rad]", doc="true: the robot's limits; or {lower, upper}"
+    )
+    joint_velocity: float | Vector | str | None = field(
+        None, unit="[rad/s]", doc="|qd| bound: scalar, per joint, or 'robot'"
+    )
+    joint_torque: float | Vector | str | None = field(
+        None, unit="[N m]", doc="|tau| bound: scalar, per joint, or 'robot'"
+    )
+    joint_power: float | Vector | str | None = field(
+        None, unit="[W]", doc="|tau_i qd_i| bound: scalar, per joint, or 'robot'"
+    )
+
+
+class InitialKind(Enum):
+    FREE = "free"  # any q0 on the start point (eq. 4-8)
+    FIXED = "fixed"  # q0 given (eq. 4-9)
+    CYCLIC = "cyclic"  # q(0) = q(T), qd(0) = qd(T) (eq. 4-10)
+
+
+@dataclass(frozen=True)
+class InitialYaml:
+    kind: InitialKind = field(InitialKind.FREE, doc="free, fixed or cyclic")
+    configuration: Vector | None = field(None, unit="[rad]", doc="q0 (fixed), or a seed")
+    zero_velocity: bool = field(True, doc="qd(0) = 0 (eq. 4-7)")
+
+
+@dataclass(frozen=True)
+class ProblemYaml:
+    name: str = field(doc="problem label")
+    robot: str | RobotYaml = field(doc="built-in name or a robot mapping")
+    task: TaskYaml = field()
+    cost: str | CostYaml | tuple[CostYaml, ...] = field(
+        "kinetic_energy", doc="a cost kind, or weighted terms"
+    )
+    constraints: ConstraintsYaml = field(ConstraintsYaml())
+    initial: InitialYaml = field(InitialYaml())
+    description: str = field("")
+
+
+@dataclass(frozen=True)
+class OutputYaml:
+    dir: Path | None = field(None, doc="result folder (default results/<config name>)")
+    figures: bool = field(True, doc="write the energy and joint figures")
+
+
+@dataclass(frozen=True)
+class RunYaml:
+    problem: Path = field(doc="problem YAML, relative to this file")
+    planner: dict[str, Any] = field(doc="kind and the planner's settings")
+    output: OutputYaml = field(OutputYaml())
+    seed: int = field(0, doc="random seed")
+    description: str = field("")

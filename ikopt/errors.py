@@ -1,0 +1,38 @@
+"""Error hierarchy: every message names the offending source, key and value."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class IkoptError(Exception):
+    """Base class of every error ikopt raises on purpose."""
+
+
+class ConfigError(IkoptError):
+    """A YAML file, a key in it, or a value given to a user-facing entry point is wrong.
+
+    The message has the form ``FILE: KEY = VALUE: what is wrong``.
+    """
+
+    def __init__(self, source: str, key: str, value: Any, reason: str) -> None:
+        self.source = str(source)
+        self.key = key
+        self.value = value
+        self.reason = reason
+        shown = repr(value)
+        if len(shown) > 120:
+            shown = shown[:117] + "..."
+        super().__init__(f"{self.source}: {key} = {shown}: {reason}")
+
+
+class ModelError(IkoptError):
+    """A robot model cannot be built or does not have what a planner needs."""
+
+
+class TaskError(IkoptError):
+    """A task trajectory cannot be built or tracked from the given start."""
+
+
+class SolverError(IkoptError):
+    """A numerical routine failed in a way that cannot be reported as a result."""

@@ -1,0 +1,16 @@
+"""Planners: each takes a Problem and returns a Result. ``make_planner(kind, settings)``."""
+
+from ikopt.config.loader import register_planner_settings
+from ikopt.planners.base import Planner, Result, Status
+from ikopt.planners.replay import ReplayPlanner, ReplaySettings
+
+PLANNERS: dict[str, type[Planner]] = {"replay": ReplayPlanner}
+register_planner_settings("replay", ReplaySettings)
+
+
+def make_planner(kind: str, settings, seed: int = 0) -> Planner:
+    """The planner of ``kind`` with its parsed ``settings``."""
+    return PLANNERS[kind](settings, seed=seed)
+
+
+__all__ = ["PLANNERS", "Planner", "Result", "Status", "make_planner"]

@@ -1,0 +1,123 @@
+"""The ``replay`` planner: evaluate a given joint trajectory (CSV or NPZ) against a problem."""
+
+from __future__ import annotations
+
+import csv
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from ikopt.config.parse import Reader, field
+from ikopt.config.schema import InitialKind
+from ikopt.errors import IkoptError
+from ikopt.evaluation import JointTrajectory, check_uniform, evaluate
+from ikopt.planners.base import Planner, Result, Status
+from ikopt.problem.problem import Problem
+
+
+@dataclass(frozen=True)
+class ReplaySettings:
+    trajectory: Path = field(doc="CSV (t, q..., [qd..., qdd...]) or NPZ (t, q[, qd, qdd])")
+    use_file_derivatives: bool = field(
+        True, doc="use the file's qd/qdd columns when present (else finite differences)"
+    )
+    tracking_tolerance: float = field(1e-3, unit="[m]", doc="success needs tracking within this")
+    limit_tolerance: float = field(1e-6, doc="success needs limit violations within this")
+
+    def resolve(self, reader: Reader, base_dir: Path, problem: Problem) -> ReplaySettings:
+        path = self.trajectory if self.trajectory.is_absolute() else base_dir / self.trajectory
+        if not path.is_file():
+            reader.fail("planner.trajectory", str(self.trajectory), f"no such file ({path})")
+        if path.suffix.lower() not in (".csv", ".npz"):
+            reader.fail("planner.trajectory", str(self.trajectory), "expected a .csv or .npz file")
+        try:
+            traj = read_trajectory(path, problem, self.use_file_derivatives)
+        except IkoptError as exc:
+            reader.fail("planner.trajectory", str(self.trajectory), str(exc))
+        T = problem.task.duration
+        if abs(traj.t[0]) > 1e-9 or abs(traj.t[-1] - T) > 1e-6:
+            reader.fail(
+                "planner.trajectory", str(self.trajectory),
+                f"spans [{traj.t[0]:g}, {traj.t[-1]:g}] s, the task lasts [0, {T:g}] s",
+            )  # fmt: skip
+        return replace(self, trajectory=path)
+
+
+def read_trajectory(path: Path, problem: Problem, use_derivatives: bool = True) -> JointTrajectory:
+    """Read a trajectory file; velocity and acceleration columns are optional."""
+    robot = problem.robot
+    if path.suffix.lower() == ".npz":
+        with np.load(path) as data:
+            arrays = {k: np.asarray(data[k], dtype=float) for k in data.files}
+    else:
+        arrays = _read_csv(path, robot.nq, robot.nv)
+    if "t" not in arrays or "q" not in arrays:
+        raise IkoptError("the file needs t and q")
+    t, q = arrays["t"].ravel(), np.atleast_2d(arrays["q"])
+    if q.shape != (len(t), robot.nq):
+        raise IkoptError(f"q has shape {q.shape}, expected ({len(t)}, {robot.nq})")
+    if not np.all(np.isfinite(q)):
+        raise IkoptError("q has non-finite values")
+    check_uniform(t)
+    if use_derivatives and "qd" in arrays and "qdd" in arrays:
+        return JointTrajectory(t, q, np.atleast_2d(arrays["qd"]), np.atleast_2d(arrays["qdd"]))
+    cyclic = problem.initial.kind is InitialKind.CYCLIC
+    return JointTrajectory.from_positions(t, q, problem.initial.zero_velocity, cyclic)
+
+
+def _read_csv(path: Path, nq: int, nv: int) -> dict[str, np.ndarray]:
+    with path.open(newline="", encoding="utf-8") as stream:
+        rows = [r for r in csv.reader(stream) if r and not r[0].startswith("#")]
+    if len(rows) < 2:
+        raise IkoptError("the CSV file has no data rows")
+    header = [h.strip() for h in rows[0]]
+    try:
+        data = np.array([[float(v) for v in r] for r in rows[1:]])
+    except ValueError as exc:
+        raise IkoptError(f"non-numeric value in the CSV file ({exc})") from exc
+    if data.shape[1] != len(header):
+        raise IkoptError("rows and header have different lengths")
+    cols = len(header)
+    if cols not in (1 + nq, 1 + nq + 2 * nv):
+        raise IkoptError(f"{cols} columns; expected t and {nq} positions (and {2 * nv} derivatives)")
+    out = {"t": data[:, 0], "q": data[:, 1 : 1 + nq]}
+    if cols == 1 + nq + 2 * nv:
+        out["qd"] = data[:, 1 + nq : 1 + nq + nv]
+        out["qdd"] = data[:, 1 + nq + nv :]
+    return out
+
+
+class ReplayPlanner(Planner):
+    """Evaluates the file named in the settings; its status says whether it tracks the task
+    within ``tracking_tolerance`` and respects the problem's limits within ``limit_tolerance``."""
+
+    kind = "replay"
+
+    def solve(self, problem: Problem, progress=None) -> Result:
+        start = time.perf_counter()
+        path = self.settings.trajectory
+        traj = read_trajectory(path, problem, self.settings.use_file_derivatives)
+        ev = evaluate(problem, traj)
+        summary = ev.summary()
+        ok_track = summary["max_tracking_error_m"] <= self.settings.tracking_tolerance
+        ok_limits = summary["max_limit_violation"] <= self.settings.limit_tolerance
+        status = Status.SUCCESS if ok_track and ok_limits else Status.INFEASIBLE
+        message = "tracks the task within tolerance and respects the limits"
+        if not ok_track:
+            message = f"tracking error {summary['max_tracking_error_m']:.3g} m above tolerance"
+        elif not ok_limits:
+            worst = max(ev.violations, key=ev.violations.get)
+            message = f"limit {worst} violated by {ev.violations[worst]:.3g}"
+        if progress is not None:
+            progress(1, 1)
+        return Result(
+            planner=self.kind,
+            status=status,
+            trajectory=traj,
+            evaluation=ev,
+            message=message,
+            timings={"evaluate": time.perf_counter() - start},
+            details={"trajectory_file": str(path)},
+        )

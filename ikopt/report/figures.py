@@ -1,0 +1,105 @@
+"""The thesis's two figures for any joint trajectory of any robot (matplotlib, Agg backend).
+
+* energy figure: kinetic energy [J], total power [W], running squared-torque-norm integral
+  [N^2 m^2 s] and running kinetic-energy integral [J s] over time;
+* joint figure: stroboscopic plot of the arm over the path (projected on the task plane for
+  spatial arms), then joint positions, velocities, torques and powers per joint
+  (joint 1 blue, 2 red, 3 yellow, further joints from the tab10 cycle).
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ikopt.evaluation import Evaluation  # noqa: E402
+from ikopt.problem.problem import Problem  # noqa: E402
+
+JOINT_COLOURS = ("tab:blue", "tab:red", "#e6b800")
+
+
+def joint_colour(i: int) -> str:
+    if i < len(JOINT_COLOURS):
+        return JOINT_COLOURS[i]
+    others = ("tab:green", "tab:purple", "tab:brown", "tab:pink", "tab:gray", "tab:olive")
+    return others[(i - len(JOINT_COLOURS)) % len(others)]
+
+
+def energy_figure(ev: Evaluation, title: str = ""):
+    """Kinetic energy, power, torque-norm integral and kinetic-energy integral over time."""
+    t = ev.trajectory.t
+    fig, axes = plt.subplots(4, 1, figsize=(7, 9), sharex=True)
+    series = (
+        (ev.kinetic_energy, "kinetic energy [J]"),
+        (ev.power.sum(axis=1), "total power [W]"),
+        (ev.cumulative(np.sum(ev.tau**2, axis=1)), "torque-norm$^2$ integral [N$^2$m$^2$s]"),
+        (ev.cumulative(ev.kinetic_energy), "kinetic-energy integral [J s]"),
+    )
+    for ax, (y, label) in zip(axes, series):
+        ax.plot(t, y, color="k", lw=1.2)
+        ax.set_ylabel(label, fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(title or "energy")
+    fig.tight_layout()
+    return fig
+
+
+def _plane_axes(problem: Problem, points: np.ndarray) -> tuple[int, int]:
+    if problem.robot.m == 2:
+        return 0, 1
+    spread = points.reshape(-1, 3).std(axis=0)
+    a, b = np.argsort(spread)[::-1][:2]
+    return int(min(a, b)), int(max(a, b))
+
+
+def joint_figure(problem: Problem, ev: Evaluation, title: str = "", strobes: int = 12):
+    """Stroboscopic plot and per-joint positions, velocities, torques and powers."""
+    robot, traj = problem.robot, ev.trajectory
+    t = traj.t
+    idx = np.unique(np.linspace(0, len(t) - 1, strobes).round().astype(int))
+    arm = np.array([robot.drawing_points(traj.q[k]) for k in idx])
+    i, j = _plane_axes(problem, arm)
+    names = "xyz"
+    fig = plt.figure(figsize=(11, 8))
+    grid = fig.add_gridspec(4, 2, width_ratios=(1.1, 1))
+    ax = fig.add_subplot(grid[:, 0])
+    shades = plt.cm.Greys(np.linspace(0.35, 0.95, len(idx)))
+    for pts, c in zip(arm, shades):
+        ax.plot(pts[:, i], pts[:, j], "-o", color=c, ms=2.5, lw=1.2)
+    xr = ev.x_ref if robot.m == 3 else np.column_stack([ev.x_ref, np.zeros(len(t))])
+    ax.plot(xr[:, i], xr[:, j], "--", color="tab:green", lw=1.5, label="path")
+    ax.plot(arm[0, 0, i], arm[0, 0, j], "ks", ms=6)
+    ax.set_aspect("equal")
+    ax.set_xlabel(f"{names[i]} [m]")
+    ax.set_ylabel(f"{names[j]} [m]")
+    ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+    act = np.flatnonzero(robot.actuated) if robot.nq == robot.nv else np.arange(robot.nv)
+    panels = (
+        (traj.q, "position [rad]"),
+        (traj.qd, "velocity [rad/s]"),
+        (ev.tau_friction if problem.uses_friction else ev.tau, "torque [N m]"),
+        (ev.power, "power [W]"),
+    )
+    for r, (y, label) in enumerate(panels):
+        axr = fig.add_subplot(grid[r, 1])
+        for c, k in enumerate(act):
+            axr.plot(t, y[:, k], color=joint_colour(c), lw=1.2, label=robot.joint_names[k])
+        axr.set_ylabel(label, fontsize=8)
+        axr.grid(alpha=0.3)
+        if r == 0:
+            axr.legend(fontsize=7, ncol=min(4, len(act)))
+        if r == 3:
+            axr.set_xlabel("time [s]")
+    fig.suptitle(title or "joints")
+    fig.tight_layout()
+    return fig
+
+
+def save(fig, path) -> None:
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,64 @@
+"""Arc-length profiles s(t) [m] of a path, with their first and second time derivatives."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+
+class Profile(ABC):
+    """Arc length along a path as a function of time; ``length`` [m], ``duration`` [s]."""
+
+    length: float
+    duration: float
+
+    @abstractmethod
+    def __call__(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Arc length s [m], speed ds/dt [m/s] and acceleration d2s/dt2 [m/s^2] at times t [s]."""
+
+
+@dataclass(frozen=True)
+class SmoothProfile(Profile):
+    """The thesis's smooth rest-to-rest profile, eq. 3-34 as corrected in ERRATA.md.
+
+    With beta = 2 pi / T and K = 4 L / T^2, h(u) = K (u^2/2 + cos(2 beta u)/(2 beta)^2
+    - 1/(2 beta)^2); s = h(t) for t <= T/2 and s = L - h(T - t) after. The speed peaks at 2L/T
+    at T/2; speed and acceleration are continuous and zero at both ends.
+    """
+
+    length: float
+    duration: float
+
+    def __call__(self, t):
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+        T, L = self.duration, self.length
+        b2 = 2.0 * (2.0 * np.pi / T)
+        K = 4.0 * L / T**2
+        first = t <= T / 2
+        u = np.where(first, t, T - t)
+        h = K * (u**2 / 2 + np.cos(b2 * u) / b2**2 - 1 / b2**2)
+        hd = K * (u - np.sin(b2 * u) / b2)
+        hdd = K * (1 - np.cos(b2 * u))
+        s = np.where(first, h, L - h)
+        sd = hd
+        sdd = np.where(first, hdd, -hdd)
+        return s, sd, sdd
+
+
+@dataclass(frozen=True)
+class ConstantSpeedProfile(Profile):
+    """Constant speed ds/dt = K (eq. 3-35): s = K t, used by the workspace study."""
+
+    speed: float
+    duration: float
+
+    @property
+    def length(self) -> float:
+        return self.speed * self.duration
+
+    def __call__(self, t):
+        t = np.asarray(t, dtype=float)
+        s = self.speed * np.clip(t, 0.0, self.duration)
+        return s, np.full_like(t, self.speed), np.zeros_like(t)

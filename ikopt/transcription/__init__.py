@@ -1,0 +1,1 @@
+"""Direct transcription of planning problems: grids, finite differences, NLP assembly."""
