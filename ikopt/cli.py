@@ -51,14 +51,16 @@ def _parser() -> argparse.ArgumentParser:
     val = sub.add_parser("validate", help="check a problem or run config without solving")
     val.add_argument("config", type=Path)
     info = sub.add_parser("info", help="describe a robot: joints, limits, masses, backend")
-    info.add_argument("robot", help="built-in name (planar3r, planar3r_floating, panda, ...) or a problem YAML")
+    info.add_argument(
+        "robot", help="built-in name (planar3r, planar3r_floating, panda, ...) or a problem YAML"
+    )
     return parser
 
 
 def cmd_run(args) -> int:
-    from ikopt.config.loader import load_run  # noqa: PLC0415
-    from ikopt.planners import make_planner  # noqa: PLC0415
-    from ikopt.report.writer import write_result  # noqa: PLC0415
+    from ikopt.config.loader import load_run
+    from ikopt.planners import make_planner
+    from ikopt.report.writer import write_result
 
     run = load_run(args.config, out_dir=args.out, seed=args.seed)
     planner = make_planner(run.planner, run.settings, seed=run.seed)
@@ -68,7 +70,9 @@ def cmd_run(args) -> int:
     result.timings.setdefault("total", time.perf_counter() - start)
     inputs = {"config": str(args.config), "seed": run.seed, "planner": run.planner,
               "settings": _settings_dict(run.settings)}  # fmt: skip
-    out = write_result(run.out_dir, result, run.problem, inputs, run.figures and not args.no_figures)
+    out = write_result(
+        run.out_dir, result, run.problem, inputs, run.figures and not args.no_figures
+    )
     s = result.evaluation.summary()
     print(f"{run.problem.name}: {result.planner} {result.status.value} - {result.message}")
     print(
@@ -82,15 +86,18 @@ def cmd_run(args) -> int:
 
 
 def _settings_dict(settings) -> dict:
-    import dataclasses  # noqa: PLC0415
+    import dataclasses
 
     if dataclasses.is_dataclass(settings):
-        return {k: (str(v) if isinstance(v, Path) else v) for k, v in dataclasses.asdict(settings).items()}
+        return {
+            k: (str(v) if isinstance(v, Path) else v)
+            for k, v in dataclasses.asdict(settings).items()
+        }
     return {}
 
 
 def cmd_validate(args) -> int:
-    from ikopt.config.loader import load_any, RunConfig  # noqa: PLC0415
+    from ikopt.config.loader import RunConfig, load_any
 
     loaded = load_any(args.config)
     problem = loaded.problem if isinstance(loaded, RunConfig) else loaded
@@ -108,10 +115,10 @@ def _fmt(x: float) -> str:
 
 
 def cmd_info(args) -> int:
-    from ikopt.model import active_backend_name, load_builtin  # noqa: PLC0415
+    from ikopt.model import active_backend_name, load_builtin
 
     if args.robot.endswith((".yaml", ".yml")):
-        from ikopt.config.loader import load_any, RunConfig  # noqa: PLC0415
+        from ikopt.config.loader import RunConfig, load_any
 
         loaded = load_any(args.robot)
         robot = (loaded.problem if isinstance(loaded, RunConfig) else loaded).robot

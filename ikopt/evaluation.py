@@ -123,9 +123,7 @@ def evaluate(problem: Problem, traj: JointTrajectory) -> Evaluation:
     nodes = len(traj.t)
     x = np.array([robot.fk(q) for q in traj.q])
     E = np.array([robot.kinetic_energy(q, v) for q, v in zip(traj.q, traj.qd)])
-    tau = np.array(
-        [robot.inverse_dynamics(q, v, a) for q, v, a in zip(traj.q, traj.qd, traj.qdd)]
-    )
+    tau = np.array([robot.inverse_dynamics(q, v, a) for q, v, a in zip(traj.q, traj.qd, traj.qdd)])
     tau_f = tau + traj.qd * robot.friction
     limited = tau_f if problem.uses_friction else tau
     power = limited * traj.qd
@@ -149,7 +147,9 @@ def evaluate(problem: Problem, traj: JointTrajectory) -> Evaluation:
     if cyclic:
         viol["cyclic_position"] = float(np.abs(traj.q[-1] - traj.q[0]).max())
     if problem.initial.kind is InitialKind.FIXED:
-        viol["initial_configuration"] = float(np.abs(traj.q[0] - problem.initial.configuration).max())
+        viol["initial_configuration"] = float(
+            np.abs(traj.q[0] - problem.initial.configuration).max()
+        )
     return Evaluation(
         trajectory=traj,
         x=x,

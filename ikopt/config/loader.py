@@ -93,7 +93,9 @@ def _inertia(value, key: str, reader: Reader):
     if len(value) == 3 and isinstance(value[0], float):
         if min(value) < 0:
             reader.fail(key, value, "principal inertias cannot be negative")
-        return tuple(tuple(float(v) if i == j else 0.0 for j in range(3)) for i, v in enumerate(value))
+        return tuple(
+            tuple(float(v) if i == j else 0.0 for j in range(3)) for i, v in enumerate(value)
+        )
     matrix = np.array(value, dtype=float)
     if not np.allclose(matrix, matrix.T) or np.min(np.linalg.eigvalsh(matrix)) < -1e-12:
         reader.fail(key, value, "the inertia matrix must be symmetric positive semi-definite")
@@ -133,7 +135,9 @@ def _chain(spec: schema.ChainYaml, reader: Reader) -> ChainSpec:
         task_space=spec.task_space,
         gravity=spec.gravity,
         base=spec.base,
-        base_body=None if spec.base_body is None else _body(spec.base_body, "robot.chain.base_body", reader),
+        base_body=None
+        if spec.base_body is None
+        else _body(spec.base_body, "robot.chain.base_body", reader),
         reaction_wheel_inertia=spec.reaction_wheel_inertia,
         name=spec.name,
     )
@@ -164,7 +168,7 @@ def _robot(spec: str | schema.RobotYaml, reader: Reader, base_dir: Path) -> Robo
         key = "robot." + given[0]
         reader.fail(key, getattr(spec, given[0]) if given[0] != "chain" else "...", str(exc))
     if spec.gravity is not None and spec.urdf is None:
-        import pinocchio as pin  # noqa: PLC0415
+        import pinocchio as pin
 
         robot.model.gravity = pin.Motion(np.array(spec.gravity), np.zeros(3))
         robot.__dict__.pop("symbolic", None)
@@ -316,7 +320,9 @@ def _task(spec: schema.TaskYaml, robot: Robot, reader: Reader, initial) -> Traje
             normal = np.array([0.0, 0.0, 1.0])
             if abs(towards[2]) > 1e-9:
                 reader.fail("task.normal", None, "give the plane normal for this circle")
-        return Circle(start=start, centre=start + spec.diameter / 2 * towards, profile=profile, normal=normal)
+        return Circle(
+            start=start, centre=start + spec.diameter / 2 * towards, profile=profile, normal=normal
+        )
     direction, length = _line_geometry(spec, start, m, reader)
     if spec.kind is TaskKind.CONSTANT_SPEED_LINE:
         if spec.speed is None:
@@ -369,7 +375,7 @@ def _costs(spec, reader: Reader) -> tuple[CostTerm, ...]:
 # -- run configs -----------------------------------------------------------------------------------
 def load_run(path: str | Path, out_dir: Path | None = None, seed: int | None = None) -> RunConfig:
     """Read, check and build the run config in ``path`` (and the problem it names)."""
-    import ikopt.planners  # noqa: F401, PLC0415 - registers the planners' settings
+    import ikopt.planners  # noqa: F401 - registers the planners' settings
 
     path = Path(path)
     reader = Reader(str(path))

@@ -33,7 +33,9 @@ def read_yaml(path: Path) -> dict:
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else "?"
-        raise ConfigError(str(path), "<yaml>", where, f"not valid YAML ({exc.__class__.__name__})")
+        raise ConfigError(
+            str(path), "<yaml>", where, f"not valid YAML ({exc.__class__.__name__})"
+        ) from None
     if data is None:
         data = {}
     if not isinstance(data, dict):

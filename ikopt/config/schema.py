@@ -24,7 +24,9 @@ inf = math.inf
 @dataclass(frozen=True)
 class BodyYaml:
     mass: float = field(unit="[kg]", check=non_negative, reason="a mass cannot be negative")
-    com: float | Vec3 = field(0.0, unit="[m]", doc="centre of mass in the joint frame (scalar: along x)")
+    com: float | Vec3 = field(
+        0.0, unit="[m]", doc="centre of mass in the joint frame (scalar: along x)"
+    )
     inertia: float | Vec3 | Mat3 = field(
         0.0, unit="[kg m^2]", doc="about the centre of mass: scalar (about z), diagonal or 3x3"
     )
@@ -49,7 +51,9 @@ class LinkYaml:
     velocity: float = field(inf, unit="[rad/s]", check=positive, reason="must be positive")
     torque: float = field(inf, unit="[N m]", check=positive, reason="must be positive")
     power: float = field(inf, unit="[W]", check=positive, reason="must be positive")
-    friction: float = field(0.0, unit="[N m s/rad]", check=non_negative, reason="cannot be negative")
+    friction: float = field(
+        0.0, unit="[N m s/rad]", check=non_negative, reason="cannot be negative"
+    )
     name: str = field("", doc="joint name")
 
 

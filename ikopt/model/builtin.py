@@ -80,8 +80,13 @@ def example_robot_data_path(relative: str) -> Path:
     try:
         dist = importlib.metadata.distribution("example-robot-data")
     except importlib.metadata.PackageNotFoundError as exc:
-        raise ModelError("example-robot-data is not installed (pip install example-robot-data)") from exc
-    for prefix in ("cmeel.prefix/share/example-robot-data/robots", "share/example-robot-data/robots"):
+        raise ModelError(
+            "example-robot-data is not installed (pip install example-robot-data)"
+        ) from exc
+    for prefix in (
+        "cmeel.prefix/share/example-robot-data/robots",
+        "share/example-robot-data/robots",
+    ):
         path = Path(str(dist.locate_file(f"{prefix}/{relative}")))
         if path.exists():
             return path
@@ -90,12 +95,14 @@ def example_robot_data_path(relative: str) -> Path:
 
 def load_builtin(name: str) -> Robot:
     """A built-in (``planar3r``, ``planar3r_floating``) or example-robot-data arm by name."""
-    from ikopt.model.urdf import load_urdf  # noqa: PLC0415 - avoids an import cycle
+    from ikopt.model.urdf import load_urdf
 
     if name == "planar3r":
         return build_chain(planar3r_spec(), source="built-in planar3r (Table 3-1)")
     if name == "planar3r_floating":
-        return build_chain(planar3r_floating_spec(), source="built-in planar3r_floating (Table 3-2)")
+        return build_chain(
+            planar3r_floating_spec(), source="built-in planar3r_floating (Table 3-2)"
+        )
     if name in EXAMPLE_ARMS:
         arm = EXAMPLE_ARMS[name]
         path = example_robot_data_path(arm.urdf)

@@ -118,7 +118,9 @@ def build_chain(spec: ChainSpec, source: str = "") -> Robot:
     links_info = []
     if spec.base is BaseKind.PLANAR_FLOATING and spec.base_body is not None:
         b = spec.base_body
-        links_info.append(LinkInfo("base", b.mass, tuple(b.com), tuple(tuple(r) for r in b.inertia)))
+        links_info.append(
+            LinkInfo("base", b.mass, tuple(b.com), tuple(tuple(r) for r in b.inertia))
+        )
     for k, link in enumerate(spec.links):
         name = link.name or f"joint{k + 1}"
         parent = model.addJoint(parent, link.joint.joint_model(), place, name)

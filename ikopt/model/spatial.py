@@ -31,9 +31,7 @@ def cross(a, b):
 def rotation_about(axis: np.ndarray, c, s):
     """Rotation by the angle with cosine ``c`` and sine ``s`` about a unit ``axis`` (Rodrigues)."""
     axis = np.asarray(axis, dtype=float)
-    K = np.array(
-        [[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]]
-    )
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
     return ca.DM(np.eye(3)) + s * ca.DM(K) + (1 - c) * ca.DM(K @ K)
 
 

@@ -162,7 +162,7 @@ class PinocchioCasadiBackend:
     name = "pinocchio.casadi"
 
     def __init__(self, model: pin.Model) -> None:
-        import pinocchio.casadi as cpin  # noqa: PLC0415 - optional build feature
+        import pinocchio.casadi as cpin
 
         self.cpin = cpin
         self.model = model
@@ -196,7 +196,7 @@ def active_backend_name() -> str:
     if forced == "ikopt":
         return "ikopt"
     try:
-        import pinocchio.casadi  # noqa: F401, PLC0415
+        import pinocchio.casadi  # noqa: F401
 
         return "pinocchio.casadi"
     except ImportError:
@@ -219,7 +219,9 @@ class SymbolicFunctions:
     frame_rotation: ca.Function
 
 
-def build_functions(model: pin.Model, frame_id: int, task_rows: tuple[int, ...]) -> SymbolicFunctions:
+def build_functions(
+    model: pin.Model, frame_id: int, task_rows: tuple[int, ...]
+) -> SymbolicFunctions:
     """Build the symbolic functions of ``model`` for the end-effector frame ``frame_id``.
 
     ``task_rows`` selects the task coordinates among the world position ``(x, y, z)``.

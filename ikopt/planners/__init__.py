@@ -2,10 +2,12 @@
 
 from ikopt.config.loader import register_planner_settings
 from ikopt.planners.base import Planner, Result, Status
+from ikopt.planners.local import LocalPlanner, LocalSettings
 from ikopt.planners.replay import ReplayPlanner, ReplaySettings
 
-PLANNERS: dict[str, type[Planner]] = {"replay": ReplayPlanner}
+PLANNERS: dict[str, type[Planner]] = {"replay": ReplayPlanner, "local": LocalPlanner}
 register_planner_settings("replay", ReplaySettings)
+register_planner_settings("local", LocalSettings)
 
 
 def make_planner(kind: str, settings, seed: int = 0) -> Planner:

@@ -17,6 +17,7 @@ class Status(Enum):
     SUCCESS = "success"
     INFEASIBLE = "infeasible"  # best point found violates constraints
     MAX_ITERATIONS = "max_iterations"
+    SINGULAR = "singular"  # a local method hit a singularity rule (thesis §6.3.3)
     FAILED = "failed"
 
 

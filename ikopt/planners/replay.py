@@ -81,7 +81,9 @@ def _read_csv(path: Path, nq: int, nv: int) -> dict[str, np.ndarray]:
         raise IkoptError("rows and header have different lengths")
     cols = len(header)
     if cols not in (1 + nq, 1 + nq + 2 * nv):
-        raise IkoptError(f"{cols} columns; expected t and {nq} positions (and {2 * nv} derivatives)")
+        raise IkoptError(
+            f"{cols} columns; expected t and {nq} positions (and {2 * nv} derivatives)"
+        )
     out = {"t": data[:, 0], "q": data[:, 1 : 1 + nq]}
     if cols == 1 + nq + 2 * nv:
         out["qd"] = data[:, 1 + nq : 1 + nq + nv]

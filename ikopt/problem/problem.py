@@ -34,9 +34,11 @@ class ProblemLimits:
 
     def describe(self) -> dict:
         def fin(a):
-            return None if a is None or not np.any(np.isfinite(a)) else np.where(
-                np.isfinite(a), a, None
-            ).tolist()
+            return (
+                None
+                if a is None or not np.any(np.isfinite(a))
+                else np.where(np.isfinite(a), a, None).tolist()
+            )
 
         return {
             "joint_position_lower": fin(self.lower),

@@ -12,11 +12,11 @@ from __future__ import annotations
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from ikopt.evaluation import Evaluation  # noqa: E402
-from ikopt.problem.problem import Problem  # noqa: E402
+from ikopt.evaluation import Evaluation
+from ikopt.problem.problem import Problem
 
 JOINT_COLOURS = ("tab:blue", "tab:red", "#e6b800")
 

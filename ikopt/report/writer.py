@@ -9,6 +9,7 @@ import os
 import platform
 import shutil
 import tempfile
+from enum import Enum
 from pathlib import Path
 from typing import Any
 
@@ -21,11 +22,11 @@ from ikopt.report import figures
 
 
 def versions() -> dict[str, str]:
-    import casadi  # noqa: PLC0415
-    import pinocchio  # noqa: PLC0415
-    import scipy  # noqa: PLC0415
+    import casadi
+    import pinocchio
+    import scipy
 
-    import ikopt  # noqa: PLC0415
+    import ikopt
 
     return {
         "ikopt": ikopt.__version__,
@@ -51,6 +52,8 @@ def _jsonable(value: Any):
         return int(value)
     if isinstance(value, Path):
         return str(value)
+    if isinstance(value, Enum):
+        return value.value
     return value
 
 

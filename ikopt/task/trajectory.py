@@ -79,7 +79,11 @@ class Line(Trajectory):
         return self.start + self.length * self.direction
 
     def describe(self) -> dict:
-        return {**super().describe(), "direction": self.direction.tolist(), "end": self.end.tolist()}
+        return {
+            **super().describe(),
+            "direction": self.direction.tolist(),
+            "end": self.end.tolist(),
+        }
 
 
 @dataclass(frozen=True)

@@ -52,6 +52,6 @@ def integral_weights(nodes: int, dt: float, cyclic: bool = False) -> np.ndarray:
 def _lib(x):
     if isinstance(x, np.ndarray):
         return np
-    import casadi  # noqa: PLC0415
+    import casadi
 
     return casadi

@@ -1,0 +1,32 @@
+"""Local redundancy resolution (LSV, LMKE, LSE, weighted pseudoinverse) on a batched engine."""
+
+from ikopt.local.engine import (
+    SINGULARITY_RULES,
+    WORKSPACE_RULES,
+    BatchRun,
+    EngineSettings,
+    RuleKind,
+    StopRule,
+    run_batch,
+)
+from ikopt.local.indices import INDEX_NAMES, kinematic_indices
+from ikopt.local.methods import LMKE, LSE, LSV, METHODS, Level, LocalMethod, WeightedPseudoinverse
+
+__all__ = [
+    "INDEX_NAMES",
+    "LMKE",
+    "LSE",
+    "LSV",
+    "METHODS",
+    "SINGULARITY_RULES",
+    "WORKSPACE_RULES",
+    "BatchRun",
+    "EngineSettings",
+    "Level",
+    "LocalMethod",
+    "RuleKind",
+    "StopRule",
+    "WeightedPseudoinverse",
+    "kinematic_indices",
+    "run_batch",
+]

@@ -1,0 +1,143 @@
+"""Local redundancy resolution: the :class:`LocalMethod` interface and LSV, LMKE, LSE and the
+weighted pseudoinverse, each with an optional damped-least-squares term, on batches.
+
+All arrays carry a leading batch axis B: J (B, m, n) [m/rad], M (B, n, n) [kg m^2], task
+velocities v (B, m) [m/s], task accelerations a (B, m) [m/s^2].
+"""
+
+from __future__ import annotations
+
+import contextlib
+from abc import ABC, abstractmethod
+from enum import Enum
+
+import numpy as np
+
+from ikopt.local.terms import Terms
+
+
+class Level(Enum):
+    VELOCITY = "velocity"  # returns qd; positions by Euler (eq. 3-19)
+    ACCELERATION = "acceleration"  # returns qdd; velocities then positions by Euler
+
+
+def batched_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Solve A x = b for each batch element; a singular element gives NaN (not an exception)."""
+    try:
+        return np.linalg.solve(A, b[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        out = np.full(b.shape, np.nan)
+        for i in range(A.shape[0]):
+            with contextlib.suppress(np.linalg.LinAlgError):
+                out[i] = np.linalg.solve(A[i], b[i])
+        return out
+
+
+def _gram_solve(J, Winv_JT, v, damping: float):
+    """W^-1 J^T (J W^-1 J^T + damping^2 I)^-1 v, given W^-1 J^T."""
+    G = J @ Winv_JT
+    if damping:
+        G = G + damping**2 * np.eye(J.shape[1])
+    return (Winv_JT @ batched_solve(G, v)[..., None])[..., 0]
+
+
+class LocalMethod(ABC):
+    """A local redundancy resolution scheme; ``damping`` [m/rad] adds the damped-least-squares
+    term damping^2 I to the task-space Gram matrix (0 = exact, the thesis's methods)."""
+
+    name: str = ""
+    level: Level = Level.VELOCITY
+
+    def __init__(self, damping: float = 0.0) -> None:
+        self.damping = float(damping)
+
+    def joint_velocity(self, terms: Terms, v: np.ndarray, secondary=None) -> np.ndarray:
+        """Joint velocities [rad/s] realising task velocities ``v`` [m/s]."""
+        raise NotImplementedError(f"{self.name} is not a velocity-level method")
+
+    def joint_acceleration(self, terms: Terms, qd: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Joint accelerations [rad/s^2] with J qdd = a, ``a`` = task acceleration - Jdot qd."""
+        raise NotImplementedError(f"{self.name} is not an acceleration-level method")
+
+
+class VelocityMethod(LocalMethod):
+    level = Level.VELOCITY
+
+    @abstractmethod
+    def joint_velocity(self, terms: Terms, v: np.ndarray, secondary=None) -> np.ndarray: ...
+
+
+class LSV(VelocityMethod):
+    """Least squares on velocities: qd = J+ v + (I - J+ J) qd0 (eqs. 3-9, 3-12)."""
+
+    name = "lsv"
+
+    def joint_velocity(self, terms, v, secondary=None):
+        J = terms.J
+        JT = np.swapaxes(J, 1, 2)
+        qd = _gram_solve(J, JT, v, self.damping)
+        if secondary is not None:
+            qd = qd + self.null_space(J, secondary)
+        return qd
+
+    def null_space(self, J: np.ndarray, qd0: np.ndarray) -> np.ndarray:
+        """(I - J+ J) qd0 with the exact pseudoinverse: changes no end-effector velocity."""
+        JT = np.swapaxes(J, 1, 2)
+        return qd0 - (JT @ batched_solve(J @ JT, (J @ qd0[..., None])[..., 0])[..., None])[..., 0]
+
+
+class WeightedPseudoinverse(VelocityMethod):
+    """qd = W^-1 J^T (J W^-1 J^T)^-1 v for a constant weight W (eq. 3-8), (n, n) or (B, n, n)."""
+
+    name = "weighted"
+
+    def __init__(self, W: np.ndarray, damping: float = 0.0) -> None:
+        super().__init__(damping)
+        self.W = np.asarray(W, dtype=float)
+
+    def joint_velocity(self, terms, v, secondary=None):
+        J = terms.J
+        JT = np.swapaxes(J, 1, 2)
+        W = np.broadcast_to(self.W, (J.shape[0], *self.W.shape[-2:]))
+        Winv_JT = np.linalg.solve(W, JT)
+        return _gram_solve(J, Winv_JT, v, self.damping)
+
+
+class LMKE(VelocityMethod):
+    """Local minimisation of kinetic energy: qd = M^-1 J^T (J M^-1 J^T)^-1 v (eq. 5-1)."""
+
+    name = "lmke"
+
+    def joint_velocity(self, terms, v, secondary=None):
+        J = terms.J
+        Minv_JT = np.linalg.solve(terms.M, np.swapaxes(J, 1, 2))
+        return _gram_solve(J, Minv_JT, v, self.damping)
+
+
+class LSE(LocalMethod):
+    """Least squares with equality constraints (eq. 5-4 as corrected in ERRATA.md): the joint
+    accelerations minimising ||M qdd + n|| subject to J qdd = a.
+
+    Solved from the KKT system [[M^T M + damping^2 I, J^T], [J, 0]] [qdd; mu] = [-M^T n; a],
+    which equals J+ a - [M (I - J+ J)]+ (M J+ a + n) without a rank-deficient pseudoinverse.
+    """
+
+    name = "lse"
+    level = Level.ACCELERATION
+
+    def joint_acceleration(self, terms, qd, a):
+        M, J, n = terms.M, terms.J, terms.n
+        B, m, nv = J.shape
+        MT = np.swapaxes(M, 1, 2)
+        H = MT @ M
+        if self.damping:
+            H = H + self.damping**2 * np.eye(nv)
+        K = np.zeros((B, nv + m, nv + m))
+        K[:, :nv, :nv] = H
+        K[:, :nv, nv:] = np.swapaxes(J, 1, 2)
+        K[:, nv:, :nv] = J
+        rhs = np.concatenate([-(MT @ n[..., None])[..., 0], a], axis=1)
+        return batched_solve(K, rhs)[:, :nv]
+
+
+METHODS: dict[str, type[LocalMethod]] = {"lsv": LSV, "lmke": LMKE, "lse": LSE}

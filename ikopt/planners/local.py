@@ -1,0 +1,141 @@
+"""The ``local`` planner: one local method (LSV, LMKE, LSE) stepped along the problem's task."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from enum import Enum
+from pathlib import Path
+
+import numpy as np
+
+from ikopt.config.parse import Reader, field, non_negative, positive
+from ikopt.evaluation import JointTrajectory, evaluate
+from ikopt.local.engine import EngineSettings, RuleKind, StopRule, run_batch
+from ikopt.local.methods import METHODS
+from ikopt.planners.base import Planner, Result, Status
+from ikopt.problem.problem import Problem
+
+
+class MethodKind(Enum):
+    LSV = "lsv"  # Moore-Penrose pseudoinverse (eq. 3-9)
+    LMKE = "lmke"  # inertia-weighted pseudoinverse (eq. 5-1)
+    LSE = "lse"  # torque-minimising accelerations (eq. 5-4, corrected)
+
+
+@dataclass(frozen=True)
+class LocalSettings:
+    method: MethodKind = field(doc="lsv, lmke or lse")
+    dt: float = field(0.001, unit="[s]", check=positive, reason="must be positive")
+    feedback_gain: float = field(
+        0.0, unit="[1/s]", check=non_negative, reason="cannot be negative",
+        doc="closed-loop error feedback (0 = the thesis's open loop)",
+    )  # fmt: skip
+    damping: float = field(
+        0.0, unit="[m/rad]", check=non_negative, reason="cannot be negative",
+        doc="damped least squares (0 = off)",
+    )  # fmt: skip
+    power_limit: float = field(
+        100.0, unit="[W]", check=positive, reason="must be positive",
+        doc="singular when any joint power exceeds this (thesis §6.3.3)",
+    )  # fmt: skip
+    joint_speed_limit: float | None = field(
+        None, unit="[rad/s]", check=positive, reason="must be positive", doc="stop rule"
+    )
+    tracking_error_limit: float | None = field(
+        None, unit="[m]", check=positive, reason="must be positive", doc="stop rule"
+    )
+    tracking_tolerance: float = field(
+        5e-3, unit="[m]", doc="success needs tracking within this (open-loop Euler drifts ~1 mm)"
+    )
+    indices: bool = field(True, doc="log the five kinematic indices")
+
+    def resolve(self, reader: Reader, base_dir: Path, problem: Problem) -> LocalSettings:
+        if problem.robot.nq != problem.robot.nv or not np.all(problem.robot.actuated):
+            reader.fail(
+                "planner.method", self.method.value,
+                f"robot {problem.robot.name} has a floating base; the local methods need a fixed one",
+            )  # fmt: skip
+        return self
+
+    def rules(self) -> tuple[StopRule, ...]:
+        rules = [StopRule(RuleKind.POWER, self.power_limit)]
+        if self.joint_speed_limit is not None:
+            rules.append(StopRule(RuleKind.JOINT_SPEED, self.joint_speed_limit, singular=False))
+        if self.tracking_error_limit is not None:
+            rules.append(
+                StopRule(RuleKind.TRACKING_ERROR, self.tracking_error_limit, singular=False)
+            )
+        return tuple(rules)
+
+
+def start_configuration(problem: Problem) -> np.ndarray:
+    """The fixed or given initial configuration, else the loader's IK solution on the start."""
+    if problem.initial.configuration is not None:
+        return problem.initial.configuration
+    return problem.seed_configuration
+
+
+class LocalPlanner(Planner):
+    """Runs the configured local method; a singular run is a result with status ``singular``."""
+
+    kind = "local"
+
+    def solve(self, problem: Problem, progress=None) -> Result:
+        s: LocalSettings = self.settings
+        start = time.perf_counter()
+        method = METHODS[s.method.value](damping=s.damping)
+        engine = EngineSettings(
+            dt=s.dt, feedback_gain=s.feedback_gain, rules=s.rules(), indices=s.indices,
+            friction=problem.uses_friction,
+        )  # fmt: skip
+        q0 = start_configuration(problem)
+        run = run_batch(problem.robot, method, [problem.task], q0[None], engine, progress=progress)
+        elapsed = time.perf_counter() - start
+        n_ok = int(run.nodes[0])
+        traj = JointTrajectory(run.t[:n_ok], run.q[0, :n_ok], run.qd[0, :n_ok], run.qdd[0, :n_ok])
+        fired = run.fired[0]
+        if n_ok < 3:
+            traj = JointTrajectory(
+                run.t[:3], np.repeat(q0[None], 3, 0), *(np.zeros((3, len(q0))),) * 2
+            )
+        ev = evaluate(problem, traj)
+        summary = ev.summary()
+        if run.singular[0]:
+            status = Status.SINGULAR
+            message = f"singular: rule {fired[0].value} fired at t = {fired[1]:.4g} s"
+        elif fired is not None:
+            status = Status.FAILED
+            message = f"stopped: rule {fired[0].value} fired at t = {fired[1]:.4g} s"
+        elif summary["max_tracking_error_m"] > s.tracking_tolerance:
+            status = Status.FAILED
+            message = f"tracking error {summary['max_tracking_error_m']:.3g} m above tolerance"
+        elif summary["max_limit_violation"] > 1e-6:
+            worst = max(ev.violations, key=ev.violations.get)
+            status = Status.INFEASIBLE
+            message = f"tracks the task; limit {worst} violated by {ev.violations[worst]:.3g}"
+        else:
+            status = Status.SUCCESS
+            message = f"{s.method.value} tracks the task"
+        details = {
+            "method": s.method.value,
+            "start_configuration": q0.tolist(),
+            "singular": bool(run.singular[0]),
+            "rule": None if fired is None else {"kind": fired[0].value, "time_s": fired[1]},
+            "total_energy_J": float(run.integrals["total_energy"][0]),
+            "indices": {
+                name: {"min": float(np.nanmin(run.series[name][0])),
+                       "max": float(np.nanmax(run.series[name][0]))}
+                for name in run.series if name not in ("kinetic_energy", "power_total",
+                                                        "tracking_error", "torque_norm2")
+            },
+        }  # fmt: skip
+        return Result(
+            planner=f"local:{s.method.value}",
+            status=status,
+            trajectory=traj,
+            evaluation=ev,
+            message=message,
+            timings={"solve": elapsed},
+            details=details,
+        )
