@@ -7,6 +7,8 @@ Step k (k = 1..N) goes from node k-1 to node k. With e = x_ref(t_{k-1}) - fk(q_{
 * velocity-level methods resolve v = (x_ref(t_k) - x_ref(t_{k-1})) / dt + K e into qd_k, then
   q_k = q_{k-1} + dt qd_k (open loop for K = 0; the reference chord makes the scheme exact on
   straight segments to first order);
+* the initial velocity qd_0 realises the task's initial velocity (the method's own solution, or
+  the minimum-norm one for acceleration-level methods), zero on rest-to-rest tasks;
 * acceleration-level methods resolve a = xdd_ref + 2K (xd_ref - J qd) + K^2 e - Jdot qd (all at
   t_{k-1}) into qdd_k, then qd_k = qd_{k-1} + dt qdd_k and q_k = q_{k-1} + dt qd_k.
 
@@ -24,7 +26,7 @@ import numpy as np
 
 from ikopt.errors import ModelError
 from ikopt.local.indices import INDEX_NAMES, kinematic_indices
-from ikopt.local.methods import Level, LocalMethod
+from ikopt.local.methods import LSV, Level, LocalMethod
 from ikopt.local.terms import BatchTerms
 from ikopt.model.robot import Robot
 from ikopt.task.trajectory import Trajectory
@@ -55,6 +57,8 @@ WORKSPACE_RULES = (
     StopRule(RuleKind.JOINT_SPEED, 2.0, singular=False),
     StopRule(RuleKind.TRACKING_ERROR, 0.03, singular=False),
 )
+
+_MIN_NORM = LSV()
 
 SERIES = ("kinetic_energy", "power_total", "tracking_error", "torque_norm2")
 
@@ -160,9 +164,11 @@ def run_batch(
         r = k - ref_start
         x_ref, xd_ref, xdd_ref = ref[0][r], ref[1][r], ref[2][r]
         terms = terms_fn(q, qd)
-        if k == 0 and method.level is Level.VELOCITY:
-            qd = method.joint_velocity(terms, xd_ref)  # qd_0: the task's initial velocity
-            qd = np.where(active[:, None], qd, 0.0)
+        if k == 0 and np.any(xd_ref):
+            # qd_0 realises the task's initial velocity: the method's own solution, or the
+            # minimum-norm one for acceleration-level methods (zero on rest-to-rest tasks).
+            start = method if method.level is Level.VELOCITY else _MIN_NORM
+            qd = start.joint_velocity(terms, xd_ref)
             terms = terms_fn(q, qd)
         # -- step k -> k+1 ------------------------------------------------------------------
         if k < N:

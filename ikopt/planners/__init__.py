@@ -2,12 +2,18 @@
 
 from ikopt.config.loader import register_planner_settings
 from ikopt.planners.base import Planner, Result, Status
+from ikopt.planners.ibgkp import IbgkpPlanner, IbgkpSettings
 from ikopt.planners.local import LocalPlanner, LocalSettings
 from ikopt.planners.replay import ReplayPlanner, ReplaySettings
 
-PLANNERS: dict[str, type[Planner]] = {"replay": ReplayPlanner, "local": LocalPlanner}
+PLANNERS: dict[str, type[Planner]] = {
+    "replay": ReplayPlanner,
+    "local": LocalPlanner,
+    "ibgkp": IbgkpPlanner,
+}
 register_planner_settings("replay", ReplaySettings)
 register_planner_settings("local", LocalSettings)
+register_planner_settings("ibgkp", IbgkpSettings)
 
 
 def make_planner(kind: str, settings, seed: int = 0) -> Planner:

@@ -1,0 +1,5 @@
+problem: ../problems/global/case_1a.yaml
+planner:
+  kind: ibgkp
+output:
+  dir: results/ibgkp_1a

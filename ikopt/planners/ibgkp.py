@@ -1,0 +1,299 @@
+"""IBGKP, the interpolation-based global kinematic planner (thesis §4.3; appendix A.1).
+
+1. GKP candidates (:mod:`ikopt.planners.candidates`): start configurations over the whole
+   self-motion manifold, random SPD weights, weighted-pseudoinverse trajectories, ranking by the
+   first level's objective plus the joint-limit penalty (eq. 4-17).
+2. Multi-start: the best ``n_runs`` candidates are solved on the first (coarse) grid with Ipopt
+   and exact derivatives, in parallel processes.
+3. Clustering: converged solutions are merged into distinct optima when their objectives agree
+   within ``cluster_cost_rtol`` and their mean absolute joint difference is below
+   ``cluster_joint_tol``.
+4. Refinement: each distinct optimum is interpolated with cubic splines onto the next grid
+   (periodic splines for cyclic problems) and solved again warm-started, level after level,
+   down to the final step.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+import time
+from dataclasses import dataclass
+from dataclasses import field as dc_field
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from ikopt.config.parse import Reader, field, non_negative, positive
+from ikopt.config.schema import InitialKind
+from ikopt.evaluation import JointTrajectory, evaluate
+from ikopt.planners.base import Planner, Result, Status
+from ikopt.planners.candidates import (
+    joint_box,
+    limit_penalty,
+    random_spd,
+    select,
+    start_configurations,
+    weighted_trajectories,
+)
+from ikopt.problem.problem import Problem
+from ikopt.transcription.nlp import IpoptOptions, SolveOutcome, Transcription
+
+
+@dataclass(frozen=True)
+class IbgkpSettings:
+    first_dt: float = field(0.08, unit="[s]", check=positive, reason="must be positive")
+    final_dt: float = field(0.01, unit="[s]", check=positive, reason="must be positive")
+    levels: tuple[int, ...] | None = field(
+        None, doc="interval counts per level, coarse to fine (overrides first_dt/final_dt)"
+    )
+    initial_configurations: int = field(66, check=positive, reason="must be positive")
+    candidates: int | None = field(
+        None, check=positive, reason="must be positive",
+        doc="candidate trajectories (default: n_parameters^2 of the first level)",
+    )  # fmt: skip
+    n_runs: int = field(48, check=positive, reason="must be positive", doc="multi-start size")
+    stratified: bool = field(
+        True,
+        doc="pick the best candidates of every start configuration in turn (else the best overall)",
+    )
+    k_jl: float = field(0.01, check=non_negative, reason="cannot be negative", doc="eq. 4-17")
+    candidate_substeps: int = field(4, check=positive, reason="must be positive")
+    processes: int = field(0, check=non_negative, reason="cannot be negative",
+                           doc="multi-start processes (0 = all cores)")  # fmt: skip
+    max_optima: int = field(8, check=positive, reason="must be positive",
+                            doc="distinct optima carried through the refinement")  # fmt: skip
+    cluster_cost_rtol: float = field(1e-3, check=positive, reason="must be positive")
+    cluster_joint_tol: float = field(0.02, unit="[rad]", check=positive, reason="must be positive")
+    tol: float = field(1e-10, check=positive, reason="must be positive", doc="Ipopt tol")
+    max_iter: int = field(500, check=positive, reason="must be positive", doc="Ipopt max_iter")
+
+    def resolve(self, reader: Reader, base_dir: Path, problem: Problem) -> IbgkpSettings:
+        if self.levels is not None:
+            if not self.levels or any(n < 2 for n in self.levels):
+                reader.fail("planner.levels", list(self.levels), "interval counts must be >= 2")
+            if list(self.levels) != sorted(self.levels):
+                reader.fail("planner.levels", list(self.levels), "must go from coarse to fine")
+        elif self.first_dt < self.final_dt:
+            reader.fail("planner.first_dt", self.first_dt, f"below final_dt {self.final_dt}")
+        return self
+
+    def level_intervals(self, duration: float) -> tuple[int, ...]:
+        """Interval counts per level: the final count, halved until the step reaches first_dt."""
+        if self.levels is not None:
+            return tuple(self.levels)
+        final = max(2, round(duration / self.final_dt))
+        levels = [final]
+        n = final
+        coarsest = max(2, math.ceil(duration / self.first_dt - 1e-9))
+        while n > coarsest:
+            n = math.ceil(n / 2)
+            levels.append(n)
+        return tuple(reversed(levels))
+
+
+@dataclass
+class Optimum:
+    """A distinct optimum followed through the levels."""
+
+    outcome: SolveOutcome
+    history: list[dict] = dc_field(default_factory=list)
+
+
+_SHARED: dict = {}
+
+
+def _solve_shared(guess: np.ndarray) -> SolveOutcome:
+    return _SHARED["transcription"].solve(guess)
+
+
+def solve_many(trans: Transcription, guesses: list[np.ndarray], processes: int, progress=None):
+    """Solve from each guess; with processes > 1 in a pool of forked workers."""
+    out: list[SolveOutcome] = []
+    total = len(guesses)
+    if processes <= 1 or total < 2 or "fork" not in multiprocessing.get_all_start_methods():
+        for i, g in enumerate(guesses):
+            out.append(trans.solve(g))
+            if progress is not None:
+                progress(i + 1, total)
+        return out
+    _SHARED["transcription"] = trans
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(processes) as pool:
+        for i, res in enumerate(
+            pool.imap(_solve_shared, guesses, chunksize=max(1, total // (4 * processes)))
+        ):
+            out.append(res)
+            if progress is not None:
+                progress(i + 1, total)
+    _SHARED.clear()
+    return out
+
+
+def interpolate(Q: np.ndarray, t_from: np.ndarray, t_to: np.ndarray, cyclic: bool) -> np.ndarray:
+    """Cubic-spline interpolation of joint positions (nodes, nq) onto a new grid."""
+    bc = "periodic" if cyclic else "not-a-knot"
+    if cyclic:
+        Q = Q.copy()
+        Q[-1] = Q[0]
+    return CubicSpline(t_from, Q, axis=0, bc_type=bc)(t_to)
+
+
+def cluster(outcomes: list[SolveOutcome], cost_rtol: float, joint_tol: float) -> list[SolveOutcome]:
+    """Distinct optima among converged outcomes, best first."""
+    ok = sorted((o for o in outcomes if o.converged), key=lambda o: o.objective)
+    distinct: list[SolveOutcome] = []
+    for o in ok:
+        same = any(
+            abs(o.objective - d.objective) <= cost_rtol * max(abs(d.objective), 1e-12)
+            and np.mean(np.abs(o.Q - d.Q)) < joint_tol
+            for d in distinct
+        )
+        if not same:
+            distinct.append(o)
+    return distinct
+
+
+def _status(outcome: SolveOutcome) -> Status:
+    if outcome.converged and outcome.violation <= 1e-6:
+        return Status.SUCCESS
+    if "Maximum_Iterations" in outcome.status:
+        return Status.MAX_ITERATIONS
+    if "Infeasible" in outcome.status or outcome.violation > 1e-6:
+        return Status.INFEASIBLE
+    return Status.FAILED
+
+
+class IbgkpPlanner(Planner):
+    """The global planner; every distinct optimum is reported in ``details['optima']``."""
+
+    kind = "ibgkp"
+
+    def solve(self, problem: Problem, progress=None) -> Result:
+        s: IbgkpSettings = self.settings
+        rng = np.random.default_rng(self.seed)
+        timings: dict[str, float] = {}
+        levels = s.level_intervals(problem.task.duration)
+        options = IpoptOptions(tol=s.tol, max_iter=s.max_iter)
+        cyclic = problem.initial.kind is InitialKind.CYCLIC
+
+        t0 = time.perf_counter()
+        first = Transcription(problem, levels[0], options=options)
+        timings["build_level_0"] = time.perf_counter() - t0
+
+        # -- candidates --------------------------------------------------------------------
+        t0 = time.perf_counter()
+        if problem.initial.kind is InitialKind.FIXED:
+            starts = problem.initial.configuration[None]
+        else:
+            starts = start_configurations(problem, s.initial_configurations, rng)
+        count = s.candidates or first.n_variables**2
+        weights = random_spd(count, problem.robot.nv, rng)
+        order = rng.permutation(count) % len(starts)
+        Qc = weighted_trajectories(problem, starts[order], weights, levels[0], s.candidate_substeps)
+        scores = np.array([first.objective(Q) if np.all(np.isfinite(Q)) else np.inf for Q in Qc])
+        if problem.limits.lower is not None:
+            lo, hi = joint_box(problem)
+            scores = scores + limit_penalty(Qc[:, : first.free_nodes], lo, hi, s.k_jl)
+        scores = np.where(np.isfinite(scores), scores, np.inf)
+        best = select(scores, order, s.n_runs, s.stratified)
+        timings["candidates"] = time.perf_counter() - t0
+
+        # -- multi-start on the first level --------------------------------------------------
+        t0 = time.perf_counter()
+        processes = s.processes or os.cpu_count() or 1
+        outcomes = solve_many(first, [Qc[i] for i in best], processes, progress)
+        timings["level_0"] = time.perf_counter() - t0
+        distinct = cluster(outcomes, s.cluster_cost_rtol, s.cluster_joint_tol)[: s.max_optima]
+        if not distinct:  # nothing converged: carry the least-violating point on
+            distinct = [min(outcomes, key=lambda o: (o.violation, o.objective))]
+        optima = [Optimum(o, [self._record(levels[0], o)]) for o in distinct]
+
+        # -- refinement --------------------------------------------------------------------
+        trans = first
+        for li, n in enumerate(levels[1:], start=1):
+            t0 = time.perf_counter()
+            nxt = Transcription(problem, n, options=options)
+            timings[f"build_level_{li}"] = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            for opt in optima:
+                guess = interpolate(opt.outcome.Q, trans.t, nxt.t, cyclic)
+                opt.outcome = nxt.solve(guess)
+                opt.history.append(self._record(n, opt.outcome))
+            timings[f"level_{li}"] = time.perf_counter() - t0
+            trans = nxt
+
+        # -- final optima, best first ------------------------------------------------------------
+        final = cluster([o.outcome for o in optima], s.cluster_cost_rtol, s.cluster_joint_tol)
+        keep = [o for o in optima if any(o.outcome is f for f in final)] or optima
+        keep.sort(key=lambda o: (not o.outcome.converged, o.outcome.objective))
+        reports = []
+        best_traj, best_ev = None, None
+        for rank, opt in enumerate(keep):
+            traj = JointTrajectory.from_positions(
+                trans.t, opt.outcome.Q, problem.initial.zero_velocity, cyclic
+            )
+            ev = evaluate(problem, traj)
+            if best_traj is None:
+                best_traj, best_ev = traj, ev
+            reports.append(
+                {
+                    "rank": rank + 1,
+                    "objective": opt.outcome.objective,
+                    "kinetic_energy_integral_Js": ev.kinetic_energy_integral,
+                    "torque_integral_N2m2s": ev.torque_integral,
+                    "torque_friction_integral_N2m2s": ev.torque_friction_integral,
+                    "status": opt.outcome.status,
+                    "iterations": opt.outcome.iterations,
+                    "max_constraint_violation": opt.outcome.violation,
+                    "max_node_tracking_error_m": opt.outcome.tracking_error,
+                    "start_configuration": opt.outcome.Q[0].tolist(),
+                    "levels": opt.history,
+                }
+            )
+        head = keep[0].outcome
+        status = _status(head)
+        message = (
+            f"{len(keep)} distinct optima; best objective {head.objective:.6g} "
+            f"({head.status}, violation {head.violation:.2g})"
+        )
+        timings["total"] = sum(v for k, v in timings.items())
+        return Result(
+            planner=self.kind,
+            status=status,
+            trajectory=best_traj,
+            evaluation=best_ev,
+            iterations=sum(h["iterations"] for h in reports[0]["levels"]),
+            message=message,
+            timings=timings,
+            details={
+                "levels_intervals": list(levels),
+                "levels_dt_s": [problem.task.duration / n for n in levels],
+                "n_variables_per_level": [
+                    problem.robot.nq * (n if cyclic else n + 1) for n in levels
+                ],
+                "initial_configurations": len(starts),
+                "candidates": int(count),
+                "multi_start_runs": len(best),
+                "multi_start_converged": int(sum(o.converged for o in outcomes)),
+                "first_level_distinct_optima": len(distinct),
+                "first_level_objectives": sorted(
+                    float(o.objective) for o in outcomes if o.converged
+                ),
+                "processes": processes,
+                "optima": reports,
+            },
+        )
+
+    @staticmethod
+    def _record(intervals: int, o: SolveOutcome) -> dict:
+        return {
+            "intervals": intervals,
+            "objective": o.objective,
+            "status": o.status,
+            "iterations": o.iterations,
+            "violation": o.violation,
+            "time_s": o.time,
+        }

@@ -1,0 +1,228 @@
+"""Direct transcription of a planning problem (eqs. 3-30/3-32) into an Ipopt NLP with exact
+derivatives.
+
+Decision variables are the joint positions at the nodes of a uniform grid of ``intervals`` steps
+(for cyclic problems the last node is the first one, so it is not a variable). Velocities and
+accelerations follow from :mod:`ikopt.transcription.differences`; the per-node quantities are SX
+functions mapped over the nodes. Constraints: exact tracking fk(q_k) = x_ref(t_k) at every node
+(eq. 4-8 at k = 0), the problem's path constraints, joint position limits as bounds (eq. 4-11),
+and optional integral constraints (the epsilon-constraint method) with bounds given per solve.
+The task reference is a parameter, so one built solver serves any task on the same grid.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ikopt.config.schema import InitialKind
+from ikopt.constraints import Constraint, path_constraints
+from ikopt.costs import Cost, make_cost
+from ikopt.problem.problem import Problem
+from ikopt.transcription import differences
+
+#: Ipopt return statuses counted as converged.
+CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+@dataclass(frozen=True)
+class IpoptOptions:
+    """Ipopt settings: tol (dual and complementarity), constr_viol_tol [constraint units],
+    max_iter, and whether to expand the MX graph to SX (faster on small problems)."""
+
+    tol: float = 1e-10
+    constr_viol_tol: float = 1e-10
+    acceptable_tol: float = 1e-7
+    max_iter: int = 500
+    expand: bool = True
+    linear_solver: str = "mumps"
+
+
+@dataclass(frozen=True)
+class SolveOutcome:
+    """One NLP solve: Q (nodes, nq) [rad] on the full grid, the objective, Ipopt's status,
+    iterations, the largest constraint violation (bounds included) and wall time [s]."""
+
+    Q: np.ndarray
+    objective: float
+    status: str
+    iterations: int
+    violation: float
+    tracking_error: float
+    time: float
+    extra_values: tuple[float, ...] = ()
+
+    @property
+    def converged(self) -> bool:
+        return self.status in CONVERGED
+
+
+class Transcription:
+    """The NLP of ``problem`` on ``intervals`` uniform steps; build once, solve many times."""
+
+    def __init__(
+        self,
+        problem: Problem,
+        intervals: int,
+        cost: Cost | None = None,
+        extra: Sequence[Cost] = (),
+        options: IpoptOptions = IpoptOptions(),
+    ) -> None:
+        robot = problem.robot
+        self.problem, self.intervals, self.options = problem, intervals, options
+        self.cyclic = problem.initial.kind is InitialKind.CYCLIC
+        self.dt = problem.task.duration / intervals
+        self.nodes = intervals + 1
+        self.free_nodes = intervals if self.cyclic else intervals + 1
+        self.cost = cost if cost is not None else make_cost(problem.costs)
+        self.extra = tuple(extra)
+        self.constraints: list[Constraint] = path_constraints(problem)
+        nq, nv, m = robot.nq, robot.nv, robot.m
+        self.t = np.linspace(0.0, problem.task.duration, self.nodes)
+        self.weights = differences.integral_weights(self.nodes, self.dt, self.cyclic)
+
+        # per-node SX function: tracking residual, integrands, path constraints
+        q, qd, qdd = ca.SX.sym("q", nq), ca.SX.sym("qd", nv), ca.SX.sym("qdd", nv)
+        xr = ca.SX.sym("x_ref", m)
+        outs = [robot.symbolic.fk(q) - xr, self.cost.integrand(robot, q, qd, qdd)]
+        outs += [c.integrand(robot, q, qd, qdd) for c in self.extra]
+        path = [c.expression(robot, q, qd, qdd) for c in self.constraints]
+        outs.append(ca.vertcat(*path) if path else ca.SX(0, 1))
+        self.node_fn = ca.Function(
+            "node", [q, qd, qdd, xr], outs, ["q", "qd", "qdd", "x_ref"],
+            ["track", "G", *[f"extra{i}" for i in range(len(self.extra))], "path"],
+        )  # fmt: skip
+        lo = [c.bounds()[0] for c in self.constraints]
+        hi = [c.bounds()[1] for c in self.constraints]
+        self.path_lo = np.concatenate(lo) if lo else np.zeros(0)
+        self.path_hi = np.concatenate(hi) if hi else np.zeros(0)
+
+        # MX graph: variables, differences, mapped node function
+        X = ca.MX.sym("Q", nq, self.free_nodes)
+        P = ca.MX.sym("X_ref", m, self.nodes)
+        Qfull = ca.horzcat(X, X[:, 0]) if self.cyclic else X
+        QD = differences.velocities(Qfull.T, self.dt, problem.initial.zero_velocity, self.cyclic)
+        QDD = differences.accelerations(QD, self.dt, self.cyclic)
+        mapped = self.node_fn.map(self.nodes)
+        res = mapped(Qfull, QD.T, QDD.T, P)
+        track, G = res[0], res[1]
+        extras = res[2 : 2 + len(self.extra)]
+        pathv = res[-1]
+        w = ca.DM(self.weights).T
+        f = ca.mtimes(w, G.T)
+        g_parts = [ca.vec(track)]
+        if self.constraints:
+            g_parts.append(ca.vec(pathv))
+        g_parts += [ca.mtimes(w, e.T) for e in extras]
+        g = ca.vertcat(*g_parts)
+        self.n_track = m * self.nodes
+        self.n_path = len(self.path_lo) * self.nodes
+        self.n_extra = len(self.extra)
+        opts = {
+            "expand": options.expand,
+            "print_time": False,
+            "ipopt": {
+                "print_level": 0,
+                "sb": "yes",
+                "tol": options.tol,
+                "constr_viol_tol": options.constr_viol_tol,
+                "acceptable_tol": options.acceptable_tol,
+                "max_iter": options.max_iter,
+                "linear_solver": options.linear_solver,
+                "mu_strategy": "adaptive",
+            },
+        }
+        self.solver = ca.nlpsol(
+            "ibgkp_level", "ipopt", {"x": ca.vec(X), "p": ca.vec(P), "f": f, "g": g}, opts
+        )
+        self.evaluate_fn = ca.Function(
+            "evaluate", [ca.vec(X), ca.vec(P)], [f, g], ["x", "p"], ["f", "g"]
+        )
+        self.x_ref = problem.task.sample(self.t).x.T
+        self._bounds()
+
+    def _bounds(self) -> None:
+        problem = self.problem
+        nq = problem.robot.nq
+        lim = problem.limits
+        lower = np.full(nq, -np.inf) if lim.lower is None else lim.lower
+        upper = np.full(nq, np.inf) if lim.upper is None else lim.upper
+        self.lbx = np.tile(lower, self.free_nodes)
+        self.ubx = np.tile(upper, self.free_nodes)
+        if problem.initial.kind is InitialKind.FIXED:
+            self.lbx[:nq] = self.ubx[:nq] = problem.initial.configuration
+        self.lbg = np.concatenate(
+            [
+                np.zeros(self.n_track),
+                np.tile(self.path_lo, self.nodes),
+                np.full(self.n_extra, -np.inf),
+            ]
+        )
+        self.ubg = np.concatenate(
+            [
+                np.zeros(self.n_track),
+                np.tile(self.path_hi, self.nodes),
+                np.full(self.n_extra, np.inf),
+            ]
+        )
+
+    @property
+    def n_variables(self) -> int:
+        return self.problem.robot.nq * self.free_nodes
+
+    def variables(self, Q: np.ndarray) -> np.ndarray:
+        """Decision vector from positions on the full grid (nodes, nq) [rad]."""
+        return np.asarray(Q[: self.free_nodes], dtype=float).reshape(-1)
+
+    def full_grid(self, x: np.ndarray) -> np.ndarray:
+        Q = np.asarray(x, dtype=float).reshape(self.free_nodes, -1)
+        return np.vstack([Q, Q[:1]]) if self.cyclic else Q
+
+    def objective(self, Q: np.ndarray) -> float:
+        """The transcribed objective at positions Q (nodes, nq)."""
+        f, _ = self.evaluate_fn(self.variables(Q), self.x_ref.reshape(-1, order="F"))
+        return float(f)
+
+    def violation(self, x: np.ndarray, g: np.ndarray) -> tuple[float, float]:
+        """Largest violation of bounds and constraints, and the largest node tracking error [m]."""
+        g = np.asarray(g).ravel()
+        v = max(
+            np.max(self.lbx - x, initial=0.0),
+            np.max(x - self.ubx, initial=0.0),
+            np.max(self.lbg - g, initial=0.0),
+            np.max(g - self.ubg, initial=0.0),
+        )
+        track = g[: self.n_track].reshape(self.nodes, -1)
+        return float(v), float(np.max(np.linalg.norm(track, axis=1)))
+
+    def solve(self, Q0: np.ndarray, extra_upper: Sequence[float] | None = None) -> SolveOutcome:
+        """Solve from the initial guess Q0 (nodes, nq) [rad]; ``extra_upper`` bounds the integral
+        constraints (epsilon levels)."""
+        start = time.perf_counter()
+        ubg = self.ubg.copy()
+        if extra_upper is not None and self.n_extra:
+            ubg[len(ubg) - self.n_extra :] = extra_upper
+        x0 = np.clip(self.variables(Q0), self.lbx, self.ubx)
+        p = self.x_ref.reshape(-1, order="F")
+        sol = self.solver(x0=x0, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=ubg)
+        stats = self.solver.stats()
+        x = np.asarray(sol["x"]).ravel()
+        g = np.asarray(sol["g"]).ravel()
+        saved, self.ubg = self.ubg, ubg
+        viol, track = self.violation(x, g)
+        self.ubg = saved
+        extra = tuple(float(v) for v in g[len(g) - self.n_extra :]) if self.n_extra else ()
+        return SolveOutcome(
+            Q=self.full_grid(x),
+            objective=float(sol["f"]),
+            status=str(stats.get("return_status", "unknown")),
+            iterations=int(stats.get("iter_count", -1)),
+            violation=viol,
+            tracking_error=track,
+            time=time.perf_counter() - start,
+            extra_values=extra,
+        )
