@@ -73,16 +73,17 @@ def main() -> None:
         "",
         f"{args.lines} constant-speed lines (0.05 m/s, {args.duration:g} s, dt = 0.001 s, "
         f"{round(args.duration / 0.001) + 1} nodes each) on planar3r from configuration 4, stop rules on, indices every 10th node. "
-        "A line ends when a stop rule fires, so the node steps actually computed are listed.",
+        "A line ends when a stop rule fires; the batch keeps stepping all lines until the last one "
+        "ends, so the wall time is that of the full study (batch steps = nodes of the longest line).",
         "",
-        "| method | wall time [s] | target [s] | node steps | us per node step (batched) | us per node step (one by one) | speed-up | lines stopped early |",
-        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "| method | wall time [s] | target [s] | batch steps | line steps completed | us per completed line step (batched) | us per line step (one by one) | speed-up | lines stopped early |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     targets = {"lsv": 60, "lmke": 60, "lse": 120}
     for name, wall, steps, per, single, run in rows:
-        stopped = int(np.sum(run.nodes < run.t.size * 10 - 9))
+        stopped = int(np.sum(run.nodes < round(args.duration / 0.001) + 1))
         body.append(
-            f"| {name} | {wall:.1f} | {targets[name]} | {steps} | {1e6 * per:.2f} | "
+            f"| {name} | {wall:.1f} | {targets[name]} | {int(run.nodes.max())} | {steps} | {1e6 * per:.2f} | "
             f"{1e6 * single:.1f} | {single / per:.0f}x | {stopped} |"
         )
     text = "\n".join(body)

@@ -166,7 +166,8 @@ def _robot(spec: str | schema.RobotYaml, reader: Reader, base_dir: Path) -> Robo
             )  # fmt: skip
     except ModelError as exc:
         key = "robot." + given[0]
-        reader.fail(key, getattr(spec, given[0]) if given[0] != "chain" else "...", str(exc))
+        shown = str(getattr(spec, given[0])) if given[0] != "chain" else "..."
+        reader.fail(key, shown, str(exc))
     if spec.gravity is not None and spec.urdf is None:
         import pinocchio as pin
 

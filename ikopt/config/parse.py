@@ -101,13 +101,16 @@ class Reader:
             if raw is None and type(None) in args:
                 return None
             options = [a for a in args if a is not type(None)]
-            errors = []
-            for option in options:
+            fitting = [a for a in options if _fits(a, raw)] or options
+            errors: list[ConfigError] = []
+            for option in fitting:
                 try:
                     return self.value(option, raw, key)
                 except ConfigError as exc:
-                    errors.append(exc.reason)
-            self.fail(key, raw, " or ".join(dict.fromkeys(errors)))
+                    errors.append(exc)
+            if len(errors) == 1 or (len({e.key for e in errors}) == 1 and errors[0].key != key):
+                raise errors[0]
+            self.fail(key, raw, " or ".join(dict.fromkeys(e.reason for e in errors)))
         if tp is Any:
             return raw
         if origin is tuple:
@@ -154,6 +157,22 @@ class Reader:
                 self.fail(key, raw, "expected a path")
             return Path(raw)
         raise TypeError(f"unsupported field type {tp!r} at {key}")
+
+
+def _fits(tp, raw) -> bool:
+    """Whether a raw YAML value has the shape of type ``tp`` (to pick a union member)."""
+    origin = typing.get_origin(tp)
+    if isinstance(raw, dict):
+        return dataclasses.is_dataclass(tp) or origin is dict or tp is Any
+    if isinstance(raw, (list, tuple)):
+        return origin is tuple or tp is Any
+    if isinstance(raw, bool):
+        return tp is bool
+    if isinstance(raw, (int, float)):
+        return tp in (int, float)
+    if isinstance(raw, str):
+        return tp in (str, Path) or (isinstance(tp, type) and issubclass(tp, Enum)) or tp is float
+    return True
 
 
 def _join(prefix: str, name: str) -> str:

@@ -67,7 +67,9 @@ SERIES = ("kinetic_energy", "power_total", "tracking_error", "torque_norm2")
 class EngineSettings:
     """dt [s]; feedback_gain K [1/s]; log_every: keep every k-th node in the logs; indices:
     compute the five kinematic indices per node; friction: add the robot's viscous friction to
-    the torques; threads: CasADi map threads."""
+    the torques; threads: CasADi map threads; dynamics: compute M, n and Jdot qd (without them,
+    for kinematic velocity-level methods such as the weighted pseudoinverse, energies and torques
+    are not logged)."""
 
     dt: float = 0.001
     feedback_gain: float = 0.0
@@ -76,6 +78,7 @@ class EngineSettings:
     indices: bool = True
     friction: bool = False
     threads: int = 1
+    dynamics: bool = True
 
 
 @dataclass
@@ -134,7 +137,15 @@ def run_batch(
     every = max(1, settings.log_every)
     logged = np.arange(0, N + 1, every)
     K = len(logged)
-    terms_fn = BatchTerms(robot, B, settings.threads)
+    if not settings.dynamics and (
+        method.level is Level.ACCELERATION
+        or settings.indices
+        or any(r.kind is RuleKind.POWER for r in settings.rules)
+    ):
+        raise ValueError("acceleration-level methods, indices and power rules need dynamics=True")
+    if secondary is not None and not isinstance(method, LSV):
+        raise ValueError(f"a secondary task needs LSV's null space, not {method.name}")
+    terms_fn = BatchTerms(robot, B, settings.threads, dynamics=settings.dynamics)
     friction = robot.friction if settings.friction else np.zeros(n)
     gain = settings.feedback_gain
 
@@ -150,6 +161,9 @@ def run_batch(
     singular = np.zeros(B, dtype=bool)
     active = np.ones(B, dtype=bool)
     nodes = np.full(B, N + 1)
+    ends = np.array([round(task.duration / dt) for task in tasks])  # each task's last node
+    if N < 1:
+        raise ValueError(f"duration {T} s is shorter than one step of {dt} s")
 
     q, qd = q0.copy(), np.zeros((B, n))
     qdd_cur = np.zeros((B, n))
@@ -187,8 +201,12 @@ def run_batch(
             q_next = q + dt * qd_next
         # -- metrics of node k ------------------------------------------------------------------
         qdd_k = qdd_next if k == 0 else qdd_cur
-        tau = (terms.M @ qdd_k[..., None])[..., 0] + terms.n + friction * qd
-        E = 0.5 * np.einsum("bi,bij,bj->b", qd, terms.M, qd)
+        if settings.dynamics:
+            tau = (terms.M @ qdd_k[..., None])[..., 0] + terms.n + friction * qd
+            E = 0.5 * np.einsum("bi,bij,bj->b", qd, terms.M, qd)
+        else:  # no dynamics: energies and torques are unknown, not logged
+            tau = np.full((B, n), np.nan)
+            E = np.full(B, np.nan)
         err = np.linalg.norm(x_ref - terms.x, axis=1)
         joint_power = tau * qd
         values = {
@@ -196,7 +214,9 @@ def run_batch(
             RuleKind.JOINT_SPEED: np.max(np.abs(qd), axis=1),
             RuleKind.TRACKING_ERROR: err,
         }
-        finite = np.isfinite(E) & np.isfinite(tau).all(axis=1) & np.isfinite(q).all(axis=1)
+        finite = np.isfinite(q).all(axis=1) & np.isfinite(qd).all(axis=1)
+        if settings.dynamics:
+            finite &= np.isfinite(E) & np.isfinite(tau).all(axis=1)
         for b in np.flatnonzero(active & ~finite):
             fired[b] = fired[b] or (RuleKind.SOLVER, float(t_all[k]))
             singular[b] = True
@@ -230,6 +250,9 @@ def run_batch(
             if settings.indices:
                 for name, value in kinematic_indices(terms.J, terms.M).items():
                     series[name][rows, j] = value[rows]
+        done = active & (ends <= k)  # tasks shorter than the batch end at their own last node
+        nodes[done] = ends[done] + 1
+        active &= ~done
         if not active.any():
             break
         if k < N:

@@ -81,9 +81,9 @@ class LSV(VelocityMethod):
         return qd
 
     def null_space(self, J: np.ndarray, qd0: np.ndarray) -> np.ndarray:
-        """(I - J+ J) qd0 with the exact pseudoinverse: changes no end-effector velocity."""
-        JT = np.swapaxes(J, 1, 2)
-        return qd0 - (JT @ batched_solve(J @ JT, (J @ qd0[..., None])[..., 0])[..., None])[..., 0]
+        """(I - J+ J) qd0 with the exact (SVD) pseudoinverse: changes no end-effector velocity,
+        also at a singular J."""
+        return qd0 - (np.linalg.pinv(J) @ (J @ qd0[..., None]))[..., 0]
 
 
 class WeightedPseudoinverse(VelocityMethod):
@@ -118,8 +118,10 @@ class LSE(LocalMethod):
     """Least squares with equality constraints (eq. 5-4 as corrected in ERRATA.md): the joint
     accelerations minimising ||M qdd + n|| subject to J qdd = a.
 
-    Solved from the KKT system [[M^T M + damping^2 I, J^T], [J, 0]] [qdd; mu] = [-M^T n; a],
-    which equals J+ a - [M (I - J+ J)]+ (M J+ a + n) without a rank-deficient pseudoinverse.
+    Solved from the KKT system [[M^T M, J^T], [J, -damping^2 I]] [qdd; mu] = [-M^T n; a],
+    which for damping 0 equals J+ a - [M (I - J+ J)]+ (M J+ a + n) without a rank-deficient
+    pseudoinverse; with damping > 0 it minimises ||M qdd + n||^2 + ||J qdd - a||^2 / damping^2,
+    finite at singularities.
     """
 
     name = "lse"
@@ -129,13 +131,12 @@ class LSE(LocalMethod):
         M, J, n = terms.M, terms.J, terms.n
         B, m, nv = J.shape
         MT = np.swapaxes(M, 1, 2)
-        H = MT @ M
-        if self.damping:
-            H = H + self.damping**2 * np.eye(nv)
         K = np.zeros((B, nv + m, nv + m))
-        K[:, :nv, :nv] = H
+        K[:, :nv, :nv] = MT @ M
         K[:, :nv, nv:] = np.swapaxes(J, 1, 2)
         K[:, nv:, :nv] = J
+        if self.damping:
+            K[:, nv:, nv:] = -(self.damping**2) * np.eye(m)
         rhs = np.concatenate([-(MT @ n[..., None])[..., 0], a], axis=1)
         return batched_solve(K, rhs)[:, :nv]
 

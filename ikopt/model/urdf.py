@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +13,23 @@ import pinocchio as pin
 
 from ikopt.errors import ModelError
 from ikopt.model.robot import JointLimits, LinkInfo, Robot, TaskSpace
+
+
+@contextlib.contextmanager
+def _captured_stderr(out: list[str]):
+    """Capture what the C++ URDF parser writes to file descriptor 2 (ikopt reports it itself)."""
+    with contextlib.suppress(AttributeError, OSError, ValueError):
+        sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            out.append(tmp.read().decode(errors="replace"))
 
 
 def load_urdf(
@@ -27,10 +48,15 @@ def load_urdf(
     path = Path(path)
     if not path.is_file():
         raise ModelError(f"URDF file {path} does not exist")
+    parser_output: list[str] = []
     try:
-        model = pin.buildModelFromUrdf(str(path))
+        with _captured_stderr(parser_output):
+            model = pin.buildModelFromUrdf(str(path))
     except (RuntimeError, ValueError) as exc:
-        raise ModelError(f"URDF file {path} cannot be parsed: {exc}") from exc
+        lines = "".join(parser_output).splitlines()
+        detail = "; ".join(x.strip()[6:].strip() for x in lines if x.strip().startswith("Error:"))
+        extra = f" ({detail})" if detail else ""
+        raise ModelError(f"URDF file {path} cannot be parsed: {exc}{extra}") from exc
     if locked:
         missing = [j for j in locked if not model.existJointName(j)]
         if missing:

@@ -53,7 +53,7 @@ class LocalSettings:
     def resolve(self, reader: Reader, base_dir: Path, problem: Problem) -> LocalSettings:
         if problem.robot.nq != problem.robot.nv or not np.all(problem.robot.actuated):
             reader.fail(
-                "planner.method", self.method.value,
+                "problem.robot", problem.robot.name,
                 f"robot {problem.robot.name} has a floating base; the local methods need a fixed one",
             )  # fmt: skip
         return self

@@ -61,4 +61,5 @@ class ConstantSpeedProfile(Profile):
     def __call__(self, t):
         t = np.asarray(t, dtype=float)
         s = self.speed * np.clip(t, 0.0, self.duration)
-        return s, np.full_like(t, self.speed), np.zeros_like(t)
+        inside = (t >= 0.0) & (t <= self.duration)
+        return s, np.where(inside, self.speed, 0.0), np.zeros_like(t)

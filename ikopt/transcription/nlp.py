@@ -32,13 +32,16 @@ CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 @dataclass(frozen=True)
 class IpoptOptions:
     """Ipopt settings: tol (dual and complementarity), constr_viol_tol [constraint units],
-    max_iter, and whether to expand the MX graph to SX (faster on small problems)."""
+    max_iter, and whether to expand the MX graph to SX: faster iterations, slower build; ``None``
+    expands when the expanded graph stays small (nodes x per-node instructions below
+    ``expand_limit``), which measured best on planar3r (expand) and the Panda (do not)."""
 
     tol: float = 1e-10
     constr_viol_tol: float = 1e-10
     acceptable_tol: float = 1e-7
     max_iter: int = 500
-    expand: bool = True
+    expand: bool | None = None
+    expand_limit: int = 50_000
     linear_solver: str = "mumps"
 
 
@@ -122,8 +125,12 @@ class Transcription:
         self.n_track = m * self.nodes
         self.n_path = len(self.path_lo) * self.nodes
         self.n_extra = len(self.extra)
+        expand = options.expand
+        if expand is None:
+            expand = self.node_fn.n_instructions() * self.nodes < options.expand_limit
+        self.expanded = bool(expand)
         opts = {
-            "expand": options.expand,
+            "expand": self.expanded,
             "print_time": False,
             "ipopt": {
                 "print_level": 0,

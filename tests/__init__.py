@@ -1,0 +1,1 @@
+"""ikopt test suite."""

@@ -1,0 +1,45 @@
+"""Shared helpers of the test suite: the repository root, cached robots, tolerance checks."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from ikopt.model import build_chain, load_builtin
+from ikopt.model.builtin import planar3r_spec
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEMS = ROOT / "problems"
+CONFIGS = ROOT / "configs"
+
+_ROBOTS: dict[str, object] = {}
+
+
+def get_robot(name: str):
+    """A robot by name, built once per test session (its CasADi functions are cached on it).
+
+    ``planar3r_vertical`` is the Table 3-1 arm in a vertical plane (gravity -9.81 m/s^2 along y),
+    so that gravity terms of a planar arm are exercised too.
+    """
+    if name not in _ROBOTS:
+        if name == "planar3r_vertical":
+            spec = dataclasses.replace(planar3r_spec(), gravity=(0.0, -9.81, 0.0))
+            _ROBOTS[name] = build_chain(spec, source="test: planar3r with gravity")
+        else:
+            _ROBOTS[name] = load_builtin(name)
+    return _ROBOTS[name]
+
+
+def assert_close(actual, expected, tol: float, what: str = "") -> None:
+    """Element-wise |actual - expected| <= tol * max(1, |expected|) (relative above 1)."""
+    actual = np.asarray(actual, dtype=float)
+    expected = np.asarray(expected, dtype=float)
+    assert actual.shape == expected.shape, f"{what}: shape {actual.shape} != {expected.shape}"
+    err = np.abs(actual - expected)
+    bound = tol * np.maximum(1.0, np.abs(expected))
+    worst = float(np.max(err - bound, initial=-np.inf))
+    assert np.all(err <= bound), (
+        f"{what}: max error {float(err.max()):.3g} exceeds tolerance {tol:g} (by {worst:.3g})"
+    )

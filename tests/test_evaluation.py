@@ -1,0 +1,311 @@
+"""ikopt.evaluation: integrals against independent Pinocchio sums, the backward-difference scheme
+against analytic cases, limit violations and the cyclic quadrature."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+
+from ikopt.config import load_problem
+from ikopt.errors import IkoptError
+from ikopt.evaluation import JointTrajectory, check_uniform, evaluate
+from ikopt.transcription import differences
+
+N, T = 50, 1.0  # intervals, [s]
+DT = T / N
+FRICTION = [0.3, 0.2, 0.1]  # [N m s/rad]
+LINE = {"kind": "line", "start": [0.4678, 0.0], "end": [0.0983, 0.1526], "duration": T}
+CIRCLE = {
+    "kind": "circle",
+    "start": [0.4678, 0.0],
+    "diameter": 0.1,
+    "centre_direction": [-1.0, 0.0],
+    "duration": T,
+}
+LIMITS = {
+    "joint_position": {"lower": [-1.0, -2.0, -2.0], "upper": [1.0, 2.0, 2.0]},  # [rad]
+    "joint_velocity": 2.0,  # [rad/s]
+    "joint_torque": [5.0, 3.0, 1.0],  # [N m]
+    "joint_power": 1.0,  # [W]
+}
+
+
+def make_problem(tmp_path: Path, name: str = "p", **overrides):
+    """A planar3r problem in a vertical plane (gravity along -y) with viscous friction."""
+    doc = {
+        "name": name,
+        "robot": {"builtin": "planar3r", "gravity": [0.0, -9.81, 0.0], "friction": FRICTION},
+        "task": LINE,
+        "cost": "kinetic_energy",
+        **overrides,
+    }
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    return load_problem(path)
+
+
+def grid() -> np.ndarray:
+    return np.linspace(0.0, T, N + 1)
+
+
+def smooth_motion(t: np.ndarray) -> np.ndarray:
+    """A non-trivial joint motion (N+1 x 3) [rad]."""
+    q0 = np.array([-0.2014, 0.6027588142, -0.6478515673])
+    return q0 + np.column_stack([0.3 * t**2, -0.5 * np.sin(2 * t), 0.4 * t**3 - 0.2 * t])
+
+
+def periodic_motion(t: np.ndarray) -> np.ndarray:
+    """A motion with q(T) = q(0) (N+1 x 3) [rad]."""
+    q0 = np.array([-0.2014, 0.6027588142, -0.6478515673])
+    w = 2 * np.pi / T
+    return q0 + np.column_stack([0.2 * np.sin(w * t), -0.3 * np.sin(w * t), 0.1 * np.cos(w * t)])
+
+
+def independent_sums(robot, traj: JointTrajectory, weights: np.ndarray) -> dict[str, float]:
+    """Rectangle sums of the kinetic energy (CRBA) and squared torques (RNEA, +friction)."""
+    model, data = robot.model, robot.model.createData()
+    E, tau2, tauf2 = [], [], []
+    for q, v, a in zip(traj.q, traj.qd, traj.qdd):
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        E.append(0.5 * v @ M @ v)
+        tau = pin.rnea(model, data, q, v, a).copy()
+        tau2.append(tau @ tau)
+        tau_f = tau + np.array(FRICTION) * v
+        tauf2.append(tau_f @ tau_f)
+    return {
+        "kinetic": float(np.dot(weights, E)),
+        "torque": float(np.dot(weights, tau2)),
+        "torque_friction": float(np.dot(weights, tauf2)),
+    }
+
+
+# -- integrals ---------------------------------------------------------------------------------
+
+
+def test_kinetic_energy_integral_matches_crba_sum(tmp_path):
+    """The kinetic-energy integral is sum_k 0.5 qd_k^T M(q_k) qd_k dt (CRBA) to 1e-12 J s."""
+    problem = make_problem(tmp_path)
+    traj = JointTrajectory.from_positions(grid(), smooth_motion(grid()))
+    ev = evaluate(problem, traj)
+    expected = independent_sums(problem.robot, traj, np.full(N + 1, DT))["kinetic"]
+    assert ev.kinetic_energy_integral == pytest.approx(expected, rel=1e-12, abs=1e-12)
+    assert ev.objective == pytest.approx(expected, rel=1e-12, abs=1e-12)
+    assert expected > 1e-3
+
+
+def test_torque_integral_matches_rnea_sum(tmp_path):
+    """The torque integral is sum_k |rnea(q_k, qd_k, qdd_k)|^2 dt to 1e-12 relative."""
+    problem = make_problem(tmp_path, cost="torque")
+    traj = JointTrajectory.from_positions(grid(), smooth_motion(grid()))
+    ev = evaluate(problem, traj)
+    expected = independent_sums(problem.robot, traj, np.full(N + 1, DT))["torque"]
+    assert ev.torque_integral == pytest.approx(expected, rel=1e-12, abs=1e-12)
+    assert ev.objective == pytest.approx(expected, rel=1e-12, abs=1e-12)
+
+
+def test_friction_torque_adds_viscous_term(tmp_path):
+    """tau_friction = rnea + friction * qd per node (to 1e-12 N m), and its integral matches."""
+    problem = make_problem(tmp_path, cost="torque_friction")
+    traj = JointTrajectory.from_positions(grid(), smooth_motion(grid()))
+    ev = evaluate(problem, traj)
+    model, data = problem.robot.model, problem.robot.model.createData()
+    for k in range(N + 1):
+        tau = pin.rnea(model, data, traj.q[k], traj.qd[k], traj.qdd[k])
+        np.testing.assert_allclose(ev.tau[k], tau, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(
+            ev.tau_friction[k], tau + np.array(FRICTION) * traj.qd[k], rtol=0, atol=1e-12
+        )
+    expected = independent_sums(problem.robot, traj, np.full(N + 1, DT))["torque_friction"]
+    assert ev.torque_friction_integral == pytest.approx(expected, rel=1e-12, abs=1e-12)
+    assert ev.objective == pytest.approx(expected, rel=1e-12, abs=1e-12)
+    assert ev.torque_friction_integral != pytest.approx(ev.torque_integral, rel=1e-3)
+
+
+def test_weighted_objective_sums_terms(tmp_path):
+    """Cost 1.0 E + 0.1 friction-torque gives the weighted sum of the integrals (1e-12 rel)."""
+    cost = [{"kind": "kinetic_energy", "weight": 1.0}, {"kind": "torque_friction", "weight": 0.1}]
+    problem = make_problem(tmp_path, cost=cost)
+    traj = JointTrajectory.from_positions(grid(), smooth_motion(grid()))
+    ev = evaluate(problem, traj)
+    sums = independent_sums(problem.robot, traj, np.full(N + 1, DT))
+    expected = sums["kinetic"] + 0.1 * sums["torque_friction"]
+    assert ev.objective == pytest.approx(expected, rel=1e-12, abs=1e-12)
+
+
+def test_tracking_error_is_distance_to_reference(tmp_path):
+    """tracking_error_k = |fk(q_k) - x_ref(t_k)| with Pinocchio's frame placement (to 1e-12 m)."""
+    problem = make_problem(tmp_path)
+    t = grid()
+    traj = JointTrajectory.from_positions(t, smooth_motion(t))
+    ev = evaluate(problem, traj)
+    robot = problem.robot
+    data = robot.model.createData()
+    for k in range(N + 1):
+        pin.framesForwardKinematics(robot.model, data, traj.q[k])
+        x = data.oMf[robot.model.getFrameId("ee")].translation[:2]
+        ref = problem.task.sample(t[k]).x[0]
+        assert ev.tracking_error[k] == pytest.approx(np.linalg.norm(x - ref), abs=1e-12)
+
+
+# -- finite differences ------------------------------------------------------------------------
+
+
+def test_linear_motion_backward_differences():
+    """Linear q = a + b t: qd_0 = 0, qd_k = b; qdd_0 = qdd_1 = b/dt, qdd_k = 0 (k >= 2; 1e-9)."""
+    t = grid()
+    a, b = np.array([0.1, -0.2, 0.3]), np.array([1.5, -0.7, 0.25])
+    traj = JointTrajectory.from_positions(t, a + np.outer(t, b))
+    np.testing.assert_allclose(traj.qd[0], 0.0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(traj.qd[1:], np.tile(b, (N, 1)), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(traj.qdd[:2], np.tile(b / DT, (2, 1)), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(traj.qdd[2:], 0.0, rtol=0, atol=1e-9)
+
+
+def test_quadratic_motion_backward_differences():
+    """Quadratic q = c t^2: qd_k = c (2k-1) dt, qdd_0 = qdd_1 = c, qdd_k = 2c (k >= 2; 1e-9)."""
+    t = grid()
+    c = np.array([0.8, -1.2, 0.4])
+    traj = JointTrajectory.from_positions(t, np.outer(t**2, c))
+    k = np.arange(1, N + 1)[:, None]
+    np.testing.assert_allclose(traj.qd[1:], c * (2 * k - 1) * DT, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(traj.qdd[0], c, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(traj.qdd[1], c, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(traj.qdd[2:], np.tile(2 * c, (N - 1, 1)), rtol=0, atol=1e-9)
+
+
+def test_free_initial_velocity_repeats_first_difference():
+    """Without zero initial velocity, qd_0 = qd_1 = (q_1 - q_0)/dt (to 1e-12)."""
+    t = grid()
+    q = smooth_motion(t)
+    traj = JointTrajectory.from_positions(t, q, zero_initial=False)
+    np.testing.assert_allclose(traj.qd[0], (q[1] - q[0]) / DT, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(traj.qd[0], traj.qd[1], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(traj.qdd[0], 0.0, rtol=0, atol=1e-9)
+
+
+def test_cyclic_differences_wrap_around():
+    """Cyclic: qd_0 = (q_0 - q_{N-1})/dt and qdd_0 = (qd_0 - qd_{N-1})/dt (to 1e-12)."""
+    t = grid()
+    q = periodic_motion(t)
+    traj = JointTrajectory.from_positions(t, q, cyclic=True)
+    np.testing.assert_allclose(traj.qd[0], (q[0] - q[N - 1]) / DT, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(traj.qd[0], traj.qd[N], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(traj.qdd[0], (traj.qd[0] - traj.qd[N - 1]) / DT, rtol=0, atol=1e-12)
+
+
+def test_differences_agree_on_casadi_input():
+    """velocities/accelerations give the same numbers on a CasADi DM as on numpy (to 1e-14)."""
+    q = smooth_motion(grid())
+    for zero, cyclic in ((True, False), (False, False), (True, True)):
+        qd = differences.velocities(q, DT, zero, cyclic)
+        qd_ca = differences.velocities(ca.DM(q), DT, zero, cyclic)
+        np.testing.assert_allclose(np.array(qd_ca), qd, rtol=0, atol=1e-14)
+        qdd_ca = differences.accelerations(ca.DM(qd), DT, cyclic)
+        np.testing.assert_allclose(
+            np.array(qdd_ca), differences.accelerations(qd, DT, cyclic), rtol=0, atol=1e-14
+        )
+
+
+def test_non_uniform_grid_is_refused():
+    """A non-uniform time grid raises IkoptError."""
+    t = grid()
+    t[5] += 1e-4
+    with pytest.raises(IkoptError, match="uniform"):
+        check_uniform(t)
+
+
+# -- limit violations --------------------------------------------------------------------------
+
+
+def test_violations_zero_within_bounds(tmp_path):
+    """A slow motion within every bound reports every violation as 0."""
+    problem = make_problem(tmp_path, constraints=LIMITS)
+    t = grid()
+    q = np.outer(t, [0.05, -0.05, 0.05])
+    ev = evaluate(problem, JointTrajectory.from_positions(t, q))
+    expected_keys = {
+        "joint_position", "joint_velocity", "joint_torque", "joint_power", "initial_velocity"
+    }  # fmt: skip
+    assert set(ev.violations) == expected_keys
+    assert all(v == 0.0 for v in ev.violations.values()), ev.violations
+
+
+def test_violations_report_excess(tmp_path):
+    """A motion beyond every bound reports each excess (1e-9).
+
+    Position and velocity excesses are known from the linear motion, torque and power ones are
+    recomputed with pinocchio.rnea.
+    """
+    problem = make_problem(tmp_path, constraints=LIMITS)
+    t = grid()
+    b = np.array([2.5, -1.0, 0.5])  # [rad/s] joint 1 beyond 2 rad/s, ends at 2.5 rad > 1 rad
+    traj = JointTrajectory.from_positions(t, np.outer(t, b))
+    ev = evaluate(problem, traj)
+    v = ev.violations
+    assert v["joint_velocity"] == pytest.approx(2.5 - 2.0, abs=1e-9)
+    assert v["joint_position"] == pytest.approx(2.5 - 1.0, abs=1e-9)
+    model, data = problem.robot.model, problem.robot.model.createData()
+    tau = np.array([pin.rnea(model, data, *s) for s in zip(traj.q, traj.qd, traj.qdd)])
+    torque_excess = np.max(np.abs(tau) - np.array(LIMITS["joint_torque"]))
+    power_excess = np.max(np.abs(tau * traj.qd) - LIMITS["joint_power"])
+    assert torque_excess > 0 and power_excess > 0
+    assert v["joint_torque"] == pytest.approx(torque_excess, abs=1e-9)
+    assert v["joint_power"] == pytest.approx(power_excess, abs=1e-9)
+    assert ev.summary()["max_limit_violation"] == pytest.approx(max(v.values()), abs=0)
+
+
+def test_initial_velocity_violation(tmp_path):
+    """With zero initial velocity required, a trajectory starting in motion reports |qd_0|."""
+    problem = make_problem(tmp_path)
+    t = grid()
+    traj = JointTrajectory.from_positions(t, np.outer(t, [0.3, -0.6, 0.1]), zero_initial=False)
+    assert evaluate(problem, traj).violations["initial_velocity"] == pytest.approx(0.6, abs=1e-9)
+
+
+def test_fixed_initial_configuration_violation(tmp_path):
+    """A fixed-start problem reports max |q(0) - q0| (to 1e-12 rad)."""
+    q0 = [-0.2014, 0.6027588142, -0.6478515673]
+    problem = make_problem(tmp_path, initial={"kind": "fixed", "configuration": q0})
+    t = grid()
+    q = smooth_motion(t) + np.array([0.0, 0.01, -0.02])
+    ev = evaluate(problem, JointTrajectory.from_positions(t, q))
+    assert ev.violations["initial_configuration"] == pytest.approx(0.02, abs=1e-12)
+
+
+# -- cyclic quadrature -------------------------------------------------------------------------
+
+
+def test_cyclic_integral_drops_last_node(tmp_path):
+    """Cyclic problems give the last node weight 0: integrals match such sums (1e-12 rel)."""
+    problem = make_problem(tmp_path, task=CIRCLE, initial={"kind": "cyclic"}, cost="torque")
+    t = grid()
+    traj = JointTrajectory.from_positions(t, periodic_motion(t), cyclic=True)
+    ev = evaluate(problem, traj)
+    weights = np.full(N + 1, DT)
+    weights[-1] = 0.0
+    np.testing.assert_allclose(ev.weights, weights, rtol=0, atol=0)
+    sums = independent_sums(problem.robot, traj, weights)
+    assert ev.kinetic_energy_integral == pytest.approx(sums["kinetic"], rel=1e-12, abs=1e-12)
+    assert ev.torque_integral == pytest.approx(sums["torque"], rel=1e-12, abs=1e-12)
+    assert ev.objective == pytest.approx(sums["torque"], rel=1e-12, abs=1e-12)
+    full = independent_sums(problem.robot, traj, np.full(N + 1, DT))["kinetic"]
+    assert abs(full - sums["kinetic"]) > 1e-6  # the last node does carry energy
+
+
+def test_cyclic_violations(tmp_path):
+    """A cyclic problem reports the seam gap |q_N - q_0| and no initial-velocity entry."""
+    problem = make_problem(tmp_path, task=CIRCLE, initial={"kind": "cyclic"})
+    t = grid()
+    q = periodic_motion(t)
+    ev = evaluate(problem, JointTrajectory.from_positions(t, q, cyclic=True))
+    assert ev.violations["cyclic_position"] == pytest.approx(0.0, abs=1e-12)
+    assert "initial_velocity" not in ev.violations
+    q[-1] += np.array([0.0, 0.03, 0.0])
+    ev = evaluate(problem, JointTrajectory.from_positions(t, q, cyclic=True))
+    assert ev.violations["cyclic_position"] == pytest.approx(0.03, abs=1e-12)

@@ -1,0 +1,50 @@
+"""Every shipped YAML file (problems/ recursively, configs/) loads and validates; problems start
+on their task's start point."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ikopt.cli import main
+from ikopt.config import RunConfig, load_any
+from ikopt.config.schema import InitialKind
+from tests.helpers import CONFIGS, PROBLEMS, ROOT
+
+FILES = sorted([*PROBLEMS.rglob("*.yaml"), *CONFIGS.rglob("*.yaml")])
+IDS = [str(p.relative_to(ROOT)) for p in FILES]
+START_TOL = 1e-6  # [m]
+
+
+def test_files_are_found():
+    """The parametrisation sees the shipped problems and configs (at least 80 files)."""
+    assert len(FILES) >= 80
+    assert any(p.parent == CONFIGS for p in FILES)
+
+
+@pytest.mark.parametrize("path", FILES, ids=IDS)
+def test_file_validates(path, capsys):
+    """`ikopt validate FILE` accepts the file with exit status 0 and reports it valid."""
+    rc = main(["validate", str(path)])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    assert "valid" in out
+
+
+@pytest.mark.parametrize("path", FILES, ids=IDS)
+def test_file_loads_and_starts_on_its_path(path):
+    """load_any builds it; fk(seed) and, when fixed, fk(q0) are the task start (1e-6 m)."""
+    loaded = load_any(path)
+    problem = loaded.problem if isinstance(loaded, RunConfig) else loaded
+    robot, task = problem.robot, problem.task
+    assert problem.seed_configuration is not None
+    assert problem.seed_configuration.shape == (robot.nq,)
+    start = task.sample(0.0).x[0]
+    np.testing.assert_allclose(start, task.start, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        robot.fk(problem.seed_configuration), task.start, rtol=0, atol=START_TOL
+    )
+    if problem.initial.kind is InitialKind.FIXED:
+        q0 = problem.initial.configuration
+        assert q0 is not None
+        np.testing.assert_allclose(robot.fk(q0), task.start, rtol=0, atol=START_TOL)
