@@ -98,11 +98,18 @@ def global_case(cost: int, row: str) -> str:
         cons.append(f"  joint_power: {2.75 if friction else 0.7}                # [W]")
     if cons:
         text += ["constraints:", *cons]
-    text += [
-        "initial:",
-        f"  kind: {'cyclic' if row == 'e' else 'free'}                      # free | fixed | cyclic",
-        "  zero_velocity: true             # qd(0) = 0 [rad/s] (eq. 4-7)",
-    ]
+    if row == "e":
+        text += [
+            "initial:",
+            "  kind: cyclic                    # q(0) = q(T), qd(0) = qd(T) (eq. 4-10)",
+            "  zero_velocity: false            # the cyclic condition replaces eq. 4-7",
+        ]
+    else:
+        text += [
+            "initial:",
+            "  kind: free                      # any q0 on the start point (eq. 4-8)",
+            "  zero_velocity: true             # qd(0) = 0 [rad/s] (eq. 4-7)",
+        ]
     return "\n".join(text) + "\n"
 
 

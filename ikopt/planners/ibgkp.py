@@ -204,7 +204,9 @@ class IbgkpPlanner(Planner):
         # -- multi-start on the first level --------------------------------------------------
         t0 = time.perf_counter()
         processes = s.processes or os.cpu_count() or 1
-        outcomes = solve_many(first, [Qc[i] for i in best], processes, progress)
+        guesses = [Qc[i] for i in best]
+        self.multi_start_guesses = guesses  # kept for benchmarks and inspection, not serialised
+        outcomes = solve_many(first, guesses, processes, progress)
         timings["level_0"] = time.perf_counter() - t0
         distinct = cluster(outcomes, s.cluster_cost_rtol, s.cluster_joint_tol)[: s.max_optima]
         if not distinct:  # nothing converged: carry the least-violating point on

@@ -15,5 +15,5 @@ constraints:
     upper: [1.570796327, 2.094395102, 2.094395102]
   joint_velocity: 3.8             # [rad/s]
 initial:
-  kind: free                      # free | fixed | cyclic
+  kind: free                      # any q0 on the start point (eq. 4-8)
   zero_velocity: true             # qd(0) = 0 [rad/s] (eq. 4-7)

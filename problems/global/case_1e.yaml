@@ -16,5 +16,5 @@ constraints:
     upper: [1.570796327, 2.094395102, 2.094395102]
   joint_velocity: 3.8             # [rad/s]
 initial:
-  kind: cyclic                      # free | fixed | cyclic
-  zero_velocity: true             # qd(0) = 0 [rad/s] (eq. 4-7)
+  kind: cyclic                    # q(0) = q(T), qd(0) = qd(T) (eq. 4-10)
+  zero_velocity: false            # the cyclic condition replaces eq. 4-7

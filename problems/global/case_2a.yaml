@@ -10,5 +10,5 @@ task:
   duration: 1.0                   # [s]
 cost: torque
 initial:
-  kind: free                      # free | fixed | cyclic
+  kind: free                      # any q0 on the start point (eq. 4-8)
   zero_velocity: true             # qd(0) = 0 [rad/s] (eq. 4-7)
