@@ -5,15 +5,18 @@ from ikopt.planners.base import Planner, Result, Status
 from ikopt.planners.ibgkp import IbgkpPlanner, IbgkpSettings
 from ikopt.planners.local import LocalPlanner, LocalSettings
 from ikopt.planners.replay import ReplayPlanner, ReplaySettings
+from ikopt.planners.variational import VariationalPlanner, VariationalSettings
 
 PLANNERS: dict[str, type[Planner]] = {
     "replay": ReplayPlanner,
     "local": LocalPlanner,
     "ibgkp": IbgkpPlanner,
+    "variational": VariationalPlanner,
 }
 register_planner_settings("replay", ReplaySettings)
 register_planner_settings("local", LocalSettings)
 register_planner_settings("ibgkp", IbgkpSettings)
+register_planner_settings("variational", VariationalSettings)
 
 
 def make_planner(kind: str, settings, seed: int = 0) -> Planner:

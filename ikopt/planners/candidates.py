@@ -118,10 +118,11 @@ def limit_penalty(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray, k_jl: float) ->
 def select(scores: np.ndarray, start_index: np.ndarray, count: int, stratified: bool) -> np.ndarray:
     """Indices of the candidates that go to the multi-start.
 
-    ``stratified`` (the default): the best candidate of every start configuration, starts ordered
-    by their best score, then the second best of each, and so on; so the multi-start explores every
-    part of the self-motion manifold instead of ``count`` near-copies of the best basin. Otherwise
-    the ``count`` best scores (thesis §4.3.1).
+    ``stratified`` (the default): the best candidate of each start configuration, taking the
+    starts in their farthest-point order (so the first ``count`` starts cover the whole
+    self-motion manifold as evenly as ``count`` points can), then the second best of each, and
+    so on. The multi-start then explores every basin of the manifold instead of ``count``
+    near-copies of the best one. Otherwise the ``count`` best scores (thesis §4.3.1).
     """
     order = np.argsort(scores, kind="stable")
     order = order[np.isfinite(scores[order])]
@@ -133,7 +134,7 @@ def select(scores: np.ndarray, start_index: np.ndarray, count: int, stratified: 
         s = int(start_index[i])
         rank_in_start[pos] = seen.get(s, 0)
         seen[s] = rank_in_start[pos] + 1
-    picked = order[np.lexsort((np.arange(len(order)), rank_in_start))]
+    picked = order[np.lexsort((start_index[order], rank_in_start))]
     return picked[:count]
 
 

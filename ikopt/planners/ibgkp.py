@@ -65,6 +65,10 @@ class IbgkpSettings:
                            doc="multi-start processes (0 = all cores)")  # fmt: skip
     max_optima: int = field(8, check=positive, reason="must be positive",
                             doc="distinct optima carried through the refinement")  # fmt: skip
+    max_cost_ratio: float = field(
+        10.0, check=positive, reason="must be positive",
+        doc="first-level optima costlier than this times the best are not refined",
+    )  # fmt: skip
     cluster_cost_rtol: float = field(1e-3, check=positive, reason="must be positive")
     cluster_joint_tol: float = field(0.02, unit="[rad]", check=positive, reason="must be positive")
     tol: float = field(1e-10, check=positive, reason="must be positive", doc="Ipopt tol")
@@ -208,7 +212,10 @@ class IbgkpPlanner(Planner):
         self.multi_start_guesses = guesses  # kept for benchmarks and inspection, not serialised
         outcomes = solve_many(first, guesses, processes, progress)
         timings["level_0"] = time.perf_counter() - t0
-        distinct = cluster(outcomes, s.cluster_cost_rtol, s.cluster_joint_tol)[: s.max_optima]
+        distinct = cluster(outcomes, s.cluster_cost_rtol, s.cluster_joint_tol)
+        if distinct:
+            cap = s.max_cost_ratio * abs(distinct[0].objective)
+            distinct = [d for d in distinct if d.objective <= cap][: s.max_optima]
         if not distinct:  # nothing converged: carry the least-violating point on
             distinct = [min(outcomes, key=lambda o: (o.violation, o.objective))]
         optima = [Optimum(o, [self._record(levels[0], o)]) for o in distinct]

@@ -5,6 +5,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 
@@ -17,6 +18,10 @@ class Profile(ABC):
     @abstractmethod
     def __call__(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Arc length s [m], speed ds/dt [m/s] and acceleration d2s/dt2 [m/s^2] at times t [s]."""
+
+    @abstractmethod
+    def symbolic(self, t):
+        """The same three as CasADi expressions of a symbolic time ``t`` (within [0, T])."""
 
 
 @dataclass(frozen=True)
@@ -46,6 +51,17 @@ class SmoothProfile(Profile):
         sdd = np.where(first, hdd, -hdd)
         return s, sd, sdd
 
+    def symbolic(self, t):
+        T, L = self.duration, self.length
+        b2 = 2.0 * (2.0 * np.pi / T)
+        K = 4.0 * L / T**2
+        first = t <= T / 2
+        u = ca.if_else(first, t, T - t)
+        h = K * (u**2 / 2 + ca.cos(b2 * u) / b2**2 - 1 / b2**2)
+        hd = K * (u - ca.sin(b2 * u) / b2)
+        hdd = K * (1 - ca.cos(b2 * u))
+        return ca.if_else(first, h, L - h), hd, ca.if_else(first, hdd, -hdd)
+
 
 @dataclass(frozen=True)
 class ConstantSpeedProfile(Profile):
@@ -63,3 +79,6 @@ class ConstantSpeedProfile(Profile):
         s = self.speed * np.clip(t, 0.0, self.duration)
         inside = (t >= 0.0) & (t <= self.duration)
         return s, np.where(inside, self.speed, 0.0), np.zeros_like(t)
+
+    def symbolic(self, t):
+        return self.speed * t, self.speed + 0 * t, 0 * t

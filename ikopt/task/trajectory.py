@@ -6,6 +6,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 from ikopt.task.profile import Profile
@@ -46,6 +47,10 @@ class Trajectory(ABC):
     def sample(self, t) -> TaskSample:
         """Position, velocity and acceleration at times ``t`` [s] (scalar or array)."""
 
+    @abstractmethod
+    def symbolic(self, t) -> tuple:
+        """x, xd, xdd as CasADi column expressions of a symbolic time ``t`` [s]."""
+
     def grid(self, intervals: int) -> TaskSample:
         """Sample on the uniform grid of ``intervals`` steps over [0, T] (intervals + 1 nodes)."""
         return self.sample(np.linspace(0.0, self.duration, intervals + 1))
@@ -73,6 +78,11 @@ class Line(Trajectory):
             xd=sd[:, None] * u,
             xdd=sdd[:, None] * u,
         )
+
+    def symbolic(self, t):
+        s, sd, sdd = self.profile.symbolic(t)
+        u = ca.DM(self.direction)
+        return ca.DM(self.start) + s * u, sd * u, sdd * u
 
     @property
     def end(self) -> np.ndarray:
@@ -124,6 +134,16 @@ class Circle(Trajectory):
             xd=r * thd[:, None] * tangent,
             xdd=r * thdd[:, None] * tangent - r * (thd**2)[:, None] * radial,
         )
+
+    def symbolic(self, t):
+        s, sd, sdd = self.profile.symbolic(t)
+        r = self.radius
+        th, thd, thdd = s / r, sd / r, sdd / r
+        u, v = (ca.DM(b) for b in self._basis())
+        radial = ca.cos(th) * u + ca.sin(th) * v
+        tangent = -ca.sin(th) * u + ca.cos(th) * v
+        x = ca.DM(self.centre) + r * radial
+        return x, r * thd * tangent, r * thdd * tangent - r * thd**2 * radial
 
     def describe(self) -> dict:
         return {**super().describe(), "centre": self.centre.tolist(), "diameter": 2 * self.radius}

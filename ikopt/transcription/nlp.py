@@ -58,6 +58,7 @@ class SolveOutcome:
     tracking_error: float
     time: float
     extra_values: tuple[float, ...] = ()
+    lam_g: np.ndarray | None = None
 
     @property
     def converged(self) -> bool:
@@ -232,4 +233,43 @@ class Transcription:
             tracking_error=track,
             time=time.perf_counter() - start,
             extra_values=extra,
+            lam_g=np.asarray(sol["lam_g"]).ravel(),
         )
+
+    def reduced_hessian_eigenvalues(
+        self, Q: np.ndarray, lam_g: np.ndarray | None = None, active_tol: float = 1e-7
+    ) -> np.ndarray:
+        """Eigenvalues of the Lagrangian's Hessian on the tangent space of the active constraints
+        (equalities, and inequalities within ``active_tol`` of a bound) at positions Q (nodes, nq):
+        all positive at a strict local minimum. Without ``lam_g`` (Ipopt's multipliers) the
+        multipliers are the least-squares fit of the stationarity condition at Q, so that points
+        that are stationary only up to discretisation (a continuous solution sampled on the grid)
+        can be classified too."""
+        import scipy.linalg
+
+        if not hasattr(self, "_second_order"):
+            x = ca.MX.sym("x", self.n_variables)
+            p = ca.MX.sym("p", self.x_ref.size)
+            lam = ca.MX.sym("lam", self.lbg.size)
+            f, g = self.evaluate_fn(x, p)
+            self._second_order = ca.Function(
+                "second_order", [x, p, lam],
+                [g, ca.gradient(f, x), ca.jacobian(g, x), ca.hessian(f + ca.dot(lam, g), x)[0]],
+            )  # fmt: skip
+        x = self.variables(Q)
+        p = self.x_ref.reshape(-1, order="F")
+        zero = np.zeros(self.lbg.size)
+        g, grad, A, _ = (np.asarray(v) for v in self._second_order(x, p, zero))
+        g = g.ravel()
+        active = (np.abs(g - self.lbg) < active_tol) | (np.abs(g - self.ubg) < active_tol)
+        rows = [A[active]]
+        bounds = (np.abs(x - self.lbx) < active_tol) | (np.abs(x - self.ubx) < active_tol)
+        if bounds.any():
+            rows.append(np.eye(len(x))[bounds])
+        C = np.vstack(rows)
+        if lam_g is None:
+            lam_g = np.zeros(self.lbg.size)
+            lam_g[active] = np.linalg.lstsq(A[active].T, -grad.ravel(), rcond=None)[0]
+        H = np.asarray(self._second_order(x, p, lam_g)[3])
+        Z = scipy.linalg.null_space(C)
+        return np.linalg.eigvalsh(Z.T @ H @ Z)

@@ -1,0 +1,290 @@
+"""Nedungadi's variational method (thesis §4.4.2): the kinetic-energy-optimal motion along the
+task path from the Euler-Lagrange conditions, as a two-point boundary value problem, with every
+solution found by a scan of the free start parameter.
+
+Stationarity of int 1/2 qd^T M qd dt subject to fk(q) = x_ref(t) gives M qdd + n = J^T lambda
+(n: Coriolis and centrifugal torques; gravity does not enter the kinetic energy). With
+J qdd = xdd - Jdot qd this is
+
+    qdd = J_M+ (xdd - Jdot qd) - (I - J_M+ J) M^-1 n,    J_M+ = M^-1 J^T (J M^-1 J^T)^-1
+
+(eq. 4-24 prints the last term with a plus: its n carries the opposite sign). The task terms
+are stabilised (Baumgarte) so the integrated motion stays on the path: the correction vanishes
+on exact solutions.
+
+Boundary conditions: fk(q(0)) = x0, qd(0) = 0 (eq. 4-7), qd(T) = 0 (eq. 4-25). The task makes
+all but one degree of redundancy's worth of them redundant: with one degree of redundancy the
+free parameter is the position s on the self-motion manifold of x0, and the single condition left
+is that the null-space velocity at T vanishes, F(s) = nu(q(T))^T qd(T) = 0, where nu is the
+generalised cross product of the rows of J (a smooth null-space vector with a consistent sign).
+The manifold is traced by predictor-corrector continuation from seeds spread over all of it;
+F is scanned along it, every sign change is refined by Brent's method, and every root is
+classified by the second-order behaviour of the cost: sampled on a grid of ``check_intervals``
+steps, the reduced Hessian of the transcribed problem's Lagrangian (multipliers fitted by least
+squares) must be positive definite for a minimum. The transcribed NLP is also solved from each
+solution, to report the nearest discrete optimum beside it.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+from scipy.optimize import brentq
+
+from ikopt.config.parse import Reader, field, positive
+from ikopt.config.schema import CostKind, InitialKind
+from ikopt.evaluation import JointTrajectory, evaluate
+from ikopt.planners.base import Planner, Result, Status
+from ikopt.planners.candidates import start_configurations
+from ikopt.problem.problem import Problem
+from ikopt.transcription.nlp import Transcription
+
+
+@dataclass(frozen=True)
+class VariationalSettings:
+    dt: float = field(0.001, unit="[s]", check=positive, reason="must be positive",
+                      doc="output grid of the solutions")  # fmt: skip
+    scan_points: int = field(240, check=positive, reason="must be positive",
+                             doc="samples of the start parameter along the manifold")  # fmt: skip
+    manifold_step: float = field(0.005, unit="[rad]", check=positive, reason="must be positive")
+    stabilisation: float = field(20.0, unit="[1/s]", check=positive, reason="must be positive",
+                                 doc="Baumgarte rate (kd = 2 rate, kp = rate^2)")  # fmt: skip
+    rtol: float = field(1e-11, check=positive, reason="must be positive", doc="ODE tolerance")
+    check_intervals: int = field(100, check=positive, reason="must be positive",
+                                 doc="grid of the NLP that classifies each root")  # fmt: skip
+    seeds: int = field(66, check=positive, reason="must be positive",
+                       doc="seed configurations to find every manifold component")  # fmt: skip
+
+    def resolve(self, reader: Reader, base_dir: Path, problem: Problem) -> VariationalSettings:
+        if [c.kind for c in problem.costs] != [CostKind.KINETIC_ENERGY]:
+            reader.fail("problem.cost", [c.kind.value for c in problem.costs],
+                        "the variational method solves the kinetic-energy problem only")  # fmt: skip
+        if problem.initial.kind is not InitialKind.FREE or not problem.initial.zero_velocity:
+            reader.fail("problem.initial.kind", problem.initial.kind.value,
+                        "the variational method needs a free start at rest")  # fmt: skip
+        lim = problem.limits
+        if lim.lower is not None or any(
+            np.any(np.isfinite(v)) for v in (lim.velocity, lim.torque, lim.power)
+        ):
+            reader.fail("problem.constraints", lim.describe(),
+                        "the variational method cannot take inequality constraints")  # fmt: skip
+        if problem.robot.redundancy != 1 or not np.all(problem.robot.actuated):
+            reader.fail("problem.robot", problem.robot.name,
+                        "the scan needs a fixed-base arm with one degree of redundancy")  # fmt: skip
+        ends = problem.task.sample([0.0, problem.task.duration]).xd
+        if np.max(np.abs(ends)) > 1e-12:
+            reader.fail("problem.task", problem.task.describe(),
+                        "the task must start and end at rest (qd(0) = qd(T) = 0)")  # fmt: skip
+        return self
+
+
+def null_vector(J: np.ndarray) -> np.ndarray:
+    """Generalised cross product of the m rows of an m x (m+1) Jacobian: spans its null space,
+    smooth in J and with a consistent sign."""
+    n = J.shape[1]
+    return np.array([(-1) ** i * np.linalg.det(np.delete(J, i, axis=1)) for i in range(n)])
+
+
+def _project(robot, q, x0, iterations: int = 50):
+    for _ in range(iterations):
+        e = x0 - robot.fk(q)
+        if np.linalg.norm(e) < 1e-14:
+            break
+        J = robot.jacobian(q)
+        q = q + J.T @ np.linalg.solve(J @ J.T, e)
+    return q
+
+
+def trace_manifold(robot, x0, seed, step: float, max_steps: int = 20000) -> np.ndarray:
+    """Points (K, n) along the self-motion manifold through ``seed``, step ``step`` [rad], until
+    the curve closes (or ``max_steps``)."""
+    q = _project(robot, seed.copy(), x0)
+    points = [q]
+    for k in range(max_steps):
+        nu = null_vector(robot.jacobian(q))
+        nu /= np.linalg.norm(nu)
+        q = _project(robot, q + step * nu, x0)
+        if k > 10 and np.linalg.norm(q - points[0]) < 0.75 * step:
+            break
+        points.append(q)
+    return np.array(points)
+
+
+class Shooter:
+    """Integrates the Euler-Lagrange ODE from rest at a configuration (CasADi CVODES)."""
+
+    def __init__(self, problem: Problem, settings: VariationalSettings) -> None:
+        robot, S = problem.robot, problem.robot.symbolic
+        n = robot.nv
+        q, qd, t = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("t")
+        x, xd, xdd = problem.task.symbolic(t)
+        M, J = S.mass_matrix(q), S.jacobian(q)
+        coriolis = S.nonlinear(q, qd) - S.gravity(q)
+        rate = settings.stabilisation
+        a = xdd - S.jdot_qd(q, qd) + 2 * rate * (xd - J @ qd) + rate**2 * (x - S.fk(q))
+        Minv_JT = ca.solve(M, J.T)
+        Minv_n = ca.solve(M, coriolis)
+        qdd = Minv_JT @ ca.solve(J @ Minv_JT, a + J @ Minv_n) - Minv_n
+        z = ca.vertcat(q, qd)
+        self.rhs = ca.Function("euler_lagrange", [t, z], [ca.vertcat(qd, qdd)], ["t", "z"], ["dz"])
+        self.n, self.T = n, problem.task.duration
+        dae = {"x": z, "t": t, "ode": ca.vertcat(qd, qdd)}
+        opts = {"abstol": settings.rtol * 1e-2, "reltol": settings.rtol, "max_num_steps": 100000}
+        self.final = ca.integrator("shoot", "cvodes", dae, 0.0, self.T, opts)
+        self.grid = np.linspace(0.0, self.T, round(self.T / settings.dt) + 1)
+        self.dense = ca.integrator("dense", "cvodes", dae, 0.0, self.grid[1:], opts)
+
+    def end_state(self, q0: np.ndarray) -> np.ndarray:
+        z0 = np.concatenate([q0, np.zeros(self.n)])
+        try:
+            return np.asarray(self.final(x0=z0)["xf"]).ravel()
+        except RuntimeError:  # the integrator failed (e.g. through a singularity)
+            return np.full(2 * self.n, np.nan)
+
+    def trajectory(self, q0: np.ndarray) -> JointTrajectory:
+        z0 = np.concatenate([q0, np.zeros(self.n)])
+        Z = np.column_stack([z0, np.asarray(self.dense(x0=z0)["xf"])]).T
+        q, qd = Z[:, : self.n], Z[:, self.n :]
+        qdd = np.array([np.asarray(self.rhs(t, z)).ravel()[self.n :] for t, z in zip(self.grid, Z)])
+        return JointTrajectory(self.grid, q, qd, qdd)
+
+
+class VariationalPlanner(Planner):
+    """Finds every solution of the two-point boundary value problem; reports each optimum."""
+
+    kind = "variational"
+
+    def solve(self, problem: Problem, progress=None) -> Result:
+        s: VariationalSettings = self.settings
+        robot, x0 = problem.robot, problem.task.start
+        timings = {}
+        t0 = time.perf_counter()
+        shooter = Shooter(problem, s)
+        timings["build"] = time.perf_counter() - t0
+
+        # -- the self-motion manifold, every component --------------------------------------
+        t0 = time.perf_counter()
+        seeds = start_configurations(problem, s.seeds, np.random.default_rng(self.seed))
+        curves: list[np.ndarray] = []
+        for seed in seeds:
+            if any(np.min(np.linalg.norm(c - seed, axis=1)) < 10 * s.manifold_step for c in curves):
+                continue
+            curves.append(trace_manifold(robot, x0, seed, s.manifold_step))
+        timings["manifold"] = time.perf_counter() - t0
+
+        # -- scan the final null-space velocity along each curve ---------------------------------
+        t0 = time.perf_counter()
+        total = sum(len(c) for c in curves)
+
+        def residual(q0):
+            z = shooter.end_state(q0)
+            q, qd = z[: robot.nv], z[robot.nv :]
+            if not np.all(np.isfinite(z)):
+                return np.nan
+            nu = null_vector(robot.jacobian(q))
+            return float(nu @ qd / np.linalg.norm(nu))
+
+        roots = []
+        done = 0
+        for curve in curves:
+            count = max(8, round(s.scan_points * len(curve) / total))
+            idx = np.unique(np.linspace(0, len(curve), count, endpoint=False).astype(int))
+            F = np.array([residual(curve[i]) for i in idx])
+            done += len(idx)
+            if progress is not None:
+                progress(done, s.scan_points)
+
+            def at(u, curve=curve):
+                k = int(np.floor(u)) % len(curve)
+                w = u - np.floor(u)
+                q = (1 - w) * curve[k] + w * curve[(k + 1) % len(curve)]
+                return _project(robot, q, x0)
+
+            for a, b in itertools.pairwise(range(len(idx) + 1)):
+                ia, ib = idx[a % len(idx)], idx[b % len(idx)] + (len(curve) if b == len(idx) else 0)
+                fa, fb = F[a % len(idx)], F[b % len(idx)]
+                if not (np.isfinite(fa) and np.isfinite(fb)) or fa * fb > 0:
+                    continue
+                try:
+                    u = brentq(lambda u: residual(at(u)), ia, ib, xtol=1e-12, rtol=1e-14)
+                except ValueError:  # the bracket holds a point where the shot fails
+                    continue
+                roots.append(at(u))
+        timings["scan"] = time.perf_counter() - t0
+
+        # -- solutions and their classification ------------------------------------------------
+        t0 = time.perf_counter()
+        check = Transcription(problem, s.check_intervals)
+        optima = []
+        for q0 in roots:
+            traj = shooter.trajectory(q0)
+            ev = evaluate(problem, traj)
+            end_speed = float(np.abs(traj.qd[-1]).max())
+            if not np.isfinite(end_speed) or end_speed > 1e-6 or ev.tracking_error.max() > 1e-5:
+                continue  # a sign change across a pole, not a root
+            idx = np.round(check.t / s.dt).astype(int)
+            guess = traj.q[idx]
+            eig = check.reduced_hessian_eigenvalues(guess)
+            is_min = bool(eig.min() > 0)
+            polished = check.solve(guess)  # the discrete optimum nearest to it, for comparison
+            moved = float(np.mean(np.abs(polished.Q - guess)))
+            optima.append(
+                {
+                    "objective": ev.kinetic_energy_integral,
+                    "minimum": is_min,
+                    "classification": "minimum" if is_min else "not a minimum",
+                    "min_reduced_hessian_eigenvalue": float(eig.min()),
+                    "discrete_objective": polished.objective,
+                    "discrete_mean_joint_difference_rad": moved,
+                    "start_configuration": q0.tolist(),
+                    "final_speed_rad_s": end_speed,
+                    "max_tracking_error_m": float(ev.tracking_error.max()),
+                    "_trajectory": traj,
+                    "_evaluation": ev,
+                }
+            )
+        timings["classify"] = time.perf_counter() - t0
+        # duplicates (the same root reached from two intervals) merge
+        unique = []
+        for o in sorted(optima, key=lambda o: o["objective"]):
+            if not any(
+                np.abs(o["_trajectory"].q - u["_trajectory"].q).max() < 1e-6 for u in unique
+            ):
+                unique.append(o)
+        minima = [o for o in unique if o["minimum"]]
+        best = (minima or unique or [None])[0]
+        timings["total"] = sum(timings.values())
+        if best is None:
+            q0 = problem.seed_configuration
+            traj = JointTrajectory.from_positions(
+                np.linspace(0, problem.task.duration, 3), np.repeat(q0[None], 3, 0)
+            )
+            return Result(self.kind, Status.FAILED, traj, evaluate(problem, traj),
+                          message="the scan found no solution", timings=timings,
+                          details={"curves": len(curves), "optima": []})  # fmt: skip
+        reports = []
+        for rank, o in enumerate(unique):
+            reports.append(
+                {"rank": rank + 1, **{k: v for k, v in o.items() if not k.startswith("_")}}
+            )
+        return Result(
+            planner=self.kind,
+            status=Status.SUCCESS,
+            trajectory=best["_trajectory"],
+            evaluation=best["_evaluation"],
+            message=f"{len(unique)} solutions, {len(minima)} minima; best minimum "
+            f"{best['objective']:.6g}",
+            timings=timings,
+            details={
+                "manifold_components": len(curves),
+                "manifold_points": int(total),
+                "solutions": len(unique),
+                "minima": len(minima),
+                "optima": reports,
+            },
+        )
