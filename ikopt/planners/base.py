@@ -26,7 +26,8 @@ class Result:
     """A planner's answer: the best trajectory, its evaluation, and how the solver went.
 
     timings [s] per phase; ``details`` holds planner-specific, JSON-serialisable findings
-    (for example every distinct optimum of a multi-start).
+    (for example every distinct optimum of a multi-start); ``optima`` holds the trajectories of
+    every reported optimum, best first (written to ``optima.npz``).
     """
 
     planner: str
@@ -37,6 +38,7 @@ class Result:
     message: str = ""
     timings: dict[str, float] = field(default_factory=dict)
     details: dict[str, Any] = field(default_factory=dict)
+    optima: list[JointTrajectory] = field(default_factory=list)
 
     @property
     def success(self) -> bool:

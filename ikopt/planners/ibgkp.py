@@ -238,13 +238,14 @@ class IbgkpPlanner(Planner):
         final = cluster([o.outcome for o in optima], s.cluster_cost_rtol, s.cluster_joint_tol)
         keep = [o for o in optima if any(o.outcome is f for f in final)] or optima
         keep.sort(key=lambda o: (not o.outcome.converged, o.outcome.objective))
-        reports = []
+        reports, trajectories = [], []
         best_traj, best_ev = None, None
         for rank, opt in enumerate(keep):
             traj = JointTrajectory.from_positions(
                 trans.t, opt.outcome.Q, problem.initial.zero_velocity, cyclic
             )
             ev = evaluate(problem, traj)
+            trajectories.append(traj)
             if best_traj is None:
                 best_traj, best_ev = traj, ev
             reports.append(
@@ -294,6 +295,7 @@ class IbgkpPlanner(Planner):
                 "processes": processes,
                 "optima": reports,
             },
+            optima=trajectories,
         )
 
     @staticmethod

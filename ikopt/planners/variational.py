@@ -287,4 +287,5 @@ class VariationalPlanner(Planner):
                 "minima": len(minima),
                 "optima": reports,
             },
+            optima=[o["_trajectory"] for o in unique],
         )

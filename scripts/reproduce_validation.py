@@ -1,0 +1,117 @@
+"""Table 4-4: the variational (Nedungadi) optima of the validation line beside IBGKP's, with the
+mean joint difference between each pair, thesis beside ikopt; IBGKP at the thesis's final
+dt = 0.01 s and at 0.005 s.
+
+Usage: python scripts/reproduce_validation.py [--write]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+import numpy as np
+from _report import ROOT, commit, machine, write_section
+
+from ikopt.config import load_run
+from ikopt.planners.ibgkp import IbgkpPlanner
+from ikopt.planners.variational import VariationalPlanner
+
+THESIS = ((0.0532, 0.0528, 5.8e-3), (0.0567, 0.0563, 2.2e-3), (0.0673, 0.0671, 3.8e-3))
+
+
+def pair(var_result, ib_result):
+    """Each variational minimum with the IBGKP optimum closest in mean absolute joint angle."""
+    rows = []
+    minima = [
+        (o, traj)
+        for o, traj in zip(var_result.details["optima"], var_result.optima)
+        if o["minimum"]
+    ]
+    for o, traj in minima:
+        idx = np.round(ib_result.optima[0].t / (traj.t[1] - traj.t[0])).astype(int)
+        q_var = traj.q[idx]
+        diffs = [float(np.mean(np.abs(opt.q - q_var))) for opt in ib_result.optima]
+        k = int(np.argmin(diffs))
+        rows.append((o["objective"], ib_result.details["optima"][k]["objective"], diffs[k], k + 1))
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--write", action="store_true")
+    args = parser.parse_args()
+    vcfg = load_run(ROOT / "configs/variational_validation.yaml")
+    start = time.perf_counter()
+    var = VariationalPlanner(vcfg.settings, seed=0).solve(vcfg.problem)
+    t_var = time.perf_counter() - start
+    results = {}
+    for name, final_dt in (("0.01", 0.01), ("0.005", 0.005)):
+        cfg = load_run(ROOT / "configs/validation_ibgkp.yaml")
+        settings = dataclasses.replace(cfg.settings, final_dt=final_dt)
+        start = time.perf_counter()
+        res = IbgkpPlanner(settings, seed=0).solve(cfg.problem)
+        results[name] = (res, time.perf_counter() - start)
+    d = var.details
+    lines = [
+        "### Validation: variational method against IBGKP (Table 4-4, issue 5)",
+        "",
+        f"Command: `python scripts/reproduce_validation.py --write` — commit {commit()}, "
+        f"{machine()}.",
+        "",
+        f"The variational scan (`configs/variational_validation.yaml`, {t_var:.1f} s) traced "
+        f"{d['manifold_components']} closed self-motion curve of the start point "
+        f"({d['manifold_points']} points, both elbow branches) and found {d['solutions']} "
+        f"solutions of the boundary value problem, {d['minima']} of them minima (positive "
+        "reduced Hessian) and the rest saddles:",
+        "",
+        "| solution | KE integral [J s] | classification | min reduced-Hessian eigenvalue |",
+        "| ---: | ---: | --- | ---: |",
+    ]
+    lines += [
+        f"| {o['rank']} | {o['objective']:.6f} | {o['classification']} | "
+        f"{o['min_reduced_hessian_eigenvalue']:.2e} |"
+        for o in d["optima"]
+    ]
+    for name, (res, wall) in results.items():
+        rows = pair(var, res)
+        lines += [
+            "",
+            f"Pairs with IBGKP at final dt = {name} s ({len(res.details['optima'])} distinct "
+            f"optima, {wall:.2f} s; mean absolute joint difference over nodes and joints):",
+            "",
+            "| optimum | thesis Nedungadi | thesis IBGKP | thesis joint diff [rad] | ikopt "
+            "Nedungadi | ikopt IBGKP | cost difference | ikopt joint diff [rad] | IBGKP rank |",
+            "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        ]
+        for k, (cv, ci, dq, rank) in enumerate(rows):
+            th = THESIS[k] if k < len(THESIS) else None
+            tcol = f"{th[0]:.4f} | {th[1]:.4f} | {th[2]:.1e}" if th else "- | - | -"
+            lines.append(
+                f"| {k + 1} | {tcol} | {cv:.5f} | {ci:.5f} | {100 * (ci / cv - 1):+.2f}% | "
+                f"{dq:.1e} | {rank} |"
+            )
+    worst = {name: max(r[2] for r in pair(var, res)) for name, (res, _) in results.items()}
+    lines += [
+        "",
+        f"The thesis found three optima; ikopt's scan finds {d['minima']} minima (and "
+        f"{d['solutions'] - d['minima']} saddles), and IBGKP "
+        f"{len(results['0.01'][0].details['optima'])} distinct optima. The backward-difference "
+        "transcription (eq. 3-20) is first-order accurate: IBGKP's costs sit above the "
+        "continuous optima by an amount that halves with dt, and the largest mean joint "
+        f"difference of a pair is {worst['0.01']:.1e} rad at dt = 0.01 s and "
+        f"{worst['0.005']:.1e} rad at dt = 0.005 s (the validation test uses 0.005 s). The "
+        "thesis's IBGKP costs sit slightly below its Nedungadi ones, ikopt's above: with exact "
+        "derivatives and tight tolerances the discrete optimum is the continuous one plus the "
+        "scheme's error. Absolute costs differ from the thesis's for the reason in the global "
+        "section (Table 3-1's printed parameters).",
+    ]
+    text = "\n".join(lines)
+    print(text)
+    if args.write:
+        write_section(ROOT / "REPRODUCTION.md", "reproduce_validation", text)
+
+
+if __name__ == "__main__":
+    main()
