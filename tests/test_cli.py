@@ -70,8 +70,9 @@ def snapshot(folder: Path) -> dict[str, bytes]:
 
 
 def test_run_quickstart_writes_every_file(quickstart):
-    """The quick start's folder holds result.json, both trajectory files and both figures."""
-    assert sorted(p.name for p in quickstart.iterdir()) == sorted(FILES)
+    """The quick start's folder holds result.json, the trajectory files, every optimum and both
+    figures."""
+    assert sorted(p.name for p in quickstart.iterdir()) == sorted((*FILES, "optima.npz"))
     for name in FILES:
         assert (quickstart / name).stat().st_size > 0, name
 

@@ -102,7 +102,18 @@ class BatchRun:
 
 def _reference(tasks: list[Trajectory], t: np.ndarray):
     """x, xd, xdd of every task at times t: arrays (len(t), B, m)."""
-    samples = [task.sample(t) for task in tasks]
+    unique: dict[int, object] = {}
+    for task in tasks:
+        if id(task) not in unique:
+            unique[id(task)] = task.sample(t)
+    if len(unique) == 1:  # one task for the whole batch: broadcast, no copies
+        s = next(iter(unique.values()))
+        B = len(tasks)
+        return tuple(
+            np.broadcast_to(getattr(s, k)[:, None, :], (len(t), B, s.x.shape[1]))
+            for k in ("x", "xd", "xdd")
+        )
+    samples = [unique[id(task)] for task in tasks]
     return tuple(np.stack([getattr(s, k) for s in samples], axis=1) for k in ("x", "xd", "xdd"))
 
 

@@ -37,6 +37,7 @@ class BatchTerms:
             outs += [S.jdot_qd(q, qd), ca.vec(S.mass_matrix(q)), S.nonlinear(q, qd)]
         else:
             outs += [ca.SX.zeros(robot.m), ca.vec(ca.SX.eye(n)), ca.SX.zeros(n)]
+        outs = [ca.densify(o) for o in outs]  # the buffer below writes dense storage
         single = ca.Function(
             "local_terms", [q, qd], outs, ["q", "qd"], ["x", "J", "Jdqd", "M", "n"], {"cse": True}
         )
@@ -50,17 +51,32 @@ class BatchTerms:
         else:
             self.fn = single.map(batch, "serial")
 
+        self._sizes = (robot.m, robot.m * n, robot.m, n * n, n)
+        self._buffer, self._eval = self.fn.buffer()
+
     def __call__(self, q: np.ndarray, qd: np.ndarray) -> Terms:
-        """Terms at configurations ``q`` (B, nq) [rad] and velocities ``qd`` (B, nv) [rad/s]."""
+        """Terms at configurations ``q`` (B, nq) [rad] and velocities ``qd`` (B, nv) [rad/s].
+
+        Evaluated through a CasADi function buffer straight into numpy arrays: a C-ordered
+        (B, k) array is the column-major (k, B) matrix the mapped function reads and writes.
+        """
         B, m, n = q.shape[0], self.robot.m, self.robot.nv
-        x, J, Jdqd, M, nle = (np.asarray(o) for o in self.fn(q.T, qd.T))
+        q = np.ascontiguousarray(q, dtype=float)
+        qd = np.ascontiguousarray(qd, dtype=float)
+        outs = [np.empty((B, size)) for size in self._sizes]
+        self._buffer.set_arg(0, memoryview(q))
+        self._buffer.set_arg(1, memoryview(qd))
+        for i, out in enumerate(outs):
+            self._buffer.set_res(i, memoryview(out))
+        self._eval()
+        x, J, Jdqd, M, nle = outs
         # contiguous copies: numpy's matmul kernels depend on memory layout, and identical
         # layouts for every batch size keep batched and one-by-one runs bit-for-bit equal
         c = np.ascontiguousarray
         return Terms(
-            x=c(x.T.reshape(B, m)),
-            J=c(J.T.reshape(B, n, m).transpose(0, 2, 1)),
-            Jdqd=c(Jdqd.T.reshape(B, m)),
-            M=c(M.T.reshape(B, n, n).transpose(0, 2, 1)),
-            n=c(nle.T.reshape(B, n)),
+            x=x,
+            J=c(J.reshape(B, n, m).transpose(0, 2, 1)),
+            Jdqd=Jdqd,
+            M=c(M.reshape(B, n, n).transpose(0, 2, 1)),
+            n=nle,
         )

@@ -197,7 +197,9 @@ class IbgkpPlanner(Planner):
         weights = random_spd(count, problem.robot.nv, rng)
         order = rng.permutation(count) % len(starts)
         Qc = weighted_trajectories(problem, starts[order], weights, levels[0], s.candidate_substeps)
-        scores = np.array([first.objective(Q) if np.all(np.isfinite(Q)) else np.inf for Q in Qc])
+        finite = np.all(np.isfinite(Qc), axis=(1, 2))
+        scores = np.full(count, np.inf)
+        scores[finite] = first.objectives(Qc[finite])
         if problem.limits.lower is not None:
             lo, hi = joint_box(problem)
             scores = scores + limit_penalty(Qc[:, : first.free_nodes], lo, hi, s.k_jl)

@@ -195,6 +195,14 @@ class Transcription:
         f, _ = self.evaluate_fn(self.variables(Q), self.x_ref.reshape(-1, order="F"))
         return float(f)
 
+    def objectives(self, Qs: np.ndarray) -> np.ndarray:
+        """The objective of many trajectories Qs (C, nodes, nq) in one mapped call."""
+        C = Qs.shape[0]
+        X = Qs[:, : self.free_nodes].reshape(C, -1).T
+        p = self.x_ref.reshape(-1, order="F")
+        f, _ = self.evaluate_fn.map(C)(X, np.tile(p[:, None], (1, C)))
+        return np.asarray(f).ravel()
+
     def violation(self, x: np.ndarray, g: np.ndarray) -> tuple[float, float]:
         """Largest violation of bounds and constraints, and the largest node tracking error [m]."""
         g = np.asarray(g).ravel()
