@@ -48,6 +48,13 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, default=None, help="random seed (overrides the config)")
     run.add_argument("--no-figures", action="store_true", help="skip the figures")
     run.add_argument("--progress", action="store_true", help="show progress even when not a tty")
+    par = sub.add_parser("pareto", help="trace a bi-objective Pareto front (epsilon-constraint)")
+    par.add_argument("config", type=Path)
+    par.add_argument("--out", type=Path, default=None, help="result folder")
+    par.add_argument("--seed", type=int, default=None)
+    par.add_argument("--points", type=int, default=None, help="levels per direction (k)")
+    par.add_argument("--no-figures", action="store_true")
+    par.add_argument("--progress", action="store_true", help="show progress even when not a tty")
     val = sub.add_parser("validate", help="check a problem or run config without solving")
     val.add_argument("config", type=Path)
     info = sub.add_parser("info", help="describe a robot: joints, limits, masses, backend")
@@ -96,12 +103,48 @@ def _settings_dict(settings) -> dict:
     return {}
 
 
+def cmd_pareto(args) -> int:
+    import os
+
+    import numpy as np
+
+    from ikopt.config.loader import load_pareto
+    from ikopt.report.pareto import write_pareto
+    from ikopt.studies.pareto import IbgkpBiObjective, ParetoMethod, pareto_front
+
+    cfg = load_pareto(args.config, out_dir=args.out, seed=args.seed, points=args.points)
+    bar = ProgressBar("pareto", sys.stderr.isatty() or args.progress)
+    start = time.perf_counter()
+    problem = IbgkpBiObjective(cfg.problem, cfg.objectives, cfg.settings, seed=cfg.seed)
+    front = pareto_front(
+        problem, cfg.points, ParetoMethod(cfg.method),
+        reference=None if cfg.reference is None else np.array(cfg.reference),
+        processes=cfg.processes or os.cpu_count() or 1, progress=bar,
+    )  # fmt: skip
+    wall = time.perf_counter() - start
+    out = write_pareto(
+        cfg.out_dir, front, cfg, {"total": wall}, cfg.figures and not args.no_figures
+    )
+    bad = sum(not p.feasible for p in front.points)
+    print(
+        f"{cfg.problem.name}: {len(front.points)} points ({bad} infeasible or failed), "
+        f"{len(front.front)} non-dominated, hypervolume {front.hypervolume:.6g}"
+    )
+    print(f"  written to {out}/ in {wall:.1f} s")
+    return 0
+
+
 def cmd_validate(args) -> int:
     from ikopt.config.loader import RunConfig, load_any
 
     loaded = load_any(args.config)
-    problem = loaded.problem if isinstance(loaded, RunConfig) else loaded
-    what = f"run config ({loaded.planner})" if isinstance(loaded, RunConfig) else "problem"
+    problem = getattr(loaded, "problem", loaded)
+    if isinstance(loaded, RunConfig):
+        what = f"run config ({loaded.planner})"
+    elif problem is not loaded:
+        what = "Pareto config"
+    else:
+        what = "problem"
     print(
         f"{args.config}: valid {what}: {problem.name}, robot {problem.robot.name} "
         f"({problem.robot.nv} joints), task {type(problem.task).__name__} "
@@ -118,10 +161,10 @@ def cmd_info(args) -> int:
     from ikopt.model import active_backend_name, load_builtin
 
     if args.robot.endswith((".yaml", ".yml")):
-        from ikopt.config.loader import RunConfig, load_any
+        from ikopt.config.loader import load_any
 
         loaded = load_any(args.robot)
-        robot = (loaded.problem if isinstance(loaded, RunConfig) else loaded).robot
+        robot = getattr(loaded, "problem", loaded).robot
     else:
         robot = load_builtin(args.robot)
     model = robot.model
@@ -152,7 +195,7 @@ def cmd_info(args) -> int:
     return 0
 
 
-COMMANDS = {"run": cmd_run, "validate": cmd_validate, "info": cmd_info}
+COMMANDS = {"run": cmd_run, "pareto": cmd_pareto, "validate": cmd_validate, "info": cmd_info}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ikopt.cli import main
-from ikopt.config import RunConfig, load_any
+from ikopt.config import load_any
 from ikopt.config.schema import InitialKind
 from tests.helpers import CONFIGS, PROBLEMS, ROOT
 
@@ -35,7 +35,7 @@ def test_file_validates(path, capsys):
 def test_file_loads_and_starts_on_its_path(path):
     """load_any builds it; fk(seed) and, when fixed, fk(q0) are the task start (1e-6 m)."""
     loaded = load_any(path)
-    problem = loaded.problem if isinstance(loaded, RunConfig) else loaded
+    problem = getattr(loaded, "problem", loaded)  # run and Pareto configs name their problem
     robot, task = problem.robot, problem.task
     assert problem.seed_configuration is not None
     assert problem.seed_configuration.shape == (robot.nq,)

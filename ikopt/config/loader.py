@@ -407,10 +407,72 @@ def load_run(path: str | Path, out_dir: Path | None = None, seed: int | None = N
     )
 
 
+@dataclass(frozen=True)
+class ParetoConfig:
+    """A Pareto study: the problem, two objectives, k, the method, IBGKP settings, output."""
+
+    source: str
+    problem: Problem
+    objectives: tuple[CostKind, CostKind]
+    points: int
+    method: str
+    settings: Any
+    reference: tuple[float, float] | None
+    processes: int
+    out_dir: Path
+    figures: bool
+    seed: int
+
+
+def load_pareto(
+    path: str | Path,
+    out_dir: Path | None = None,
+    seed: int | None = None,
+    points: int | None = None,
+) -> ParetoConfig:
+    """Read and check a Pareto study config."""
+    import ikopt.planners  # noqa: F401 - registers the planners' settings
+
+    path = Path(path)
+    reader = Reader(str(path))
+    spec = reader.dataclass(schema.ParetoYaml, read_yaml(path), "")
+    problem_path = spec.problem if spec.problem.is_absolute() else path.parent / spec.problem
+    if not problem_path.is_file():
+        reader.fail("problem", str(spec.problem), f"no such file ({problem_path})")
+    problem = load_problem(problem_path)
+    if spec.objectives[0] is spec.objectives[1]:
+        reader.fail("objectives", [o.value for o in spec.objectives], "give two different costs")
+    k = spec.points if points is None else points
+    if k < 2:
+        reader.fail("points", k, "at least 2 levels per direction")
+    raw = dict(spec.planner or {})
+    if raw.pop("kind", "ibgkp") != "ibgkp":
+        reader.fail("planner.kind", spec.planner.get("kind"), "Pareto studies use ibgkp")
+    settings = reader.dataclass(PLANNER_SETTINGS["ibgkp"], raw, "planner")
+    settings = settings.resolve(reader, path.parent, problem)
+    if spec.reference_point is not None and not all(np.isfinite(spec.reference_point)):
+        reader.fail("reference_point", list(spec.reference_point), "must be finite")
+    return ParetoConfig(
+        source=str(path),
+        problem=problem,
+        objectives=spec.objectives,
+        points=k,
+        method=spec.method.value,
+        settings=settings,
+        reference=spec.reference_point,
+        processes=spec.processes,
+        out_dir=Path(out_dir or spec.output.dir or Path("results") / path.stem),
+        figures=spec.output.figures,
+        seed=spec.seed if seed is None else seed,
+    )
+
+
 def load_any(path: str | Path):
     """Load ``path`` as a run config if it names a ``problem``, else as a problem."""
     path = Path(path)
     data = read_yaml(path)
+    if "problem" in data and "objectives" in data:
+        return load_pareto(path)
     if "problem" in data and "planner" in data:
         return load_run(path)
     return load_problem(path)

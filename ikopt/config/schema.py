@@ -180,3 +180,26 @@ class RunYaml:
     output: OutputYaml = field(OutputYaml())
     seed: int = field(0, doc="random seed")
     description: str = field("")
+
+
+class ParetoMethodYaml(Enum):
+    EPSILON = "epsilon"
+    WEIGHTED = "weighted"
+    BOTH = "both"
+
+
+@dataclass(frozen=True)
+class ParetoYaml:
+    problem: Path = field(doc="problem YAML, relative to this file (its cost is replaced)")
+    objectives: tuple[CostKind, CostKind] = field(doc="the two costs, f1 and f2")
+    points: int = field(10, doc="epsilon levels per direction (and weights), k >= 2")
+    method: ParetoMethodYaml = field(ParetoMethodYaml.BOTH, doc="epsilon, weighted or both")
+    planner: dict[str, Any] | None = field(None, doc="IBGKP settings for every solve")
+    reference_point: tuple[float, float] | None = field(
+        None, doc="hypervolume reference [f1 unit, f2 unit] (default: nadir + 10% of the span)"
+    )
+    processes: int = field(0, check=non_negative, reason="cannot be negative",
+                           doc="sweeps in parallel (0 = all cores)")  # fmt: skip
+    output: OutputYaml = field(OutputYaml())
+    seed: int = field(0)
+    description: str = field("")

@@ -108,31 +108,54 @@ class Optimum:
 
 _SHARED: dict = {}
 
+#: Below this estimated serial time [s] the multi-start stays in-process: forking a pool costs
+#: more than it saves (measured on case 1a: 48 solves of 3 ms each ran faster in one process).
+PARALLEL_THRESHOLD = 0.5
+
 
 def _solve_shared(guess: np.ndarray) -> SolveOutcome:
-    return _SHARED["transcription"].solve(guess)
+    return _SHARED["transcription"].solve(guess, _SHARED["extra_upper"])
 
 
-def solve_many(trans: Transcription, guesses: list[np.ndarray], processes: int, progress=None):
-    """Solve from each guess; with processes > 1 in a pool of forked workers."""
-    out: list[SolveOutcome] = []
+def solve_many(
+    trans: Transcription,
+    guesses: list[np.ndarray],
+    processes: int,
+    progress=None,
+    extra_upper=None,
+) -> list[SolveOutcome]:
+    """Solve from each guess. The first solve is timed; when the rest would take longer than
+    ``PARALLEL_THRESHOLD`` serially, they run in a pool of ``processes`` forked workers."""
     total = len(guesses)
-    if processes <= 1 or total < 2 or "fork" not in multiprocessing.get_all_start_methods():
-        for i, g in enumerate(guesses):
-            out.append(trans.solve(g))
+    if total == 0:
+        return []
+    out = [trans.solve(guesses[0], extra_upper)]
+    if progress is not None:
+        progress(1, total)
+    rest = guesses[1:]
+    parallel = (
+        processes > 1
+        and out[0].time * len(rest) > PARALLEL_THRESHOLD
+        and "fork" in multiprocessing.get_all_start_methods()
+        and not multiprocessing.current_process().daemon
+    )
+    if not parallel:
+        for g in rest:
+            out.append(trans.solve(g, extra_upper))
             if progress is not None:
-                progress(i + 1, total)
+                progress(len(out), total)
         return out
-    _SHARED["transcription"] = trans
+    _SHARED.update(transcription=trans, extra_upper=extra_upper)
     ctx = multiprocessing.get_context("fork")
-    with ctx.Pool(processes) as pool:
-        for i, res in enumerate(
-            pool.imap(_solve_shared, guesses, chunksize=max(1, total // (4 * processes)))
-        ):
-            out.append(res)
-            if progress is not None:
-                progress(i + 1, total)
-    _SHARED.clear()
+    try:
+        with ctx.Pool(processes) as pool:
+            chunk = max(1, len(rest) // (4 * processes))
+            for res in pool.imap(_solve_shared, rest, chunksize=chunk):
+                out.append(res)
+                if progress is not None:
+                    progress(len(out), total)
+    finally:
+        _SHARED.clear()
     return out
 
 
@@ -171,9 +194,30 @@ def _status(outcome: SolveOutcome) -> Status:
 
 
 class IbgkpPlanner(Planner):
-    """The global planner; every distinct optimum is reported in ``details['optima']``."""
+    """The global planner; every distinct optimum is reported in ``details['optima']``.
+
+    Beyond the problem's own objective and constraints, studies may pass ``cost`` (replaces the
+    problem's objective), ``extra`` costs whose integrals are constrained by ``extra_upper``
+    (the epsilon-constraint method; ``inf`` leaves one free but still reported), and
+    ``warm_starts``: trajectories added to the multi-start (interpolated to the first grid).
+    """
 
     kind = "ibgkp"
+
+    def __init__(
+        self,
+        settings,
+        seed: int = 0,
+        cost=None,
+        extra=(),
+        extra_upper=None,
+        warm_starts=(),
+    ) -> None:
+        super().__init__(settings, seed)
+        self.cost = cost
+        self.extra = tuple(extra)
+        self.extra_upper = None if extra_upper is None else list(extra_upper)
+        self.warm_starts = tuple(warm_starts)
 
     def solve(self, problem: Problem, progress=None) -> Result:
         s: IbgkpSettings = self.settings
@@ -184,7 +228,11 @@ class IbgkpPlanner(Planner):
         cyclic = problem.initial.kind is InitialKind.CYCLIC
 
         t0 = time.perf_counter()
-        first = Transcription(problem, levels[0], options=options)
+
+        def build(n):
+            return Transcription(problem, n, cost=self.cost, extra=self.extra, options=options)
+
+        first = build(levels[0])
         timings["build_level_0"] = time.perf_counter() - t0
 
         # -- candidates --------------------------------------------------------------------
@@ -199,7 +247,14 @@ class IbgkpPlanner(Planner):
         Qc = weighted_trajectories(problem, starts[order], weights, levels[0], s.candidate_substeps)
         finite = np.all(np.isfinite(Qc), axis=(1, 2))
         scores = np.full(count, np.inf)
-        scores[finite] = first.objectives(Qc[finite])
+        obj, extra_vals = first.objectives(Qc[finite])
+        scores[finite] = obj
+        if self.extra_upper is not None and len(obj):
+            # rank candidates that break an integral bound behind those that keep it
+            bound = np.asarray(self.extra_upper, dtype=float)
+            excess = np.maximum(extra_vals - bound, 0.0) / np.maximum(np.abs(bound), 1e-12)
+            excess = np.where(np.isfinite(bound), excess, 0.0).sum(axis=1)
+            scores[finite] += 10.0 * np.median(np.abs(obj)) * excess
         if problem.limits.lower is not None:
             lo, hi = joint_box(problem)
             scores = scores + limit_penalty(Qc[:, : first.free_nodes], lo, hi, s.k_jl)
@@ -211,8 +266,9 @@ class IbgkpPlanner(Planner):
         t0 = time.perf_counter()
         processes = s.processes or os.cpu_count() or 1
         guesses = [Qc[i] for i in best]
+        guesses += [interpolate(w.q, w.t, first.t, cyclic) for w in self.warm_starts]
         self.multi_start_guesses = guesses  # kept for benchmarks and inspection, not serialised
-        outcomes = solve_many(first, guesses, processes, progress)
+        outcomes = solve_many(first, guesses, processes, progress, self.extra_upper)
         timings["level_0"] = time.perf_counter() - t0
         distinct = cluster(outcomes, s.cluster_cost_rtol, s.cluster_joint_tol)
         if distinct:
@@ -226,12 +282,12 @@ class IbgkpPlanner(Planner):
         trans = first
         for li, n in enumerate(levels[1:], start=1):
             t0 = time.perf_counter()
-            nxt = Transcription(problem, n, options=options)
+            nxt = build(n)
             timings[f"build_level_{li}"] = time.perf_counter() - t0
             t0 = time.perf_counter()
             for opt in optima:
                 guess = interpolate(opt.outcome.Q, trans.t, nxt.t, cyclic)
-                opt.outcome = nxt.solve(guess)
+                opt.outcome = nxt.solve(guess, self.extra_upper)
                 opt.history.append(self._record(n, opt.outcome))
             timings[f"level_{li}"] = time.perf_counter() - t0
             trans = nxt
@@ -261,6 +317,7 @@ class IbgkpPlanner(Planner):
                     "iterations": opt.outcome.iterations,
                     "max_constraint_violation": opt.outcome.violation,
                     "max_node_tracking_error_m": opt.outcome.tracking_error,
+                    "extra_values": list(opt.outcome.extra_values),
                     "start_configuration": opt.outcome.Q[0].tolist(),
                     "levels": opt.history,
                 }

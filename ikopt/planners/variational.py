@@ -100,9 +100,9 @@ def _project(robot, q, x0, iterations: int = 50):
     return q
 
 
-def trace_manifold(robot, x0, seed, step: float, max_steps: int = 20000) -> np.ndarray:
+def trace_manifold(robot, x0, seed, step: float, max_steps: int = 20000) -> tuple[np.ndarray, bool]:
     """Points (K, n) along the self-motion manifold through ``seed``, step ``step`` [rad], until
-    the curve closes (or ``max_steps``)."""
+    the curve closes (or ``max_steps``), and whether it closed."""
     q = _project(robot, seed.copy(), x0)
     points = [q]
     for k in range(max_steps):
@@ -110,9 +110,9 @@ def trace_manifold(robot, x0, seed, step: float, max_steps: int = 20000) -> np.n
         nu /= np.linalg.norm(nu)
         q = _project(robot, q + step * nu, x0)
         if k > 10 and np.linalg.norm(q - points[0]) < 0.75 * step:
-            break
+            return np.array(points), True
         points.append(q)
-    return np.array(points)
+    return np.array(points), False
 
 
 class Shooter:
@@ -134,7 +134,12 @@ class Shooter:
         self.rhs = ca.Function("euler_lagrange", [t, z], [ca.vertcat(qd, qdd)], ["t", "z"], ["dz"])
         self.n, self.T = n, problem.task.duration
         dae = {"x": z, "t": t, "ode": ca.vertcat(qd, qdd)}
-        opts = {"abstol": settings.rtol * 1e-2, "reltol": settings.rtol, "max_num_steps": 100000}
+        opts = {
+            "abstol": settings.rtol * 1e-2,
+            "reltol": settings.rtol,
+            "max_num_steps": 100000,
+            "disable_internal_warnings": True,  # failed shots are results, not console noise
+        }
         self.final = ca.integrator("shoot", "cvodes", dae, 0.0, self.T, opts)
         self.grid = np.linspace(0.0, self.T, round(self.T / settings.dt) + 1)
         self.dense = ca.integrator("dense", "cvodes", dae, 0.0, self.grid[1:], opts)
@@ -171,10 +176,13 @@ class VariationalPlanner(Planner):
         t0 = time.perf_counter()
         seeds = start_configurations(problem, s.seeds, np.random.default_rng(self.seed))
         curves: list[np.ndarray] = []
+        closed: list[bool] = []
         for seed in seeds:
             if any(np.min(np.linalg.norm(c - seed, axis=1)) < 10 * s.manifold_step for c in curves):
                 continue
-            curves.append(trace_manifold(robot, x0, seed, s.manifold_step))
+            curve, is_closed = trace_manifold(robot, x0, seed, s.manifold_step)
+            curves.append(curve)
+            closed.append(is_closed)
         timings["manifold"] = time.perf_counter() - t0
 
         # -- scan the final null-space velocity along each curve ---------------------------------
@@ -191,7 +199,7 @@ class VariationalPlanner(Planner):
 
         roots = []
         done = 0
-        for curve in curves:
+        for curve, is_closed in zip(curves, closed):
             count = max(8, round(s.scan_points * len(curve) / total))
             idx = np.unique(np.linspace(0, len(curve), count, endpoint=False).astype(int))
             F = np.array([residual(curve[i]) for i in idx])
@@ -205,7 +213,8 @@ class VariationalPlanner(Planner):
                 q = (1 - w) * curve[k] + w * curve[(k + 1) % len(curve)]
                 return _project(robot, q, x0)
 
-            for a, b in itertools.pairwise(range(len(idx) + 1)):
+            brackets = range(len(idx) + 1) if is_closed else range(len(idx))
+            for a, b in itertools.pairwise(brackets):
                 ia, ib = idx[a % len(idx)], idx[b % len(idx)] + (len(curve) if b == len(idx) else 0)
                 fa, fb = F[a % len(idx)], F[b % len(idx)]
                 if not (np.isfinite(fa) and np.isfinite(fb)) or fa * fb > 0:
@@ -220,9 +229,16 @@ class VariationalPlanner(Planner):
         # -- solutions and their classification ------------------------------------------------
         t0 = time.perf_counter()
         check = Transcription(problem, s.check_intervals)
+        distinct_roots: list[np.ndarray] = []
+        for q0 in roots:  # one root reached from two brackets is solved once
+            if not any(np.abs(q0 - r).max() < 1e-8 for r in distinct_roots):
+                distinct_roots.append(q0)
         optima = []
-        for q0 in roots:
-            traj = shooter.trajectory(q0)
+        for q0 in distinct_roots:
+            try:
+                traj = shooter.trajectory(q0)
+            except RuntimeError:  # the dense integration failed: not a usable solution
+                continue
             ev = evaluate(problem, traj)
             end_speed = float(np.abs(traj.qd[-1]).max())
             if not np.isfinite(end_speed) or end_speed > 1e-6 or ev.tracking_error.max() > 1e-5:
@@ -259,6 +275,12 @@ class VariationalPlanner(Planner):
         minima = [o for o in unique if o["minimum"]]
         best = (minima or unique or [None])[0]
         timings["total"] = sum(timings.values())
+        summary = {
+            "manifold_components": len(curves),
+            "manifold_points": int(total),
+            "solutions": len(unique),
+            "minima": len(minima),
+        }
         if best is None:
             q0 = problem.seed_configuration
             traj = JointTrajectory.from_positions(
@@ -266,26 +288,28 @@ class VariationalPlanner(Planner):
             )
             return Result(self.kind, Status.FAILED, traj, evaluate(problem, traj),
                           message="the scan found no solution", timings=timings,
-                          details={"curves": len(curves), "optima": []})  # fmt: skip
+                          details={**summary, "optima": []})  # fmt: skip
         reports = []
         for rank, o in enumerate(unique):
             reports.append(
                 {"rank": rank + 1, **{k: v for k, v in o.items() if not k.startswith("_")}}
             )
+        if minima:
+            status = Status.SUCCESS
+            message = (
+                f"{len(unique)} solutions, {len(minima)} minima; best minimum "
+                f"{best['objective']:.6g}"
+            )
+        else:
+            status = Status.FAILED
+            message = f"{len(unique)} solutions, none a minimum; lowest {best['objective']:.6g}"
         return Result(
             planner=self.kind,
-            status=Status.SUCCESS,
+            status=status,
             trajectory=best["_trajectory"],
             evaluation=best["_evaluation"],
-            message=f"{len(unique)} solutions, {len(minima)} minima; best minimum "
-            f"{best['objective']:.6g}",
+            message=message,
             timings=timings,
-            details={
-                "manifold_components": len(curves),
-                "manifold_points": int(total),
-                "solutions": len(unique),
-                "minima": len(minima),
-                "optima": reports,
-            },
+            details={**summary, "optima": reports},
             optima=[o["_trajectory"] for o in unique],
         )

@@ -195,13 +195,15 @@ class Transcription:
         f, _ = self.evaluate_fn(self.variables(Q), self.x_ref.reshape(-1, order="F"))
         return float(f)
 
-    def objectives(self, Qs: np.ndarray) -> np.ndarray:
-        """The objective of many trajectories Qs (C, nodes, nq) in one mapped call."""
+    def objectives(self, Qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The objective (C,) and the integral-constraint values (C, n_extra) of many
+        trajectories Qs (C, nodes, nq), in one mapped call."""
         C = Qs.shape[0]
         X = Qs[:, : self.free_nodes].reshape(C, -1).T
         p = self.x_ref.reshape(-1, order="F")
-        f, _ = self.evaluate_fn.map(C)(X, np.tile(p[:, None], (1, C)))
-        return np.asarray(f).ravel()
+        f, g = self.evaluate_fn.map(C)(X, np.tile(p[:, None], (1, C)))
+        g = np.asarray(g)
+        return np.asarray(f).ravel(), g[g.shape[0] - self.n_extra :].T
 
     def violation(self, x: np.ndarray, g: np.ndarray) -> tuple[float, float]:
         """Largest violation of bounds and constraints, and the largest node tracking error [m]."""

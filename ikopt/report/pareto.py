@@ -1,0 +1,60 @@
+"""Pareto study outputs: points.csv, pareto.json and pareto.png, written atomically."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import shutil
+import tempfile
+from pathlib import Path
+
+from ikopt.report.figures import save
+from ikopt.report.writer import _jsonable, _swap_in, versions
+from ikopt.studies.pareto import ParetoFront, front_figure
+
+UNITS = {"kinetic_energy": "J s", "torque": "N^2 m^2 s", "torque_friction": "N^2 m^2 s"}
+
+
+def write_pareto(out_dir: Path, front: ParetoFront, config, timings: dict, figures: bool) -> Path:
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    names = tuple(o.value for o in config.objectives)
+    try:
+        rows = [p.row() for p in front.points]
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+        (staging / "points.csv").write_text(buf.getvalue(), encoding="utf-8")
+        doc = {
+            "config": config.source,
+            "problem": config.problem.describe(),
+            "objectives": {
+                "f1": names[0],
+                "f2": names[1],
+                "units": [UNITS.get(n, "") for n in names],
+            },
+            "points_per_direction": config.points,
+            "method": config.method,
+            "seed": config.seed,
+            "reference_point": front.reference,
+            "hypervolume": front.hypervolume,
+            "levels": front.levels,
+            "anchors": [p.row() for p in front.anchors],
+            "nondominated": [p.row() for p in front.front],
+            "points": rows,
+            "timings_s": timings,
+            "versions": versions(),
+        }
+        (staging / "pareto.json").write_text(json.dumps(_jsonable(doc), indent=2), encoding="utf-8")
+        if figures:
+            units = tuple(UNITS.get(n, "") for n in names)
+            fig = front_figure(front, names, units, title=f"{config.problem.name}: Pareto front")
+            save(fig, staging / "pareto.png")
+        _swap_in(staging, out_dir)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return out_dir
