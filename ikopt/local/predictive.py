@@ -1,0 +1,226 @@
+"""Predictive local minimisation (thesis §6.2, appendix A.3): PMKE and PMCI.
+
+Every update interval I, a small NLP predicts h future configurations q_1..q_h at
+t0 + dT, ..., t0 + h dT (eq. 6-1):
+
+    min  sum_i [ e_i^T Q e_i + G_i ] dT,   e_i = fk(q_i) - x_ref(t_i),  qd_i = (q_i - q_{i-1}) / dT
+
+with q_0 the current configuration, G_i = 1/2 qd_i^T M(q_i) qd_i for PMKE (eq. 6-3) and
+G_i = a w_d(q_i) + b k(q_i) for PMCI (eq. 5-15, configuration only); ``hard_tracking`` makes
+e_i = 0 a constraint instead. The NLP is built once per robot as a parametric CasADi problem
+(current configuration, references and dT are parameters) with exact derivatives and solved by
+``sqpmethod`` with the ``qrqp`` QP solver, warm-started from the previous update.
+
+A cubic spline (order 4, MATLAB's spapi with repeated sites, step 6) then runs from the current
+q, qd, qdd through the predicted configurations, with zero velocity and acceleration at the
+last; between updates its value q_pred(t) gives LSV's null-space task
+qd_secondary = (q_pred(t_i) - q_{i-1}) / dt (eq. 6-2, into eq. 3-12).
+
+Near the end the window shrinks: the last samples are placed at t0 + i dT' with
+dT' = (T - t0) / h, so the prediction ends at T (the default). ``freeze`` keeps the thesis's
+steps 9-10 instead: no update once the remaining time is below h dT, the last spline is used.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from scipy.interpolate import BSpline
+
+from ikopt.model.robot import Robot
+
+#: Eq. 5-15's coefficients (dynamic manipulability, condition number).
+KI_COEFFICIENTS = (31.0116, 0.1234)
+
+
+@dataclass(frozen=True)
+class PredictionSettings:
+    """horizon h; step dT [s]; update interval I [s]; tracking weight Q [J/m^2] (penalty form);
+    hard_tracking: tracking as a constraint; freeze: the thesis's end behaviour; cost: "kinetic"
+    (PMKE) or "indices" (PMCI, with ``ki`` = (a, b)); max_iter of the SQP per update."""
+
+    horizon: int = 2
+    step: float = 0.1
+    interval: float = 0.05
+    tracking_weight: float = 1e4
+    hard_tracking: bool = False
+    freeze: bool = False
+    cost: str = "kinetic"
+    ki: tuple[float, float] = KI_COEFFICIENTS
+    max_iter: int = 20
+    min_step: float = 0.002
+
+
+def index_cost(robot: Robot, q, a: float, b: float):
+    """KI(q) = a w_d(q) + b k(q) (eq. 5-15): thesis dynamic manipulability and condition number."""
+    S = robot.symbolic
+    J, M = S.jacobian(q), S.mass_matrix(q)
+    JJt = J @ J.T
+    Jp = J.T @ ca.inv(JJt) if robot.m <= 3 else J.T @ ca.solve(JJt, ca.SX.eye(robot.m))
+    MJp = M @ Jp
+    wd = ca.sqrt(ca.fmax(ca.det(MJp.T @ MJp), 0))
+    lam = ca.eig_symbolic(JJt) if robot.m > 1 else JJt
+    cond = ca.sqrt(ca.mmax(lam) / ca.fmax(ca.mmin(lam), 1e-300))
+    return a * wd + b * cond
+
+
+class PredictionNlp:
+    """The parametric prediction NLP of one robot, built once."""
+
+    def __init__(self, robot: Robot, s: PredictionSettings) -> None:
+        n, m, h = robot.nv, robot.m, s.horizon
+        self.robot, self.s, self.n, self.h = robot, s, n, h
+        Qv = ca.SX.sym("Q", n, h)
+        q0 = ca.SX.sym("q0", n)
+        X = ca.SX.sym("x_ref", m, h)
+        dT = ca.SX.sym("dT")
+        S = robot.symbolic
+        f, g = 0, []
+        prev = q0
+        for i in range(h):
+            qi = Qv[:, i]
+            qd = (qi - prev) / dT
+            e = S.fk(qi) - X[:, i]
+            if s.cost == "kinetic":
+                G = S.kinetic_energy(qi, qd)
+            else:
+                G = index_cost(robot, qi, *s.ki)
+            if s.hard_tracking:
+                g.append(e)
+                f += G * dT
+            else:
+                f += (s.tracking_weight * ca.dot(e, e) + G) * dT
+            prev = qi
+        p = ca.vertcat(q0, ca.vec(X), dT)
+        nlp = {"x": ca.vec(Qv), "p": p, "f": f, "g": ca.vertcat(*g) if g else ca.SX(0, 1)}
+        opts = {
+            "qpsol": "qrqp",
+            "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+            "print_header": False,
+            "print_iteration": False,
+            "print_status": False,
+            "print_time": False,
+            "max_iter": s.max_iter,
+            "tol_pr": 1e-9,
+            "tol_du": 1e-9,
+            "hessian_approximation": "exact",
+            "error_on_fail": False,
+        }
+        self.solver = ca.nlpsol("prediction", "sqpmethod", nlp, opts)
+        self.n_g = m * h if s.hard_tracking else 0
+
+    def solve(self, q0: np.ndarray, x_ref: np.ndarray, dT: float, guess: np.ndarray):
+        """Predicted configurations (h, n) [rad], SQP iterations and success."""
+        p = np.concatenate([q0, x_ref.reshape(-1), [dT]])  # x_ref (h, m): vec of (m, h)
+        z = np.zeros(self.n_g)
+        sol = self.solver(x0=guess.reshape(-1), p=p, lbg=z, ubg=z)
+        stats = self.solver.stats()
+        Q = np.asarray(sol["x"]).reshape(self.h, self.n)
+        return Q, int(stats.get("iter_count", -1)), bool(stats.get("success", False))
+
+
+class HermiteSpline:
+    """Order-4 (cubic) B-spline through q(0), qd(0), qdd(0), the predicted q(u_i) and
+    q(h) = q_h, qd(h) = qdd(h) = 0, on the normalised time u = (t - t0) / dT; the collocation
+    matrix is factored once per horizon."""
+
+    def __init__(self, h: int) -> None:
+        sites = np.array([0.0, 0.0, 0.0, *range(1, h), h, h, h], dtype=float)
+        order = [0, 1, 2, *([0] * (h - 1)), 0, 1, 2]
+        k = 3
+        n = len(sites)
+        # knots as MATLAB's aptknt: averages of k consecutive interior sites, end knots repeated
+        inner = [np.mean(sites[j + 1 : j + k + 1]) for j in range(n - k - 1)]
+        self.knots = np.concatenate([[0.0] * (k + 1), inner, [float(h)] * (k + 1)])
+        self.k, self.n, self.h = k, n, h
+        A = np.zeros((n, n))
+        for j in range(n):
+            c = np.zeros(n)
+            c[j] = 1.0
+            basis = BSpline(self.knots, c, k)
+            for r, (u, d) in enumerate(zip(sites, order)):
+                A[r, j] = basis.derivative(d)(u) if d else basis(u)
+        self.A_inv = np.linalg.inv(A)
+
+    def coefficients(self, q0, qd0, qdd0, Q, dT: float) -> np.ndarray:
+        """Coefficients (n_coef, n_joints) from physical derivatives at t0 [rad/s, rad/s^2]."""
+        rows = [q0, qd0 * dT, qdd0 * dT**2, *Q[:-1], Q[-1], 0 * q0, 0 * q0]
+        return self.A_inv @ np.array(rows)
+
+    def basis_at(self, u: np.ndarray) -> np.ndarray:
+        """Basis values (len(u), n_coef) at normalised times u (clipped to [0, h])."""
+        u = np.clip(np.asarray(u, dtype=float), 0.0, self.h)
+        return BSpline.design_matrix(u, self.knots, self.k).toarray()
+
+
+class PredictiveSecondary:
+    """The secondary task of PMKE/PMCI for a batch run by :func:`ikopt.local.engine.run_batch`
+    with LSV. Records every update's wall time [s] and SQP iterations."""
+
+    def __init__(self, robot: Robot, tasks, settings: PredictionSettings, dt: float) -> None:
+        import time  # noqa: PLC0415
+
+        self._clock = time.perf_counter
+        self.robot, self.tasks, self.s, self.dt = robot, list(tasks), settings, dt
+        self.nlp = PredictionNlp(robot, settings)
+        self.spline = HermiteSpline(settings.horizon)
+        self.interval_steps = max(1, round(settings.interval / dt))
+        B, n = len(self.tasks), robot.nv
+        self.coef = [None] * B
+        self.t0 = np.zeros(B)
+        self.dT = np.full(B, settings.step)
+        self.guess: list[np.ndarray | None] = [None] * B
+        self.qd_prev = None
+        self.update_times: list[float] = []
+        self.iterations: list[int] = []
+        self.failures = 0
+        self.frozen = np.zeros(B, dtype=bool)
+        self.n = n
+
+    def __call__(self, k, t, q, qd, terms):
+        B = q.shape[0]
+        qdd = np.zeros_like(qd) if self.qd_prev is None else (qd - self.qd_prev) / self.dt
+        self.qd_prev = qd.copy()
+        if k % self.interval_steps == 0:
+            for b in range(B):
+                self._update(b, t, q[b], qd[b], qdd[b])
+        out = np.zeros_like(q)
+        for b in range(B):
+            if self.coef[b] is None:
+                continue
+            u = (t + self.dt - self.t0[b]) / self.dT[b]  # the spline at the step's end time
+            q_pred = self.spline.basis_at([u])[0] @ self.coef[b]
+            out[b] = (q_pred - q[b]) / self.dt
+        return out
+
+    def _update(self, b, t, q, qd, qdd) -> None:
+        s, T = self.s, self.tasks[b].duration
+        remaining = T - t
+        if remaining <= s.min_step * s.horizon:
+            return  # too little time left for a prediction: keep the last spline
+        dT = s.step
+        if remaining < s.horizon * s.step:
+            if s.freeze:
+                if self.frozen[b] or self.coef[b] is not None:
+                    self.frozen[b] = True
+                    return
+            else:
+                dT = remaining / s.horizon  # the shrinking window ends at T
+        times = t + dT * np.arange(1, s.horizon + 1)
+        x_ref = self.tasks[b].sample(times).x
+        if self.coef[b] is None:
+            guess = np.repeat(q[None], s.horizon, axis=0)
+        else:  # warm start: the previous prediction's spline at the new sample times
+            guess = self.spline.basis_at((times - self.t0[b]) / self.dT[b]) @ self.coef[b]
+        start = self._clock()
+        Q, iters, ok = self.nlp.solve(q, x_ref, dT, guess)
+        self.update_times.append(self._clock() - start)
+        self.iterations.append(iters)
+        if not ok or not np.all(np.isfinite(Q)):
+            self.failures += 1  # keep the previous spline: a failed prediction is not used
+            return
+        self.guess[b] = Q
+        self.coef[b] = self.spline.coefficients(q, qd, qdd, Q, dT)
+        self.t0[b], self.dT[b] = t, dT

@@ -1,0 +1,166 @@
+"""ikopt.constraints: the path-constraint expressions against numeric values (qd, Pinocchio's
+rnea with and without viscous friction, rnea * qd), their bounds, and which constraints each
+Table 4-1 case declares.
+
+Tolerance of the expression values: 1e-10, element-wise relative above 1 (``assert_close``).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ikopt.config import load_problem
+from ikopt.constraints import (
+    JointPowerLimit,
+    JointTorqueLimit,
+    JointVelocityLimit,
+    path_constraints,
+)
+from tests.helpers import PROBLEMS, assert_close, get_robot
+
+TOL = 1e-10
+SAMPLES = 20
+GLOBAL = PROBLEMS / "global"
+INF = np.inf
+
+
+def states(robot, seed: int):
+    rng = np.random.default_rng(seed)
+    lo = np.where(np.isfinite(robot.limits.lower), robot.limits.lower, -np.pi)
+    hi = np.where(np.isfinite(robot.limits.upper), robot.limits.upper, np.pi)
+    q = rng.uniform(lo, hi, size=(SAMPLES, robot.nq))
+    qd = rng.uniform(-2.0, 2.0, size=(SAMPLES, robot.nv))
+    qdd = rng.uniform(-5.0, 5.0, size=(SAMPLES, robot.nv))
+    return q, qd, qdd
+
+
+def expression_values(constraint, robot, q, qd, qdd) -> np.ndarray:
+    """The constraint expression at each state, via a CasADi function of SX symbols."""
+    sq, sqd = ca.SX.sym("q", robot.nq), ca.SX.sym("qd", robot.nv)
+    sqdd = ca.SX.sym("qdd", robot.nv)
+    fn = ca.Function("h", [sq, sqd, sqdd], [constraint.expression(robot, sq, sqd, sqdd)])
+    return np.array([np.array(fn(a, b, c), dtype=float).ravel() for a, b, c in zip(q, qd, qdd)])
+
+
+def rnea(robot, q, qd, qdd) -> np.ndarray:
+    data = robot.model.createData()
+    return np.array([pin.rnea(robot.model, data, a, b, c).copy() for a, b, c in zip(q, qd, qdd)])
+
+
+@functools.cache
+def friction_robot():
+    return load_problem(GLOBAL / "case_3c.yaml").robot
+
+
+# a limit with an unbounded middle joint: that row must be dropped
+PLANAR_LIMIT = np.array([1.5, INF, 0.25])
+
+
+@pytest.mark.parametrize("name", ("planar3r", "panda"))
+def test_velocity_limit_expression_is_qd(name):
+    """JointVelocityLimit's expression is qd on its finite rows (1e-10)."""
+    robot = get_robot(name)
+    limit = robot.limits.velocity if name == "panda" else PLANAR_LIMIT
+    c = JointVelocityLimit(limit)
+    rows = np.flatnonzero(np.isfinite(limit))
+    q, qd, qdd = states(robot, 1)
+    assert_close(expression_values(c, robot, q, qd, qdd), qd[:, rows], TOL, name)
+
+
+@pytest.mark.parametrize("friction", (False, True))
+@pytest.mark.parametrize("name", ("planar3r_vertical", "panda", "planar3r_friction"))
+def test_torque_limit_expression_is_rnea(name, friction):
+    """JointTorqueLimit's expression is rnea (+ friction * qd when asked) on finite rows (1e-10)."""
+    robot = friction_robot() if name == "planar3r_friction" else get_robot(name)
+    limit = robot.limits.torque if name == "panda" else PLANAR_LIMIT
+    c = JointTorqueLimit(limit, friction)
+    rows = np.flatnonzero(np.isfinite(limit))
+    q, qd, qdd = states(robot, 2)
+    tau = rnea(robot, q, qd, qdd) + (robot.friction * qd if friction else 0.0)
+    assert_close(expression_values(c, robot, q, qd, qdd), tau[:, rows], TOL, name)
+
+
+@pytest.mark.parametrize("friction", (False, True))
+@pytest.mark.parametrize("name", ("planar3r_vertical", "panda", "planar3r_friction"))
+def test_power_limit_expression_is_rnea_times_qd(name, friction):
+    """JointPowerLimit's expression is (rnea [+ friction qd]) * qd per joint (1e-10)."""
+    robot = friction_robot() if name == "planar3r_friction" else get_robot(name)
+    limit = np.full(robot.nv, 3.0) if name == "panda" else PLANAR_LIMIT
+    c = JointPowerLimit(limit, friction)
+    rows = np.flatnonzero(np.isfinite(limit))
+    q, qd, qdd = states(robot, 3)
+    tau = rnea(robot, q, qd, qdd) + (robot.friction * qd if friction else 0.0)
+    assert_close(expression_values(c, robot, q, qd, qdd), (tau * qd)[:, rows], TOL, name)
+
+
+def test_friction_changes_the_torque_expression():
+    """With 0.3 N m s/rad friction, friction=True differs from False by 0.3 qd (1e-10)."""
+    robot = friction_robot()
+    q, qd, qdd = states(robot, 4)
+    limit = np.full(3, 1.0)
+    with_f = expression_values(JointTorqueLimit(limit, True), robot, q, qd, qdd)
+    without = expression_values(JointTorqueLimit(limit, False), robot, q, qd, qdd)
+    assert_close(with_f - without, 0.3 * qd, TOL)
+
+
+@pytest.mark.parametrize("cls", (JointVelocityLimit, JointTorqueLimit, JointPowerLimit))
+def test_bounds_are_symmetric_limits_on_finite_rows(cls):
+    """bounds() are (-limit, +limit) over the finite entries only (exact)."""
+    c = cls(PLANAR_LIMIT) if cls is JointVelocityLimit else cls(PLANAR_LIMIT, False)
+    lo, hi = c.bounds()
+    np.testing.assert_array_equal(hi, [1.5, 0.25])
+    np.testing.assert_array_equal(lo, [-1.5, -0.25])
+    np.testing.assert_array_equal(c.rows, [0, 2])
+    robot = get_robot("planar3r")
+    q, qd, qdd = states(robot, 5)
+    assert expression_values(c, robot, q[:1], qd[:1], qdd[:1]).shape == (1, 2)
+
+
+# case -> (constraint class, limit [per joint], friction flag or None for velocity)
+DECLARED = {
+    "case_1b": (JointVelocityLimit, 3.8, None),
+    "case_1c": (JointTorqueLimit, 0.4, False),
+    "case_1d": (JointPowerLimit, 0.7, False),
+    "case_2b": (JointVelocityLimit, 3.8, None),
+    "case_2c": (JointTorqueLimit, 0.4, False),
+    "case_2d": (JointPowerLimit, 0.7, False),
+    "case_3b": (JointVelocityLimit, 3.8, None),
+    "case_3c": (JointTorqueLimit, 1.0, True),
+    "case_3d": (JointPowerLimit, 2.75, True),
+    "case_1e": (JointVelocityLimit, 3.8, None),
+}
+
+
+@pytest.mark.parametrize("case", sorted(DECLARED))
+def test_path_constraints_are_what_the_case_declares(case):
+    """path_constraints(problem) is the single constraint of the YAML with its limit (1e-12)."""
+    cls, limit, friction = DECLARED[case]
+    problem = load_problem(GLOBAL / f"{case}.yaml")
+    cons = path_constraints(problem)
+    assert [type(c) for c in cons] == [cls]
+    lo, hi = cons[0].bounds()
+    assert_close(hi, np.full(3, limit), 1e-12, case)
+    assert_close(lo, np.full(3, -limit), 1e-12, case)
+    if friction is not None:
+        assert cons[0].friction is friction
+
+
+def test_case_3c_torque_constraint_includes_friction_numerically():
+    """Case 3c's torque constraint evaluates rnea + 0.3 qd (1e-10)."""
+    problem = load_problem(GLOBAL / "case_3c.yaml")
+    robot = problem.robot
+    (c,) = path_constraints(problem)
+    q, qd, qdd = states(robot, 6)
+    expected = rnea(robot, q, qd, qdd) + 0.3 * qd
+    assert_close(expression_values(c, robot, q, qd, qdd), expected, TOL)
+
+
+@pytest.mark.parametrize("case", ("case_1a", "case_2a", "case_3a"))
+def test_unconstrained_cases_have_no_path_constraints(case):
+    """Cases without velocity, torque or power limits get an empty list (exact)."""
+    assert path_constraints(load_problem(GLOBAL / f"{case}.yaml")) == []

@@ -1,0 +1,213 @@
+"""ikopt.costs: every integrand, evaluated through ``cost.function(robot)``, against Pinocchio's
+numeric algorithms on ``robot.model`` (computeKineticEnergy, rnea) at seeded random states.
+
+Tolerance: 1e-10, element-wise relative above 1 (``assert_close``).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ikopt.config import load_problem
+from ikopt.config.schema import CostKind
+from ikopt.costs import (
+    COSTS,
+    KineticEnergy,
+    SquaredTorque,
+    SquaredTorqueFriction,
+    WeightedSum,
+    cost_of_kind,
+    make_cost,
+)
+from ikopt.problem.problem import CostTerm
+from tests.helpers import PROBLEMS, assert_close, get_robot
+
+TOL = 1e-10
+SAMPLES = 20
+#: planar3r (horizontal), planar3r in a vertical plane (gravity), the Panda (gravity, URDF
+#: damping as friction), and case 3a's planar3r with 0.3 N m s/rad viscous friction.
+ROBOTS = ("planar3r", "planar3r_vertical", "panda", "planar3r_friction")
+
+
+def robot_named(name: str):
+    if name == "planar3r_friction":
+        return case_3a_robot()
+    return get_robot(name)
+
+
+@functools.cache
+def case_3a_robot():
+    robot = load_problem(PROBLEMS / "global" / "case_3a.yaml").robot
+    assert np.allclose(robot.friction, 0.3)  # the test needs a nonzero friction
+    return robot
+
+
+@functools.cache
+def states(name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Seeded random (q, qd, qdd): q uniform within finite joint limits, else [-pi, pi]."""
+    robot = robot_named(name)
+    rng = np.random.default_rng(sum(map(ord, name)))
+    lo = np.where(np.isfinite(robot.limits.lower), robot.limits.lower, -np.pi)
+    hi = np.where(np.isfinite(robot.limits.upper), robot.limits.upper, np.pi)
+    q = rng.uniform(lo, hi, size=(SAMPLES, robot.nq))
+    qd = rng.uniform(-2.0, 2.0, size=(SAMPLES, robot.nv))
+    qdd = rng.uniform(-5.0, 5.0, size=(SAMPLES, robot.nv))
+    return q, qd, qdd
+
+
+def integrand_values(cost, robot, q, qd, qdd) -> np.ndarray:
+    """The integrand at each state through ``cost.function(robot)``."""
+    return evaluate_fn(cost.function(robot), q, qd, qdd)
+
+
+def integrand_values_direct(cost, robot, q, qd, qdd) -> np.ndarray:
+    """The integrand at each state through ``cost.integrand`` wrapped in a validly named
+    CasADi function (what the transcription does), bypassing ``cost.function``."""
+    sq, sqd, sqdd = ca.SX.sym("q", robot.nq), ca.SX.sym("qd", robot.nv), ca.SX.sym("a", robot.nv)
+    fn = ca.Function("G", [sq, sqd, sqdd], [cost.integrand(robot, sq, sqd, sqdd)])
+    return evaluate_fn(fn, q, qd, qdd)
+
+
+def evaluate_fn(fn, q, qd, qdd) -> np.ndarray:
+    return np.array([float(fn(a, b, c)) for a, b, c in zip(q, qd, qdd)])
+
+
+def pin_kinetic(robot, q, qd) -> np.ndarray:
+    data = robot.model.createData()
+    return np.array([pin.computeKineticEnergy(robot.model, data, a, b) for a, b in zip(q, qd)])
+
+
+def pin_torques(robot, q, qd, qdd) -> np.ndarray:
+    data = robot.model.createData()
+    return np.array([pin.rnea(robot.model, data, a, b, c).copy() for a, b, c in zip(q, qd, qdd)])
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_kinetic_energy_integrand_matches_pinocchio(name):
+    """KineticEnergy's integrand equals pinocchio.computeKineticEnergy (1e-10)."""
+    robot = robot_named(name)
+    q, qd, qdd = states(name)
+    assert_close(
+        integrand_values(KineticEnergy(), robot, q, qd, qdd), pin_kinetic(robot, q, qd), TOL, name
+    )
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_squared_torque_integrand_matches_rnea(name):
+    """SquaredTorque's integrand equals ||pinocchio.rnea||^2 (1e-10)."""
+    robot = robot_named(name)
+    q, qd, qdd = states(name)
+    expected = np.sum(pin_torques(robot, q, qd, qdd) ** 2, axis=1)
+    assert_close(integrand_values(SquaredTorque(), robot, q, qd, qdd), expected, TOL, name)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_squared_torque_friction_integrand_matches_rnea_plus_friction(name):
+    """SquaredTorqueFriction's integrand equals ||rnea + friction * qd||^2 (1e-10)."""
+    robot = robot_named(name)
+    q, qd, qdd = states(name)
+    expected = np.sum((pin_torques(robot, q, qd, qdd) + robot.friction * qd) ** 2, axis=1)
+    got = integrand_values(SquaredTorqueFriction(), robot, q, qd, qdd)
+    assert_close(got, expected, TOL, name)
+
+
+def test_friction_term_is_exercised():
+    """On case 3a's robot the friction integrand differs from the frictionless one (> 1e-3 rel)."""
+    robot = case_3a_robot()
+    q, qd, qdd = states("planar3r_friction")
+    plain = integrand_values(SquaredTorque(), robot, q, qd, qdd)
+    fric = integrand_values(SquaredTorqueFriction(), robot, q, qd, qdd)
+    assert np.all(np.abs(fric - plain) > 1e-3 * np.abs(plain))
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_weighted_sum_integrand_matches_weighted_pinocchio_values(name):
+    """make_cost of three weighted terms is their weighted Pinocchio sum (1e-10)."""
+    robot = robot_named(name)
+    q, qd, qdd = states(name)
+    w = (0.7, 2.5, 0.125)
+    cost = make_cost(
+        [
+            CostTerm(CostKind.KINETIC_ENERGY, w[0]),
+            CostTerm(CostKind.TORQUE, w[1]),
+            CostTerm(CostKind.TORQUE_FRICTION, w[2]),
+        ]
+    )
+    assert isinstance(cost, WeightedSum)
+    tau = pin_torques(robot, q, qd, qdd)
+    expected = (
+        w[0] * pin_kinetic(robot, q, qd)
+        + w[1] * np.sum(tau**2, axis=1)
+        + w[2] * np.sum((tau + robot.friction * qd) ** 2, axis=1)
+    )
+    # cost.function fails for a WeightedSum (see the xfail below), so go through its integrand
+    assert_close(integrand_values_direct(cost, robot, q, qd, qdd), expected, TOL, name)
+
+
+def test_single_weighted_term_is_scaled():
+    """A single term with weight 3 gives three times the Pinocchio kinetic energy (1e-10)."""
+    robot = get_robot("planar3r")
+    q, qd, qdd = states("planar3r")
+    cost = make_cost([CostTerm(CostKind.KINETIC_ENERGY, 3.0)])
+    assert isinstance(cost, WeightedSum)
+    expected = 3 * pin_kinetic(robot, q, qd)
+    assert_close(integrand_values_direct(cost, robot, q, qd, qdd), expected, TOL)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=RuntimeError,
+    reason="ikopt bug: Cost.function names the CasADi function f'integrand_{name}', and a "
+    "WeightedSum's name ('0.7*kinetic_energy+...') is not a valid CasADi function name",
+)
+def test_weighted_sum_function_evaluates():
+    """cost.function(robot) of a WeightedSum builds and matches the Pinocchio sum (1e-10)."""
+    robot = get_robot("planar3r")
+    q, qd, qdd = states("planar3r")
+    cost = make_cost([CostTerm(CostKind.KINETIC_ENERGY, 0.7), CostTerm(CostKind.TORQUE, 2.5)])
+    expected = 0.7 * pin_kinetic(robot, q, qd) + 2.5 * np.sum(
+        pin_torques(robot, q, qd, qdd) ** 2, axis=1
+    )
+    assert_close(integrand_values(cost, robot, q, qd, qdd), expected, TOL)
+
+
+@pytest.mark.parametrize("kind", list(CostKind))
+def test_single_unit_term_is_the_plain_cost(kind):
+    """make_cost of one unit-weight term is the cost class itself (exact type)."""
+    cost = make_cost([CostTerm(kind)])
+    assert type(cost) is COSTS[kind]
+    assert type(cost_of_kind(kind)) is COSTS[kind]
+
+
+def test_squared_torque_ignores_unactuated_coordinates():
+    """On planar3r_floating only actuated rnea components enter SquaredTorque (1e-10)."""
+    robot = get_robot("planar3r_floating")
+    assert not np.all(robot.actuated)
+    rng = np.random.default_rng(3)
+    q = rng.uniform(-np.pi, np.pi, size=(SAMPLES, robot.nq))
+    qd = rng.uniform(-2.0, 2.0, size=(SAMPLES, robot.nv))
+    qdd = rng.uniform(-5.0, 5.0, size=(SAMPLES, robot.nv))
+    tau = pin_torques(robot, q, qd, qdd)
+    actuated = np.sum(tau[:, robot.actuated] ** 2, axis=1)
+    everything = np.sum(tau**2, axis=1)
+    # the base's generalised forces are not negligible, so leaving them in would be detected
+    assert np.all(everything - actuated > 1e-3 * everything)
+    got = integrand_values(SquaredTorque(), robot, q, qd, qdd)
+    assert_close(got, actuated, TOL, "floating")
+    got_f = integrand_values(SquaredTorqueFriction(), robot, q, qd, qdd)
+    assert_close(got_f, actuated, TOL, "floating, zero friction")
+
+
+def test_kinetic_energy_of_floating_robot_counts_the_base():
+    """KineticEnergy on planar3r_floating includes the base motion (Pinocchio, 1e-10)."""
+    robot = get_robot("planar3r_floating")
+    rng = np.random.default_rng(4)
+    q = rng.uniform(-np.pi, np.pi, size=(SAMPLES, robot.nq))
+    qd = rng.uniform(-2.0, 2.0, size=(SAMPLES, robot.nv))
+    got = integrand_values(KineticEnergy(), robot, q, qd, np.zeros_like(qd))
+    assert_close(got, pin_kinetic(robot, q, qd), TOL, "floating")
