@@ -55,6 +55,11 @@ def _parser() -> argparse.ArgumentParser:
     par.add_argument("--points", type=int, default=None, help="levels per direction (k)")
     par.add_argument("--no-figures", action="store_true")
     par.add_argument("--progress", action="store_true", help="show progress even when not a tty")
+    cam = sub.add_parser("campaign", help="run local methods over a problem set (chapter 6)")
+    cam.add_argument("config", type=Path)
+    cam.add_argument("--out", type=Path, default=None, help="result folder")
+    cam.add_argument("--no-figures", action="store_true")
+    cam.add_argument("--progress", action="store_true", help="show progress even when not a tty")
     val = sub.add_parser("validate", help="check a problem or run config without solving")
     val.add_argument("config", type=Path)
     info = sub.add_parser("info", help="describe a robot: joints, limits, masses, backend")
@@ -134,10 +139,36 @@ def cmd_pareto(args) -> int:
     return 0
 
 
+def cmd_campaign(args) -> int:
+    import os
+
+    from ikopt.config.loader import load_campaign
+    from ikopt.report.campaign import markdown_tables, write_campaign
+    from ikopt.studies.campaign import run_campaign
+
+    cfg = load_campaign(args.config, out_dir=args.out)
+    bar = ProgressBar("campaign", sys.stderr.isatty() or args.progress)
+    start = time.perf_counter()
+    result = run_campaign(cfg, processes=cfg.processes or os.cpu_count() or 1, progress=bar)
+    wall = time.perf_counter() - start
+    out = write_campaign(
+        cfg.out_dir, result, cfg, {"total": wall}, cfg.figures and not args.no_figures
+    )
+    print(markdown_tables(result))
+    print(
+        f"{len(cfg.problems)} problems x {len(cfg.methods)} methods written to {out}/ in {wall:.1f} s"
+    )
+    return 0
+
+
 def cmd_validate(args) -> int:
     from ikopt.config.loader import RunConfig, load_any
 
     loaded = load_any(args.config)
+    if hasattr(loaded, "problems"):
+        print(f"{args.config}: valid campaign config: {len(loaded.problems)} problems, "
+              f"methods {', '.join(loaded.methods)}")  # fmt: skip
+        return 0
     problem = getattr(loaded, "problem", loaded)
     if isinstance(loaded, RunConfig):
         what = f"run config ({loaded.planner})"
@@ -164,6 +195,8 @@ def cmd_info(args) -> int:
         from ikopt.config.loader import load_any
 
         loaded = load_any(args.robot)
+        if hasattr(loaded, "problems"):
+            loaded = loaded.problems[0]
         robot = getattr(loaded, "problem", loaded).robot
     else:
         robot = load_builtin(args.robot)
@@ -195,7 +228,13 @@ def cmd_info(args) -> int:
     return 0
 
 
-COMMANDS = {"run": cmd_run, "pareto": cmd_pareto, "validate": cmd_validate, "info": cmd_info}
+COMMANDS = {
+    "run": cmd_run,
+    "pareto": cmd_pareto,
+    "campaign": cmd_campaign,
+    "validate": cmd_validate,
+    "info": cmd_info,
+}
 
 
 def main(argv: list[str] | None = None) -> int:

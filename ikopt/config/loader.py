@@ -467,10 +467,74 @@ def load_pareto(
     )
 
 
+@dataclass(frozen=True)
+class CampaignConfig:
+    """A campaign: problems, local methods (label -> settings), the baseline label, optional
+    IBGKP settings for the global comparison, output."""
+
+    source: str
+    problems: tuple[Problem, ...]
+    methods: dict[str, Any]
+    baseline: str
+    global_settings: Any
+    processes: int
+    out_dir: Path
+    figures: bool
+    seed: int
+
+
+def load_campaign(path: str | Path, out_dir: Path | None = None) -> CampaignConfig:
+    """Read and check a campaign config (every problem and every method's settings)."""
+    import ikopt.planners  # noqa: F401 - registers the planners' settings
+
+    path = Path(path)
+    reader = Reader(str(path))
+    spec = reader.dataclass(schema.CampaignYaml, read_yaml(path), "")
+    files: list[Path] = []
+    for k, entry in enumerate(spec.problems):
+        full = entry if entry.is_absolute() else path.parent / entry
+        if full.is_dir():
+            files += sorted(full.glob("*.yaml"))
+        elif full.is_file():
+            files.append(full)
+        else:
+            reader.fail(f"problems[{k}]", str(entry), f"no such file or folder ({full})")
+    if not files:
+        reader.fail("problems", [str(p) for p in spec.problems], "no problem files found")
+    problems = tuple(load_problem(f) for f in files)
+    if not spec.methods:
+        reader.fail("methods", {}, "give at least one method")
+    methods = {}
+    for label, raw in spec.methods.items():
+        if not isinstance(raw, dict):
+            reader.fail(f"methods.{label}", raw, "expected a mapping of local planner settings")
+        settings = reader.dataclass(PLANNER_SETTINGS["local"], raw, f"methods.{label}")
+        methods[label] = settings.resolve(reader, path.parent, problems[0])
+    if spec.baseline not in methods:
+        reader.fail("baseline", spec.baseline, f"not one of the methods ({', '.join(methods)})")
+    global_settings = None
+    if spec.global_optimum is not None:
+        raw = dict(spec.global_optimum)
+        global_settings = reader.dataclass(PLANNER_SETTINGS["ibgkp"], raw, "global_optimum")
+    return CampaignConfig(
+        source=str(path),
+        problems=problems,
+        methods=methods,
+        baseline=spec.baseline,
+        global_settings=global_settings,
+        processes=spec.processes,
+        out_dir=Path(out_dir or spec.output.dir or Path("results") / path.stem),
+        figures=spec.output.figures,
+        seed=spec.seed,
+    )
+
+
 def load_any(path: str | Path):
     """Load ``path`` as a run config if it names a ``problem``, else as a problem."""
     path = Path(path)
     data = read_yaml(path)
+    if "problems" in data and "methods" in data:
+        return load_campaign(path)
     if "problem" in data and "objectives" in data:
         return load_pareto(path)
     if "problem" in data and "planner" in data:

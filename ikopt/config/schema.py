@@ -203,3 +203,20 @@ class ParetoYaml:
     output: OutputYaml = field(OutputYaml())
     seed: int = field(0)
     description: str = field("")
+
+
+@dataclass(frozen=True)
+class CampaignYaml:
+    problems: tuple[Path, ...] = field(
+        doc="problem YAMLs or folders of them, relative to this file"
+    )
+    methods: dict[str, Any] = field(doc="label -> local planner settings (method, dt, ...)")
+    baseline: str = field("lsv", doc="the label the percentages are taken against")
+    global_optimum: dict[str, Any] | None = field(
+        None, doc="IBGKP settings: also solve every rectilinear task globally (gap per method)"
+    )
+    processes: int = field(0, check=non_negative, reason="cannot be negative",
+                           doc="global solves in parallel (0 = all cores)")  # fmt: skip
+    output: OutputYaml = field(OutputYaml())
+    seed: int = field(0)
+    description: str = field("")

@@ -83,10 +83,7 @@ class PredictionNlp:
             qi = Qv[:, i]
             qd = (qi - prev) / dT
             e = S.fk(qi) - X[:, i]
-            if s.cost == "kinetic":
-                G = S.kinetic_energy(qi, qd)
-            else:
-                G = index_cost(robot, qi, *s.ki)
+            G = S.kinetic_energy(qi, qd) if s.cost == "kinetic" else index_cost(robot, qi, *s.ki)
             if s.hard_tracking:
                 g.append(e)
                 f += G * dT
@@ -160,7 +157,7 @@ class PredictiveSecondary:
     with LSV. Records every update's wall time [s] and SQP iterations."""
 
     def __init__(self, robot: Robot, tasks, settings: PredictionSettings, dt: float) -> None:
-        import time  # noqa: PLC0415
+        import time
 
         self._clock = time.perf_counter
         self.robot, self.tasks, self.s, self.dt = robot, list(tasks), settings, dt
@@ -195,6 +192,24 @@ class PredictiveSecondary:
             out[b] = (q_pred - q[b]) / self.dt
         return out
 
+    def _onto_path(self, q, seed, x_ref, iterations: int = 3) -> np.ndarray:
+        """The seed configurations moved onto the reference samples by minimum-norm
+        Gauss-Newton steps, each sample starting from the previous one's null-space offset: a
+        pseudoinverse rollout that keeps the seed's self-motion (SQP needs a guess near the
+        path: from far away it can converge to spinning-joint solutions)."""
+        robot = self.robot
+        out = np.empty_like(seed)
+        prev_seed, prev = q, q
+        for i, (target, qs) in enumerate(zip(x_ref, seed)):
+            qi = prev + (qs - prev_seed)  # carry the seed's increment from the last sample
+            for _ in range(iterations):
+                e = target - robot.fk(qi)
+                J = robot.jacobian(qi)
+                qi = qi + J.T @ np.linalg.solve(J @ J.T + 1e-12 * np.eye(len(e)), e)
+            out[i] = qi
+            prev_seed, prev = qs, qi
+        return out
+
     def _update(self, b, t, q, qd, qdd) -> None:
         s, T = self.s, self.tasks[b].duration
         remaining = T - t
@@ -210,11 +225,12 @@ class PredictiveSecondary:
                 dT = remaining / s.horizon  # the shrinking window ends at T
         times = t + dT * np.arange(1, s.horizon + 1)
         x_ref = self.tasks[b].sample(times).x
-        if self.coef[b] is None:
-            guess = np.repeat(q[None], s.horizon, axis=0)
-        else:  # warm start: the previous prediction's spline at the new sample times
-            guess = self.spline.basis_at((times - self.t0[b]) / self.dT[b]) @ self.coef[b]
         start = self._clock()
+        if self.coef[b] is None:
+            seed = np.repeat(q[None], s.horizon, axis=0)
+        else:  # warm start: the previous prediction's spline at the new sample times
+            seed = self.spline.basis_at((times - self.t0[b]) / self.dT[b]) @ self.coef[b]
+        guess = self._onto_path(q, seed, x_ref)
         Q, iters, ok = self.nlp.solve(q, x_ref, dT, guess)
         self.update_times.append(self._clock() - start)
         self.iterations.append(iters)

@@ -21,6 +21,8 @@ class MethodKind(Enum):
     LSV = "lsv"  # Moore-Penrose pseudoinverse (eq. 3-9)
     LMKE = "lmke"  # inertia-weighted pseudoinverse (eq. 5-1)
     LSE = "lse"  # torque-minimising accelerations (eq. 5-4, corrected)
+    PMKE = "pmke"  # predictive minimisation of kinetic energy (§6.2)
+    PMCI = "pmci"  # predictive minimisation of the configuration index KI (eq. 5-15)
 
 
 @dataclass(frozen=True)
@@ -49,6 +51,39 @@ class LocalSettings:
         5e-3, unit="[m]", doc="success needs tracking within this (open-loop Euler drifts ~1 mm)"
     )
     indices: bool = field(True, doc="log the five kinematic indices")
+    horizon: int | None = field(
+        None, check=positive, reason="must be positive",
+        doc="PMKE/PMCI prediction samples h (default Table 6-2: 2 for PMKE, 1 for PMCI)",
+    )  # fmt: skip
+    prediction_step: float = field(0.1, unit="[s]", check=positive, reason="must be positive",
+                                   doc="PMKE/PMCI dT (Table 6-2)")  # fmt: skip
+    update_interval: float = field(0.05, unit="[s]", check=positive, reason="must be positive",
+                                   doc="PMKE/PMCI I (Table 6-2)")  # fmt: skip
+    tracking_weight: float = field(1e4, unit="[J/m^2]", check=positive, reason="must be positive",
+                                   doc="Q of eq. 6-1 (the thesis gives no value)")  # fmt: skip
+    hard_tracking: bool = field(False, doc="PMKE/PMCI: tracking as a constraint, not a penalty")
+    freeze: bool = field(False, doc="PMKE/PMCI: the thesis's end (no update in the last window)")
+    ki_coefficients: tuple[float, float] = field(
+        (31.0116, 0.1234), doc="PMCI: KI = a * dynamic manipulability + b * condition number"
+    )
+
+    def prediction(self):
+        """The PMKE/PMCI prediction settings (None for the other methods)."""
+        from ikopt.local.predictive import PredictionSettings
+
+        if self.method not in (MethodKind.PMKE, MethodKind.PMCI):
+            return None
+        pmke = self.method is MethodKind.PMKE
+        return PredictionSettings(
+            horizon=self.horizon or (2 if pmke else 1),
+            step=self.prediction_step,
+            interval=self.update_interval,
+            tracking_weight=self.tracking_weight,
+            hard_tracking=self.hard_tracking,
+            freeze=self.freeze,
+            cost="kinetic" if pmke else "indices",
+            ki=self.ki_coefficients,
+        )
 
     def resolve(self, reader: Reader, base_dir: Path, problem: Problem) -> LocalSettings:
         if problem.robot.nq != problem.robot.nv or not np.all(problem.robot.actuated):
@@ -84,13 +119,22 @@ class LocalPlanner(Planner):
     def solve(self, problem: Problem, progress=None) -> Result:
         s: LocalSettings = self.settings
         start = time.perf_counter()
-        method = METHODS[s.method.value](damping=s.damping)
+        prediction = s.prediction()
+        method = METHODS["lsv" if prediction else s.method.value](damping=s.damping)
         engine = EngineSettings(
             dt=s.dt, feedback_gain=s.feedback_gain, rules=s.rules(), indices=s.indices,
             friction=problem.uses_friction,
         )  # fmt: skip
         q0 = start_configuration(problem)
-        run = run_batch(problem.robot, method, [problem.task], q0[None], engine, progress=progress)
+        secondary = None
+        if prediction is not None:
+            from ikopt.local.predictive import PredictiveSecondary
+
+            secondary = PredictiveSecondary(problem.robot, [problem.task], prediction, s.dt)
+        run = run_batch(
+            problem.robot, method, [problem.task], q0[None], engine,
+            secondary=secondary, progress=progress,
+        )  # fmt: skip
         elapsed = time.perf_counter() - start
         n_ok = int(run.nodes[0])
         traj = JointTrajectory(run.t[:n_ok], run.q[0, :n_ok], run.qd[0, :n_ok], run.qdd[0, :n_ok])
@@ -123,6 +167,12 @@ class LocalPlanner(Planner):
             "singular": bool(run.singular[0]),
             "rule": None if fired is None else {"kind": fired[0].value, "time_s": fired[1]},
             "total_energy_J": float(run.integrals["total_energy"][0]),
+            "prediction_updates": None if secondary is None else {
+                "count": len(secondary.update_times),
+                "median_s": float(np.median(secondary.update_times)),
+                "p99_s": float(np.percentile(secondary.update_times, 99)),
+                "failures": secondary.failures,
+            },
             "indices": {
                 name: {"min": float(np.nanmin(run.series[name][0])),
                        "max": float(np.nanmax(run.series[name][0]))}

@@ -1,0 +1,167 @@
+"""Campaign outputs: records.csv, tables.md (Tables 6-3 to 6-5 and the global gaps),
+campaign.json and campaign.png, written atomically."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ikopt.report.figures import save
+from ikopt.report.writer import _jsonable, _swap_in, versions
+from ikopt.studies.campaign import CampaignResult, gap_table, pooled_table, subset_table
+
+
+def _cell(v, pct=False) -> str:
+    if v is None or (isinstance(v, float) and not np.isfinite(v)):
+        return "-"
+    return f"{v:+.2f}%" if pct else f"{v:.4f}"
+
+
+def markdown_tables(result: CampaignResult) -> str:
+    m = result.methods
+    out = []
+    titles = {"rectilinear": "Rectilinear trajectories (Table 6-3)",
+              "circular": "Circular trajectories (Table 6-4)"}  # fmt: skip
+    for shape in ("rectilinear", "circular"):
+        table = subset_table(result, shape)
+        if not table:
+            continue
+        label = "length" if shape == "rectilinear" else "diameter"
+        out += [f"**{titles[shape]}**: mean kinetic-energy integral [J s] over non-singular "
+                f"trajectories (change against {result.baseline}), and % singular", "",
+                f"| {label} [m] | " + " | ".join(m) + " |",
+                "| --- |" + " ---: |" * len(m)]  # fmt: skip
+        for row in table:
+            cells = []
+            for k in m:
+                c = row[k]
+                txt = _cell(c["mean"])
+                if k != result.baseline and c["change_pct"] is not None:
+                    txt += f" ({_cell(c['change_pct'], True)})"
+                cells.append(txt)
+            out.append(f"| {row['size_m']:g} | " + " | ".join(cells) + " |")
+            out.append(
+                "| % singular | " + " | ".join(f"{row[k]['singular_pct']:.2f}%" for k in m) + " |"
+            )
+        out.append("")
+    pooled = pooled_table(result)
+    out += [f"**All trajectories (Table 6-5)**: pooled change against {result.baseline} and "
+            "mean % singular", "", "| trajectories | " + " | ".join(m) + " |",
+            "| --- |" + " ---: |" * len(m)]  # fmt: skip
+    for row in pooled:
+        out.append(f"| {row['shape']} | " + " | ".join(
+            "-" if k == result.baseline else _cell(row[k]["change_pct"], True) for k in m) + " |")  # fmt: skip
+        out.append(
+            "| % singular | " + " | ".join(f"{row[k]['singular_pct']:.2f}%" for k in m) + " |"
+        )
+    out.append("")
+    if result.global_records:
+        gaps = gap_table(result)
+        sizes = [k for k in gaps[0] if k not in ("method", "all", "non_singular")]
+        out += ["**Gap to the global optimum** (IBGKP, same fixed initial configuration) on the "
+                "rectilinear tasks: mean of KE / KE_global - 1 over non-singular trajectories", "",
+                "| method | " + " | ".join(f"{s} m" for s in sizes) + " | all lines | non-singular |",
+                "| --- |" + " ---: |" * (len(sizes) + 2)]  # fmt: skip
+        for row in gaps:
+            out.append(f"| {row['method']} | " + " | ".join(_cell(row[s], True) for s in sizes)
+                       + f" | {_cell(row['all'], True)} | {row['non_singular']} |")  # fmt: skip
+        out.append("")
+    return "\n".join(out)
+
+
+def campaign_figure(result: CampaignResult, title: str = ""):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups = [(s, size) for s in ("rectilinear", "circular")
+              for size in sorted({r.size for r in result.records if r.shape == s})]  # fmt: skip
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    width = 0.8 / len(result.methods)
+    for j, m in enumerate(result.methods):
+        vals = []
+        for shape, size in groups:
+            v = [r.kinetic_energy_integral for r in result.records
+                 if r.method == m and r.shape == shape and r.size == size and not r.singular]  # fmt: skip
+            vals.append(np.mean(v) if v else np.nan)
+        ax.bar(np.arange(len(groups)) + j * width, vals, width, label=m)
+    if result.global_records:
+        g = [np.mean([r.global_objective for r in result.records if r.method == result.baseline
+                      and r.shape == s and r.size == size and r.global_objective is not None])
+             if s == "rectilinear" else np.nan for s, size in groups]  # fmt: skip
+        ax.plot(
+            np.arange(len(groups)) + 0.4 - width / 2, g, "k_", ms=30, mew=2, label="global (IBGKP)"
+        )
+    ax.set_xticks(np.arange(len(groups)) + 0.4 - width / 2)
+    ax.set_xticklabels(
+        [f"{'line' if s == 'rectilinear' else 'circle'} {size:g} m" for s, size in groups]
+    )
+    ax.set_ylabel("mean kinetic-energy integral [J s]")
+    ax.set_yscale("log")
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=8, ncol=3)
+    ax.set_title(title or "local methods, non-singular trajectories")
+    fig.tight_layout()
+    return fig
+
+
+def write_campaign(
+    out_dir: Path, result: CampaignResult, cfg, timings: dict, figures: bool
+) -> Path:
+    out_dir = Path(out_dir)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+    try:
+        rows = [{**dataclasses.asdict(r), "gap": r.gap} for r in result.records]
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+        (staging / "records.csv").write_text(buf.getvalue(), encoding="utf-8")
+        md = markdown_tables(result)
+        (staging / "tables.md").write_text(md, encoding="utf-8")
+        for shape in ("rectilinear", "circular"):
+            table = subset_table(result, shape)
+            if not table:
+                continue
+            buf = io.StringIO()
+            w = csv.writer(buf)
+            w.writerow(["size_m"] + [f"{m}_{k}" for m in result.methods
+                                     for k in ("mean", "change_pct", "singular_pct")])  # fmt: skip
+            for row in table:
+                w.writerow([row["size_m"]] + [row[m][k] for m in result.methods
+                                              for k in ("mean", "change_pct", "singular_pct")])  # fmt: skip
+            (staging / f"table_{shape}.csv").write_text(buf.getvalue(), encoding="utf-8")
+        doc = {
+            "config": cfg.source,
+            "methods": {k: dataclasses.asdict(v) for k, v in cfg.methods.items()},
+            "baseline": cfg.baseline,
+            "global_settings": None
+            if cfg.global_settings is None
+            else dataclasses.asdict(cfg.global_settings),
+            "tables": {s: subset_table(result, s) for s in ("rectilinear", "circular")},
+            "pooled": pooled_table(result),
+            "gaps": gap_table(result) if result.global_records else None,
+            "global": result.global_records,
+            "records": rows,
+            "timings_s": timings,
+            "versions": versions(),
+        }
+        (staging / "campaign.json").write_text(
+            json.dumps(_jsonable(doc), indent=2), encoding="utf-8"
+        )
+        if figures:
+            save(campaign_figure(result), staging / "campaign.png")
+        _swap_in(staging, out_dir)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return out_dir
