@@ -1,6 +1,6 @@
 # The thesis's chapter 6 campaign (§6.3, ERRATA.md): 5 initial configurations x (3 directions
 # x 3 lengths + 3 circle diameters), T = 1 s, dt = 0.001 s, with LSV, LMKE, LSE, PMKE and PMCI
-# at Table 6-2's parameters, plus a tuned PMKE (longer horizon, hard tracking); every
+# at Table 6-2's parameters, plus a tuned PMKE (h = 4, hard tracking: see REPRODUCTION.md); every
 # rectilinear task is also solved by IBGKP from the same fixed initial configuration.
 problems: [../problems/chapter6]
 baseline: lsv
@@ -10,7 +10,7 @@ methods:
   lmke: {method: lmke}
   pmke: {method: pmke, horizon: 2, prediction_step: 0.1, update_interval: 0.05}   # [s]
   pmci: {method: pmci, horizon: 1, prediction_step: 0.1, update_interval: 0.05}
-  pmke_h10: {method: pmke, horizon: 10, prediction_step: 0.1, update_interval: 0.05, hard_tracking: true}
+  pmke_tuned: {method: pmke, horizon: 4, prediction_step: 0.1, update_interval: 0.05, hard_tracking: true}
 global_optimum:                  # IBGKP settings of the global comparison
   first_dt: 0.08                 # [s]
   final_dt: 0.01                 # [s]

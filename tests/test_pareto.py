@@ -7,6 +7,7 @@ analytic planar-3R Lagrangian)."""
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 import math
 from pathlib import Path
@@ -173,10 +174,10 @@ def brute_dominated(F: np.ndarray) -> np.ndarray:
     out = np.zeros(n, dtype=bool)
     for i in range(n):
         for j in range(n):
-            if j != i and F[j][0] <= F[i][0] and F[j][1] <= F[i][1]:
-                if F[j][0] < F[i][0] or F[j][1] < F[i][1]:
-                    out[i] = True
-                    break
+            no_worse = F[j][0] <= F[i][0] and F[j][1] <= F[i][1]
+            if j != i and no_worse and (F[j][0] < F[i][0] or F[j][1] < F[i][1]):
+                out[i] = True
+                break
     return out
 
 
@@ -184,7 +185,7 @@ def slab_area(F: np.ndarray, ref: np.ndarray) -> float:
     """Exact area of the union of the boxes [f1, r1] x [f2, r2] (slabs between sorted f1)."""
     xs = sorted({float(x) for x in F[:, 0] if x < ref[0]} | {float(ref[0])})
     area = 0.0
-    for xa, xb in zip(xs[:-1], xs[1:]):
+    for xa, xb in itertools.pairwise(xs):
         low = [f2 for f1, f2 in F if f1 <= xa and f2 < ref[1]]
         if low:
             area += (xb - xa) * (ref[1] - min(low))
@@ -415,7 +416,7 @@ def dominating_starts(front, p: Point) -> list[Point]:
 def test_repair_re_solves_a_dominated_level():
     """A level trapped in a dominated local optimum is re-solved from a dominating point to the
     analytic optimum t = sqrt(1 - eps) (1e-12) and says 're-solved from'."""
-    problem, front, p = trapped_front(exact_refine=True)
+    problem, _, p = trapped_front(exact_refine=True)
     assert problem.trapped == 1 and problem.refines
     assert "re-solved from" in p.status
     t = math.sqrt(1 - TRAP_BOUND)
@@ -427,7 +428,7 @@ def test_repair_re_solves_a_dominated_level():
 def test_repair_starts_from_points_that_keep_the_bound():
     """Every refine of the trapped level starts from a feasible point keeping its f2 bound with a
     smaller f1 (the refine bound is the level's, 1e-12)."""
-    problem, front, p = trapped_front(exact_refine=True)
+    problem, front, _ = trapped_front(exact_refine=True)
     starts = {o.payload for o in front.points if o.feasible and o.f[1] <= TRAP_BOUND}
     trap_t = math.sqrt(1 - TRAP_BOUND) + 0.5 * (1 - math.sqrt(1 - TRAP_BOUND))
     for i, bound, warm in problem.refines:
@@ -661,8 +662,12 @@ def test_study_levels_split_the_anchor_intervals(study):
     np.testing.assert_allclose(doc["levels"]["f1_bounds"], f1_bounds, rtol=1e-12, atol=0)
     np.testing.assert_allclose(doc["levels"]["weights"], frac, rtol=1e-12, atol=0)
     for sweep, bounds in (("epsilon_f2", f2_bounds), ("epsilon_f1", f1_bounds)):
-        got = [p["parameter"] for p in sorted(
-            (p for p in doc["points"] if p["sweep"] == sweep), key=lambda p: p["level"])]
+        got = [
+            p["parameter"]
+            for p in sorted(
+                (p for p in doc["points"] if p["sweep"] == sweep), key=lambda p: p["level"]
+            )
+        ]
         np.testing.assert_allclose(got, bounds[::-1], rtol=1e-12, atol=0)
 
 
@@ -743,7 +748,9 @@ def test_study_trajectories_do_the_task(study):
 def overridden(study, tmp_path_factory):
     """The same config run with --points 2 --no-figures --out elsewhere."""
     out = tmp_path_factory.mktemp("override") / "again"
-    code = main(["pareto", str(study["config"]), "--points", "2", "--no-figures", "--out", str(out)])
+    code = main(
+        ["pareto", str(study["config"]), "--points", "2", "--no-figures", "--out", str(out)]
+    )
     return code, out
 
 

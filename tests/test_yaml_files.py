@@ -35,7 +35,9 @@ def test_file_validates(path, capsys):
 def test_file_loads_and_starts_on_its_path(path):
     """load_any builds it; fk(seed) and, when fixed, fk(q0) are the task start (1e-6 m)."""
     loaded = load_any(path)
-    problem = getattr(loaded, "problem", loaded)  # run and Pareto configs name their problem
+    # run and Pareto configs name one problem; a campaign names many (check its first)
+    problems = getattr(loaded, "problems", None)
+    problem = problems[0] if problems else getattr(loaded, "problem", loaded)
     robot, task = problem.robot, problem.task
     assert problem.seed_configuration is not None
     assert problem.seed_configuration.shape == (robot.nq,)

@@ -442,6 +442,8 @@ def load_pareto(
     problem = load_problem(problem_path)
     if spec.objectives[0] is spec.objectives[1]:
         reader.fail("objectives", [o.value for o in spec.objectives], "give two different costs")
+    if points is not None and points < 2:
+        raise ConfigError("command line", "--points", points, "at least 2 levels per direction")
     k = spec.points if points is None else points
     if k < 2:
         reader.fail("points", k, "at least 2 levels per direction")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import shutil
@@ -28,9 +29,13 @@ def write_pareto(out_dir: Path, front: ParetoFront, config, timings: dict, figur
         writer.writeheader()
         writer.writerows(rows)
         (staging / "points.csv").write_text(buf.getvalue(), encoding="utf-8")
+        problem = config.problem.describe()
+        problem.pop("cost", None)  # the study's objectives replace the problem's cost
         doc = {
             "config": config.source,
-            "problem": config.problem.describe(),
+            "problem": problem,
+            "planner_settings": dataclasses.asdict(config.settings),
+            "processes": config.processes,
             "objectives": {
                 "f1": names[0],
                 "f2": names[1],

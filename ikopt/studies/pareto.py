@@ -31,7 +31,7 @@ class ParetoMethod(Enum):
     BOTH = "both"
 
 
-@dataclass
+@dataclass(eq=False)
 class Point:
     """One solve: objective values f (2,), which sweep and level produced it, the bound or
     weight used, solver status, feasibility and the largest constraint violation."""

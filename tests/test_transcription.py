@@ -1,0 +1,262 @@
+"""ikopt.transcription: the transcribed objective against independent numpy + Pinocchio sums of
+the backward-difference scheme (eq. 3-20, 3-32), the decision-vector size, and Ipopt solves:
+convergence, exact node tracking (checked with ``robot.fk``), local optimality along the
+tracking constraint's null space, the fixed initial configuration and the cyclic seam.
+
+Tolerances: objectives 1e-12 relative; tracking 1e-8 m; violations 1e-6; boundary conditions
+1e-9 (rad, rad/s); local optimality: no admissible perturbation lowers the objective by more
+than 1e-9 relative.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ikopt.config import load_problem
+from ikopt.evaluation import JointTrajectory
+from ikopt.local.engine import EngineSettings, run_batch
+from ikopt.local.methods import LSV
+from ikopt.transcription import differences
+from ikopt.transcription.nlp import Transcription
+from tests.helpers import PROBLEMS
+
+GLOBAL = PROBLEMS / "global"
+OBJ_RTOL = 1e-12
+TRACK_TOL = 1e-8  # [m]
+VIOLATION_TOL = 1e-6
+BC_TOL = 1e-9
+LOCAL_RTOL = 1e-9
+
+
+@functools.cache
+def problem(name: str):
+    path = PROBLEMS / f"{name}.yaml" if "/" in name else GLOBAL / f"{name}.yaml"
+    return load_problem(path)
+
+
+@functools.cache
+def transcription(name: str, intervals: int) -> Transcription:
+    return Transcription(problem(name), intervals)
+
+
+def lsv_guess(prob, q0: np.ndarray, intervals: int) -> np.ndarray:
+    """An LSV trajectory with error feedback from q0, sampled on the ``intervals`` grid
+    (nodes, nq) [rad]: integrated at a quarter of the grid step, every fourth node kept."""
+    dt = prob.task.duration / (4 * intervals)
+    settings = EngineSettings(
+        dt=dt, feedback_gain=0.25 / dt, rules=(), indices=False, log_every=4, dynamics=False
+    )
+    run = run_batch(prob.robot, LSV(), [prob.task], np.asarray(q0)[None], settings)
+    assert np.allclose(run.t, np.linspace(0.0, prob.task.duration, intervals + 1))
+    return run.q[0]
+
+
+def arbitrary_positions(nodes: int, seed: int) -> np.ndarray:
+    """A smooth joint motion plus noise (nodes, 3) [rad], not on the task."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0.0, 1.0, nodes)[:, None]
+    base = rng.uniform(-1.0, 1.0, 3) + rng.uniform(-1.0, 1.0, 3) * np.sin(3 * t + rng.uniform(0, 3))
+    return base + 0.05 * rng.standard_normal((nodes, 3))
+
+
+def mass_matrix(robot, q: np.ndarray) -> np.ndarray:
+    data = robot.model.createData()
+    M = pin.crba(robot.model, data, q)
+    return np.triu(M) + np.triu(M, 1).T
+
+
+def independent_kinetic_integral(robot, Q: np.ndarray, dt: float) -> float:
+    """sum_k 0.5 qd_k^T M(q_k) qd_k dt over all nodes, qd by backward differences, qd_0 = 0."""
+    qd = np.vstack([np.zeros((1, Q.shape[1])), np.diff(Q, axis=0) / dt])
+    return float(sum(0.5 * v @ mass_matrix(robot, q) @ v * dt for q, v in zip(Q, qd)))
+
+
+# -- the objective ---------------------------------------------------------------------------
+@pytest.mark.parametrize("intervals", (13, 100))
+def test_kinetic_objective_is_the_rectangle_sum(intervals):
+    """Case 1a: objective(Q) = sum 0.5 qd^T M qd dt with backward differences (1e-12 rel)."""
+    tr = transcription("case_1a", intervals)
+    robot = problem("case_1a").robot
+    Q = arbitrary_positions(intervals + 1, seed=intervals)
+    expected = independent_kinetic_integral(robot, Q, 1.0 / intervals)
+    assert tr.objective(Q) == pytest.approx(expected, rel=OBJ_RTOL)
+
+
+@pytest.mark.parametrize("intervals", (13, 100))
+def test_torque_objective_uses_the_acceleration_scheme(intervals):
+    """Case 2a: objective = sum ||rnea(q, qd, qdd)||^2 dt, qdd_0 = (qd_1 - qd_0)/dt (1e-12 rel)."""
+    tr = transcription("case_2a", intervals)
+    robot = problem("case_2a").robot
+    dt = 1.0 / intervals
+    Q = arbitrary_positions(intervals + 1, seed=100 + intervals)
+    qd = np.vstack([np.zeros((1, 3)), np.diff(Q, axis=0) / dt])
+    qdd = np.diff(qd, axis=0) / dt
+    qdd = np.vstack([qdd[:1], qdd])
+    data = robot.model.createData()
+    expected = sum(
+        float(np.sum(pin.rnea(robot.model, data, q, v, a) ** 2)) * dt for q, v, a in zip(Q, qd, qdd)
+    )
+    assert tr.objective(Q) == pytest.approx(expected, rel=OBJ_RTOL)
+
+
+def test_cyclic_objective_wraps_and_drops_the_duplicate_node():
+    """Case 1e: objective = sum_{k<N} 0.5 qd^T M qd dt with qd_0 = (q_0 - q_{N-1})/dt (1e-12)."""
+    N = 100
+    tr = transcription("case_1e", N)
+    robot = problem("case_1e").robot
+    dt = 1.0 / N
+    Q = arbitrary_positions(N + 1, seed=5)
+    Q[-1] = Q[0]
+    qd = np.diff(Q, axis=0) / dt  # qd_1 .. qd_N
+    qd = np.vstack([qd[-1:], qd[:-1]])  # qd_0 = qd_N, then qd_1 .. qd_{N-1}
+    expected = sum(0.5 * v @ mass_matrix(robot, q) @ v * dt for q, v in zip(Q[:N], qd))
+    assert tr.objective(Q) == pytest.approx(expected, rel=OBJ_RTOL)
+
+
+@pytest.mark.parametrize(
+    ("name", "intervals", "expected"),
+    [("case_1a", 13, 42), ("case_1a", 100, 303), ("case_1e", 13, 39), ("case_1e", 100, 300)],
+)
+def test_number_of_variables(name, intervals, expected):
+    """n_variables is 3 (N+1) for non-cyclic cases and 3 N for cyclic ones (exact)."""
+    tr = transcription(name, intervals)
+    assert tr.n_variables == expected
+    assert tr.variables(np.zeros((intervals + 1, 3))).size == expected
+    assert tr.full_grid(np.zeros(expected)).shape == (intervals + 1, 3)
+
+
+# -- solves ------------------------------------------------------------------------------------
+def planar_start(q1: float, elbow: int, x0=(0.4678, 0.0)) -> np.ndarray:
+    """planar3r configuration with joint 1 at q1 reaching x0, by 2R IK of links 2-3 [rad]."""
+    l1, l2, l3 = 0.176, 0.176, 0.1375
+    w = np.asarray(x0) - l1 * np.array([np.cos(q1), np.sin(q1)])
+    q3 = elbow * np.arccos((w @ w - l2**2 - l3**2) / (2 * l2 * l3))
+    q2 = np.arctan2(w[1], w[0]) - q1 - np.arctan2(l3 * np.sin(q3), l2 + l3 * np.cos(q3))
+    return np.array([q1, q2, q3])
+
+
+#: start configurations inside case 1b's joint limits (the seed has q3 = -5.56 rad, outside)
+STARTS = {"case_1b": planar_start(0.0, +1)}
+
+
+@functools.cache
+def solved(name: str, intervals: int = 100):
+    """The Ipopt solution of ``name`` from an LSV guess started at its seed (or fixed) q0."""
+    prob = problem(name)
+    q0 = prob.initial.configuration
+    q0 = prob.seed_configuration if q0 is None else q0
+    q0 = STARTS.get(name, q0)
+    assert np.linalg.norm(prob.robot.fk(q0) - prob.task.start) < 1e-10  # [m]
+    tr = transcription(name, intervals)
+    return tr, tr.solve(lsv_guess(prob, q0, intervals))
+
+
+def node_tracking_error(prob, t: np.ndarray, Q: np.ndarray) -> float:
+    """max_k |fk(q_k) - x_ref(t_k)| [m], by robot.fk and the task's own sampling."""
+    x = np.array([prob.robot.fk(q) for q in Q])
+    return float(np.max(np.linalg.norm(x - prob.task.sample(t).x, axis=1)))
+
+
+@pytest.mark.parametrize("name", ("case_1a", "case_1b", "case_1e", "chapter6/c4_line_pi_040"))
+def test_solve_converges_and_tracks_exactly(name):
+    """Ipopt converges, violation <= 1e-6, and fk(q_k) hits x_ref(t_k) to 1e-8 m."""
+    tr, out = solved(name)
+    assert out.converged, out.status
+    assert out.violation <= VIOLATION_TOL
+    assert out.tracking_error <= TRACK_TOL
+    assert node_tracking_error(problem(name), tr.t, out.Q) <= TRACK_TOL
+
+
+def test_solve_reports_its_objective():
+    """The reported objective equals the independent kinetic-energy sum at Q (1e-12 rel)."""
+    tr, out = solved("case_1a")
+    expected = independent_kinetic_integral(problem("case_1a").robot, out.Q, tr.dt)
+    assert out.objective == pytest.approx(expected, rel=1e-10)
+
+
+def null_vector(J: np.ndarray) -> np.ndarray:
+    """Unit null vector of a 2 x 3 Jacobian."""
+    n = np.cross(J[0], J[1])
+    return n / np.linalg.norm(n)
+
+
+def project_onto_task(robot, q: np.ndarray, x: np.ndarray, steps: int = 8) -> np.ndarray:
+    """Gauss-Newton (minimum-norm) steps q <- q + J^+ (x - fk(q))."""
+    for _ in range(steps):
+        q = q + np.linalg.pinv(robot.jacobian(q)) @ (x - robot.fk(q))
+    return q
+
+
+@pytest.mark.parametrize("step", (1e-4, 1e-3, 1e-2))
+@pytest.mark.parametrize("shape", ("random", "smooth"))
+def test_solution_is_a_local_minimum_along_the_self_motion(step, shape):
+    """Null-space perturbations re-projected onto the path never lower the objective (1e-9 rel)."""
+    tr, out = solved("case_1a")
+    prob = problem("case_1a")
+    robot = prob.robot
+    x_ref = prob.task.sample(tr.t).x
+    rng = np.random.default_rng(int(step * 1e5) + len(shape))
+    nodes = len(tr.t)
+    worst = np.inf
+    for _ in range(4):
+        if shape == "random":
+            a = rng.standard_normal(nodes)
+        else:
+            k = rng.integers(1, 4)
+            a = np.sin(k * np.pi * tr.t + rng.uniform(0, np.pi)) + rng.uniform(-1, 1)
+        for sign in (1.0, -1.0):
+            Q = np.array(
+                [
+                    project_onto_task(
+                        robot, q + sign * step * a_k * null_vector(robot.jacobian(q)), x
+                    )
+                    for q, a_k, x in zip(out.Q, a, x_ref)
+                ]
+            )
+            assert node_tracking_error(prob, tr.t, Q) < 1e-12
+            worst = min(worst, (tr.objective(Q) - out.objective) / out.objective)
+    assert worst >= -LOCAL_RTOL
+
+
+def test_fixed_initial_configuration_is_respected():
+    """Chapter 6 set 4: Q[0] equals the fixed configuration (1e-9 rad)."""
+    _, out = solved("chapter6/c4_line_pi_040")
+    q0 = problem("chapter6/c4_line_pi_040").initial.configuration
+    np.testing.assert_allclose(out.Q[0], q0, rtol=0, atol=BC_TOL)
+
+
+def test_non_cyclic_solution_starts_at_rest():
+    """Case 1a: the velocity scheme gives qd_0 = 0 at the solution (exact)."""
+    tr, out = solved("case_1a")
+    traj = JointTrajectory.from_positions(tr.t, out.Q, zero_initial=True, cyclic=False)
+    np.testing.assert_array_equal(traj.qd[0], np.zeros(3))
+
+
+def test_cyclic_solution_closes_in_position_and_velocity():
+    """Case 1e: Q[-1] = Q[0] and qd (and qdd) agree at both ends (1e-9)."""
+    tr, out = solved("case_1e")
+    assert tr.cyclic
+    np.testing.assert_allclose(out.Q[-1], out.Q[0], rtol=0, atol=BC_TOL)
+    prob = problem("case_1e")
+    traj = JointTrajectory.from_positions(tr.t, out.Q, prob.initial.zero_velocity, cyclic=True)
+    np.testing.assert_allclose(traj.qd[-1], traj.qd[0], rtol=0, atol=BC_TOL)
+    np.testing.assert_allclose(traj.qdd[-1], traj.qdd[0], rtol=0, atol=BC_TOL)
+    # independently: the seam velocity is the backward difference across q_{N-1} -> q_0
+    np.testing.assert_allclose(traj.qd[0], (out.Q[0] - out.Q[-2]) / tr.dt, rtol=0, atol=BC_TOL)
+    # the motion is not trivially at rest at the seam
+    assert np.abs(traj.qd[0]).max() > 1e-3
+
+
+def test_cyclic_differences_match_numpy_wraparound():
+    """differences.velocities(cyclic) wraps like np.roll backward differences (1e-12)."""
+    N, dt = 20, 0.05
+    Q = arbitrary_positions(N + 1, seed=9)
+    Q[-1] = Q[0]
+    qd = differences.velocities(Q, dt, zero_initial=False, cyclic=True)
+    expected = (Q[:N] - np.roll(Q[:N], 1, axis=0)) / dt
+    np.testing.assert_allclose(qd[:N], expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(qd[N], expected[0], rtol=0, atol=1e-12)
