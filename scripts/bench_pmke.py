@@ -28,6 +28,7 @@ CASES = {
 }
 VARIANTS = {
     "PMKE (Table 6-2: h = 2, dT = 0.1 s, I = 0.05 s)": dict(horizon=2),
+    "PMKE tuned (h = 4, hard tracking)": dict(horizon=4, hard_tracking=True),
     "PMKE hard tracking, h = 10": dict(horizon=10, hard_tracking=True),
     "PMCI (h = 1)": dict(horizon=1, cost="indices"),
 }
@@ -48,18 +49,21 @@ def main() -> None:
             for _ in range(args.repeats):
                 sec = PredictiveSecondary(robot, [task], PredictionSettings(**kw), 0.001)
                 t0 = time.perf_counter()
-                run_batch(
+                run = run_batch(
                     robot, LSV(), [task], q0[None], EngineSettings(indices=False), secondary=sec
                 )
                 walls.append(time.perf_counter() - t0)
+                fired = run.fired[0]
                 updates += sec.update_times
                 t0 = time.perf_counter()
                 run_batch(robot, LSV(), [task], q0[None], EngineSettings(indices=False))
                 lsv_walls.append(time.perf_counter() - t0)
             u = np.array(updates)
             rows.append((robot_name, label, len(u) // args.repeats, 1e3 * np.median(u),
-                         1e3 * np.percentile(u, 99), np.median(walls), np.median(lsv_walls)))  # fmt: skip
-            print(rows[-1])
+                         1e3 * np.percentile(u, 99), np.median(walls), np.median(lsv_walls),
+                         "completed" if fired is None
+                         else f"{fired[0].value} rule at {fired[1]:.3f} s"))  # fmt: skip
+            print(*rows[-1], sep=" | ", flush=True)
     lines = [
         "### PMKE / PMCI prediction latency (issue 7)",
         "",
@@ -69,17 +73,17 @@ def main() -> None:
         "the Panda on a 0.1 m line; 1 s trajectories at dt = 0.001 s, medians over repeats.",
         "",
         "| robot | method | updates per trajectory | median update [ms] | p99 update [ms] | "
-        "whole trajectory [s] | LSV alone [s] | target |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | --- |",
+        "whole trajectory [s] | LSV alone [s] | trajectory | target |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | --- | --- |",
     ]
-    for robot_name, label, n, med, p99, wall, lsv in rows:
+    for robot_name, label, n, med, p99, wall, lsv, end in rows:
         target = (
             "median < 1 ms, trajectory < 0.5 s (thesis 44.9 ms per update)"
             if robot_name == "planar3r"
             else "-"
         )
         lines.append(
-            f"| {robot_name} | {label} | {n} | {med:.3f} | {p99:.3f} | {wall:.3f} | {lsv:.3f} | {target} |"
+            f"| {robot_name} | {label} | {n} | {med:.3f} | {p99:.3f} | {wall:.3f} | {lsv:.3f} | {end} | {target} |"
         )
     text = "\n".join(lines)
     print(text)

@@ -55,7 +55,10 @@ def sensitivity(rows_spec, problem, global_ke):
                         EngineSettings(indices=False), secondary=sec)  # fmt: skip
         ke = float(run.integrals["kinetic_energy_integral"][0])
         fired = run.fired[0]
-        out.append((label, ke, 100 * (ke / global_ke - 1), 1e3 * float(np.median(sec.update_times)),
+        # a singular trajectory stops where its rule fires: its integral covers only that part,
+        # so it has no gap to the global optimum
+        gap = None if fired is not None else 100 * (ke / global_ke - 1)
+        out.append((label, ke, gap, 1e3 * float(np.median(sec.update_times)),
                     None if fired is None else f"{fired[0].value} at {fired[1]:.3f} s"))  # fmt: skip
     return out
 
@@ -104,7 +107,8 @@ def main() -> None:
         lines.append(f"| {shape} | " + " | ".join(fmt(v, True) for v in vals) + " |")
         lines.append("| % singular | " + " | ".join(f"{s:g}%" for s in sing) + " |")
     lines += ["", "ikopt (`pmke` and `pmci` at Table 6-2's parameters; `pmke_tuned`: h = 4, "
-              "hard tracking):", "", tables_md]  # fmt: skip
+              "hard tracking):", "", tables_md, "",
+              "![chapter 6 campaign](docs/figures/campaign_chapter6.png)", ""]  # fmt: skip
 
     # -- sensitivity (Tables 6-6, 6-7) on one 0.70 m line -------------------------------------
     problem = load_problem(ROOT / SENSITIVITY_PROBLEM)
@@ -121,47 +125,86 @@ def main() -> None:
         "Table 6-6, update interval (h = 2, dT = 0.1 s). Thesis: global 0.1852; I = 0.025 / 0.050 / "
         "0.075 s: 0.1974 (+6.59%), 0.1982 (+7.02%), 0.2023 (+9.23%).",
         "",
-        "| setting | KE integral [J s] | gap to global | median update [ms] | rule fired |",
+        "| setting | KE integral [J s] (to the stop if singular) | gap to global | median update [ms] | rule fired (singular) |",
         "| --- | ---: | ---: | ---: | --- |",
     ]
-    lines += [f"| {a} | {b:.4f} | {c:+.2f}% | {d:.3f} | {e or '-'} |" for a, b, c, d, e in t66]
+    lines += [f"| {a} | {b:.4f} | {fmt(c, True)} | {d:.3f} | {e or '-'} |" for a, b, c, d, e in t66]
     lines += [
         "",
-        "Table 6-7, horizon (dT = 0.05 s, I = 0.05 s). The thesis's values are in the digest of its "
-        "Table 6-7 (change against h = 2); ikopt's:",
+        "Table 6-7, horizon (dT = 0.05 s, I = 0.05 s). Thesis: h = 2 / 3 / 4 / 5: 0.2108, 0.1994, "
+        "0.1953, 0.1928.",
         "",
-        "| setting | KE integral [J s] | gap to global | median update [ms] | rule fired |",
+        "| setting | KE integral [J s] (to the stop if singular) | gap to global | median update [ms] | rule fired (singular) |",
         "| --- | ---: | ---: | ---: | --- |",
     ]
-    lines += [f"| {a} | {b:.4f} | {c:+.2f}% | {d:.3f} | {e or '-'} |" for a, b, c, d, e in t67]
+    lines += [f"| {a} | {b:.4f} | {fmt(c, True)} | {d:.3f} | {e or '-'} |" for a, b, c, d, e in t67]
+    t_beyond = sensitivity(
+        [
+            ("h = 4, dT = 0.1 s, soft", dict(horizon=4)),
+            ("h = 4, dT = 0.1 s, hard tracking", dict(horizon=4, hard_tracking=True)),
+            ("h = 10, dT = 0.1 s, soft", dict(horizon=10)),
+            ("h = 10, dT = 0.1 s, hard tracking", dict(horizon=10, hard_tracking=True)),
+        ],
+        problem,
+        g,
+    )
+    lines += [
+        "",
+        "Beyond the thesis, longer windows on the same line (I = 0.05 s):",
+        "",
+        "| setting | KE integral [J s] (to the stop if singular) | gap to global | median update [ms] | rule fired (singular) |",
+        "| --- | ---: | ---: | ---: | --- |",
+    ]
+    lines += [
+        f"| {a} | {b:.4f} | {fmt(c, True)} | {d:.3f} | {e or '-'} |" for a, b, c, d, e in t_beyond
+    ]
     pooled = {row["shape"]: row for row in doc["pooled"]}
     rect = pooled.get("rectilinear", {})
     gaps = {row["method"]: row for row in (doc["gaps"] or [])}
+    records = doc["records"]
+
+    def singular_by_size(method):
+        sizes = sorted({r["size"] for r in records if r["shape"] == "rectilinear"})
+        parts = []
+        for size in sizes:
+            sel = [r for r in records if r["method"] == method and r["shape"] == "rectilinear"
+                   and r["size"] == size]  # fmt: skip
+            parts.append(f"{sum(r['singular'] for r in sel)}/{len(sel)} at {size:g} m")
+        return ", ".join(parts)
+
+    def change(method):
+        return fmt(rect.get(method, {}).get("change_pct"), True)
+
+    ranking = sorted(
+        (
+            m
+            for m in methods
+            if m != doc["baseline"] and rect.get(m, {}).get("change_pct") is not None
+        ),
+        key=lambda m: rect[m]["change_pct"],
+    )
     lines += [
         "",
-        "Findings:",
+        "Findings (computed from the run above):",
         "",
-        f"* PMKE at Table 6-2's parameters is the best of the thesis's five methods on rectilinear "
-        f"paths, as in the thesis: {fmt(rect.get('pmke', {}).get('change_pct'), True)} against LSV "
-        f"(thesis -21.89%), but {rect.get('pmke', {}).get('singular_pct', float('nan')):.1f}% of "
-        "its lines are singular (thesis 0%), all on the 0.70 m lines, where the two-sample "
-        "prediction (0.2 s) steers towards configurations that the pseudoinverse then cannot leave.",
-        f"* Its mean gap to the global optimum is {fmt(gaps.get('pmke', {}).get('all'), True)}; "
-        f"the tuned PMKE (h = 4 samples of 0.1 s, so a 0.4 s window, and tracking as a hard "
-        f"constraint) reaches {fmt(gaps.get('pmke_tuned', {}).get('all'), True)} with "
-        f"{rect.get('pmke_tuned', {}).get('singular_pct', float('nan')):.1f}% singular lines "
-        "(target: under 15%). Longer windows (h = 10) do worse on the 0.70 m lines, where the "
-        "prediction's zero end velocity (step 6) drags the null-space motion; the penalty form "
-        "with Q = 1e4 J/m^2 leaves the predicted points off the path and is less stable.",
-        "* PMCI is worse than LSV here (the thesis: +2.26%): its configuration-only cost pulls "
-        "the arm to the best-index configuration of the window regardless of the velocity needed.",
-        "* Absolute values differ from the thesis's (Table 3-1's printed parameters, ERRATA.md); "
-        "the LSE singular shares are lower than the thesis's because ikopt's LSE solves the "
-        "KKT system instead of a rank-deficient pseudoinverse (ERRATA.md's warning).",
+        "* Rectilinear paths, change of the mean kinetic-energy integral against LSV: "
+        + ", ".join(f"{m} {change(m)}" for m in ranking)
+        + " (thesis: PMKE -21.89%, LMKE -9.19%, LSE +9.71%, PMCI +2.26%).",
+        f"* Singular rectilinear lines: PMKE {singular_by_size('pmke')}; tuned PMKE "
+        f"{singular_by_size('pmke_tuned')}; LSV {singular_by_size('lsv')} (thesis: PMKE none).",
+        "* Mean gap to the global optimum on the rectilinear set (non-singular lines): "
+        + ", ".join(f"{m} {fmt(row.get('all'), True)}" for m, row in gaps.items())
+        + " (issue 7's aim for PMKE: under 15%).",
+        "* Absolute values differ from the thesis's (Table 3-1's printed parameters do not "
+        "reproduce them, ERRATA.md); ikopt's LSE solves the KKT system of eq. 5-4 with a "
+        "rank-aware null space (ERRATA.md), not a rank-deficient pseudoinverse.",
     ]
     text = "\n".join(lines)
     print(text)
     if args.write:
+        figure = ROOT / "docs/figures/campaign_chapter6.png"
+        if (out / "campaign.png").exists():
+            figure.write_bytes((out / "campaign.png").read_bytes())
         write_section(ROOT / "REPRODUCTION.md", "reproduce_local", text)
 
 
