@@ -60,6 +60,16 @@ def _parser() -> argparse.ArgumentParser:
     cam.add_argument("--out", type=Path, default=None, help="result folder")
     cam.add_argument("--no-figures", action="store_true")
     cam.add_argument("--progress", action="store_true", help="show progress even when not a tty")
+    ws = sub.add_parser(
+        "workspace", help="straight-path workspace study and index statistics (chapter 5)"
+    )
+    ws.add_argument("config", type=Path)
+    ws.add_argument("--out", type=Path, default=None, help="result folder")
+    ws.add_argument("--no-figures", action="store_true")
+    ws.add_argument(
+        "--lines", type=int, default=None, help="number of directions D (overrides the config)"
+    )
+    ws.add_argument("--progress", action="store_true", help="show progress even when not a tty")
     val = sub.add_parser("validate", help="check a problem or run config without solving")
     val.add_argument("config", type=Path)
     info = sub.add_parser("info", help="describe a robot: joints, limits, masses, backend")
@@ -161,10 +171,45 @@ def cmd_campaign(args) -> int:
     return 0
 
 
+def cmd_workspace(args) -> int:
+    import os
+
+    from ikopt.config.loader import load_workspace
+    from ikopt.report.workspace import write_workspace
+    from ikopt.studies.correlation import workspace_statistics
+    from ikopt.studies.workspace import reached_area, rule_counts, run_workspaces
+
+    cfg = load_workspace(args.config, out_dir=args.out, lines=args.lines)
+    bar = ProgressBar("workspace", sys.stderr.isatty() or args.progress)
+    start = time.perf_counter()
+    result = run_workspaces(cfg, processes=cfg.processes or os.cpu_count() or 1, progress=bar)
+    run_s = time.perf_counter() - start
+    stats = [workspace_statistics(w) for w in result.workspaces]
+    timings = {**result.timings, "run": run_s, "statistics": time.perf_counter() - start - run_s}
+    out = write_workspace(
+        cfg.out_dir, result, stats, cfg, timings, cfg.figures and not args.no_figures
+    )
+    wall = time.perf_counter() - start
+    for w in result.workspaces:
+        rules = ", ".join(f"{k} {v}" for k, v in sorted(rule_counts(w).items()))
+        reach = np.mean([r.length for r in w.lines])
+        print(f"{w.label}: {len(w.lines)} lines ({rules}), mean reach {reach:.3f} m, "
+              f"area {reached_area(w):.3f} m^2")  # fmt: skip
+    n = len(result.workspaces) * cfg.directions
+    print(f"{len(result.workspaces)} workspaces x {cfg.directions} lines written to {out}/ in "
+          f"{wall:.1f} s ({n / run_s:.1f} lines/s)")  # fmt: skip
+    return 0
+
+
 def cmd_validate(args) -> int:
     from ikopt.config.loader import RunConfig, load_any
 
     loaded = load_any(args.config)
+    if hasattr(loaded, "configurations"):
+        print(f"{args.config}: valid workspace config: robot {loaded.robot.name}, "
+              f"{len(loaded.configurations)} configurations x methods {', '.join(loaded.methods)}, "
+              f"{loaded.directions} lines")  # fmt: skip
+        return 0
     if hasattr(loaded, "problems"):
         print(f"{args.config}: valid campaign config: {len(loaded.problems)} problems, "
               f"methods {', '.join(loaded.methods)}")  # fmt: skip
@@ -232,6 +277,7 @@ COMMANDS = {
     "run": cmd_run,
     "pareto": cmd_pareto,
     "campaign": cmd_campaign,
+    "workspace": cmd_workspace,
     "validate": cmd_validate,
     "info": cmd_info,
 }

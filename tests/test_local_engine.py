@@ -403,9 +403,10 @@ def test_log_every_subsamples_without_changing_integrals():
 
 
 def test_indices_off_omits_index_series():
-    """indices=False logs only the four base series."""
+    """indices=False logs only the base series and the running total energy."""
     _, run = _run("lsv", indices=False)
-    assert set(run.series) == {"kinetic_energy", "power_total", "tracking_error", "torque_norm2"}
+    assert set(run.series) == {"kinetic_energy", "power_total", "tracking_error", "torque_norm2",
+                               "total_energy"}  # fmt: skip
 
 
 def test_secondary_task_moves_joints_not_end_effector():

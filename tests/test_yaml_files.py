@@ -35,6 +35,10 @@ def test_file_validates(path, capsys):
 def test_file_loads_and_starts_on_its_path(path):
     """load_any builds it; fk(seed) and, when fixed, fk(q0) are the task start (1e-6 m)."""
     loaded = load_any(path)
+    if hasattr(loaded, "configurations"):  # a workspace study: every q0 on its start point
+        for q0 in loaded.configurations.values():
+            np.testing.assert_allclose(loaded.robot.fk(q0), loaded.start, rtol=0, atol=START_TOL)
+        return
     # run and Pareto configs name one problem; a campaign names many (check its first)
     problems = getattr(loaded, "problems", None)
     problem = problems[0] if problems else getattr(loaded, "problem", loaded)

@@ -269,7 +269,10 @@ def _initial(spec: schema.InitialYaml, robot: Robot, reader: Reader) -> InitialC
 
 
 def _reach(robot: Robot, point: np.ndarray, reader: Reader, key: str) -> np.ndarray:
-    sol = solve_position(robot, point, restarts=48)
+    # a configuration within the joint limits when there is one, else any that reaches the point
+    sol = solve_position(robot, point, restarts=48, respect_limits=True)
+    if not sol.converged:
+        sol = solve_position(robot, point, restarts=48)
     if not sol.converged or sol.error > START_TOLERANCE:
         reader.fail(
             key, point.tolist(),
@@ -511,13 +514,17 @@ def load_campaign(path: str | Path, out_dir: Path | None = None) -> CampaignConf
         if not isinstance(raw, dict):
             reader.fail(f"methods.{label}", raw, "expected a mapping of local planner settings")
         settings = reader.dataclass(PLANNER_SETTINGS["local"], raw, f"methods.{label}")
-        methods[label] = settings.resolve(reader, path.parent, problems[0])
+        scoped = reader.renamed("planner", f"methods.{label}")
+        methods[label] = settings.resolve(scoped, path.parent, problems[0])
     if spec.baseline not in methods:
         reader.fail("baseline", spec.baseline, f"not one of the methods ({', '.join(methods)})")
     global_settings = None
     if spec.global_optimum is not None:
         raw = dict(spec.global_optimum)
         global_settings = reader.dataclass(PLANNER_SETTINGS["ibgkp"], raw, "global_optimum")
+        global_settings = global_settings.resolve(
+            reader.renamed("planner", "global_optimum"), path.parent, problems[0]
+        )
     return CampaignConfig(
         source=str(path),
         problems=problems,
@@ -531,12 +538,130 @@ def load_campaign(path: str | Path, out_dir: Path | None = None) -> CampaignConf
     )
 
 
+def load_ki(path: str | Path) -> tuple[float, float]:
+    """The coefficients (a, b) of KI = a w_d + b k (eq. 5-15) from a KI file (``ki.yaml``)."""
+    path = Path(path)
+    reader = Reader(str(path))
+    spec = reader.dataclass(schema.KiYaml, read_yaml(path), "")
+    for key in ("dynamic_manipulability", "condition_number"):
+        if not np.isfinite(getattr(spec, key)):
+            reader.fail(key, getattr(spec, key), "must be finite")
+    return (spec.dynamic_manipulability, spec.condition_number)
+
+
+@dataclass(frozen=True)
+class WorkspaceConfig:
+    """A straight-path workspace study (see :class:`schema.WorkspaceYaml` for units): the robot,
+    start point [m], label -> q0 [rad], method names, D directions, speed [m/s], dt and
+    max_duration [s], stop-rule thresholds, logging and batching, output."""
+
+    source: str
+    robot: Robot
+    start: np.ndarray
+    configurations: dict[str, np.ndarray]
+    methods: tuple[str, ...]
+    directions: int
+    speed: float
+    dt: float
+    max_duration: float
+    joint_speed_limit: float
+    tracking_error_limit: float
+    log_every: int
+    lines_per_batch: int
+    damping: float
+    feedback_gain: float
+    ki_method: str
+    save_points: bool
+    processes: int
+    out_dir: Path
+    figures: bool
+    description: str = ""
+
+
+def load_workspace(
+    path: str | Path, out_dir: Path | None = None, lines: int | None = None
+) -> WorkspaceConfig:
+    """Read and check a workspace study config; ``lines`` overrides its number of directions."""
+    from ikopt.local.methods import METHODS
+    from ikopt.studies.workspace import FLOATING_METHODS, is_floating
+
+    path = Path(path)
+    reader = Reader(str(path))
+    spec = reader.dataclass(schema.WorkspaceYaml, read_yaml(path), "")
+    if lines is not None and lines < 1:
+        raise ConfigError("command line", "--lines", lines, "at least one line")
+    robot = _robot(spec.robot, reader, path.parent)
+    if len(spec.start) != robot.m:
+        reader.fail("start", list(spec.start), f"expected {robot.m} coordinates")
+    start = np.array(spec.start, dtype=float)
+    if not spec.configurations:
+        reader.fail("configurations", {}, "give at least one configuration")
+    configurations = {}
+    for label, values in spec.configurations.items():
+        key = f"configurations.{label}"
+        if not label.replace("_", "").replace("-", "").isalnum():
+            reader.fail(key, label, "a label is letters, digits, '_' and '-' (it names files)")
+        if len(values) != robot.nq:
+            reader.fail(key, list(values), f"expected {robot.nq} values")
+        q0 = np.array(values, dtype=float)
+        off = float(np.linalg.norm(robot.fk(q0) - start))
+        if off > START_TOLERANCE:
+            reader.fail(
+                key, list(values),
+                f"its end effector is {off:.4g} m off the start point {start.tolist()}",
+            )  # fmt: skip
+        configurations[label] = q0
+    floating = is_floating(robot)
+    known = FLOATING_METHODS if floating else tuple(METHODS)
+    if not spec.methods:
+        reader.fail("methods", [], "give at least one method")
+    for k, name in enumerate(spec.methods):
+        if name not in known:
+            base = "a floating" if floating else "a fixed"
+            reader.fail(
+                f"methods[{k}]", name, f"unknown for {base} base (known: {', '.join(known)})"
+            )
+    if len(set(spec.methods)) != len(spec.methods):
+        reader.fail("methods", list(spec.methods), "a method is listed twice")
+    if spec.ki_method not in spec.methods:
+        reader.fail(
+            "ki_method", spec.ki_method, f"not one of the methods ({', '.join(spec.methods)})"
+        )
+    if spec.max_duration < 2 * spec.dt:
+        reader.fail("max_duration", spec.max_duration, f"shorter than two steps of {spec.dt} s")
+    return WorkspaceConfig(
+        source=str(path),
+        robot=robot,
+        start=start,
+        configurations=configurations,
+        methods=spec.methods,
+        directions=spec.directions if lines is None else lines,
+        speed=spec.speed,
+        dt=spec.dt,
+        max_duration=spec.max_duration,
+        joint_speed_limit=spec.joint_speed_limit,
+        tracking_error_limit=spec.tracking_error_limit,
+        log_every=spec.log_every,
+        lines_per_batch=spec.lines_per_batch,
+        damping=spec.damping,
+        feedback_gain=spec.feedback_gain,
+        ki_method=spec.ki_method,
+        save_points=spec.save_points,
+        processes=spec.processes,
+        out_dir=Path(out_dir or spec.output.dir or Path("results") / path.stem),
+        figures=spec.output.figures,
+        description=spec.description,
+    )
+
+
 def load_any(path: str | Path):
     """Load ``path`` as a run config if it names a ``problem``, else as a problem."""
     path = Path(path)
     data = read_yaml(path)
     if "problems" in data and "methods" in data:
         return load_campaign(path)
+    if "configurations" in data and "methods" in data:
+        return load_workspace(path)
     if "problem" in data and "objectives" in data:
         return load_pareto(path)
     if "problem" in data and "planner" in data:

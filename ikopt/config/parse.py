@@ -64,11 +64,19 @@ def non_negative(x) -> bool:
 class Reader:
     """Converts raw YAML values; ``source`` is the file name used in messages."""
 
-    def __init__(self, source: str) -> None:
+    def __init__(self, source: str, rename: tuple[str, str] | None = None) -> None:
         self.source = source
+        self._rename = rename
 
     def fail(self, key: str, value: Any, reason: str) -> typing.NoReturn:
+        if self._rename is not None and (key + ".").startswith(self._rename[0] + "."):
+            key = self._rename[1] + key[len(self._rename[0]) :]
         raise ConfigError(self.source, key, value, reason)
+
+    def renamed(self, old: str, new: str) -> Reader:
+        """A reader whose messages name keys under ``old`` (e.g. ``planner``) as under ``new``:
+        planner settings checked inside another file's section report that section's key."""
+        return Reader(self.source, (old, new))
 
     def dataclass(self, cls, data: Any, key: str):
         if not isinstance(data, dict):

@@ -220,3 +220,61 @@ class CampaignYaml:
     output: OutputYaml = field(OutputYaml())
     seed: int = field(0)
     description: str = field("")
+
+
+@dataclass(frozen=True)
+class KiYaml:
+    """The configuration index of eq. 5-15, KI = a w_d + b k (written by ``ikopt workspace``)."""
+
+    dynamic_manipulability: float = field(
+        unit="[1/w_d]", doc="a: coefficient of the dynamic manipulability w_d (eq. 3-18, SI values)"
+    )
+    condition_number: float = field(unit="[-]", doc="b: coefficient of the condition number k")
+    description: str = field("", doc="where the coefficients come from")
+
+
+@dataclass(frozen=True)
+class WorkspaceYaml:
+    """A straight-path workspace study (thesis §5.3-5.5): from one start point and each initial
+    configuration, constant-speed lines in ``directions`` directions 2 pi / directions apart,
+    each run with each method until a stop rule fires (or ``max_duration``)."""
+
+    start: Vector = field(unit="[m]", doc="the common start point x0 of every line")
+    configurations: dict[str, Vector] = field(
+        unit="[rad]", doc="label -> initial configuration q0 (fk(q0) must be the start point)"
+    )
+    methods: tuple[str, ...] = field(
+        doc="lsv, lmke, lse (fixed base); lsv_attitude, lse_attitude, lmke_wheel (floating base)"
+    )
+    robot: str | RobotYaml = field("planar3r", doc="built-in name or a robot mapping")
+    directions: int = field(512, check=positive, reason="must be positive",
+                            doc="number of lines D, 2 pi / D apart, the first along +x")  # fmt: skip
+    speed: float = field(0.05, unit="[m/s]", check=positive, reason="must be positive",
+                         doc="constant end-effector speed (eq. 3-35)")  # fmt: skip
+    dt: float = field(0.001, unit="[s]", check=positive, reason="must be positive")
+    max_duration: float = field(
+        20.0, unit="[s]", check=positive, reason="must be positive",
+        doc="a line that no rule stops ends here (speed x max_duration = longest line [m])",
+    )  # fmt: skip
+    joint_speed_limit: float = field(2.0, unit="[rad/s]", check=positive,
+                                     reason="must be positive", doc="stop rule (ERRATA.md)")  # fmt: skip
+    tracking_error_limit: float = field(0.03, unit="[m]", check=positive,
+                                        reason="must be positive", doc="stop rule (ERRATA.md)")  # fmt: skip
+    log_every: int = field(10, check=positive, reason="must be positive",
+                           doc="log every k-th node [steps] (10 = every 10 ms at dt 0.001 s)")  # fmt: skip
+    lines_per_batch: int = field(
+        128, check=non_negative, reason="cannot be negative",
+        doc="lines per engine batch (0 = all of a workspace in one batch)",
+    )  # fmt: skip
+    damping: float = field(0.0, unit="[m/rad]", check=non_negative, reason="cannot be negative",
+                           doc="damped least squares (0 = the thesis's methods)")  # fmt: skip
+    feedback_gain: float = field(0.0, unit="[1/s]", check=non_negative,
+                                 reason="cannot be negative", doc="0 = open loop (thesis)")  # fmt: skip
+    ki_method: str = field(
+        "lmke", doc="method whose canonical coefficients give ki.yaml (eq. 5-15)"
+    )
+    save_points: bool = field(False, doc="also write every logged node (points_<workspace>.npz)")
+    processes: int = field(0, check=non_negative, reason="cannot be negative",
+                           doc="batches in parallel processes (0 = all cores)")  # fmt: skip
+    output: OutputYaml = field(OutputYaml())
+    description: str = field("")

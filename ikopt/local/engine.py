@@ -84,7 +84,9 @@ class EngineSettings:
 @dataclass
 class BatchRun:
     """Logs (B, K) or (B, K, n) at times ``t`` (K,), integrals (B,), and per trajectory the rule
-    that fired first (or None), when [s], and how many nodes completed (``nodes``)."""
+    that fired first (or None), when [s], and how many nodes completed (``nodes``). ``series``
+    holds SERIES, the running total energy ``total_energy`` (eq. 5-5 up to each node) [J] and,
+    with ``indices``, the five kinematic indices."""
 
     t: np.ndarray
     q: np.ndarray
@@ -162,7 +164,7 @@ def run_batch(
 
     q_log = np.full((B, K, n), np.nan)
     qd_log, qdd_log, tau_log = (np.full((B, K, n), np.nan) for _ in range(3))
-    names = SERIES + (INDEX_NAMES if settings.indices else ())
+    names = SERIES + ("total_energy",) + (INDEX_NAMES if settings.indices else ())
     series = {s: np.full((B, K), np.nan) for s in names}
     integrals = {
         s: np.zeros(B)
@@ -258,6 +260,7 @@ def run_batch(
             series["power_total"][rows, j] = joint_power.sum(axis=1)[rows]
             series["tracking_error"][rows, j] = err[rows]
             series["torque_norm2"][rows, j] = np.sum(tau**2, axis=1)[rows]
+            series["total_energy"][rows, j] = integrals["total_energy"][rows]  # eq. 5-5 so far
             if settings.indices:
                 for name, value in kinematic_indices(terms.J, terms.M).items():
                     series[name][rows, j] = value[rows]

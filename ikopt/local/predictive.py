@@ -18,7 +18,8 @@ qd_secondary = (q_pred(t_i) - q_{i-1}) / dt (eq. 6-2, into eq. 3-12).
 
 Near the end the window shrinks: the last samples are placed at t0 + i dT' with
 dT' = (T - t0) / h, so the prediction ends at T (the default). ``freeze`` keeps the thesis's
-steps 9-10 instead: no update once the remaining time is below h dT, the last spline is used.
+steps 9-10 instead: no update once the remaining time is below h dT, the last spline is used
+(a task shorter than h dT still gets its first prediction, shrunk to end at T).
 """
 
 from __future__ import annotations
@@ -216,13 +217,13 @@ class PredictiveSecondary:
         if remaining <= s.min_step * s.horizon:
             return  # too little time left for a prediction: keep the last spline
         dT = s.step
-        if remaining < s.horizon * s.step:
-            if s.freeze:
-                if self.frozen[b] or self.coef[b] is not None:
-                    self.frozen[b] = True
-                    return
-            else:
-                dT = remaining / s.horizon  # the shrinking window ends at T
+        if remaining < s.horizon * s.step * (1 - 1e-9):  # T - t0 = h dT (round-off) still fits
+            if s.freeze and (self.frozen[b] or self.coef[b] is not None):
+                self.frozen[b] = True  # steps 9-10: the last prediction runs to the end
+                return
+            # the shrinking window ends at T (also a freeze run's first prediction when the
+            # task is shorter than the window: there is nothing to freeze yet)
+            dT = remaining / s.horizon
         times = t + dT * np.arange(1, s.horizon + 1)
         x_ref = self.tasks[b].sample(times).x
         start = self._clock()

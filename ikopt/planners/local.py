@@ -12,6 +12,7 @@ import numpy as np
 from ikopt.config.parse import Reader, field, non_negative, positive
 from ikopt.evaluation import JointTrajectory, evaluate
 from ikopt.local.engine import EngineSettings, RuleKind, StopRule, run_batch
+from ikopt.local.indices import INDEX_NAMES
 from ikopt.local.methods import METHODS
 from ikopt.planners.base import Planner, Result, Status
 from ikopt.problem.problem import Problem
@@ -66,6 +67,10 @@ class LocalSettings:
     ki_coefficients: tuple[float, float] = field(
         (31.0116, 0.1234), doc="PMCI: KI = a * dynamic manipulability + b * condition number"
     )
+    ki_file: Path | None = field(
+        None, doc="PMCI: read (a, b) from this KI file (ki.yaml of `ikopt workspace`), relative "
+        "to the run config; replaces ki_coefficients",
+    )  # fmt: skip
 
     def prediction(self):
         """The PMKE/PMCI prediction settings (None for the other methods)."""
@@ -91,6 +96,15 @@ class LocalSettings:
                 "problem.robot", problem.robot.name,
                 f"robot {problem.robot.name} has a floating base; the local methods need a fixed one",
             )  # fmt: skip
+        if self.ki_file is not None:
+            import dataclasses
+
+            from ikopt.config.loader import load_ki
+
+            path = self.ki_file if self.ki_file.is_absolute() else base_dir / self.ki_file
+            if not path.is_file():
+                reader.fail("planner.ki_file", str(self.ki_file), f"no such file ({path})")
+            return dataclasses.replace(self, ki_file=path, ki_coefficients=load_ki(path))
         return self
 
     def rules(self) -> tuple[StopRule, ...]:
@@ -176,8 +190,7 @@ class LocalPlanner(Planner):
             "indices": {
                 name: {"min": float(np.nanmin(run.series[name][0])),
                        "max": float(np.nanmax(run.series[name][0]))}
-                for name in run.series if name not in ("kinetic_energy", "power_total",
-                                                        "tracking_error", "torque_norm2")
+                for name in run.series if name in INDEX_NAMES
             },
         }  # fmt: skip
         return Result(

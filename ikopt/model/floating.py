@@ -1,0 +1,219 @@
+"""Free-floating kinematics from the model's inertia (thesis §3.2.2, §5.5.2): the generalised
+Jacobian (eq. 3-26), the base attitude rows, the attitude-constrained Jacobian (eq. 5-16) and the
+reaction-wheel-augmented one (eq. 5-17), and the generalised inertia that weights LMKE.
+
+The velocity vector splits into the unactuated base coordinates v_b (nb) and the actuated joints
+qd_m (na; arm joints and momentum-only actuators such as a reaction wheel). With the joint-space
+inertia H (Pinocchio's CRBA) partitioned accordingly, the base rows of H v are the system's
+momentum about the base coordinates; zero momentum gives
+
+    H_b v_b + H_bm qd_m = 0   =>   v_b = G qd_m,   G = -H_b^-1 H_bm            (eq. 3-25)
+    J* = J_m + J_b G                                                           (eq. 3-26)
+    W  = Jw_b G          (base angular velocity [rad/s] per joint velocity, world axes)
+    H* = H_mm + H_bm^T G (generalised inertia: kinetic energy 1/2 qd_m^T H* qd_m) [kg m^2]
+    tau_m = H* qdd_m + n*,  n* = n_m + G^T n_b   (joint torques with no force on the base) [N m]
+
+where J = [J_b J_m] is the end-effector task Jacobian and Jw_b the base body's angular Jacobian.
+The attitude-constrained Jacobian stacks J* on the attitude rows W that can be nonzero (one row,
+the yaw rate, for a planar base) over the arm joints (eq. 5-16); adding the reaction wheel's
+columns gives eq. 5-17. Nothing here is derived for one arm: every term comes from the
+Pinocchio model, numerically (:func:`floating_terms`) or symbolically
+(:func:`build_floating_functions`, the same formulas on CasADi SX for batched stepping).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from ikopt.errors import ModelError
+from ikopt.model.robot import Robot
+from ikopt.model.symbolic import IkoptBackend, PinocchioCasadiBackend, active_backend_name
+
+
+@dataclass(frozen=True)
+class FloatingSplit:
+    """Index sets into the velocity vector (nv): ``base`` (unactuated), ``actuated`` (all
+    motors, in order), and within ``actuated`` the positions of the ``arm`` joints (those that
+    carry the end effector) and of the ``momentum_only`` actuators (reaction wheels: actuated
+    joints off the end-effector chain). ``base_joint``/``base_frame``: the base body's joint and
+    a frame on it; ``attitude_rows``: which world axes of the base angular velocity can be
+    nonzero (z alone for a planar base)."""
+
+    base: np.ndarray
+    actuated: np.ndarray
+    arm: np.ndarray
+    momentum_only: np.ndarray
+    base_joint: int
+    base_frame: int
+    attitude_rows: np.ndarray
+
+
+@functools.cache
+def _split_cached(robot: Robot) -> FloatingSplit:
+    model = robot.model
+    act = np.asarray(robot.actuated, dtype=bool)
+    base = np.flatnonzero(~act)
+    actuated = np.flatnonzero(act)
+    if base.size == 0:
+        raise ModelError(
+            f"robot {robot.name} has a fixed base (every joint actuated): the free-floating "
+            "Jacobians need unactuated base coordinates"
+        )
+    ee_joint = model.frames[robot.ee_id].parentJoint
+    chain = list(model.supports[ee_joint])
+    chain_v = set()
+    for j in chain[1:]:
+        jm = model.joints[j]
+        chain_v.update(range(jm.idx_v, jm.idx_v + jm.nv))
+    if not set(base.tolist()) <= chain_v:
+        raise ModelError(f"robot {robot.name}: unactuated coordinates off the end-effector chain")
+    # the base body: the last joint on the end-effector chain that moves only base coordinates
+    base_joint = max(
+        j
+        for j in chain[1:]
+        if set(range(model.joints[j].idx_v, model.joints[j].idx_v + model.joints[j].nv))
+        <= set(base.tolist())
+    )
+    frames = [i for i, f in enumerate(model.frames) if f.parentJoint == base_joint]
+    arm = np.array([i for i, v in enumerate(actuated) if v in chain_v], dtype=int)
+    wheel = np.array([i for i, v in enumerate(actuated) if v not in chain_v], dtype=int)
+    # attitude rows: world axes of the base angular velocity that some base motion can excite
+    data = model.createData()
+    rng = np.random.default_rng(0)
+    reach = np.zeros(3)
+    for _ in range(3):
+        q = pin.randomConfiguration(model, -np.ones(model.nq), np.ones(model.nq))
+        Jb = pin.computeFrameJacobian(
+            model, data, q, frames[0], pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        reach += np.abs(Jb[3:, base] @ rng.standard_normal(base.size))
+    rows = np.flatnonzero(reach > 1e-12)
+    return FloatingSplit(base, actuated, arm, wheel, base_joint, frames[0], rows)
+
+
+def floating_split(robot: Robot) -> FloatingSplit:
+    """The base / actuated / arm / reaction-wheel split of ``robot`` (ModelError if fixed)."""
+    return _split_cached(robot)
+
+
+@dataclass(frozen=True)
+class FloatingTerms:
+    """At one configuration: Jstar (m, na) [m/rad], G (nb, na) base velocity per joint velocity,
+    W (r, na) [rad/rad] base attitude rows, H (na, na) [kg m^2] generalised inertia."""
+
+    Jstar: np.ndarray
+    G: np.ndarray
+    W: np.ndarray
+    H: np.ndarray
+
+
+def floating_terms(robot: Robot, q: np.ndarray) -> FloatingTerms:
+    """J*, G, W and H* at ``q`` from Pinocchio numerics (crba and frame Jacobians)."""
+    s = floating_split(robot)
+    H = robot.mass_matrix(q)
+    Hb = H[np.ix_(s.base, s.base)]
+    Hbm = H[np.ix_(s.base, s.actuated)]
+    G = -np.linalg.solve(Hb, Hbm)
+    J = robot.jacobian(q)
+    Jstar = J[:, s.actuated] + J[:, s.base] @ G
+    Jw = pin.computeFrameJacobian(
+        robot.model, robot.data, q, s.base_frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    )[3:]
+    W = Jw[np.ix_(s.attitude_rows, s.base)] @ G
+    Hstar = H[np.ix_(s.actuated, s.actuated)] + Hbm.T @ G
+    return FloatingTerms(Jstar=Jstar, G=G, W=W, H=0.5 * (Hstar + Hstar.T))
+
+
+def full_velocity(robot: Robot, q: np.ndarray, qd_m: np.ndarray) -> np.ndarray:
+    """The velocity vector (nv) [rad/s, m/s] with the base velocity of zero momentum."""
+    s = floating_split(robot)
+    v = np.zeros(robot.nv)
+    v[s.actuated] = qd_m
+    v[s.base] = floating_terms(robot, q).G @ qd_m
+    return v
+
+
+def constrained_jacobian(robot: Robot, q: np.ndarray, wheel: bool) -> np.ndarray:
+    """[J*; W] over the arm joints (eq. 5-16) or over all actuated joints (``wheel``, eq. 5-17),
+    shape (m + r, n_arm) or (m + r, na)."""
+    s = floating_split(robot)
+    ft = floating_terms(robot, q)
+    A = np.vstack([ft.Jstar, ft.W])
+    return A if wheel else A[:, s.arm]
+
+
+@dataclass(frozen=True)
+class FloatingFunctions:
+    """CasADi functions of a floating robot (m task rows, r attitude rows, na actuated joints):
+
+    ``geometry(q)`` -> x (m) [m], Jstar (m x na), W (r x na), G (nb x na), H (na x na) [kg m^2],
+    R (3 x 3) base orientation;
+    ``dynamics(q, u)`` -> n (na) [N m] the reduced nonlinear torques n* at joint velocities u with
+    the zero-momentum base velocity, drift (m + r) [m/s^2, rad/s^2] = d/dt([J*; W]) u.
+    """
+
+    geometry: ca.Function
+    dynamics: ca.Function
+    split: FloatingSplit
+
+
+def _backend(model: pin.Model):
+    if active_backend_name() == "pinocchio.casadi":
+        return PinocchioCasadiBackend(model)
+    return IkoptBackend(model)
+
+
+def _vee(S):
+    return ca.vertcat(S[2, 1] - S[1, 2], S[0, 2] - S[2, 0], S[1, 0] - S[0, 1]) / 2
+
+
+@functools.cache
+def build_floating_functions(robot: Robot) -> FloatingFunctions:
+    """The symbolic counterparts of :func:`floating_terms` (built once per robot)."""
+    s = floating_split(robot)
+    model = robot.model
+    if model.nq != model.nv:
+        raise ModelError(
+            f"robot {robot.name}: the batched floating functions need nq == nv "
+            "(a base of prismatic and revolute joints, not a quaternion free-flyer)"
+        )
+    S = robot.symbolic
+    q = ca.SX.sym("q", model.nq)
+    u = ca.SX.sym("u", s.actuated.size)
+    base, act = s.base.tolist(), s.actuated.tolist()
+    H = S.mass_matrix(q)
+    Hb, Hbm = H[base, base], H[base, act]
+    G = -ca.solve(Hb, Hbm)
+    J = S.jacobian(q)
+    Jstar = J[:, act] + J[:, base] @ G
+    # base angular velocity (world) from the base frame's rotation: w^ = dR/dt R^T
+    _, R, _, _ = _backend(model).frame_kinematics(q, ca.SX.zeros(model.nv), s.base_frame)
+    vb = ca.SX.sym("vb", len(base))
+    qdot_b = ca.SX.zeros(model.nv)
+    qdot_b[base] = vb
+    w = _vee(ca.reshape(ca.jtimes(ca.vec(R), q, qdot_b), 3, 3) @ R.T)
+    Jw_b = ca.jacobian(w, vb)
+    W = Jw_b[s.attitude_rows.tolist(), :] @ G
+    Hstar = H[act, act] + Hbm.T @ G
+    Hstar = 0.5 * (Hstar + Hstar.T)
+    x = S.fk(q)
+    geometry = ca.Function(
+        "floating_geometry", [q], [x, Jstar, W, G, Hstar, R],
+        ["q"], ["x", "Jstar", "W", "G", "H", "R"], {"cse": True},
+    )  # fmt: skip
+    v = ca.SX.zeros(model.nv)
+    v[act] = u
+    v[base] = G @ u
+    n = S.nonlinear(q, v)
+    nstar = n[act] + G.T @ n[base]
+    A = ca.vertcat(Jstar, W)
+    drift = ca.jtimes(A @ u, q, v)
+    dynamics = ca.Function(
+        "floating_dynamics", [q, u], [nstar, drift], ["q", "u"], ["n", "drift"], {"cse": True}
+    )
+    return FloatingFunctions(geometry=geometry, dynamics=dynamics, split=s)
