@@ -69,6 +69,12 @@ class IbgkpSettings:
         10.0, check=positive, reason="must be positive",
         doc="first-level optima costlier than this times the best are not refined",
     )  # fmt: skip
+    refine_from_first: bool = field(
+        True,
+        doc="also re-solve every finer level from the first level's solution of each optimum; "
+        "a different optimum found so is followed too (the level-to-level chain can drift to a "
+        "worse optimum when the cost surface changes with the grid)",
+    )
     cluster_cost_rtol: float = field(1e-3, check=positive, reason="must be positive")
     cluster_joint_tol: float = field(0.02, unit="[rad]", check=positive, reason="must be positive")
     tol: float = field(1e-10, check=positive, reason="must be positive", doc="Ipopt tol")
@@ -100,10 +106,12 @@ class IbgkpSettings:
 
 @dataclass
 class Optimum:
-    """A distinct optimum followed through the levels."""
+    """A distinct optimum followed through the levels; ``coarse`` is its first-level solution
+    (times, positions) for ``refine_from_first``."""
 
     outcome: SolveOutcome
     history: list[dict] = dc_field(default_factory=list)
+    coarse: tuple[np.ndarray, np.ndarray] | None = None
 
 
 _SHARED: dict = {}
@@ -276,7 +284,7 @@ class IbgkpPlanner(Planner):
             distinct = [d for d in distinct if d.objective <= cap][: s.max_optima]
         if not distinct:  # nothing converged: carry the least-violating point on
             distinct = [min(outcomes, key=lambda o: (o.violation, o.objective))]
-        optima = [Optimum(o, [self._record(levels[0], o)]) for o in distinct]
+        optima = [Optimum(o, [self._record(levels[0], o)], (first.t, o.Q)) for o in distinct]
 
         # -- refinement --------------------------------------------------------------------
         trans = first
@@ -285,10 +293,24 @@ class IbgkpPlanner(Planner):
             nxt = build(n)
             timings[f"build_level_{li}"] = time.perf_counter() - t0
             t0 = time.perf_counter()
+            found = []
             for opt in optima:
                 guess = interpolate(opt.outcome.Q, trans.t, nxt.t, cyclic)
                 opt.outcome = nxt.solve(guess, self.extra_upper)
                 opt.history.append(self._record(n, opt.outcome))
+                if s.refine_from_first and li >= 2:
+                    t_c, Q_c = opt.coarse
+                    other = nxt.solve(interpolate(Q_c, t_c, nxt.t, cyclic), self.extra_upper)
+                    best_so_far = min(o.outcome.objective for o in optima)
+                    if other.converged and other.objective <= s.max_cost_ratio * abs(best_so_far):
+                        found.append(Optimum(other, [*opt.history[:-1], self._record(n, other)],
+                                             opt.coarse))  # fmt: skip
+            if found:  # follow the new optima too, without duplicates, best first
+                pool = [o.outcome for o in optima + found]
+                kept = cluster(pool, s.cluster_cost_rtol, s.cluster_joint_tol)
+                kept_ids = {id(o) for o in kept}
+                unconverged = [o for o in optima if not o.outcome.converged]
+                optima = [o for o in optima + found if id(o.outcome) in kept_ids] + unconverged
             timings[f"level_{li}"] = time.perf_counter() - t0
             trans = nxt
 
