@@ -309,6 +309,22 @@ def test_prediction_is_a_local_minimum():
     assert np.linalg.eigvalsh((H + H.T) / 2).min() > 0
 
 
+def test_prediction_never_costs_more_than_its_guess():
+    """From 20 random guesses around the state (0.5 rad), a prediction reported successful
+    never has a higher eq. 6-1 (Pinocchio) than its guess (1e-9 relative): an SQP stop at a
+    saddle uphill of the guess is replaced by the guess (some are, here)."""
+    r, s, q0, x_ref, _, _, _ = prediction_case(False)
+    nlp = PredictionNlp(r, s)
+    f = functools.partial(eq_6_1, r, s, q0, x_ref)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        guess = q0 + rng.uniform(-0.5, 0.5, (s.horizon, r.nv))
+        Q, _, ok = nlp.solve(q0, x_ref, s.step, guess)
+        if ok:
+            assert f(Q.ravel()) <= f(guess.ravel()) * (1 + 1e-9) + 1e-12
+    assert nlp.ascents > 0
+
+
 def test_hard_tracking_prediction_is_on_the_path():
     """With hard_tracking, Pinocchio's fk of every predicted configuration equals the reference
     (1e-8 m), and the kinetic-energy sum equals scipy SLSQP's constrained minimum from the same

@@ -107,16 +107,30 @@ class PredictionNlp:
             "error_on_fail": False,
         }
         self.solver = ca.nlpsol("prediction", "sqpmethod", nlp, opts)
+        self.objective = ca.Function("prediction_cost", [nlp["x"], p], [f], ["Q", "p"], ["f"])
         self.n_g = m * h if s.hard_tracking else 0
+        self.ascents = 0  # solutions costlier than their guess, replaced by it
 
     def solve(self, q0: np.ndarray, x_ref: np.ndarray, dT: float, guess: np.ndarray):
-        """Predicted configurations (h, n) [rad], SQP iterations and success."""
+        """Predicted configurations (h, n) [rad], SQP iterations and success.
+
+        In PMKE's penalty form a solution costlier than its guess is replaced by the guess
+        (counted in ``ascents``): without convexification the SQP can stop at a saddle point of the
+        non-convex cost and report success (seen on 0.70 m lines, far off the path)."""
         p = np.concatenate([q0, x_ref.reshape(-1), [dT]])  # x_ref (h, m): vec of (m, h)
         z = np.zeros(self.n_g)
         sol = self.solver(x0=guess.reshape(-1), p=p, lbg=z, ubg=z)
         stats = self.solver.stats()
         Q = np.asarray(sol["x"]).reshape(self.h, self.n)
-        return Q, int(stats.get("iter_count", -1)), bool(stats.get("success", False))
+        ok = bool(stats.get("success", False))
+        # PMKE only: on PMCI's index cost the same guard was measured to make more chapter 6
+        # lines singular (22 % -> 33 % of the rectilinear set), so PMCI keeps the SQP's point
+        if ok and not self.s.hard_tracking and self.s.cost == "kinetic":
+            f_guess = float(self.objective(guess.reshape(-1), p))
+            if float(sol["f"]) > f_guess + 1e-9 * max(abs(f_guess), 1.0):
+                self.ascents += 1
+                Q = np.array(guess, dtype=float)  # the guess is the better prediction
+        return Q, int(stats.get("iter_count", -1)), ok
 
 
 class HermiteSpline:

@@ -71,9 +71,9 @@ class IbgkpSettings:
     )  # fmt: skip
     refine_from_first: bool = field(
         True,
-        doc="also re-solve every finer level from the first level's solution of each optimum; "
-        "a different optimum found so is followed too (the level-to-level chain can drift to a "
-        "worse optimum when the cost surface changes with the grid)",
+        doc="also solve the final level from each optimum's first-level solution and report a "
+        "different optimum found so too (the level-to-level chain can drift to a worse optimum "
+        "when the cost surface changes with the grid)",
     )
     cluster_cost_rtol: float = field(1e-3, check=positive, reason="must be positive")
     cluster_joint_tol: float = field(0.02, unit="[rad]", check=positive, reason="must be positive")
@@ -107,7 +107,7 @@ class IbgkpSettings:
 @dataclass
 class Optimum:
     """A distinct optimum followed through the levels; ``coarse`` is its first-level solution
-    (times, positions) for ``refine_from_first``."""
+    (times, positions), from which ``refine_from_first`` also solves the final level."""
 
     outcome: SolveOutcome
     history: list[dict] = dc_field(default_factory=list)
@@ -298,7 +298,7 @@ class IbgkpPlanner(Planner):
                 guess = interpolate(opt.outcome.Q, trans.t, nxt.t, cyclic)
                 opt.outcome = nxt.solve(guess, self.extra_upper)
                 opt.history.append(self._record(n, opt.outcome))
-                if s.refine_from_first and li >= 2:
+                if s.refine_from_first and li >= 2 and li == len(levels) - 1:  # final level
                     t_c, Q_c = opt.coarse
                     other = nxt.solve(interpolate(Q_c, t_c, nxt.t, cyclic), self.extra_upper)
                     best_so_far = min(o.outcome.objective for o in optima)
