@@ -145,7 +145,6 @@ def test_weighted_sum_integrand_matches_weighted_pinocchio_values(name):
         + w[1] * np.sum(tau**2, axis=1)
         + w[2] * np.sum((tau + robot.friction * qd) ** 2, axis=1)
     )
-    # cost.function fails for a WeightedSum (see the xfail below), so go through its integrand
     assert_close(integrand_values_direct(cost, robot, q, qd, qdd), expected, TOL, name)
 
 
@@ -159,12 +158,6 @@ def test_single_weighted_term_is_scaled():
     assert_close(integrand_values_direct(cost, robot, q, qd, qdd), expected, TOL)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=RuntimeError,
-    reason="ikopt bug: Cost.function names the CasADi function f'integrand_{name}', and a "
-    "WeightedSum's name ('0.7*kinetic_energy+...') is not a valid CasADi function name",
-)
 def test_weighted_sum_function_evaluates():
     """cost.function(robot) of a WeightedSum builds and matches the Pinocchio sum (1e-10)."""
     robot = get_robot("planar3r")

@@ -431,15 +431,10 @@ def test_panda_pmke_run_tracks_without_singularity(tmp_path):
     check_run(doc, traj, path, "pmke")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="PMCI with the thesis's planar KI coefficients on the panda: the SQP on the "
-    "non-convex configuration-only cost does not converge (Maximum_Iterations_Exceeded) and its "
-    "one accepted prediction is ~9 rad away, so the secondary task drives the power above 100 W",
-)
 def test_panda_pmci_run_tracks_without_singularity(tmp_path):
     """``ikopt run`` with PMCI on the panda's 0.3 m line succeeds, not singular, tracking within
-    1e-3 m."""
+    1e-3 m (the prediction keeps the URDF's joint position and speed limits: without them its
+    non-convex index cost sent a prediction ~9 rad away and the power above 100 W)."""
     path = panda_problem(tmp_path)
     doc, traj = run_cli(tmp_path, path, "pmci")
     check_run(doc, traj, path, "pmci")
@@ -459,3 +454,27 @@ def test_pmke_lowers_kinetic_energy_integral_against_lsv():
         integral[method] = float(DT * E.sum())
         assert abs(integral[method] - res.evaluation.kinetic_energy_integral) <= 1e-9
     assert integral["pmke"] < integral["lsv"], integral
+
+
+@pytest.mark.parametrize("cost, spread", [("kinetic", 0.3), ("indices", 0.05)])
+def test_panda_prediction_keeps_joint_limits(cost, spread):
+    """On the panda every successful prediction keeps the URDF position limits and its
+    finite-difference velocities the speed limits (1e-8), from random guesses around the
+    state (``spread`` [rad])."""
+    r = get_robot("panda")
+    s = PredictionSettings(horizon=2, cost=cost)
+    nlp = PredictionNlp(r, s)
+    q0 = np.array([-0.3, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785])
+    x_ref = np.stack([r.fk(q0) + np.array([0.0, 0.01 * k, 0.0]) for k in (1, 2)])
+    rng = np.random.default_rng(5)
+    solved = 0
+    for _ in range(10):
+        guess = q0 + rng.uniform(-spread, spread, (s.horizon, r.nv))
+        Q, _, ok = nlp.solve(q0, x_ref, s.step, guess)
+        if not ok:
+            continue
+        solved += 1
+        assert np.all(r.limits.lower - 1e-8 <= Q) and np.all(r.limits.upper + 1e-8 >= Q)
+        qd = np.diff(np.vstack([q0, Q]), axis=0) / s.step
+        assert np.all(np.abs(qd) <= r.limits.velocity + 1e-8)
+    assert solved > 0

@@ -7,6 +7,7 @@ weighted costs is a :class:`WeightedSum`.
 
 from __future__ import annotations
 
+import re
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 
@@ -31,8 +32,10 @@ class Cost(ABC):
         """The integrand as a named CasADi function ``(q, qd, qdd) -> G``."""
         q = ca.SX.sym("q", robot.nq)
         qd, qdd = ca.SX.sym("qd", robot.nv), ca.SX.sym("qdd", robot.nv)
+        # a weighted sum's name ("0.7*kinetic_energy+...") is no valid CasADi function name
+        ident = re.sub(r"\W", "_", self.name)
         return ca.Function(
-            f"integrand_{self.name}", [q, qd, qdd], [self.integrand(robot, q, qd, qdd)],
+            f"integrand_{ident}", [q, qd, qdd], [self.integrand(robot, q, qd, qdd)],
             ["q", "qd", "qdd"], ["G"],
         )  # fmt: skip
 

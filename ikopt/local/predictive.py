@@ -68,7 +68,9 @@ def index_cost(robot: Robot, q, a: float, b: float):
 
 
 class PredictionNlp:
-    """The parametric prediction NLP of one robot, built once."""
+    """The parametric prediction NLP of one robot, built once. The predicted configurations
+    keep the robot's joint position limits and, through their finite-difference velocities,
+    its joint speed limits (where the model has finite ones: URDF arms such as the panda)."""
 
     def __init__(self, robot: Robot, s: PredictionSettings) -> None:
         n, m, h = robot.nv, robot.m, s.horizon
@@ -78,7 +80,9 @@ class PredictionNlp:
         X = ca.SX.sym("x_ref", m, h)
         dT = ca.SX.sym("dT")
         S = robot.symbolic
-        f, g = 0, []
+        f, g, lbg, ubg = 0, [], [], []
+        vmax = np.asarray(robot.limits.velocity, dtype=float)
+        speed_rows = np.flatnonzero(np.isfinite(vmax))  # the robot's joint speed limits
         prev = q0
         for i in range(h):
             qi = Qv[:, i]
@@ -87,12 +91,25 @@ class PredictionNlp:
             G = S.kinetic_energy(qi, qd) if s.cost == "kinetic" else index_cost(robot, qi, *s.ki)
             if s.hard_tracking:
                 g.append(e)
+                lbg += [0.0] * m
+                ubg += [0.0] * m
                 f += G * dT
             else:
                 f += (s.tracking_weight * ca.dot(e, e) + G) * dT
+            if len(speed_rows):
+                g.append(qd[speed_rows.tolist()])
+                lbg += (-vmax[speed_rows]).tolist()
+                ubg += vmax[speed_rows].tolist()
             prev = qi
         p = ca.vertcat(q0, ca.vec(X), dT)
         nlp = {"x": ca.vec(Qv), "p": p, "f": f, "g": ca.vertcat(*g) if g else ca.SX(0, 1)}
+        # predicted configurations keep the robot's joint position limits (where finite)
+        self.lbx = np.tile(np.asarray(robot.limits.lower, dtype=float), h)
+        self.ubx = np.tile(np.asarray(robot.limits.upper, dtype=float), h)
+        self.lbg, self.ubg = np.array(lbg), np.array(ubg)
+        self._limited = bool(
+            len(speed_rows) or np.isfinite(self.lbx).any() or np.isfinite(self.ubx).any()
+        )
         opts = {
             "qpsol": "qrqp",
             "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
@@ -108,8 +125,18 @@ class PredictionNlp:
         }
         self.solver = ca.nlpsol("prediction", "sqpmethod", nlp, opts)
         self.objective = ca.Function("prediction_cost", [nlp["x"], p], [f], ["Q", "p"], ["f"])
-        self.n_g = m * h if s.hard_tracking else 0
         self.ascents = 0  # solutions costlier than their guess, replaced by it
+
+    def _keeps_limits(self, q0: np.ndarray, Q: np.ndarray, dT: float) -> bool:
+        """Whether predicted configurations Q (h, n) keep the position and speed limits."""
+        if not self._limited:
+            return True
+        z = Q.reshape(-1)
+        if np.any(z < self.lbx) or np.any(z > self.ubx):
+            return False
+        qd = np.diff(np.vstack([q0, Q.reshape(self.h, self.n)]), axis=0) / dT
+        vmax = np.asarray(self.robot.limits.velocity, dtype=float)
+        return bool(np.all(np.abs(qd) <= vmax))
 
     def solve(self, q0: np.ndarray, x_ref: np.ndarray, dT: float, guess: np.ndarray):
         """Predicted configurations (h, n) [rad], SQP iterations and success.
@@ -118,14 +145,19 @@ class PredictionNlp:
         (counted in ``ascents``): without convexification the SQP can stop at a saddle point of the
         non-convex cost and report success (seen on 0.70 m lines, far off the path)."""
         p = np.concatenate([q0, x_ref.reshape(-1), [dT]])  # x_ref (h, m): vec of (m, h)
-        z = np.zeros(self.n_g)
-        sol = self.solver(x0=guess.reshape(-1), p=p, lbg=z, ubg=z)
+        bounds = {"lbx": self.lbx, "ubx": self.ubx} if self._limited else {}
+        sol = self.solver(x0=guess.reshape(-1), p=p, lbg=self.lbg, ubg=self.ubg, **bounds)
         stats = self.solver.stats()
         Q = np.asarray(sol["x"]).reshape(self.h, self.n)
         ok = bool(stats.get("success", False))
         # PMKE only: on PMCI's index cost the same guard was measured to make more chapter 6
         # lines singular (22 % -> 33 % of the rectilinear set), so PMCI keeps the SQP's point
-        if ok and not self.s.hard_tracking and self.s.cost == "kinetic":
+        if (
+            ok
+            and not self.s.hard_tracking
+            and self.s.cost == "kinetic"
+            and self._keeps_limits(q0, guess, dT)
+        ):
             f_guess = float(self.objective(guess.reshape(-1), p))
             if float(sol["f"]) > f_guess + 1e-9 * max(abs(f_guess), 1.0):
                 self.ascents += 1
