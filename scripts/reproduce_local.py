@@ -84,29 +84,16 @@ def main() -> None:
         "",
         "Thesis (as printed; ERRATA.md: LSV 0.10 m is 0.00797):",
         "",
-        "| length [m] | LSV | LSE | LMKE | PMKE | PMCI |",
-        "| --- | ---: | ---: | ---: | ---: | ---: |",
     ]
-    for size, (vals, sing) in THESIS_63.items():
-        lines.append(f"| {size:g} | " + " | ".join(fmt(v) for v in vals) + " |")
-        lines.append("| % singular | " + " | ".join(f"{s:g}%" for s in sing) + " |")
-    lines += [
-        "",
-        "| diameter [m] | LSV | LSE | LMKE | PMKE | PMCI |",
-        "| --- | ---: | ---: | ---: | ---: | ---: |",
-    ]
-    for size, (vals, sing) in THESIS_64.items():
-        lines.append(f"| {size:g} | " + " | ".join(fmt(v) for v in vals) + " |")
-        lines.append("| % singular | " + " | ".join(f"{s:g}%" for s in sing) + " |")
-    lines += [
-        "",
-        "| trajectories | LSV | LSE | LMKE | PMKE | PMCI |",
-        "| --- | ---: | ---: | ---: | ---: | ---: |",
-    ]
-    for shape, (vals, sing) in THESIS_65.items():
-        lines.append(f"| {shape} | " + " | ".join(fmt(v, True) for v in vals) + " |")
-        lines.append("| % singular | " + " | ".join(f"{s:g}%" for s in sing) + " |")
-    lines += ["", "ikopt (`pmke` and `pmci` at Table 6-2's parameters; `pmke_tuned`: h = 4, "
+    for head, table, pct in (("length [m]", THESIS_63, False), ("diameter [m]", THESIS_64, False),
+                             ("trajectories", THESIS_65, True)):  # fmt: skip
+        lines += [f"| {head} | LSV | LSE | LMKE | PMKE | PMCI |", "| --- |" + " ---: |" * 5]
+        for key, (vals, sing) in table.items():
+            label = f"{key:g}" if isinstance(key, float) else key
+            lines.append(f"| {label} | " + " | ".join(fmt(v, pct) for v in vals) + " |")
+            lines.append("| % singular | " + " | ".join(f"{s:g}%" for s in sing) + " |")
+        lines.append("")
+    lines += ["ikopt (`pmke` and `pmci` at Table 6-2's parameters; `pmke_tuned`: h = 4, "
               "hard tracking):", "", tables_md, "",
               "![chapter 6 campaign](docs/figures/campaign_chapter6.png)", ""]  # fmt: skip
 

@@ -43,3 +43,15 @@ def assert_close(actual, expected, tol: float, what: str = "") -> None:
     assert np.all(err <= bound), (
         f"{what}: max error {float(err.max()):.3g} exceeds tolerance {tol:g} (by {worst:.3g})"
     )
+
+
+def random_states(robot, samples: int, seed: int):
+    """Seeded random (q, qd, qdd) of ``samples`` rows: q uniform within finite joint limits,
+    else [-pi, pi] [rad]; qd in [-2, 2] [rad/s]; qdd in [-5, 5] [rad/s^2]."""
+    rng = np.random.default_rng(seed)
+    lo = np.where(np.isfinite(robot.limits.lower), robot.limits.lower, -np.pi)
+    hi = np.where(np.isfinite(robot.limits.upper), robot.limits.upper, np.pi)
+    q = rng.uniform(lo, hi, size=(samples, robot.nq))
+    qd = rng.uniform(-2.0, 2.0, size=(samples, robot.nv))
+    qdd = rng.uniform(-5.0, 5.0, size=(samples, robot.nv))
+    return q, qd, qdd

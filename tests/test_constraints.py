@@ -21,7 +21,7 @@ from ikopt.constraints import (
     JointVelocityLimit,
     path_constraints,
 )
-from tests.helpers import PROBLEMS, assert_close, get_robot
+from tests.helpers import PROBLEMS, assert_close, get_robot, random_states
 
 TOL = 1e-10
 SAMPLES = 20
@@ -30,13 +30,8 @@ INF = np.inf
 
 
 def states(robot, seed: int):
-    rng = np.random.default_rng(seed)
-    lo = np.where(np.isfinite(robot.limits.lower), robot.limits.lower, -np.pi)
-    hi = np.where(np.isfinite(robot.limits.upper), robot.limits.upper, np.pi)
-    q = rng.uniform(lo, hi, size=(SAMPLES, robot.nq))
-    qd = rng.uniform(-2.0, 2.0, size=(SAMPLES, robot.nv))
-    qdd = rng.uniform(-5.0, 5.0, size=(SAMPLES, robot.nv))
-    return q, qd, qdd
+    """Seeded random (q, qd, qdd) within the joint limits."""
+    return random_states(robot, SAMPLES, seed)
 
 
 def expression_values(constraint, robot, q, qd, qdd) -> np.ndarray:

@@ -25,7 +25,7 @@ from ikopt.costs import (
     make_cost,
 )
 from ikopt.problem.problem import CostTerm
-from tests.helpers import PROBLEMS, assert_close, get_robot
+from tests.helpers import PROBLEMS, assert_close, get_robot, random_states
 
 TOL = 1e-10
 SAMPLES = 20
@@ -50,14 +50,7 @@ def case_3a_robot():
 @functools.cache
 def states(name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Seeded random (q, qd, qdd): q uniform within finite joint limits, else [-pi, pi]."""
-    robot = robot_named(name)
-    rng = np.random.default_rng(sum(map(ord, name)))
-    lo = np.where(np.isfinite(robot.limits.lower), robot.limits.lower, -np.pi)
-    hi = np.where(np.isfinite(robot.limits.upper), robot.limits.upper, np.pi)
-    q = rng.uniform(lo, hi, size=(SAMPLES, robot.nq))
-    qd = rng.uniform(-2.0, 2.0, size=(SAMPLES, robot.nv))
-    qdd = rng.uniform(-5.0, 5.0, size=(SAMPLES, robot.nv))
-    return q, qd, qdd
+    return random_states(robot_named(name), SAMPLES, sum(map(ord, name)))
 
 
 def integrand_values(cost, robot, q, qd, qdd) -> np.ndarray:

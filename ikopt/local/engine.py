@@ -102,7 +102,7 @@ class BatchRun:
     extra: dict = field(default_factory=dict)
 
 
-def _reference(tasks: list[Trajectory], t: np.ndarray):
+def reference_samples(tasks: list[Trajectory], t: np.ndarray):
     """x, xd, xdd of every task at times t: arrays (len(t), B, m)."""
     unique: dict[int, object] = {}
     for task in tasks:
@@ -117,6 +117,20 @@ def _reference(tasks: list[Trajectory], t: np.ndarray):
         )
     samples = [unique[id(task)] for task in tasks]
     return tuple(np.stack([getattr(s, k) for s in samples], axis=1) for k in ("x", "xd", "xdd"))
+
+
+def empty_logs(B: int, K: int, nq: int, nv: int, indices: bool):
+    """NaN-filled logs of B trajectories at K nodes: (q, qd, qdd, tau) arrays, the per-node
+    ``series`` (SERIES, the running total energy and, with ``indices``, the five indices) and
+    zeroed ``integrals``."""
+    arrays = tuple(np.full((B, K, size), np.nan) for size in (nq, nv, nv, nv))
+    names = SERIES + ("total_energy",) + (INDEX_NAMES if indices else ())
+    series = {name: np.full((B, K), np.nan) for name in names}
+    integrals = {
+        name: np.zeros(B)
+        for name in ("kinetic_energy_integral", "torque_integral", "total_energy", "time")
+    }
+    return arrays, series, integrals
 
 
 def run_batch(
@@ -162,14 +176,7 @@ def run_batch(
     friction = robot.friction if settings.friction else np.zeros(n)
     gain = settings.feedback_gain
 
-    q_log = np.full((B, K, n), np.nan)
-    qd_log, qdd_log, tau_log = (np.full((B, K, n), np.nan) for _ in range(3))
-    names = SERIES + ("total_energy",) + (INDEX_NAMES if settings.indices else ())
-    series = {s: np.full((B, K), np.nan) for s in names}
-    integrals = {
-        s: np.zeros(B)
-        for s in ("kinetic_energy_integral", "torque_integral", "total_energy", "time")
-    }
+    (q_log, qd_log, qdd_log, tau_log), series, integrals = empty_logs(B, K, n, n, settings.indices)
     fired: list[tuple[RuleKind, float] | None] = [None] * B
     singular = np.zeros(B, dtype=bool)
     active = np.ones(B, dtype=bool)
@@ -186,7 +193,7 @@ def run_batch(
     for k in range(N + 1):
         if k % chunk == 0:
             hi = min(k + chunk + 1, N + 1)
-            ref = _reference(tasks, t_all[k:hi])
+            ref = reference_samples(tasks, t_all[k:hi])
             ref_start = k
         r = k - ref_start
         x_ref, xd_ref, xdd_ref = ref[0][r], ref[1][r], ref[2][r]

@@ -42,8 +42,8 @@ import casadi as ca
 import numpy as np
 
 from ikopt.errors import ConfigError
-from ikopt.local.engine import SERIES, BatchRun, EngineSettings, RuleKind, _reference
-from ikopt.local.indices import INDEX_NAMES, kinematic_indices
+from ikopt.local.engine import BatchRun, EngineSettings, RuleKind, empty_logs, reference_samples
+from ikopt.local.indices import kinematic_indices
 from ikopt.local.methods import LMKE, LSE, LSV, Level, LocalMethod
 from ikopt.local.terms import Terms
 from ikopt.model.floating import FloatingFunctions, build_floating_functions
@@ -198,15 +198,11 @@ def run_floating_batch(
     K = len(range(0, N + 1, every))
     ends = np.array([round(task.duration / dt) for task in tasks])
 
-    q_log, qd_log, qdd_log, tau_log = (np.full((B, K, n), np.nan) for n in (nq, nv, nv, nv))
-    names = SERIES + ("total_energy",) + (INDEX_NAMES if settings.indices else ())
-    series = {s: np.full((B, K), np.nan) for s in names}
+    (q_log, qd_log, qdd_log, tau_log), series, integrals = empty_logs(
+        B, K, nq, nv, settings.indices
+    )
     extra_series = {s: np.full((B, K), np.nan) for s in ("constrained_manipulability",
                                                           "attitude_error")}  # fmt: skip
-    integrals = {
-        s: np.zeros(B)
-        for s in ("kinetic_energy_integral", "torque_integral", "total_energy", "time")
-    }
     fired: list[tuple[RuleKind, float] | None] = [None] * B
     singular = np.zeros(B, dtype=bool)
     active = np.ones(B, dtype=bool)
@@ -223,7 +219,7 @@ def run_floating_batch(
         nonlocal ref, ref_start
         if ref is None or not (ref_start <= k < ref_start + chunk + 1):
             hi = min(k + chunk + 2, N + 2)
-            ref = _reference(tasks, np.arange(k, hi) * dt)
+            ref = reference_samples(tasks, np.arange(k, hi) * dt)
             ref_start = k
         j = k - ref_start
         return ref, j
