@@ -17,7 +17,7 @@ import pinocchio as pin
 import pytest
 
 from ikopt.model import active_backend_name, load_builtin
-from tests.helpers import assert_close, get_robot
+from tests.helpers import assert_close, get_robot, random_states
 
 ROBOTS = ("planar3r", "planar3r_floating", "panda", "planar3r_vertical")
 SAMPLES = 100
@@ -29,14 +29,7 @@ FD_TOL = 1e-6
 @functools.cache
 def states(name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """100 seeded random (q, qd, qdd): q uniform within finite joint limits, else [-pi, pi]."""
-    robot = get_robot(name)
-    rng = np.random.default_rng(ROBOTS.index(name) + 7)
-    lo = np.where(np.isfinite(robot.limits.lower), robot.limits.lower, -np.pi)
-    hi = np.where(np.isfinite(robot.limits.upper), robot.limits.upper, np.pi)
-    q = rng.uniform(lo, hi, size=(SAMPLES, robot.nq))
-    qd = rng.uniform(-2.0, 2.0, size=(SAMPLES, robot.nv))
-    qdd = rng.uniform(-5.0, 5.0, size=(SAMPLES, robot.nv))
-    return q, qd, qdd
+    return random_states(get_robot(name), SAMPLES, ROBOTS.index(name) + 7)
 
 
 def arr(x) -> np.ndarray:

@@ -583,7 +583,7 @@ def load_workspace(
 ) -> WorkspaceConfig:
     """Read and check a workspace study config; ``lines`` overrides its number of directions."""
     from ikopt.local.methods import METHODS
-    from ikopt.studies.workspace import FLOATING_METHODS, is_floating
+    from ikopt.studies.workspace import FLOATING_METHODS
 
     path = Path(path)
     reader = Reader(str(path))
@@ -611,7 +611,7 @@ def load_workspace(
                 f"its end effector is {off:.4g} m off the start point {start.tolist()}",
             )  # fmt: skip
         configurations[label] = q0
-    floating = is_floating(robot)
+    floating = robot.floating_base
     known = FLOATING_METHODS if floating else tuple(METHODS)
     if not spec.methods:
         reader.fail("methods", [], "give at least one method")

@@ -133,6 +133,17 @@ def empty_logs(B: int, K: int, nq: int, nv: int, indices: bool):
     return arrays, series, integrals
 
 
+def log_series(series, rows, j: int, E, power_total, err, torque_norm2, total_energy) -> None:
+    """Write node ``j``'s per-trajectory values (already selected to ``rows``) into ``series``:
+    kinetic energy [J], total power [W], tracking error [m], squared torque norm [N^2 m^2] and
+    the running total energy (eq. 5-5 so far) [J]."""
+    series["kinetic_energy"][rows, j] = E
+    series["power_total"][rows, j] = power_total
+    series["tracking_error"][rows, j] = err
+    series["torque_norm2"][rows, j] = torque_norm2
+    series["total_energy"][rows, j] = total_energy
+
+
 def run_batch(
     robot: Robot,
     method: LocalMethod,
@@ -148,7 +159,7 @@ def run_batch(
     ``secondary(k, t, q, qd, terms)`` may return null-space joint velocities (B, n) [rad/s] for
     velocity-level methods built on LSV (eq. 3-12). ``progress(done, total)`` is called per chunk.
     """
-    if robot.nq != robot.nv or not np.all(robot.actuated):
+    if robot.floating_base:
         raise ModelError(
             f"robot {robot.name}: the fixed-base local methods need every joint actuated "
             "(use the free-floating Jacobians for a floating base)"
@@ -263,11 +274,8 @@ def run_batch(
             rows = active
             q_log[rows, j], qd_log[rows, j] = q[rows], qd[rows]
             qdd_log[rows, j], tau_log[rows, j] = qdd_k[rows], tau[rows]
-            series["kinetic_energy"][rows, j] = E[rows]
-            series["power_total"][rows, j] = joint_power.sum(axis=1)[rows]
-            series["tracking_error"][rows, j] = err[rows]
-            series["torque_norm2"][rows, j] = np.sum(tau**2, axis=1)[rows]
-            series["total_energy"][rows, j] = integrals["total_energy"][rows]  # eq. 5-5 so far
+            log_series(series, rows, j, E[rows], joint_power.sum(axis=1)[rows], err[rows],
+                       np.sum(tau**2, axis=1)[rows], integrals["total_energy"][rows])  # fmt: skip
             if settings.indices:
                 for name, value in kinematic_indices(terms.J, terms.M).items():
                     series[name][rows, j] = value[rows]

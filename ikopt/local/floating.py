@@ -42,7 +42,14 @@ import casadi as ca
 import numpy as np
 
 from ikopt.errors import ConfigError
-from ikopt.local.engine import BatchRun, EngineSettings, RuleKind, empty_logs, reference_samples
+from ikopt.local.engine import (
+    BatchRun,
+    EngineSettings,
+    RuleKind,
+    empty_logs,
+    log_series,
+    reference_samples,
+)
 from ikopt.local.indices import kinematic_indices
 from ikopt.local.methods import LMKE, LSE, LSV, Level, LocalMethod
 from ikopt.local.terms import Terms
@@ -324,11 +331,8 @@ def run_floating_batch(
             tau = np.zeros((L, nv))
             tau[:, actuated] = tau_m
             qdd_log[lr, jj], tau_log[lr, jj] = qdd_full[live], tau[live]
-            series["kinetic_energy"][lr, jj] = E[live]
-            series["power_total"][lr, jj] = power.sum(axis=1)[live]
-            series["tracking_error"][lr, jj] = err[live]
-            series["torque_norm2"][lr, jj] = np.sum(tau_m**2, axis=1)[live]
-            series["total_energy"][lr, jj] = integrals["total_energy"][lr]  # eq. 5-5 so far
+            log_series(series, lr, jj, E[live], power.sum(axis=1)[live], err[live],
+                       np.sum(tau_m**2, axis=1)[live], integrals["total_energy"][lr])  # fmt: skip
             ok = live & finite
             lo = rows[ok]
             if settings.indices and ok.any():

@@ -107,6 +107,7 @@ class PredictionNlp:
         self.lbx = np.tile(np.asarray(robot.limits.lower, dtype=float), h)
         self.ubx = np.tile(np.asarray(robot.limits.upper, dtype=float), h)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
+        self._vmax = vmax
         self._limited = bool(
             len(speed_rows) or np.isfinite(self.lbx).any() or np.isfinite(self.ubx).any()
         )
@@ -135,8 +136,7 @@ class PredictionNlp:
         if np.any(z < self.lbx) or np.any(z > self.ubx):
             return False
         qd = np.diff(np.vstack([q0, Q.reshape(self.h, self.n)]), axis=0) / dT
-        vmax = np.asarray(self.robot.limits.velocity, dtype=float)
-        return bool(np.all(np.abs(qd) <= vmax))
+        return bool(np.all(np.abs(qd) <= self._vmax))
 
     def solve(self, q0: np.ndarray, x_ref: np.ndarray, dT: float, guess: np.ndarray):
         """Predicted configurations (h, n) [rad], SQP iterations and success.

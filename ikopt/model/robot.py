@@ -113,6 +113,12 @@ class Robot:
         return len(self.task_space.rows)
 
     @property
+    def floating_base(self) -> bool:
+        """Whether some velocity coordinate is not actuated (a floating base), or q and qd
+        differ in size (a root joint written as a quaternion)."""
+        return self.nq != self.nv or not bool(np.all(self.actuated))
+
+    @property
     def redundancy(self) -> int:
         """Degrees of redundancy of the actuated joints with respect to the task."""
         return int(np.sum(self.actuated)) - self.m

@@ -298,13 +298,17 @@ class IbgkpPlanner(Planner):
                 guess = interpolate(opt.outcome.Q, trans.t, nxt.t, cyclic)
                 opt.outcome = nxt.solve(guess, self.extra_upper)
                 opt.history.append(self._record(n, opt.outcome))
-                if s.refine_from_first and li >= 2 and li == len(levels) - 1:  # final level
+                # final level only; with two levels the chain's guess is the coarse one already
+                if s.refine_from_first and li >= 2 and li == len(levels) - 1:
                     t_c, Q_c = opt.coarse
                     other = nxt.solve(interpolate(Q_c, t_c, nxt.t, cyclic), self.extra_upper)
-                    best_so_far = min(o.outcome.objective for o in optima)
-                    if other.converged and other.objective <= s.max_cost_ratio * abs(best_so_far):
+                    if other.converged:
                         found.append(Optimum(other, [*opt.history[:-1], self._record(n, other)],
                                              opt.coarse))  # fmt: skip
+            if found:  # the cost-ratio cap against this level's best, as on the first level
+                level_best = min(o.outcome.objective for o in optima + found if o.outcome.converged)
+                cap = s.max_cost_ratio * abs(level_best)
+                found = [o for o in found if o.outcome.objective <= cap]
             if found:  # follow the new optima too, without duplicates, best first
                 pool = [o.outcome for o in optima + found]
                 kept = cluster(pool, s.cluster_cost_rtol, s.cluster_joint_tol)

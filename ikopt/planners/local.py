@@ -91,7 +91,7 @@ class LocalSettings:
         )
 
     def resolve(self, reader: Reader, base_dir: Path, problem: Problem) -> LocalSettings:
-        if problem.robot.nq != problem.robot.nv or not np.all(problem.robot.actuated):
+        if problem.robot.floating_base:
             reader.fail(
                 "problem.robot", problem.robot.name,
                 f"robot {problem.robot.name} has a floating base; the local methods need a fixed one",

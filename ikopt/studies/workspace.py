@@ -11,7 +11,7 @@ batches of ``lines_per_batch`` neighbouring directions (neighbours end at simila
 batch stops stepping soon after its own lines end) and the batches run in parallel processes.
 
 The runner is chosen by the robot: a fixed base runs :func:`ikopt.local.engine.run_batch` with
-:data:`ikopt.local.methods.METHODS`; a floating base (nq != nv or an unactuated coordinate) runs
+:data:`ikopt.local.methods.METHODS`; a floating base (``Robot.floating_base``) runs
 ``ikopt.local.floating.run_floating_batch`` with the method names of :data:`FLOATING_METHODS`.
 """
 
@@ -41,11 +41,6 @@ MAX_DURATION = "max_duration"
 #: Per-node quantities a workspace keeps (those the runner logs): kinetic energy [J], running
 #: total energy (eq. 5-5) [J] and the kinematic indices.
 POINT_SERIES = ("kinetic_energy", "total_energy", *INDEX_NAMES)
-
-
-def is_floating(robot: Robot) -> bool:
-    """Whether ``robot`` has a floating base (then the free-floating runner is used)."""
-    return robot.nq != robot.nv or not bool(np.all(robot.actuated))
 
 
 def line_directions(count: int, m: int) -> tuple[np.ndarray, np.ndarray]:
@@ -78,7 +73,7 @@ def engine_settings(cfg) -> EngineSettings:
 
 def run_lines(robot: Robot, method: str, tasks, q0, settings: EngineSettings, damping=0.0):
     """One batch of lines with the runner the robot needs (a :class:`BatchRun`)."""
-    if is_floating(robot):
+    if robot.floating_base:
         from ikopt.local.floating import run_floating_batch
 
         return run_floating_batch(robot, method, tasks, q0, settings)
@@ -196,12 +191,16 @@ def _run_job(job: tuple[int, int, int, int]):
     return jid, w, records, points, time.process_time() - start
 
 
+def workspace_pairs(cfg) -> list[tuple[str, str]]:
+    """(configuration label, method) of every workspace, in report order."""
+    return [(c, m) for c in cfg.configurations for m in cfg.methods]
+
+
 def plan_jobs(cfg) -> list[tuple[int, int, int, int]]:
     """(job id, workspace index, first line, end line) of every batch."""
     per = cfg.lines_per_batch or cfg.directions
-    pairs = [(c, m) for c in cfg.configurations for m in cfg.methods]
     jobs = []
-    for w in range(len(pairs)):
+    for w in range(len(workspace_pairs(cfg))):
         for lo in range(0, cfg.directions, per):
             jobs.append((len(jobs), w, lo, min(lo + per, cfg.directions)))
     return jobs
@@ -212,7 +211,7 @@ def run_workspaces(cfg, processes: int = 1, progress=None) -> WorkspaceResult:
     :class:`~ikopt.config.loader.WorkspaceConfig`), batches in ``processes`` processes;
     ``progress(done, total)`` per finished batch."""
     wall = time.perf_counter()
-    pairs = [(c, m) for c in cfg.configurations for m in cfg.methods]
+    pairs = workspace_pairs(cfg)
     angles, directions = line_directions(cfg.directions, cfg.robot.m)
     jobs = plan_jobs(cfg)
     cfg.robot.symbolic  # noqa: B018 - build the CasADi functions once, before forking
