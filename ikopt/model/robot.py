@@ -162,6 +162,14 @@ class Robot:
                 mask[joint.idx_q] = True
         return mask
 
+    def angle_difference(self, qa: np.ndarray, qb: np.ndarray) -> np.ndarray:
+        """``qb - qa`` (..., nq) [rad, m] with the revolute angles wrapped into [-pi, pi): the
+        shortest joint motion from ``qa`` to ``qb`` (2 pi copies of a position differ by 0)."""
+        d = np.asarray(qb, dtype=float) - np.asarray(qa, dtype=float)
+        angles = self.angle_coordinates
+        d[..., angles] = (d[..., angles] + np.pi) % (2 * np.pi) - np.pi
+        return d
+
     @functools.cached_property
     def symbolic(self) -> SymbolicFunctions:
         """The CasADi functions of this robot (built on first use, then cached)."""

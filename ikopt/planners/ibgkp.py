@@ -215,12 +215,10 @@ def same_motion(problem: Problem, joint_tol: float):
       Q_b + delta / 2, keeping the task at every node (an equal-cost continuum, e.g. the spin of
       a tool whose free axis is the last joint's: every member is the same motion).
     """
-    angles = problem.robot.angle_coordinates
     task, robot = problem.task, problem.robot
 
     def same(Qa: np.ndarray, Qb: np.ndarray) -> bool:
-        d = Qa - Qb
-        d[:, angles] = (d[:, angles] + np.pi) % (2 * np.pi) - np.pi
+        d = robot.angle_difference(Qb, Qa)
         if np.mean(np.abs(d)) < joint_tol:
             return True
         delta = d.mean(axis=0)

@@ -89,15 +89,13 @@ def trace_manifold(
     the curve closes (or ``max_steps``), and whether it closed. Revolute joints are compared
     modulo 2 pi: a curve that winds once round a joint closes where every joint is back to its
     start position."""
-    angles = proj.robot.angle_coordinates
     q = proj(seed.copy())
     points = [q]
     for k in range(max_steps):
         nu = null_vector(proj.jacobian(q))
         nu /= np.linalg.norm(nu)
         q = proj(q + step * nu)
-        d = q - points[0]
-        d[angles] = (d[angles] + np.pi) % (2 * np.pi) - np.pi
+        d = proj.robot.angle_difference(points[0], q)
         if k > 10 and np.linalg.norm(d) < 0.75 * step:
             return np.array(points), True
         points.append(q)
@@ -199,7 +197,7 @@ class VariationalPlanner(Planner):
         t0 = time.perf_counter()
         optima = self._classify(problem, shooter, roots)
         timings["classify"] = time.perf_counter() - t0
-        unique = _merge_duplicates(optima)
+        unique = _merge_duplicates(problem.robot, optima)
         minima = [o for o in unique if o["minimum"]]
         timings["total"] = sum(timings.values())
         summary = {
@@ -219,7 +217,8 @@ class VariationalPlanner(Planner):
         curves: list[np.ndarray] = []
         closed: list[bool] = []
         for seed in seeds:
-            if any(np.min(np.linalg.norm(c - seed, axis=1)) < 10 * s.manifold_step for c in curves):
+            near = (np.linalg.norm(problem.robot.angle_difference(c, seed), axis=1) for c in curves)
+            if any(np.min(d) < 10 * s.manifold_step for d in near):
                 continue
             curve, is_closed = trace_manifold(proj, seed, s.manifold_step)
             curves.append(curve)
@@ -375,11 +374,15 @@ def _bracket_roots(curve, is_closed: bool, idx, F, residual, proj) -> list[np.nd
     return roots
 
 
-def _merge_duplicates(optima: list[dict]) -> list[dict]:
-    """The solutions by objective, duplicates (trajectories within 1e-6 rad: the same root
-    reached from two intervals) merged."""
+def _merge_duplicates(robot, optima: list[dict]) -> list[dict]:
+    """The solutions by objective, duplicates merged: trajectories within 1e-6 rad, revolute
+    joints compared modulo 2 pi (the same root reached from two intervals, or from two 2 pi
+    copies of the manifold on joints without limits)."""
     unique = []
     for o in sorted(optima, key=lambda o: o["objective"]):
-        if not any(np.abs(o["_trajectory"].q - u["_trajectory"].q).max() < 1e-6 for u in unique):
+        q = o["_trajectory"].q
+        if not any(
+            np.abs(robot.angle_difference(u["_trajectory"].q, q)).max() < 1e-6 for u in unique
+        ):
             unique.append(o)
     return unique
