@@ -39,8 +39,9 @@ SPATIAL = {
 }
 
 
-def pair(var_result, ib_result):
-    """Each variational minimum with the IBGKP optimum closest in mean absolute joint angle."""
+def pair(robot, var_result, ib_result):
+    """Each variational minimum with the IBGKP optimum closest in mean absolute joint angle
+    (revolute joints modulo 2 pi)."""
     rows = []
     minima = [
         (o, traj)
@@ -50,7 +51,9 @@ def pair(var_result, ib_result):
     for o, traj in minima:
         idx = np.round(ib_result.optima[0].t / (traj.t[1] - traj.t[0])).astype(int)
         q_var = traj.q[idx]
-        diffs = [float(np.mean(np.abs(opt.q - q_var))) for opt in ib_result.optima]
+        diffs = [
+            float(np.mean(np.abs(robot.angle_difference(q_var, opt.q)))) for opt in ib_result.optima
+        ]
         k = int(np.argmin(diffs))
         rows.append((o["objective"], ib_result.details["optima"][k]["objective"], diffs[k], k + 1))
     return rows
@@ -74,6 +77,7 @@ def main() -> None:
         res = IbgkpPlanner(settings, seed=0).solve(cfg.problem)
         results[name] = (res, time.perf_counter() - start)
     d = var.details
+    robot = vcfg.problem.robot
     lines = [
         case["title"],
         "",
@@ -95,7 +99,7 @@ def main() -> None:
         for o in d["optima"]
     ]
     for name, (res, wall) in results.items():
-        rows = pair(var, res)
+        rows = pair(robot, var, res)
         lines += [
             "",
             f"Pairs with IBGKP at final dt = {name} s ({len(res.details['optima'])} distinct "
@@ -112,17 +116,19 @@ def main() -> None:
                 f"| {k + 1} | {tcol} | {cv:.5f} | {ci:.5f} | {100 * (ci / cv - 1):+.2f}% | "
                 f"{dq:.1e} | {rank} |"
             )
-    worst = {name: max(r[2] for r in pair(var, res)) for name, (res, _) in results.items()}
+    pairs = {name: pair(robot, var, res) for name, (res, _) in results.items()}
+    worst = {name: max(r[2] for r in rows) for name, rows in pairs.items()}
+    gap = {name: 100 * (rows[0][1] / rows[0][0] - 1) for name, rows in pairs.items()}
     found = "The thesis found three optima; ikopt's" if case["thesis"] else "The"
     lines += [
         "",
         f"{found} scan finds {d['minima']} minima (and "
         f"{d['solutions'] - d['minima']} saddles), and IBGKP "
         f"{len(results['0.01'][0].details['optima'])} distinct optima. The backward-difference "
-        "transcription (eq. 3-20) is first-order accurate: IBGKP's costs sit above the "
-        "continuous optima by an amount that halves with dt, and the largest mean joint "
-        f"difference of a pair is {worst['0.01']:.1e} rad at dt = 0.01 s and "
-        f"{worst['0.005']:.1e} rad at dt = 0.005 s.",
+        "transcription (eq. 3-20) is first-order accurate: the best pair's costs differ by "
+        f"{gap['0.01']:+.2f} % at dt = 0.01 s and {gap['0.005']:+.2f} % at 0.005 s, and the "
+        f"largest mean joint difference of a pair is {worst['0.01']:.1e} rad at dt = 0.01 s "
+        f"and {worst['0.005']:.1e} rad at dt = 0.005 s.",
     ]
     if case["thesis"]:
         lines[-1] += (
