@@ -1,6 +1,6 @@
 """Every spatial problem (problems/spatial/) with every planner: IBGKP (the shipped config in
 configs/spatial/), and the local methods at dt = 0.001 s with error feedback K = 50 1/s (LSV,
-LMKE, LSE, damped LSV, PMKE, PMCI). A table per problem: kinetic-energy and torque integrals,
+LMKE, LSE, each damped, PMKE, PMCI). A table per problem: kinetic-energy and torque integrals,
 gap to IBGKP's best (the global optimum found), the largest position and orientation tracking
 errors (Pinocchio, through the evaluation) and wall time; --write puts it into REPRODUCTION.md.
 
@@ -28,6 +28,8 @@ LOCAL = {
     "LMKE": {"method": "lmke"},
     "LSE": {"method": "lse"},
     "LSV damped (0.01)": {"method": "lsv", "damping": 0.01},
+    "LMKE damped (0.01)": {"method": "lmke", "damping": 0.01},
+    "LSE damped (0.01)": {"method": "lse", "damping": 0.01},
     "PMKE": {"method": "pmke"},
     "PMCI": {"method": "pmci"},
 }

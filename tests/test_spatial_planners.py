@@ -104,9 +104,9 @@ def test_ibgkp_cyclic_circle_closes():
     assert max(node_errors(p, res.trajectory)) <= 1e-8
 
 
-def check_local(name: str, method: str) -> ikopt.Result:
+def check_local(name: str, method: str, **settings) -> ikopt.Result:
     p = problem(name)
-    res = ikopt.plan(p, "local", method=method, feedback_gain=50.0, indices=False)
+    res = ikopt.plan(p, "local", method=method, feedback_gain=50.0, indices=False, **settings)
     s = res.evaluation.summary()
     assert s["max_tracking_error_m"] <= 1e-3, s["max_tracking_error_m"]
     assert s["max_tracking_error_orientation_rad"] <= 1e-3, s["max_tracking_error_orientation_rad"]
@@ -115,6 +115,17 @@ def check_local(name: str, method: str) -> ikopt.Result:
 
 @pytest.mark.parametrize("method", ["lsv", "lmke"])
 def test_local_methods_with_feedback_track_the_panda_pose_line(method):
+    check_local("panda_pose_line", method)
+
+
+@pytest.mark.parametrize("method", ["lsv", "lmke", "lse"])
+def test_damped_local_methods_with_feedback_track_the_panda_pose_line(method):
+    """Damped least squares (0.01) keeps the 6-D tracking within 1e-3 m and 1e-3 rad."""
+    check_local("panda_pose_line", method, damping=0.01)
+
+
+@pytest.mark.parametrize("method", ["lse", "pmci"])
+def test_torque_methods_with_feedback_track_the_panda_pose_line(method):
     check_local("panda_pose_line", method)
 
 
