@@ -98,7 +98,7 @@ def reproduce(name: str) -> str:
         "start configuration q0. Gap = (KE - IBGKP best) / IBGKP best, against IBGKP with the "
         "start free on the self-motion manifold (the global optimum) and against IBGKP from the "
         "same fixed q0, both on their own grids (IBGKP's 0.01 s, the local methods' 0.001 s: "
-        "the first-order scheme puts IBGKP's optima ~0.2-0.9 % above the continuous ones, "
+        "the first-order scheme puts IBGKP's optima within 1 % of the continuous ones, "
         "README). Tracking errors: the largest over the nodes, position [m] and orientation "
         "[rad] (pose: |log3(R_ref^T R)|; position_axis: the angle of the tool axis). Wall times "
         "measured with other jobs on the machine: compare within a run only.",
