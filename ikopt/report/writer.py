@@ -17,7 +17,7 @@ from ikopt.planners.storage import (
     write_trajectory,
 )
 from ikopt.problem.problem import Problem
-from ikopt.report import figures, view
+from ikopt.report import view
 from ikopt.report.problem_copy import save_problem_source
 
 __all__ = [
@@ -48,6 +48,8 @@ def write_result(
         if with_view:
             view.write_view(staging, result, problem)
         if with_figures:
+            from ikopt.report import figures  # matplotlib is imported on use: start-up stays short
+
             title = f"{problem.name} - {result.planner}"
             figures.save(figures.energy_figure(result.evaluation, title), staging / "energy.png")
             figures.save(

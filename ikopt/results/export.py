@@ -36,12 +36,15 @@ import logging
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ikopt.errors import ConfigError, IkoptError
 from ikopt.problem.problem import InitialKind, Problem
+
+if TYPE_CHECKING:  # scipy.interpolate is imported on use: start-up stays short
+    pass
 
 log = logging.getLogger(__name__)
 
@@ -165,6 +168,8 @@ def time_grid(duration: float, rate: float) -> np.ndarray:
 def spline(problem: Problem, t: np.ndarray, q: np.ndarray):
     """The C2 cubic spline through (t [s], q [rad]) with the problem's end conditions, and the
     names of its start and end conditions."""
+    from scipy.interpolate import CubicSpline
+
     n = q.shape[1]
     if problem.initial.kind is InitialKind.CYCLIC:
         if np.max(np.abs(q[-1] - q[0])) <= CYCLIC_TOLERANCE:

@@ -30,16 +30,19 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from ikopt.errors import ConfigError
 from ikopt.task import rotation
 from ikopt.task.orientation import OrientationReference, OrientationSample
 from ikopt.task.profile import Profile
 from ikopt.task.trajectory import TaskSample, Trajectory
+
+if TYPE_CHECKING:  # scipy.interpolate is imported on use: start-up stays short
+    from scipy.interpolate import CubicSpline
 
 MIN_WAYPOINTS = 3
 QUATERNION_COLUMNS = ("t", "x", "y", "z", "qx", "qy", "qz", "qw")
@@ -114,6 +117,8 @@ def read_waypoints(path: str | Path) -> Waypoints:
 
 def _clamped(t: np.ndarray, y: np.ndarray) -> CubicSpline:
     """The cubic spline through (t, y) with zero end velocities."""
+    from scipy.interpolate import CubicSpline
+
     return CubicSpline(t, y, axis=0, bc_type=((1, np.zeros(y.shape[1])), (1, np.zeros(y.shape[1]))))
 
 
