@@ -26,11 +26,12 @@ line: issue 4's "Done when", each result checked against sources independent of 
   the final grid) by more than 0.1%; the same check on the other 11 cases is marked slow.
 
 Every case is solved once per session (``solved``, cached) with its config's settings; the
-default selection takes about 1.5 minutes on 2 cores (Panda ~25 s, dense references ~25 s).
+default selection takes about 1.5 minutes on 2 cores (the Panda with a reduced search, dense
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 
@@ -47,7 +48,12 @@ from tests.dense_reference import dense_reference
 from tests.helpers import CONFIGS
 
 CASES = [f"{c}{r}" for c in "123" for r in "abcde"]
-ALL = [*CASES, "panda"]
+#: The Panda's shipped config takes about a minute: the default run solves it with a reduced
+#: search (the properties checked hold for every converged optimum); the shipped settings run
+#: as "panda_shipped" with the slow tests (scripts/test_slow.sh).
+REDUCED = {"panda": {"levels": (7, 13), "initial_configurations": 8, "n_runs": 4, "processes": 1}}
+PANDA_SHIPPED = pytest.param("panda_shipped", marks=pytest.mark.slow)
+ALL = [*CASES, "panda", PANDA_SHIPPED]
 VIOLATION_TOL = 1e-6  # constraint units ([rad], [rad/s], [N m], [W])
 TRACK_TOL = 1e-8  # [m]
 BC_TOL = 1e-9  # [rad], [rad/s]
@@ -59,15 +65,17 @@ N_SEEDS = 5  # the config's seed and four others
 
 
 def config_path(case: str):
-    name = "panda_line" if case == "panda" else f"case_{case}"
+    name = "panda_line" if case.startswith("panda") else f"case_{case}"
     return CONFIGS / "global" / f"{name}.yaml"
 
 
 @functools.cache
 def solved(case: str, seed: int | None = None):
-    """(run config, IBGKP result) of a case with the config's settings, solved once per session."""
+    """(run config, IBGKP result) of a case with the config's settings (reduced for the default
+    Panda run, ``REDUCED``), solved once per session."""
     cfg = load_run(config_path(case), seed=seed)
-    return cfg, make_planner(cfg.planner, cfg.settings, seed=cfg.seed).solve(cfg.problem)
+    settings = dataclasses.replace(cfg.settings, **REDUCED.get(case, {}))
+    return cfg, make_planner(cfg.planner, settings, seed=cfg.seed).solve(cfg.problem)
 
 
 @functools.cache
@@ -189,7 +197,9 @@ def test_respects_every_declared_limit(case):
         assert not bad, f"optimum {report['rank']} exceeds {bad}"
 
 
-@pytest.mark.parametrize("case", [c for c in ALL if not c.endswith("e")])
+@pytest.mark.parametrize(
+    "case", [*[c for c in CASES if not c.endswith("e")], "panda", PANDA_SHIPPED]
+)
 def test_rest_start(case):
     """Rest start: qd_0 = 0 and qd_k = (q_k - q_{k-1}) / dt on every optimum (1e-9 rad/s)."""
     cfg, res = solved(case)
