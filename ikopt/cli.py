@@ -10,6 +10,7 @@ error (a bug: please report it with the traceback); 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import sys
 import time
@@ -58,6 +59,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-figures", action="store_true", help="skip the figures")
     run.add_argument("--no-view", action="store_true", help="skip the 3-D view (view.html)")
     run.add_argument("--progress", action="store_true", help="show progress even when not a tty")
+    run.add_argument(
+        "--scheduler", default=None, metavar="ADDRESS",
+        help="run IBGKP's multi-start on the Dask scheduler at ADDRESS (tcp://HOST:PORT)",
+    )  # fmt: skip
     par = sub.add_parser("pareto", help="trace a bi-objective Pareto front (epsilon-constraint)")
     par.add_argument("config", type=Path)
     par.add_argument("--out", type=Path, default=None, help="result folder")
@@ -134,14 +139,20 @@ def cmd_run(args) -> int:
     from ikopt.planners import make_planner
     from ikopt.report.writer import write_result
 
-    run = load_run(args.config, out_dir=args.out, seed=args.seed)
-    planner = make_planner(run.planner, run.settings, seed=run.seed)
+    run = load_run(args.config, out_dir=args.out, seed=args.seed, scheduler=args.scheduler)
     bar = ProgressBar(run.planner, sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
-    result = planner.solve(run.problem, progress=bar)
+    with contextlib.ExitStack() as stack:
+        executor = None if run.executor is None else stack.enter_context(
+            _open_executor(run.executor))  # fmt: skip
+        planner = make_planner(run.planner, run.settings, seed=run.seed, executor=executor)
+        result = planner.solve(run.problem, progress=bar)
+        described = None if executor is None else executor.describe()
     result.timings.setdefault("total", time.perf_counter() - start)
     inputs = {"config": str(args.config), "seed": run.seed, "planner": run.planner,
               "settings": _settings_dict(run.settings)}  # fmt: skip
+    if described is not None:
+        inputs["executor"] = described
     out = write_result(
         run.out_dir, result, run.problem, inputs, run.figures and not args.no_figures,
         with_view=not args.no_view,

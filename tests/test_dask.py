@@ -2,12 +2,14 @@
 127.0.0.1 (free ports, stopped by the fixture even on failure) run a reduced workspace study
 and a reduced campaign; their tables must be byte-identical to the serial (in-process) run,
 also when a worker is SIGKILLed mid-run, and after a client interrupted by SIGINT is resumed
-(only the unfinished tasks computed, counted)."""
+(only the unfinished tasks computed, counted). IBGKP's multi-start (the quick start) on the
+cluster finds the optima of the local run."""
 
 from __future__ import annotations
 
 import csv
 import importlib
+import json
 import os
 import signal
 import subprocess
@@ -21,7 +23,7 @@ import yaml
 
 from ikopt.cli import main
 from tests.dask_cluster import local_cluster
-from tests.helpers import PROBLEMS
+from tests.helpers import CONFIGS, PROBLEMS
 
 pytest.importorskip("distributed")
 
@@ -99,6 +101,7 @@ def cluster(tmp_path_factory):
         with Client(c.address, timeout="10s", set_as_default=False) as client:
             client.run(importlib.import_module, "ikopt.studies.campaign")  # import once
             client.run(importlib.import_module, "ikopt.studies.workspace")
+            client.run(importlib.import_module, "ikopt.planners.ibgkp")
         yield c
 
 
@@ -216,3 +219,50 @@ def test_interrupted_client_resumes_only_the_unfinished_tasks(
     expected = f"tasks: 12 total, {finished} from an earlier run, {12 - finished} computed"
     assert expected in capsys.readouterr().out
     assert_same_tables(out, serial["ws"], WORKSPACE_TABLES)
+
+
+#: IBGKP's multi-start on the quick start (validation line, 48 starts: 47 tasks after the timed
+#: first one): objectives agree to this relative tolerance (the same Ipopt solves from the same
+#: guesses; measured identical).
+IBGKP_RTOL = 1e-12
+
+
+def multi_start_tasks(address: str) -> int:
+    """How many multi-start tasks (task prefix ``ikopt_solve_guess``) the scheduler has seen
+    finish (its count of transitions to memory)."""
+    from distributed import Client
+
+    def count(dask_scheduler) -> int:
+        prefix = dask_scheduler.task_prefixes.get("ikopt_solve_guess")
+        return 0 if prefix is None else prefix.state_counts["memory"]
+
+    with Client(address, timeout="10s", set_as_default=False) as client:
+        return client.run_on_scheduler(count)
+
+
+def optima(out: Path) -> dict:
+    """result.json's first-level objectives and final optima (objective, start [rad])."""
+    doc = json.loads((out / "result.json").read_text(encoding="utf-8"))
+    d = doc["details"]
+    return {"first": d["first_level_objectives"], "executor": d["multi_start_executor"],
+            "final": [(o["objective"], o["start_configuration"]) for o in d["optima"]]}  # fmt: skip
+
+
+def test_ibgkp_multi_start_on_dask_finds_the_local_optima(cluster, tmp_path):
+    """ikopt run --scheduler: the 47 multi-start solves run on the cluster (counted by the
+    scheduler) and give the first-level objectives and final optima of the local run."""
+    config = CONFIGS / "quickstart.yaml"
+    flags = ["--no-figures", "--no-view"]
+    assert main(["run", str(config), "--out", str(tmp_path / "local"), *flags]) == 0
+    before = multi_start_tasks(cluster.address)
+    assert main(["run", str(config), "--out", str(tmp_path / "dask"), *flags, "--scheduler",
+                 cluster.address]) == 0  # fmt: skip
+    assert multi_start_tasks(cluster.address) - before == 47
+    local, dask = optima(tmp_path / "local"), optima(tmp_path / "dask")
+    assert dask["executor"]["kind"] == "dask" and local["executor"]["kind"] == "local"
+    assert len(dask["first"]) == len(local["first"]) > 0
+    assert dask["first"] == pytest.approx(local["first"], rel=IBGKP_RTOL)
+    assert len(dask["final"]) == len(local["final"])
+    for (fd, qd), (fl, ql) in zip(dask["final"], local["final"]):
+        assert fd == pytest.approx(fl, rel=IBGKP_RTOL)
+        assert qd == pytest.approx(ql, abs=1e-9)

@@ -1,5 +1,6 @@
 """ikopt.execution without a cluster: task seeds, executors against the serial reference, the
-record store (atomic records, resume, refused resume, interruption) and bad executor specs."""
+record store (atomic records, resume, refused resume, interruption), bad executor specs and a
+run config's executor (IBGKP's multi-start)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import pytest
 import yaml
 
 from ikopt.cli import main
+from ikopt.config import load_run
 from ikopt.execution import (
     ExecutionError,
     ExecutorKind,
@@ -23,6 +25,7 @@ from ikopt.execution import (
     task_seed,
 )
 from tests.dask_cluster import free_port
+from tests.helpers import PROBLEMS
 
 KEYS = [f"task_{k:03d}" for k in range(12)]
 
@@ -169,3 +172,49 @@ def test_cli_refuses_a_bad_scheduler_option(tmp_path, capsys):
     assert main(["workspace", str(path), "--scheduler", "tcp://127.0.0.1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "command line: --scheduler = 'tcp://127.0.0.1'" in err[0], err
+
+
+def run_config(tmp_path, planner: dict, **extra) -> str:
+    """A run config of the validation line with ``planner`` (and top-level ``extra`` keys)."""
+    doc = {"problem": str(PROBLEMS / "validation_line.yaml"), "planner": planner, **extra}
+    path = tmp_path / "run.yaml"
+    path.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    return str(path)
+
+
+def test_run_config_executor_section_is_read(tmp_path):
+    """executor: {kind: dask, address} in a run config: IBGKP's multi-start goes there, with
+    the planner's processes; without the section the planner keeps its own processes."""
+    address = "tcp://10.0.0.7:8786"
+    cfg = load_run(run_config(tmp_path, {"kind": "ibgkp", "processes": 3},
+                              executor={"kind": "dask", "address": address}))  # fmt: skip
+    assert cfg.executor == ExecutorSpec(ExecutorKind.DASK, 3, address, 10.0)
+    assert load_run(run_config(tmp_path, {"kind": "ibgkp"})).executor is None
+
+
+def test_run_scheduler_option_overrides_the_config(tmp_path):
+    """--scheduler ADDRESS (load_run's scheduler) makes the run's executor Dask there."""
+    cfg = load_run(run_config(tmp_path, {"kind": "ibgkp"}, executor={"kind": "inprocess"}),
+                   scheduler="tcp://127.0.0.1:8786")  # fmt: skip
+    assert (cfg.executor.kind, cfg.executor.address) == (ExecutorKind.DASK, "tcp://127.0.0.1:8786")
+
+
+def test_run_executor_for_a_planner_without_multi_start_is_refused(tmp_path, capsys):
+    """A local planner has no tasks to distribute: exit 2, one line naming executor.kind;
+    nothing written."""
+    path = run_config(tmp_path, {"kind": "local", "method": "lsv"},
+                      executor={"kind": "dask", "address": "tcp://127.0.0.1:8786"})  # fmt: skip
+    assert main(["run", path, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "executor.kind = 'dask': planner local has no multi-start" in err[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_run_scheduler_for_a_planner_without_multi_start_is_refused(tmp_path, capsys):
+    """--scheduler on a local-planner run: exit 2, one line naming --scheduler."""
+    path = run_config(tmp_path, {"kind": "local", "method": "lsv"})
+    assert main(["run", path, "--out", str(tmp_path / "out"), "--scheduler",
+                 "tcp://127.0.0.1:8786"]) == 2  # fmt: skip
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "command line: --scheduler = 'tcp://127.0.0.1:8786'" in err[0], err
+    assert not (tmp_path / "out").exists()

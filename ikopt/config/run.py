@@ -11,8 +11,11 @@ from typing import Any
 import numpy as np
 
 from ikopt.config import schema
+from ikopt.config.execution import read_executor
 from ikopt.config.parse import Reader, read_yaml
 from ikopt.config.problem import load_named_problem
+from ikopt.errors import ConfigError
+from ikopt.execution import ExecutorSpec
 from ikopt.planners import (
     PLANNERS,
     LocalSettings,
@@ -21,10 +24,14 @@ from ikopt.planners import (
 from ikopt.problem.problem import Problem
 from ikopt.settings import SettingsError
 
+#: The planners whose work is a set of tasks an executor can run (IBGKP's multi-start).
+EXECUTOR_PLANNERS = ("ibgkp",)
+
 
 @dataclass(frozen=True)
 class RunConfig:
-    """A run: a problem, a planner with its settings, where to write, and a seed."""
+    """A run: a problem, a planner with its settings, where to write, a seed, and where IBGKP's
+    multi-start runs (``executor``; None: the planner's own local processes)."""
 
     source: str
     problem: Problem
@@ -34,10 +41,17 @@ class RunConfig:
     figures: bool
     seed: int
     description: str = ""
+    executor: ExecutorSpec | None = None
 
 
-def load_run(path: str | Path, out_dir: Path | None = None, seed: int | None = None) -> RunConfig:
-    """Read, check and build the run config in ``path`` (and the problem it names)."""
+def load_run(
+    path: str | Path,
+    out_dir: Path | None = None,
+    seed: int | None = None,
+    scheduler: str | None = None,
+) -> RunConfig:
+    """Read, check and build the run config in ``path`` (and the problem it names);
+    ``scheduler`` (a Dask scheduler address, ``--scheduler``) runs IBGKP's multi-start there."""
     path = Path(path)
     reader = Reader(str(path))
     spec = reader.dataclass(schema.RunYaml, read_yaml(path), "")
@@ -49,6 +63,7 @@ def load_run(path: str | Path, out_dir: Path | None = None, seed: int | None = N
     raw = {k: v for k, v in spec.planner.items() if k != "kind"}
     settings = read_settings(PLANNERS[kind].settings_class, raw, reader, "planner", path.parent)
     check_planner(PLANNERS[kind](settings), problem, reader, "planner")
+    executor = _run_executor(spec.executor, kind, settings, reader, scheduler)
     out = out_dir or spec.output.dir or Path("results") / path.stem
     return RunConfig(
         source=str(path),
@@ -59,7 +74,21 @@ def load_run(path: str | Path, out_dir: Path | None = None, seed: int | None = N
         figures=spec.output.figures,
         seed=spec.seed if seed is None else seed,
         description=spec.description,
+        executor=executor,
     )
+
+
+def _run_executor(spec, kind: str, settings, reader: Reader, scheduler: str | None):
+    """The executor of a run's multi-start, None without an ``executor`` section or
+    ``--scheduler``; refused for a planner without tasks."""
+    if spec is None and scheduler is None:
+        return None
+    if kind not in EXECUTOR_PLANNERS:
+        reason = f"planner {kind} has no multi-start to distribute (only ibgkp)"
+        if scheduler is not None:
+            raise ConfigError("command line", "--scheduler", scheduler, reason)
+        reader.fail("executor.kind", spec.kind.value, reason)
+    return read_executor(spec or schema.ExecutorYaml(), settings.processes, reader, scheduler)
 
 
 def check_planner(planner, problem: Problem, reader: Reader, key: str) -> None:

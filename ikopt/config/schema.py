@@ -242,24 +242,28 @@ class OutputYaml:
 
 
 @dataclass(frozen=True)
-class RunYaml:
-    problem: Path = field(doc="problem YAML, relative to this file")
-    planner: dict[str, Any] = field(doc="kind and the planner's settings")
-    output: OutputYaml = field(OutputYaml())
-    seed: int = field(0, doc="random seed")
-    description: str = field("")
-
-
-@dataclass(frozen=True)
 class ExecutorYaml:
-    """Where a study's tasks run: ``processes`` (local processes, the default; their number is
-    the config's ``processes``), ``inprocess`` (serial) or ``dask`` (a Dask distributed
-    scheduler at ``address``; ``--scheduler ADDRESS`` on the command line)."""
+    """Where a study's tasks (or IBGKP's multi-start) run: ``processes`` (local processes, the
+    default; their number is the config's ``processes``, IBGKP's ``planner.processes``),
+    ``inprocess`` (serial) or ``dask`` (a Dask distributed scheduler at ``address``;
+    ``--scheduler ADDRESS`` on the command line)."""
 
     kind: ExecutorKind = field(ExecutorKind.PROCESSES, doc="processes | inprocess | dask")
     address: str | None = field(None, doc="the Dask scheduler, tcp://HOST:PORT")
     timeout: float = field(10.0, unit="[s]", check=positive, reason="must be positive",
                            doc="to reach the scheduler")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class RunYaml:
+    problem: Path = field(doc="problem YAML, relative to this file")
+    planner: dict[str, Any] = field(doc="kind and the planner's settings")
+    output: OutputYaml = field(OutputYaml())
+    seed: int = field(0, doc="random seed")
+    executor: ExecutorYaml | None = field(
+        None, doc="where IBGKP's multi-start runs (default: planner.processes local processes)"
+    )
+    description: str = field("")
 
 
 class ParetoMethodYaml(Enum):

@@ -3,7 +3,8 @@ Kubernetes cluster through dask-jobqueue / dask-kubernetes, ...).
 
 The context is scattered once to every worker (``broadcast``), so a worker deserialises it
 once and keeps what it caches (CasADi functions of the robot) between tasks. Each task's Dask
-key is ``<prefix>-<task key>``. A worker lost mid-task (killed, out of memory) has its tasks
+key is ``ikopt_<function>-<run id>-<task key>`` (the dashboard's task prefix is
+``ikopt_<function>``). A worker lost mid-task (killed, out of memory) has its tasks
 rescheduled on the others by the scheduler (up to ``distributed.scheduler.allowed-failures``
 times); an exception raised by a task is re-raised here. Leaving the iteration early cancels
 what has not finished.
@@ -78,7 +79,8 @@ class DaskExecutor(Executor):
         distributed = _import_distributed()
         if not items:
             return
-        prefix = f"ikopt-{fn.__name__}-{uuid.uuid4().hex[:8]}"
+        # the dashboard groups tasks by the key's leading words: ikopt_<task function>
+        prefix = f"ikopt_{fn.__name__.lstrip('_')}-{uuid.uuid4().hex[:8]}"
         shared = self.client.scatter(context, broadcast=True, hash=False)
         futures = {
             self.client.submit(fn, shared, item, key=f"{prefix}-{key}", pure=False): key

@@ -29,11 +29,16 @@ for _cls in (ReplayPlanner, LocalPlanner, IbgkpPlanner, VariationalPlanner):
     register_planner(_cls)
 
 
-def make_planner(kind: str, settings: Any = None, seed: int = 0) -> Planner:
-    """The planner of ``kind`` with its ``settings`` (its settings class's defaults if None)."""
+def make_planner(kind: str, settings: Any = None, seed: int = 0, executor=None) -> Planner:
+    """The planner of ``kind`` with its ``settings`` (its settings class's defaults if None);
+    ``executor`` (an :class:`~ikopt.execution.Executor`) runs IBGKP's multi-start."""
     if kind not in PLANNERS:
         raise IkoptError(f"planner = {kind!r}: unknown planner (known: {', '.join(PLANNERS)})")
-    return PLANNERS[kind](settings, seed=seed)
+    if executor is None:
+        return PLANNERS[kind](settings, seed=seed)
+    if kind != "ibgkp":
+        raise IkoptError(f"planner = {kind!r}: has no multi-start to run on an executor (ibgkp)")
+    return PLANNERS[kind](settings, seed=seed, executor=executor)
 
 
 def plan(

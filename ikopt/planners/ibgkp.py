@@ -4,7 +4,10 @@
    self-motion manifold, random SPD weights, weighted-pseudoinverse trajectories, ranking by the
    first level's objective plus the joint-limit penalty (eq. 4-17).
 2. Multi-start: the best ``n_runs`` candidates are solved on the first (coarse) grid with Ipopt
-   and exact derivatives, in parallel processes.
+   and exact derivatives, in parallel processes or on any :mod:`ikopt.execution` executor (a
+   Dask cluster). The candidates are drawn here from the planner's seed; each solve is a
+   deterministic task (its guess and the shared transcription), so the optima depend neither on
+   the executor nor on the number of workers.
 3. Clustering: converged solutions are merged into distinct optima when their objectives agree
    within ``cluster_cost_rtol`` and their mean absolute joint difference is below
    ``cluster_joint_tol``, revolute joints compared modulo 2 pi, or when one is the other
@@ -27,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from ikopt.evaluation import JointTrajectory, evaluate
-from ikopt.execution import InProcessExecutor, ProcessExecutor
+from ikopt.execution import Executor, InProcessExecutor, ProcessExecutor
 from ikopt.execution.processes import can_fork
 from ikopt.planners.base import Planner, Result, Status
 from ikopt.planners.candidates import (
@@ -150,23 +153,27 @@ def solve_many(
     processes: int,
     progress=None,
     extra_upper=None,
+    executor: Executor | None = None,
 ) -> list[SolveOutcome]:
-    """Solve from each guess (outcomes in guess order). The first solve is timed; when the rest
-    would take longer than ``PARALLEL_THRESHOLD`` serially, they run on a
-    :class:`~ikopt.execution.ProcessExecutor` of ``processes`` forked workers."""
+    """Solve from each guess (outcomes in guess order). The first solve is timed here; the rest
+    run on ``executor`` when one is given (the transcription sent once to every worker), else,
+    when they would take longer than ``PARALLEL_THRESHOLD`` serially, on a
+    :class:`~ikopt.execution.ProcessExecutor` of ``processes`` forked workers, else in this
+    process. Task keys are the guesses' indices (``guess_000001``, ...)."""
     total = len(guesses)
     if total == 0:
         return []
     out = [trans.solve(guesses[0], extra_upper)]
     if progress is not None:
         progress(1, total)
-    rest = {f"{k:06d}": g for k, g in enumerate(guesses[1:], start=1)}
-    parallel = processes > 1 and out[0].time * len(rest) > PARALLEL_THRESHOLD and can_fork()
-    executor = (
-        ProcessExecutor(processes, chunksize=max(1, len(rest) // (4 * processes)))
-        if parallel
-        else InProcessExecutor()
-    )
+    rest = {f"guess_{k:06d}": g for k, g in enumerate(guesses[1:], start=1)}
+    if executor is None:
+        parallel = processes > 1 and out[0].time * len(rest) > PARALLEL_THRESHOLD and can_fork()
+        executor = (
+            ProcessExecutor(processes, chunksize=max(1, len(rest) // (4 * processes)))
+            if parallel
+            else InProcessExecutor()
+        )
     solved: dict[str, SolveOutcome] = {}
     for key, res in executor.run(_solve_guess, (trans, extra_upper), rest):
         solved[key] = res
@@ -254,6 +261,8 @@ class IbgkpPlanner(Planner):
     problem's objective), ``extra`` costs whose integrals are constrained by ``extra_upper``
     (the epsilon-constraint method; ``inf`` leaves one free but still reported), and
     ``warm_starts``: trajectories added to the multi-start (interpolated to the first grid).
+    ``executor`` (an :class:`~ikopt.execution.Executor`, e.g. a Dask one) runs the multi-start;
+    without one it runs in ``settings.processes`` local processes when that pays.
     """
 
     kind = "ibgkp"
@@ -284,8 +293,10 @@ class IbgkpPlanner(Planner):
         extra=(),
         extra_upper=None,
         warm_starts=(),
+        executor: Executor | None = None,
     ) -> None:
         super().__init__(settings, seed)
+        self.executor = executor
         self.cost = cost
         self.extra = tuple(extra)
         self.extra_upper = None if extra_upper is None else list(extra_upper)
@@ -334,6 +345,11 @@ class IbgkpPlanner(Planner):
             "first_level_distinct_optima": len(distinct),
             "first_level_objectives": sorted(float(o.objective) for o in outcomes if o.converged),
             "processes": processes,
+            "multi_start_executor": (
+                {"kind": "local", "processes": processes}
+                if self.executor is None
+                else self.executor.describe()
+            ),
             "optima": reports,
         }
         head = keep[0].outcome
@@ -396,11 +412,12 @@ class IbgkpPlanner(Planner):
 
     def _multi_start(self, first, candidates: _Candidates, cyclic: bool, processes, progress):
         """Step 2, multi-start: Ipopt on the first level from the picked candidates and the
-        warm starts (interpolated to the first grid), in ``processes`` processes."""
+        warm starts (interpolated to the first grid), on the planner's executor or in
+        ``processes`` processes."""
         guesses = [candidates.Q[i] for i in candidates.best]
         guesses += [interpolate(w.q, w.t, first.t, cyclic) for w in self.warm_starts]
         self.multi_start_guesses = guesses  # kept for benchmarks and inspection, not serialised
-        return solve_many(first, guesses, processes, progress, self.extra_upper)
+        return solve_many(first, guesses, processes, progress, self.extra_upper, self.executor)
 
     def _first_level_optima(self, outcomes: list[SolveOutcome]) -> list[SolveOutcome]:
         """Step 3, clustering: the first level's distinct optima, best first, at most
