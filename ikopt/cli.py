@@ -70,10 +70,7 @@ def _parser() -> argparse.ArgumentParser:
     par.add_argument("--points", type=int, default=None, help="levels per direction (k)")
     par.add_argument("--no-figures", action="store_true")
     par.add_argument("--progress", action="store_true", help="show progress even when not a tty")
-    par.add_argument(
-        "--scheduler", default=None, metavar="ADDRESS",
-        help="run the sweeps on the Dask scheduler at ADDRESS (tcp://HOST:PORT)",
-    )  # fmt: skip
+    _execution_arguments(par)
     cam = sub.add_parser("campaign", help="run local methods over a problem set (chapter 6)")
     cam.add_argument("config", type=Path)
     cam.add_argument("--out", type=Path, default=None, help="result folder")
@@ -187,10 +184,11 @@ def cmd_pareto(args) -> int:
 
     from ikopt.config.loader import load_pareto
     from ikopt.report.pareto import write_pareto
-    from ikopt.studies.pareto import IbgkpBiObjective, ParetoMethod, pareto_front
+    from ikopt.studies.pareto import IbgkpBiObjective, ParetoMethod, open_store, pareto_front
 
     cfg = load_pareto(args.config, out_dir=args.out, seed=args.seed, points=args.points,
                       scheduler=args.scheduler)  # fmt: skip
+    store = open_store(cfg, args.resume)
     bar = ProgressBar("pareto", sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
     problem = IbgkpBiObjective(cfg.problem, cfg.objectives, cfg.settings, seed=cfg.seed)
@@ -199,16 +197,19 @@ def cmd_pareto(args) -> int:
             problem, cfg.points, ParetoMethod(cfg.method),
             reference=None if cfg.reference is None else np.array(cfg.reference),
             processes=cfg.processes or os.cpu_count() or 1, progress=bar, executor=executor,
+            store=store,
         )  # fmt: skip
     wall = time.perf_counter() - start
     out = write_pareto(
-        cfg.out_dir, front, cfg, {"total": wall}, cfg.figures and not args.no_figures
-    )
+        cfg.out_dir, front, cfg, {"total": wall, **front.timings},
+        cfg.figures and not args.no_figures, store,
+    )  # fmt: skip
     bad = sum(not p.feasible for p in front.points)
     print(
         f"{cfg.problem.name}: {len(front.points)} points ({bad} infeasible or failed), "
         f"{len(front.front)} non-dominated, hypervolume {front.hypervolume:.6g}"
     )
+    print(_task_counts(front.timings))
     print(f"  written to {out}/ in {wall:.1f} s")
     return 0
 

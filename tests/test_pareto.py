@@ -10,6 +10,7 @@ import csv
 import itertools
 import json
 import math
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ import yaml
 import ikopt.studies.pareto as pareto_mod
 from ikopt.cli import main
 from ikopt.config.loader import load_pareto
+from ikopt.execution import RecordStore
 from ikopt.studies.pareto import (
     BiObjective,
     IbgkpBiObjective,
@@ -27,6 +29,7 @@ from ikopt.studies.pareto import (
     hypervolume,
     nondominated,
     pareto_front,
+    plan_points,
 )
 from tests.helpers import PROBLEMS
 
@@ -321,11 +324,72 @@ def test_pool_and_serial_sweeps_agree():
 
 
 def test_progress_counts_every_solve():
-    """progress(done, total) counts the 3k sweep solves, k more as each sweep (a task) ends,
-    up to (3k, 3k)."""
+    """progress(done, total) counts every point (a task): from (0, 2 + 3k) one by one, the two
+    anchors and the 3k sweep points, up to (2 + 3k, 2 + 3k)."""
     calls = []
     pareto_front(ConvexFront(), k=4, progress=lambda d, t: calls.append((d, t)))
-    assert calls == [(4, 12), (8, 12), (12, 12)]
+    assert calls == [(d, 14) for d in range(15)]
+
+
+class Interrupted(ConvexFront):
+    """The convex front; its ``stop``-th solve raises KeyboardInterrupt (Ctrl-C); every solve
+    is counted."""
+
+    def __init__(self, stop: int | None = None) -> None:
+        self.stop, self.solves = stop, 0
+
+    def _count(self) -> None:
+        self.solves += 1
+        if self.solves == self.stop:
+            raise KeyboardInterrupt
+
+    def minimise(self, i, bound=None, warm=None):
+        self._count()
+        return super().minimise(i, bound, warm)
+
+    def minimise_weighted(self, w, scales, warm=None):
+        self._count()
+        return super().minimise_weighted(w, scales, warm)
+
+
+K_RESUME, STOP_AT = 4, 9  # 14 points; Ctrl-C during the 9th solve: 8 stored
+
+
+def point_store(out: Path, resume: bool) -> RecordStore:
+    keys = plan_points(K_RESUME, ParetoMethod.BOTH)
+    return RecordStore.open(out, "pareto", "toy", keys, resume)
+
+
+@pytest.fixture
+def resumed(tmp_path):
+    """A toy front interrupted at its 9th solve, then resumed into the same store."""
+    with pytest.raises(KeyboardInterrupt):
+        pareto_front(Interrupted(STOP_AT), k=K_RESUME, store=point_store(tmp_path, False))
+    stored = len(list((tmp_path / "tasks").glob("*.pkl")))
+    problem = Interrupted()
+    front = pareto_front(problem, k=K_RESUME, store=point_store(tmp_path, True))
+    return {"stored": stored, "solves": problem.solves, "front": front}
+
+
+def test_every_finished_point_is_stored_as_it_arrives(resumed):
+    """Interrupted during its 9th solve, the study leaves the 8 finished points' records."""
+    assert resumed["stored"] == STOP_AT - 1
+
+
+def test_resume_solves_only_the_missing_points(resumed):
+    """--resume solves the 14 - 8 missing points only, and counts them."""
+    assert resumed["solves"] == 2 + 3 * K_RESUME - (STOP_AT - 1)
+    counts = {k: resumed["front"].timings[k] for k in ("tasks", "reused", "computed")}
+    assert counts == {"tasks": 14, "reused": STOP_AT - 1, "computed": 6}
+
+
+def test_resumed_front_equals_the_uninterrupted_one(resumed):
+    """The resumed points, front and hypervolume are those of one uninterrupted run (to 0)."""
+    whole = pareto_front(ConvexFront(), k=K_RESUME)
+    rows = [[(p.sweep, p.level, *p.f, p.nondominated) for p in f.points]
+            for f in (resumed["front"], whole)]  # fmt: skip
+    assert rows[0] == rows[1]
+    assert resumed["front"].hypervolume == whole.hypervolume
 
 
 @pytest.mark.parametrize("method, sweeps", [
@@ -612,9 +676,11 @@ def f_of(row: dict) -> np.ndarray:
 
 
 def test_study_writes_its_files(study):
-    """points.csv, pareto.json and pareto.png (a PNG) are written, and nothing else."""
+    """points.csv, pareto.json, pareto.png (a PNG) and the point records (tasks/) are written,
+    and nothing else."""
     out = study["out"]
-    assert sorted(p.name for p in out.iterdir()) == ["pareto.json", "pareto.png", "points.csv"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "pareto.json", "pareto.png", "points.csv", "tasks"]  # fmt: skip
     assert (out / "pareto.png").read_bytes().startswith(PNG_MAGIC)
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]  # no staging left
 
@@ -764,10 +830,39 @@ def test_points_option_overrides_the_config(overridden):
 
 
 def test_no_figures_skips_the_png(overridden):
-    """--no-figures writes points.csv and pareto.json only, into the --out folder."""
+    """--no-figures writes points.csv, pareto.json and the records only, into the --out
+    folder."""
     code, out = overridden
     assert code == 0
-    assert sorted(p.name for p in out.iterdir()) == ["pareto.json", "points.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["pareto.json", "points.csv", "tasks"]
+
+
+def test_resume_recomputes_only_the_missing_points(study, tmp_path, capsys):
+    """--resume on a copy of the study's folder without its three level-3 records (what a run
+    interrupted in its last round leaves): 3 points solved, 8 read, the same points.csv."""
+    out = tmp_path / "copy"
+    shutil.copytree(study["out"], out)
+    for name in ("eps_f2_003", "eps_f1_003", "weighted_003"):
+        (out / "tasks" / f"{name}.pkl").unlink()
+    capsys.readouterr()
+    args = ["pareto", str(study["config"]), "--out", str(out), "--resume", "--no-figures"]
+    assert main(args) == 0
+    assert "tasks: 11 total, 8 from an earlier run, 3 computed" in capsys.readouterr().out
+    assert (out / "points.csv").read_bytes() == (study["out"] / "points.csv").read_bytes()
+
+
+def test_resume_refuses_the_points_of_other_inputs(study, tmp_path, capsys):
+    """--resume with another seed than the stored points': exit 2, one line; the records and
+    tables stay as they were."""
+    out = tmp_path / "copy"
+    shutil.copytree(study["out"], out)
+    before = sorted(p.name for p in (out / "tasks").iterdir())
+    args = ["pareto", str(study["config"]), "--out", str(out), "--resume", "--seed", "1"]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "holds the records of other inputs" in err[0], err
+    assert sorted(p.name for p in (out / "tasks").iterdir()) == before
+    assert (out / "points.csv").read_bytes() == (study["out"] / "points.csv").read_bytes()
 
 
 def test_ibgkp_infeasible_bound_is_a_point(tmp_path):

@@ -1,4 +1,5 @@
-"""Pareto study outputs: points.csv, pareto.json and pareto.png, written atomically."""
+"""Pareto study outputs: points.csv, pareto.json and pareto.png, written atomically (with the
+point records of the study's store kept under tasks/)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from ikopt.execution import RecordStore
 from ikopt.report.figures import save
 from ikopt.report.writer import jsonable, swap_in, versions
 from ikopt.studies.pareto import ParetoFront, front_figure
@@ -17,7 +19,17 @@ from ikopt.studies.pareto import ParetoFront, front_figure
 UNITS = {"kinetic_energy": "J s", "torque": "N^2 m^2 s", "torque_friction": "N^2 m^2 s"}
 
 
-def write_pareto(out_dir: Path, front: ParetoFront, config, timings: dict, figures: bool) -> Path:
+def write_pareto(
+    out_dir: Path,
+    front: ParetoFront,
+    config,
+    timings: dict,
+    figures: bool,
+    store: RecordStore | None = None,
+) -> Path:
+    """points.csv, pareto.json (timings [s], the executor and the point counts) and pareto.png
+    into ``out_dir``, written in a staging folder and swapped in whole; the point records of
+    ``store`` are kept in it, under ``tasks/``."""
     out_dir = Path(out_dir)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
@@ -58,6 +70,8 @@ def write_pareto(out_dir: Path, front: ParetoFront, config, timings: dict, figur
             units = tuple(UNITS.get(n, "") for n in names)
             fig = front_figure(front, names, units, title=f"{config.problem.name}: Pareto front")
             save(fig, staging / "pareto.png")
+        if store is not None:
+            store.link_into(staging)
         swap_in(staging, out_dir)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)

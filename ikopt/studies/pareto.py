@@ -6,9 +6,11 @@ between them; ``k`` equally spaced epsilon levels strictly inside each interval;
 the one objective is minimised with the other bounded by the level (``<=``, the usual
 epsilon-constraint form of the thesis's equality), warm-started from the neighbouring level's
 solution. The weighted sum minimises w f1/s1 + (1 - w) f2/s2 (s_i the interval lengths) for
-``k`` weights strictly inside (0, 1). The two sweeps and the weighted one are tasks of an
-:mod:`ikopt.execution` executor (local processes by default); each is sequential so that every
-level can start from its neighbour.
+``k`` weights strictly inside (0, 1). Every point is a task of an :mod:`ikopt.execution`
+executor (local processes by default): the anchors, then one round per level with that level of
+every sweep, each started from its sweep's previous (feasible) point. Each point's record is
+stored in the output folder as it arrives; ``--resume`` solves only the missing points (a
+level's warm start is read back from the stored record, so the resumed front is the same).
 
 The sweep logic works on any :class:`BiObjective` (solve one objective with an optional bound
 on the other, or a weighted sum); :class:`IbgkpBiObjective` is the robot one, every solve an
@@ -24,7 +26,14 @@ from typing import Any
 
 import numpy as np
 
-from ikopt.execution import Executor, InProcessExecutor, ProcessExecutor
+from ikopt.execution import (
+    Executor,
+    InProcessExecutor,
+    ProcessExecutor,
+    RecordStore,
+    fingerprint,
+    run_tasks,
+)
 
 
 class ParetoMethod(Enum):
@@ -87,6 +96,8 @@ class ParetoFront:
     reference: np.ndarray
     hypervolume: float
     levels: dict[str, list[float]] = field(default_factory=dict)
+    #: what ran the points and how many were read from an earlier run / computed now
+    timings: dict = field(default_factory=dict)
 
     @property
     def front(self) -> list[Point]:
@@ -116,33 +127,6 @@ def hypervolume(F: np.ndarray, reference: np.ndarray) -> float:
     return float(area)
 
 
-def _epsilon_sweep(problem: BiObjective, i: int, levels: list[float], anchor: Point, progress):
-    """Minimise objective i with the other bounded by each level, from the anchor outwards."""
-    points, warm = [], anchor.payload
-    for k, eps in enumerate(levels):
-        p = problem.minimise(i, bound=eps, warm=warm)
-        p.sweep, p.level, p.parameter = f"epsilon_f{2 - i}", k + 1, float(eps)
-        points.append(p)
-        if p.feasible:
-            warm = p.payload
-        if progress is not None:
-            progress()
-    return points
-
-
-def _weighted_sweep(problem: BiObjective, weights, scales, warm, progress):
-    points = []
-    for k, w in enumerate(weights):
-        p = problem.minimise_weighted(float(w), scales, warm=warm)
-        p.sweep, p.level, p.parameter = "weighted", k + 1, float(w)
-        points.append(p)
-        if p.feasible:
-            warm = p.payload
-        if progress is not None:
-            progress()
-    return points
-
-
 def _repair(problem: BiObjective, points: list[Point]) -> None:
     """An epsilon point dominated by another feasible point that also keeps its bound was a
     local optimum: re-solve it from every such point (each a feasible start) and keep the best."""
@@ -164,12 +148,74 @@ def _repair(problem: BiObjective, points: list[Point]) -> None:
                 p.status = f"{best.status} ({origin} from {o.sweep} level {o.level})"
 
 
-def run_sweep(problem: BiObjective, sweep: tuple) -> list[Point]:
-    """The task of one sweep: ``("epsilon", i, levels, anchor)`` or ``("weighted", weights,
-    scales, warm)`` on ``problem`` (sequential inside: each level starts from its neighbour)."""
-    kind, *args = sweep
-    fn = _epsilon_sweep if kind == "epsilon" else _weighted_sweep
-    return fn(problem, *args, None)
+#: The sweeps of each method, by key prefix: (kind, minimised objective or None).
+SWEEPS = {"eps_f2": ("epsilon", 0), "eps_f1": ("epsilon", 1), "weighted": ("weighted", None)}
+
+
+def sweep_names(method: ParetoMethod) -> list[str]:
+    """The sweeps ``method`` runs (key prefixes of :data:`SWEEPS`), in the points' order."""
+    names = []
+    if method in (ParetoMethod.EPSILON, ParetoMethod.BOTH):
+        names += ["eps_f2", "eps_f1"]
+    if method in (ParetoMethod.WEIGHTED, ParetoMethod.BOTH):
+        names.append("weighted")
+    return names
+
+
+def plan_points(k: int, method: ParetoMethod) -> list[str]:
+    """Every point's task key: the two anchors, then ``<sweep>_<level>`` (levels 001..k)."""
+    return ["anchor_f1", "anchor_f2"] + [
+        f"{name}_{level:03d}" for name in sweep_names(method) for level in range(1, k + 1)
+    ]
+
+
+def run_point(problem: BiObjective, item: tuple) -> Point:
+    """The task of one point: ``("anchor", i)`` (objective i alone), ``("epsilon", i, level,
+    bound, warm)`` (objective i with the other <= bound) or ``("weighted", level, w, scales,
+    warm)``; the point is labelled with its sweep, level and bound or weight."""
+    kind, *args = item
+    if kind == "anchor":
+        (i,) = args
+        p = problem.minimise(i)
+        p.sweep, p.level, p.parameter = f"anchor_f{i + 1}", 0, float("nan")
+    elif kind == "epsilon":
+        i, level, bound, warm = args
+        p = problem.minimise(i, bound=bound, warm=warm)
+        p.sweep, p.level, p.parameter = f"epsilon_f{2 - i}", level, float(bound)
+    else:
+        level, w, scales, warm = args
+        p = problem.minimise_weighted(float(w), scales, warm=warm)
+        p.sweep, p.level, p.parameter = "weighted", level, float(w)
+    return p
+
+
+class _Rounds:
+    """Runs one round of point tasks after the other on ``executor`` (each point stored in
+    ``store`` as it arrives), with one progress count over every point and the counts of
+    reused and computed points."""
+
+    def __init__(self, executor: Executor, problem, store, progress, total: int) -> None:
+        self.executor, self.problem, self.store = executor, problem, store
+        self.progress, self.total = progress, total
+        self.done = self.reused = self.computed = 0
+        self._shown = -1
+
+    def _show(self, done: int) -> None:
+        if self.progress is not None and done != self._shown:
+            self._shown = done
+            self.progress(done, self.total)
+
+    def run(self, items: dict[str, tuple]) -> dict[str, Point]:
+        offset = self.done
+        ran = run_tasks(self.executor, run_point, self.problem, items, self.store,
+                        lambda d, _t: self._show(offset + d))  # fmt: skip
+        self.done += len(items)
+        self.reused += ran.reused
+        self.computed += ran.computed
+        return ran.values
+
+    def counts(self) -> dict:
+        return {"tasks": self.done, "reused": self.reused, "computed": self.computed}
 
 
 def pareto_front(
@@ -180,43 +226,51 @@ def pareto_front(
     processes: int = 1,
     progress=None,
     executor: Executor | None = None,
+    store: RecordStore | None = None,
 ) -> ParetoFront:
-    """Trace the front with ``k`` levels per direction (and/or ``k`` weights); the sweeps are
-    tasks on ``executor`` (default: ``processes`` local processes)."""
+    """Trace the front with ``k`` levels per direction (and/or ``k`` weights).
+
+    Every point is one task on ``executor`` (default: ``processes`` local processes): first
+    the two anchors, then round r = 1..k solves level r of every sweep at once, each from its
+    sweep's last feasible point (the anchor of the minimised objective for the epsilon sweeps,
+    the f2 anchor for the weighted one). Each point is written to ``store`` as it arrives, and
+    points already in it are read instead of solved (``--resume``); ``progress(done, total)``
+    counts every point."""
     if k < 2:
         raise ValueError(f"k = {k}: at least 2 levels per direction are needed")
-    a0 = problem.minimise(0)
-    a1 = problem.minimise(1)
-    for p, name in ((a0, "anchor_f1"), (a1, "anchor_f2")):
-        p.sweep, p.level, p.parameter = name, 0, float("nan")
-    # intervals: f2 spans [f2(a1), f2(a0)], f1 spans [f1(a0), f1(a1)]
-    frac = np.arange(1, k + 1) / (k + 1)
-    lv_f2 = list(a1.f[1] + frac * (a0.f[1] - a1.f[1]))  # bounds on f2 while minimising f1
-    lv_f1 = list(a0.f[0] + frac * (a1.f[0] - a0.f[0]))  # bounds on f1 while minimising f2
-    scales = (max(a1.f[0] - a0.f[0], 1e-12), max(a0.f[1] - a1.f[1], 1e-12))
-    jobs: dict[str, tuple] = {}
-    if method in (ParetoMethod.EPSILON, ParetoMethod.BOTH):
-        # from the anchor of the minimised objective, loosest bound first
-        jobs["eps_f2"] = ("epsilon", 0, lv_f2[::-1], a0)
-        jobs["eps_f1"] = ("epsilon", 1, lv_f1[::-1], a1)
-    if method in (ParetoMethod.WEIGHTED, ParetoMethod.BOTH):
-        jobs["weighted"] = ("weighted", list(frac), scales, a1.payload)
-    total = sum(len(j[2]) if j[0] == "epsilon" else len(j[1]) for j in jobs.values())
-    done = [0]
-
+    names = sweep_names(method)
     own = executor is None
     executor = executor or (ProcessExecutor(processes) if processes > 1 else InProcessExecutor())
-    results: dict[str, list[Point]] = {}
+    rounds = _Rounds(executor, problem, store, progress, 2 + k * len(names))
     try:
-        for name, pts in executor.run(run_sweep, problem, jobs):
-            results[name] = pts
-            done[0] += len(pts)
-            if progress is not None:
-                progress(done[0], total)
+        anchors = rounds.run({"anchor_f1": ("anchor", 0), "anchor_f2": ("anchor", 1)})
+        a0, a1 = anchors["anchor_f1"], anchors["anchor_f2"]
+        # intervals: f2 spans [f2(a1), f2(a0)], f1 spans [f1(a0), f1(a1)]
+        frac = np.arange(1, k + 1) / (k + 1)
+        lv_f2 = list(a1.f[1] + frac * (a0.f[1] - a1.f[1]))  # bounds on f2 while minimising f1
+        lv_f1 = list(a0.f[0] + frac * (a1.f[0] - a0.f[0]))  # bounds on f1 while minimising f2
+        scales = (max(a1.f[0] - a0.f[0], 1e-12), max(a0.f[1] - a1.f[1], 1e-12))
+        # from the anchor of the minimised objective, loosest bound first
+        parameters = {"eps_f2": lv_f2[::-1], "eps_f1": lv_f1[::-1], "weighted": list(frac)}
+        warm = {"eps_f2": a0.payload, "eps_f1": a1.payload, "weighted": a1.payload}
+        swept: dict[str, list[Point]] = {name: [] for name in names}
+        for level in range(1, k + 1):
+            items = {}
+            for name in names:
+                kind, i = SWEEPS[name]
+                x = parameters[name][level - 1]
+                items[f"{name}_{level:03d}"] = (
+                    ("epsilon", i, level, x, warm[name]) if kind == "epsilon"
+                    else ("weighted", level, x, scales, warm[name])
+                )  # fmt: skip
+            for name, p in zip(names, rounds.run(items).values()):
+                swept[name].append(p)
+                if p.feasible:  # an infeasible level is no warm start
+                    warm[name] = p.payload
     finally:
         if own:
             executor.close()
-    points = [a0, a1] + [p for name in jobs for p in results[name]]
+    points = [a0, a1] + [p for name in names for p in swept[name]]
     _repair(problem, points)
     F = np.array([p.f for p in points])
     feasible = np.array([p.feasible for p in points])
@@ -233,9 +287,26 @@ def pareto_front(
     return ParetoFront(
         anchors=(a0, a1), points=points, reference=np.asarray(reference, dtype=float),
         hypervolume=hv, levels={"f2_bounds": lv_f2, "f1_bounds": lv_f1, "weights": list(frac)},
+        timings={"executor": executor.describe(), **rounds.counts()},
     )  # fmt: skip
 
 
+def study_fingerprint(cfg) -> str:
+    """What a Pareto study's points depend on: the problem (but its cost and file), the two
+    objectives (their descriptions), the IBGKP settings, k, the method and the seed."""
+    problem = cfg.problem.describe()
+    problem.pop("cost", None)  # the study's objectives replace it
+    problem.pop("source", None)  # where the file is does not change a point
+    objectives = [c.describe() for c in cfg.objectives]
+    return fingerprint({"problem": problem, "objectives": objectives, "settings": cfg.settings,
+                        "points": cfg.points, "method": cfg.method, "seed": cfg.seed})  # fmt: skip
+
+
+def open_store(cfg, resume: bool) -> RecordStore:
+    """The Pareto study's record store in ``cfg.out_dir/tasks`` (one record per point; kept
+    and checked with ``resume``)."""
+    keys = plan_points(cfg.points, ParetoMethod(cfg.method))
+    return RecordStore.open(cfg.out_dir, "pareto", study_fingerprint(cfg), keys, resume)
 # -- the robot problem: every solve an IBGKP run ----------------------------------------------
 class IbgkpBiObjective(BiObjective):
     """Two cost objects on a problem, each solve an IBGKP run (one process per sweep); the
