@@ -1,6 +1,7 @@
 """A real Dask cluster on 127.0.0.1 for tests and benchmarks: one ``dask scheduler`` and N
 ``dask worker`` processes (no nanny: each worker is one process that a test may kill), on free
-ports, stopped (terminate, then kill) when the context ends, even on failure; each also gets
+ports, stopped (terminate, then kill; the workers before the scheduler) when the context ends,
+even on failure; each also gets
 SIGTERM if the process that started it dies, and a worker whose scheduler is gone exits after
 ``DEATH_TIMEOUT`` s."""
 
@@ -62,6 +63,8 @@ class LocalCluster:
     scheduler: subprocess.Popen
     workers: list[subprocess.Popen] = field(default_factory=list)
     log_dir: Path | None = None
+    #: the workers' names (``--name``), in the order of ``workers``
+    names: list[str] = field(default_factory=list)
 
     def add_worker(self, name: str) -> subprocess.Popen:
         log = open(self.log_dir / f"{name}.log", "wb")  # noqa: SIM115 - closed with the process
@@ -72,6 +75,7 @@ class LocalCluster:
             stdout=log, stderr=subprocess.STDOUT, env=_env(), preexec_fn=_die_with_parent,
         )  # fmt: skip
         self.workers.append(proc)
+        self.names.append(name)
         return proc
 
     def wait_for_workers(self, count: int, timeout: float = START_TIMEOUT) -> None:
@@ -85,16 +89,32 @@ class LocalCluster:
         self.workers[index].send_signal(signal.SIGKILL)
         self.workers[index].wait(STOP_TIMEOUT)
 
+    def replace_dead_workers(self) -> None:
+        """Start a new worker for every one that has exited (named ``<old name>b``) and wait
+        until they have all joined."""
+        dead = [k for k, w in enumerate(self.workers) if w.poll() is not None]
+        if not dead:
+            return
+        for k in reversed(dead):
+            self.workers.pop(k)
+            name = self.names.pop(k)
+            self.add_worker(f"{name}b")
+        self.wait_for_workers(len(self.workers))
+
     def stop(self) -> None:
-        for proc in [*self.workers, self.scheduler]:
-            if proc.poll() is None:
-                proc.terminate()
-        for proc in [*self.workers, self.scheduler]:
-            try:
-                proc.wait(STOP_TIMEOUT)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(STOP_TIMEOUT)
+        """The workers first, while their scheduler still answers (a worker whose scheduler
+        closes under it while it closes itself may hang in its shutdown, seen as a 5 s wait
+        then SIGKILL), then the scheduler."""
+        for group in (self.workers, [self.scheduler]):
+            for proc in group:
+                if proc.poll() is None:
+                    proc.terminate()
+            for proc in group:
+                try:
+                    proc.wait(STOP_TIMEOUT)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait(STOP_TIMEOUT)
 
 
 @contextlib.contextmanager

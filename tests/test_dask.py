@@ -149,19 +149,30 @@ def test_campaign_on_dask_equals_serial(cluster, serial_campaign, tmp_path):
     assert_same_tables(out, serial["cam"], CAMPAIGN_TABLES)
 
 
-def test_killed_worker_still_gives_the_serial_tables(cluster, serial_workspace, tmp_path):
-    """SIGKILL of a worker while it runs a task: the scheduler runs its tasks on the other
-    worker and the tables are those of the serial run."""
-    serial = serial_workspace
+def suspicious(address: str, prefix: str) -> int:
+    """How many tasks of ``prefix`` the scheduler saw lost with their worker (it reschedules
+    them: its ``suspicious`` count)."""
     from distributed import Client
 
-    out = tmp_path / "ws"
+    def count(dask_scheduler) -> int:
+        p = dask_scheduler.task_prefixes.get(prefix)
+        return 0 if p is None else p.suspicious
+
+    with Client(address, timeout="10s", set_as_default=False) as client:
+        return client.run_on_scheduler(count)
+
+
+def run_killing_a_worker(cluster, argv: list[str]) -> int:
+    """``main(argv)`` in a thread; its first worker SIGKILLed as soon as the scheduler has
+    given it a task; the other worker finishes. Returns main's exit status; a dead worker is
+    replaced afterwards (for the other tests)."""
+    from distributed import Client
+
     status: dict = {}
 
     def client_run():
         try:
-            status["rc"] = main(["workspace", str(serial["ws_config"]), "--out", str(out),
-                                 "--scheduler", cluster.address])  # fmt: skip
+            status["rc"] = main(argv)
         except BaseException as exc:  # reported below
             status["error"] = exc
 
@@ -169,23 +180,44 @@ def test_killed_worker_still_gives_the_serial_tables(cluster, serial_workspace, 
     try:
         with Client(cluster.address, timeout="10s", set_as_default=False) as client:
             victim = next(a for a, w in client.scheduler_info(n_workers=-1)["workers"].items()
-                          if w["name"] == "w0")  # fmt: skip
+                          if w["name"] == cluster.names[0])  # fmt: skip
             thread.start()
-            wait_for(lambda: (out / "tasks").is_dir() and records(out) >= 1, "a first record")
             wait_for(lambda: client.processing(workers=[victim]).get(victim), "w0 busy")
             cluster.kill_worker(0)
             thread.join(WAIT_S)
         assert not thread.is_alive(), "the study did not finish"
-        assert status.get("rc") == 0, status
-        assert_same_tables(out, serial["ws"], WORKSPACE_TABLES)
+        assert "error" not in status, status
+        return status["rc"]
     finally:
-        if cluster.workers[0].poll() is not None:  # killed: replace it for the other tests
-            cluster.workers.append(cluster.workers.pop(0))
-            cluster.add_worker("w0b")
-            cluster.wait_for_workers(2)
+        cluster.replace_dead_workers()
 
 
-@pytest.mark.slow
+def test_killed_worker_still_gives_the_serial_tables(cluster, serial_workspace, tmp_path):
+    """SIGKILL of a worker while it holds a batch: the scheduler runs its tasks on the other
+    worker (counted as suspicious) and the tables are those of the serial run."""
+    serial = serial_workspace
+    out = tmp_path / "ws"
+    before = suspicious(cluster.address, "ikopt_run_batch_task")
+    argv = ["workspace", str(serial["ws_config"]), "--out", str(out), "--scheduler",
+            cluster.address]  # fmt: skip
+    assert run_killing_a_worker(cluster, argv) == 0
+    assert suspicious(cluster.address, "ikopt_run_batch_task") > before
+    assert_same_tables(out, serial["ws"], WORKSPACE_TABLES)
+
+
+def test_killed_worker_still_gives_the_serial_campaign(cluster, serial_campaign, tmp_path):
+    """SIGKILL of a worker while it holds a campaign task (a local method's batch or the
+    global solve): rescheduled on the other worker, the serial run's records and tables."""
+    serial = serial_campaign
+    out = tmp_path / "cam"
+    before = suspicious(cluster.address, "ikopt_run_campaign_task")
+    argv = ["campaign", str(serial["cam_config"]), "--out", str(out), "--scheduler",
+            cluster.address]  # fmt: skip
+    assert run_killing_a_worker(cluster, argv) == 0
+    assert suspicious(cluster.address, "ikopt_run_campaign_task") > before
+    assert_same_tables(out, serial["cam"], CAMPAIGN_TABLES)
+
+
 def test_interrupted_client_resumes_only_the_unfinished_tasks(
     cluster, serial_workspace, tmp_path, capsys
 ):
