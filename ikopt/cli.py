@@ -10,6 +10,7 @@ error (a bug: please report it with the traceback); 130 interrupted.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import sys
 import time
@@ -58,6 +59,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--no-figures", action="store_true", help="skip the figures")
     run.add_argument("--no-view", action="store_true", help="skip the 3-D view (view.html)")
     run.add_argument("--progress", action="store_true", help="show progress even when not a tty")
+    run.add_argument(
+        "--scheduler", default=None, metavar="ADDRESS",
+        help="run IBGKP's multi-start on the Dask scheduler at ADDRESS (tcp://HOST:PORT)",
+    )  # fmt: skip
     par = sub.add_parser("pareto", help="trace a bi-objective Pareto front (epsilon-constraint)")
     par.add_argument("config", type=Path)
     par.add_argument("--out", type=Path, default=None, help="result folder")
@@ -65,10 +70,7 @@ def _parser() -> argparse.ArgumentParser:
     par.add_argument("--points", type=int, default=None, help="levels per direction (k)")
     par.add_argument("--no-figures", action="store_true")
     par.add_argument("--progress", action="store_true", help="show progress even when not a tty")
-    par.add_argument(
-        "--scheduler", default=None, metavar="ADDRESS",
-        help="run the sweeps on the Dask scheduler at ADDRESS (tcp://HOST:PORT)",
-    )  # fmt: skip
+    _execution_arguments(par)
     cam = sub.add_parser("campaign", help="run local methods over a problem set (chapter 6)")
     cam.add_argument("config", type=Path)
     cam.add_argument("--out", type=Path, default=None, help="result folder")
@@ -134,14 +136,20 @@ def cmd_run(args) -> int:
     from ikopt.planners import make_planner
     from ikopt.report.writer import write_result
 
-    run = load_run(args.config, out_dir=args.out, seed=args.seed)
-    planner = make_planner(run.planner, run.settings, seed=run.seed)
+    run = load_run(args.config, out_dir=args.out, seed=args.seed, scheduler=args.scheduler)
     bar = ProgressBar(run.planner, sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
-    result = planner.solve(run.problem, progress=bar)
+    with contextlib.ExitStack() as stack:
+        executor = None if run.executor is None else stack.enter_context(
+            _open_executor(run.executor))  # fmt: skip
+        planner = make_planner(run.planner, run.settings, seed=run.seed, executor=executor)
+        result = planner.solve(run.problem, progress=bar)
+        described = None if executor is None else executor.describe()
     result.timings.setdefault("total", time.perf_counter() - start)
     inputs = {"config": str(args.config), "seed": run.seed, "planner": run.planner,
               "settings": _settings_dict(run.settings)}  # fmt: skip
+    if described is not None:
+        inputs["executor"] = described
     out = write_result(
         run.out_dir, result, run.problem, inputs, run.figures and not args.no_figures,
         with_view=not args.no_view,
@@ -176,10 +184,11 @@ def cmd_pareto(args) -> int:
 
     from ikopt.config.loader import load_pareto
     from ikopt.report.pareto import write_pareto
-    from ikopt.studies.pareto import IbgkpBiObjective, ParetoMethod, pareto_front
+    from ikopt.studies.pareto import IbgkpBiObjective, ParetoMethod, open_store, pareto_front
 
     cfg = load_pareto(args.config, out_dir=args.out, seed=args.seed, points=args.points,
                       scheduler=args.scheduler)  # fmt: skip
+    store = open_store(cfg, args.resume)
     bar = ProgressBar("pareto", sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
     problem = IbgkpBiObjective(cfg.problem, cfg.objectives, cfg.settings, seed=cfg.seed)
@@ -188,16 +197,19 @@ def cmd_pareto(args) -> int:
             problem, cfg.points, ParetoMethod(cfg.method),
             reference=None if cfg.reference is None else np.array(cfg.reference),
             processes=cfg.processes or os.cpu_count() or 1, progress=bar, executor=executor,
+            store=store,
         )  # fmt: skip
     wall = time.perf_counter() - start
     out = write_pareto(
-        cfg.out_dir, front, cfg, {"total": wall}, cfg.figures and not args.no_figures
-    )
+        cfg.out_dir, front, cfg, {"total": wall, **front.timings},
+        cfg.figures and not args.no_figures, store,
+    )  # fmt: skip
     bad = sum(not p.feasible for p in front.points)
     print(
         f"{cfg.problem.name}: {len(front.points)} points ({bad} infeasible or failed), "
         f"{len(front.front)} non-dominated, hypervolume {front.hypervolume:.6g}"
     )
+    print(_task_counts(front.timings))
     print(f"  written to {out}/ in {wall:.1f} s")
     return 0
 

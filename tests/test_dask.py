@@ -2,12 +2,14 @@
 127.0.0.1 (free ports, stopped by the fixture even on failure) run a reduced workspace study
 and a reduced campaign; their tables must be byte-identical to the serial (in-process) run,
 also when a worker is SIGKILLed mid-run, and after a client interrupted by SIGINT is resumed
-(only the unfinished tasks computed, counted)."""
+(only the unfinished tasks computed, counted). IBGKP's multi-start (the quick start) on the
+cluster finds the optima of the local run."""
 
 from __future__ import annotations
 
 import csv
 import importlib
+import json
 import os
 import signal
 import subprocess
@@ -21,7 +23,7 @@ import yaml
 
 from ikopt.cli import main
 from tests.dask_cluster import local_cluster
-from tests.helpers import PROBLEMS
+from tests.helpers import CONFIGS, PROBLEMS
 
 pytest.importorskip("distributed")
 
@@ -99,6 +101,7 @@ def cluster(tmp_path_factory):
         with Client(c.address, timeout="10s", set_as_default=False) as client:
             client.run(importlib.import_module, "ikopt.studies.campaign")  # import once
             client.run(importlib.import_module, "ikopt.studies.workspace")
+            client.run(importlib.import_module, "ikopt.planners.ibgkp")
         yield c
 
 
@@ -146,19 +149,30 @@ def test_campaign_on_dask_equals_serial(cluster, serial_campaign, tmp_path):
     assert_same_tables(out, serial["cam"], CAMPAIGN_TABLES)
 
 
-def test_killed_worker_still_gives_the_serial_tables(cluster, serial_workspace, tmp_path):
-    """SIGKILL of a worker while it runs a task: the scheduler runs its tasks on the other
-    worker and the tables are those of the serial run."""
-    serial = serial_workspace
+def suspicious(address: str, prefix: str) -> int:
+    """How many tasks of ``prefix`` the scheduler saw lost with their worker (it reschedules
+    them: its ``suspicious`` count)."""
     from distributed import Client
 
-    out = tmp_path / "ws"
+    def count(dask_scheduler) -> int:
+        p = dask_scheduler.task_prefixes.get(prefix)
+        return 0 if p is None else p.suspicious
+
+    with Client(address, timeout="10s", set_as_default=False) as client:
+        return client.run_on_scheduler(count)
+
+
+def run_killing_a_worker(cluster, argv: list[str]) -> int:
+    """``main(argv)`` in a thread; its first worker SIGKILLed as soon as the scheduler has
+    given it a task; the other worker finishes. Returns main's exit status; a dead worker is
+    replaced afterwards (for the other tests)."""
+    from distributed import Client
+
     status: dict = {}
 
     def client_run():
         try:
-            status["rc"] = main(["workspace", str(serial["ws_config"]), "--out", str(out),
-                                 "--scheduler", cluster.address])  # fmt: skip
+            status["rc"] = main(argv)
         except BaseException as exc:  # reported below
             status["error"] = exc
 
@@ -166,23 +180,44 @@ def test_killed_worker_still_gives_the_serial_tables(cluster, serial_workspace, 
     try:
         with Client(cluster.address, timeout="10s", set_as_default=False) as client:
             victim = next(a for a, w in client.scheduler_info(n_workers=-1)["workers"].items()
-                          if w["name"] == "w0")  # fmt: skip
+                          if w["name"] == cluster.names[0])  # fmt: skip
             thread.start()
-            wait_for(lambda: (out / "tasks").is_dir() and records(out) >= 1, "a first record")
             wait_for(lambda: client.processing(workers=[victim]).get(victim), "w0 busy")
             cluster.kill_worker(0)
             thread.join(WAIT_S)
         assert not thread.is_alive(), "the study did not finish"
-        assert status.get("rc") == 0, status
-        assert_same_tables(out, serial["ws"], WORKSPACE_TABLES)
+        assert "error" not in status, status
+        return status["rc"]
     finally:
-        if cluster.workers[0].poll() is not None:  # killed: replace it for the other tests
-            cluster.workers.append(cluster.workers.pop(0))
-            cluster.add_worker("w0b")
-            cluster.wait_for_workers(2)
+        cluster.replace_dead_workers()
 
 
-@pytest.mark.slow
+def test_killed_worker_still_gives_the_serial_tables(cluster, serial_workspace, tmp_path):
+    """SIGKILL of a worker while it holds a batch: the scheduler runs its tasks on the other
+    worker (counted as suspicious) and the tables are those of the serial run."""
+    serial = serial_workspace
+    out = tmp_path / "ws"
+    before = suspicious(cluster.address, "ikopt_run_batch_task")
+    argv = ["workspace", str(serial["ws_config"]), "--out", str(out), "--scheduler",
+            cluster.address]  # fmt: skip
+    assert run_killing_a_worker(cluster, argv) == 0
+    assert suspicious(cluster.address, "ikopt_run_batch_task") > before
+    assert_same_tables(out, serial["ws"], WORKSPACE_TABLES)
+
+
+def test_killed_worker_still_gives_the_serial_campaign(cluster, serial_campaign, tmp_path):
+    """SIGKILL of a worker while it holds a campaign task (a local method's batch or the
+    global solve): rescheduled on the other worker, the serial run's records and tables."""
+    serial = serial_campaign
+    out = tmp_path / "cam"
+    before = suspicious(cluster.address, "ikopt_run_campaign_task")
+    argv = ["campaign", str(serial["cam_config"]), "--out", str(out), "--scheduler",
+            cluster.address]  # fmt: skip
+    assert run_killing_a_worker(cluster, argv) == 0
+    assert suspicious(cluster.address, "ikopt_run_campaign_task") > before
+    assert_same_tables(out, serial["cam"], CAMPAIGN_TABLES)
+
+
 def test_interrupted_client_resumes_only_the_unfinished_tasks(
     cluster, serial_workspace, tmp_path, capsys
 ):
@@ -216,3 +251,50 @@ def test_interrupted_client_resumes_only_the_unfinished_tasks(
     expected = f"tasks: 12 total, {finished} from an earlier run, {12 - finished} computed"
     assert expected in capsys.readouterr().out
     assert_same_tables(out, serial["ws"], WORKSPACE_TABLES)
+
+
+#: IBGKP's multi-start on the quick start (validation line, 48 starts: 47 tasks after the timed
+#: first one): objectives agree to this relative tolerance (the same Ipopt solves from the same
+#: guesses; measured identical).
+IBGKP_RTOL = 1e-12
+
+
+def multi_start_tasks(address: str) -> int:
+    """How many multi-start tasks (task prefix ``ikopt_solve_guess``) the scheduler has seen
+    finish (its count of transitions to memory)."""
+    from distributed import Client
+
+    def count(dask_scheduler) -> int:
+        prefix = dask_scheduler.task_prefixes.get("ikopt_solve_guess")
+        return 0 if prefix is None else prefix.state_counts["memory"]
+
+    with Client(address, timeout="10s", set_as_default=False) as client:
+        return client.run_on_scheduler(count)
+
+
+def optima(out: Path) -> dict:
+    """result.json's first-level objectives and final optima (objective, start [rad])."""
+    doc = json.loads((out / "result.json").read_text(encoding="utf-8"))
+    d = doc["details"]
+    return {"first": d["first_level_objectives"], "executor": d["multi_start_executor"],
+            "final": [(o["objective"], o["start_configuration"]) for o in d["optima"]]}  # fmt: skip
+
+
+def test_ibgkp_multi_start_on_dask_finds_the_local_optima(cluster, tmp_path):
+    """ikopt run --scheduler: the 47 multi-start solves run on the cluster (counted by the
+    scheduler) and give the first-level objectives and final optima of the local run."""
+    config = CONFIGS / "quickstart.yaml"
+    flags = ["--no-figures", "--no-view"]
+    assert main(["run", str(config), "--out", str(tmp_path / "local"), *flags]) == 0
+    before = multi_start_tasks(cluster.address)
+    assert main(["run", str(config), "--out", str(tmp_path / "dask"), *flags, "--scheduler",
+                 cluster.address]) == 0  # fmt: skip
+    assert multi_start_tasks(cluster.address) - before == 47
+    local, dask = optima(tmp_path / "local"), optima(tmp_path / "dask")
+    assert dask["executor"]["kind"] == "dask" and local["executor"]["kind"] == "local"
+    assert len(dask["first"]) == len(local["first"]) > 0
+    assert dask["first"] == pytest.approx(local["first"], rel=IBGKP_RTOL)
+    assert len(dask["final"]) == len(local["final"])
+    for (fd, qd), (fl, ql) in zip(dask["final"], local["final"]):
+        assert fd == pytest.approx(fl, rel=IBGKP_RTOL)
+        assert qd == pytest.approx(ql, abs=1e-9)
