@@ -21,12 +21,14 @@ line: issue 4's "Done when", each result checked against sources independent of 
 * Validation line (1a): >= 3 distinct optima, each a strict local minimum (reduced Hessian > 0),
   the best agreeing across 5 seeds within 0.5%.
 * Dense reference (tests/dense_reference.py, independent of ikopt's candidate generator): on
-  1a-1d IBGKP's best is not above the best of 256 starts spread evenly round the whole
+  every case IBGKP's best is not above the best of 256 starts spread evenly round the whole
   self-motion manifold (each guess solved on its own, coarse-then-final; on 1a also directly on
-  the final grid) by more than 0.1%; the same check on the other 11 cases is marked slow.
+  the final grid) by more than 0.1%. Each case's reference takes 14-27 s of CPU, so these are
+  slow tests (scripts/test_slow.sh); REPRODUCTION.md's dense-reference section runs the same
+  comparison from scripts/reference_dense.py.
 
 Every case is solved once per session (``solved``, cached) with its config's settings; the
-default selection takes about 1.5 minutes on 2 cores (the Panda with a reduced search, dense
+default selection solves the Panda with a reduced search (``REDUCED``).
 """
 
 from __future__ import annotations
@@ -288,7 +290,8 @@ def test_validation_line_best_agrees_across_seeds():
     assert (max(best) - min(best)) / min(best) <= SEED_RTOL, best
 
 
-# -- dense reference (1a-1d) ----------------------------------------------------------------------
+# -- dense reference (slow: 14-27 s of CPU per case) -----------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("case", DENSE_CASES)
 def test_dense_reference_spreads_over_the_manifold(case):
     """>= 200 starts kept, on both elbow branches, all on fk(q) = x0 (1e-12 m); >= 50 converge."""
@@ -303,12 +306,10 @@ def test_dense_reference_spreads_over_the_manifold(case):
     assert ref.n_converged >= 50, ref.n_converged
 
 
-@pytest.mark.parametrize(
-    "case", [c if c in DENSE_CASES else pytest.param(c, marks=pytest.mark.slow) for c in CASES]
-)
+@pytest.mark.slow
+@pytest.mark.parametrize("case", CASES)
 def test_dense_reference_finds_nothing_lower(case):
-    """IBGKP's best is not above the dense reference's best (coarse-then-final) by > 0.1%
-    (1a-1d by default; the other cases, ~2.5 min together, are slow)."""
+    """IBGKP's best is not above the dense reference's best (coarse-then-final) by > 0.1%."""
     _, res = solved(case)
     ref = dense(case)
     ibgkp = res.details["optima"][0]["objective"]
@@ -320,6 +321,7 @@ def test_dense_reference_finds_nothing_lower(case):
     )
 
 
+@pytest.mark.slow
 def test_dense_reference_direct_finds_nothing_lower_on_1a():
     """Case 1a, each guess solved directly on the final grid: IBGKP's best within 0.1% of it."""
     _, res = solved("1a")
