@@ -42,3 +42,8 @@ class TaskError(IkoptError):
 
 class SolverError(IkoptError):
     """A numerical routine failed in a way that cannot be reported as a result."""
+
+
+class SceneError(IkoptError):
+    """An obstacle, a robot collision primitive or a scene does not make sense (a negative
+    radius, an unknown link, an obstacle on the path's start)."""

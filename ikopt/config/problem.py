@@ -88,6 +88,16 @@ def build_problem(spec: schema.ProblemYaml, reader: Reader, base_dir: Path) -> P
         q = np.array(spec.task.start_configuration, dtype=float)  # on the start by definition
         if float(task.tracking_norm(task.error(robot, q, task.start_value))) <= START_TOLERANCE:
             seed = q
+    if spec.scene is not None:
+        from ikopt.config.scene import read_scene
+        from ikopt.constraints import ObstacleClearance
+
+        start_q = initial.configuration
+        if start_q is None and spec.task.start_configuration is not None:
+            start_q = np.array(spec.task.start_configuration, dtype=float)
+        rot = lambda o, key: _rotation(o, key, reader)  # noqa: E731
+        scene = read_scene(spec.scene, robot, task, start_q, reader, rot)
+        constraints = (*constraints, ObstacleClearance(scene))
     return Problem(
         name=spec.name,
         robot=robot,

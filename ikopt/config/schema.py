@@ -215,6 +215,59 @@ class ConstraintsYaml:
     )
 
 
+class ObstacleKind(Enum):
+    SPHERE = "sphere"
+    CAPSULE = "capsule"
+    BOX = "box"
+    HALF_SPACE = "half_space"
+
+
+@dataclass(frozen=True)
+class ObstacleYaml:
+    """One obstacle, fixed in the world frame; the keys its kind needs."""
+
+    kind: ObstacleKind = field(doc="sphere, capsule, box or half_space")
+    name: str = field("", doc="label in reports (default: kind and index)")
+    centre: Vec3 | None = field(None, unit="[m]", doc="sphere, box: centre")
+    radius: float | None = field(None, unit="[m]", doc="sphere, capsule")
+    a: Vec3 | None = field(None, unit="[m]", doc="capsule: one end of the axis")
+    b: Vec3 | None = field(None, unit="[m]", doc="capsule: the other end")
+    half_extents: Vec3 | None = field(None, unit="[m]", doc="box: half its size along its axes")
+    orientation: OrientationYaml | None = field(None, doc="box: rotation from the world")
+    smoothing: float = field(0.001, unit="[m]", check=non_negative, reason="cannot be negative",
+                             doc="box: eps of the smoothed distance (its error bound)")  # fmt: skip
+    normal: Vec3 | None = field(
+        None, unit="[-]", doc="half_space: outward normal (into free space)"
+    )
+    offset: float | None = field(
+        None, unit="[m]", doc="half_space: the solid is normal . x <= offset"
+    )
+
+
+@dataclass(frozen=True)
+class PrimitiveYaml:
+    """A robot collision sphere (no b) or capsule on one frame."""
+
+    frame: str = field(doc="the frame (link) it is fixed to")
+    a: Vec3 = field(unit="[m]", doc="centre, or one end of the axis, in the frame")
+    radius: float = field(unit="[m]")
+    b: Vec3 | None = field(None, unit="[m]", doc="capsule: the other end of the axis")
+    name: str = field("", doc="label in reports (default: the frame)")
+
+
+@dataclass(frozen=True)
+class SceneYaml:
+    obstacles: tuple[ObstacleYaml, ...] = field(doc="the obstacles")
+    robot: str | tuple[PrimitiveYaml, ...] = field(
+        doc="the robot's collision primitives, or 'fitted': a bounding capsule per URDF mesh"
+    )
+    margin: float = field(0.0, unit="[m]", doc="clearance every primitive keeps")
+    tolerance: float = field(
+        0.005, unit="[m]", check=positive, reason="must be positive",
+        doc="ball-chain bound of capsule-box and capsule-capsule distances",
+    )  # fmt: skip
+
+
 @dataclass(frozen=True)
 class InitialYaml:
     kind: InitialKind = field(InitialKind.FREE, doc="free, fixed or cyclic")
@@ -232,6 +285,7 @@ class ProblemYaml:
     )
     constraints: ConstraintsYaml = field(ConstraintsYaml())
     initial: InitialYaml = field(InitialYaml())
+    scene: SceneYaml | None = field(None, doc="obstacles and the robot's collision primitives")
     description: str = field("")
 
 

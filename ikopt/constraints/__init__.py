@@ -5,6 +5,7 @@ Joint position limits (eq. 4-11) become variable bounds in the NLPs; the others 
 """
 
 from ikopt.constraints.base import Constraint, JointBound
+from ikopt.constraints.clearance import ObstacleClearance
 from ikopt.constraints.joint_position import JointPositionLimit
 from ikopt.constraints.joint_power import JointPowerLimit
 from ikopt.constraints.joint_torque import JointTorqueLimit
@@ -21,4 +22,5 @@ __all__ = [
     "JointVelocityLimit",
     "MotorCurrentLimit",
     "MotorVoltageLimit",
+    "ObstacleClearance",
 ]

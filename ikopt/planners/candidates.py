@@ -105,6 +105,21 @@ def limit_penalty(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray, k_jl: float) ->
     return k_jl * np.sum(z**2, axis=(1, 2)) / (2 * Q.shape[2])
 
 
+def collision_penalty(problem: Problem, Q: np.ndarray, scale: float) -> np.ndarray:
+    """Collision penalty of candidates Q (C, nodes, nq): 0 for a candidate that keeps the
+    clearance margin at every node (or when the problem has no obstacles), else
+    ``scale`` (1 + depth / 0.01 m), depth [m] the summed largest shortfall below the margin over
+    the nodes, so the multi-start takes collision-free candidates first where they exist."""
+    clearance = problem.constraint("clearance")
+    if clearance is None or len(Q) == 0:
+        return np.zeros(len(Q))
+    depth = np.full(len(Q), np.inf)
+    finite = np.all(np.isfinite(Q), axis=(1, 2))
+    if finite.any():
+        depth[finite] = clearance.penetration(problem.robot, Q[finite])
+    return np.where(depth > 0, scale * (1.0 + depth / 0.01), 0.0)
+
+
 def select(scores: np.ndarray, start_index: np.ndarray, count: int, stratified: bool) -> np.ndarray:
     """Indices of the candidates that go to the multi-start.
 

@@ -34,6 +34,7 @@ from ikopt.execution import Executor, InProcessExecutor, ProcessExecutor
 from ikopt.execution.processes import can_fork
 from ikopt.planners.base import Planner, Result, Status
 from ikopt.planners.candidates import (
+    collision_penalty,
     joint_box,
     limit_penalty,
     random_spd,
@@ -391,7 +392,8 @@ class IbgkpPlanner(Planner):
     def _scores(self, problem: Problem, first: Transcription, Qc: np.ndarray) -> np.ndarray:
         """Candidate scores: the first level's objective, plus 10 median |objective| per unit of
         relative excess over the integral bounds (``extra_upper``), plus the joint-limit penalty
-        (eq. 4-17); inf for non-finite candidates."""
+        (eq. 4-17), plus the collision penalty (:func:`~ikopt.planners.candidates.collision_penalty`);
+        inf for non-finite candidates."""
         count = len(Qc)
         finite = np.all(np.isfinite(Qc), axis=(1, 2))
         scores = np.full(count, np.inf)
@@ -406,6 +408,8 @@ class IbgkpPlanner(Planner):
         if problem.position_bounds() is not None:
             lo, hi = joint_box(problem)
             scores = scores + limit_penalty(Qc[:, : first.free_nodes], lo, hi, self.settings.k_jl)
+        if len(obj):
+            scores = scores + collision_penalty(problem, Qc, 10.0 * float(np.median(np.abs(obj))))
         return np.where(np.isfinite(scores), scores, np.inf)
 
     def _multi_start(self, first, candidates: _Candidates, cyclic: bool, processes, progress):

@@ -307,6 +307,8 @@ def open_store(cfg, resume: bool) -> RecordStore:
     and checked with ``resume``)."""
     keys = plan_points(cfg.points, ParetoMethod(cfg.method))
     return RecordStore.open(cfg.out_dir, "pareto", study_fingerprint(cfg), keys, resume)
+
+
 # -- the robot problem: every solve an IBGKP run ----------------------------------------------
 class IbgkpBiObjective(BiObjective):
     """Two cost objects on a problem, each solve an IBGKP run (one process per sweep); the

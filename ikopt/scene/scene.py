@@ -1,0 +1,106 @@
+"""The :class:`Scene`: obstacles, the robot's collision primitives and the safety margin."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ikopt.errors import SceneError
+from ikopt.scene.link_primitive import LinkPrimitive
+
+#: Default ball-chain tolerance [m] (:mod:`ikopt.scene.distance`).
+TOLERANCE = 0.005
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """``obstacles`` (Sphere, Capsule, Box, HalfSpace, fixed in the world), the robot's
+    ``primitives`` (:class:`LinkPrimitive`), the clearance ``margin`` [m] every primitive keeps
+    from every obstacle, and the ball-chain ``tolerance`` [m] of capsule-box and
+    capsule-capsule distances (their constraint rows are at most this much conservative)."""
+
+    obstacles: tuple
+    primitives: tuple[LinkPrimitive, ...]
+    margin: float = 0.0
+    tolerance: float = TOLERANCE
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "obstacles", tuple(self.obstacles))
+        object.__setattr__(self, "primitives", tuple(self.primitives))
+        if not self.obstacles:
+            raise SceneError("scene: obstacles = []: give at least one obstacle")
+        if not self.primitives:
+            raise SceneError("scene: robot = []: give at least one robot primitive")
+        if not self.margin >= 0:
+            raise SceneError(f"scene: margin = {self.margin}: cannot be negative")
+        if not self.tolerance > 0:
+            raise SceneError(f"scene: tolerance = {self.tolerance}: must be positive")
+        names = [o.name for o in self.obstacles]
+        dup = {n for n in names if names.count(n) > 1}
+        if dup:
+            raise SceneError(f"scene: obstacle name = {sorted(dup)[0]!r}: used twice")
+
+    def pairs(self) -> list[tuple[str, str]]:
+        """(primitive name, obstacle name) of every constraint row, in row order."""
+        out = []
+        for prim in self.primitives:
+            n, _ = prim.chain(self.tolerance)
+            for obs in self.obstacles:
+                rows = obs.capsule_rows(ca.DM.zeros(3), ca.DM.ones(3), 0.0, n, 0.0)
+                out += [(prim.name, obs.name)] * len(rows)
+        return out
+
+    def rows(self, robot, q) -> list:
+        """The constraint rows [m] at configuration q (SX or MX column)."""
+        out = []
+        for prim in self.primitives:
+            a, b = prim.world_axis(robot, q)
+            n, extra = prim.chain(self.tolerance)
+            for obs in self.obstacles:
+                out += obs.capsule_rows(a, b, prim.radius, n, extra)
+        return out
+
+    def function(self, robot) -> ca.Function:
+        """The named ``clearance`` function q -> d (rows,) [m] of ``robot`` (built once)."""
+        key = id(robot)
+        if key not in self._cache:
+            for prim in self.primitives:
+                prim.check(robot)
+            q = ca.SX.sym("q", robot.nq)
+            d = ca.vertcat(*self.rows(robot, q))
+            self._cache[key] = (robot, ca.Function("clearance", [q], [d], ["q"], ["d"],
+                                                   {"cse": True}))  # fmt: skip
+        return self._cache[key][1]
+
+    def distances(self, robot, Q: np.ndarray) -> np.ndarray:
+        """Constraint rows at every configuration of Q (K, nq): (K, rows) [m]."""
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        fn = self.function(robot)
+        return np.asarray(fn.map(len(Q))(Q.T)).T.reshape(len(Q), -1)
+
+    def check_start(self, robot, point: np.ndarray | None, q: np.ndarray | None) -> None:
+        """Refuse an obstacle containing the path's start ``point`` [m] (task frame position),
+        and a start configuration ``q`` whose primitives penetrate an obstacle."""
+        if point is not None:
+            p = np.zeros(3)
+            p[: len(point)] = point
+            for obs in self.obstacles:
+                d = float(obs.point_distance(ca.DM(p)))
+                if d < 0:
+                    raise SceneError(f"scene: obstacle {obs.name} contains the path's start point "
+                                     f"{p.round(6).tolist()} (depth {-d:.4g} m)")  # fmt: skip
+        if q is not None:
+            d = self.distances(robot, q)[0]
+            k = int(np.argmin(d))
+            if d[k] < 0:
+                prim, obs = self.pairs()[k]
+                raise SceneError(f"scene: obstacle {obs} overlaps robot primitive {prim} at the "
+                                 f"start configuration (depth {-d[k]:.4g} m)")  # fmt: skip
+
+    def describe(self) -> dict:
+        return {"margin_m": self.margin, "tolerance_m": self.tolerance,
+                "obstacles": [o.describe() for o in self.obstacles],
+                "robot": [p.describe() for p in self.primitives]}  # fmt: skip

@@ -1,0 +1,232 @@
+"""Obstacle avoidance (issue 15): the scene's CasADi distances against coal, their derivatives
+against finite differences, bad scenes refused with one line, the candidate ranking, and the
+planar obstacle case solved by IBGKP and checked by coal at 10x resampling."""
+
+from __future__ import annotations
+
+import functools
+import subprocess
+import sys
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+import yaml
+
+import ikopt
+from ikopt.errors import IkoptError, SceneError
+from ikopt.model.builtin import load_builtin
+from ikopt.planners.candidates import collision_penalty
+from ikopt.planners.ibgkp import IbgkpPlanner, IbgkpSettings
+from ikopt.problem import Problem
+from ikopt.scene import Box, Capsule, HalfSpace, LinkPrimitive, Scene, Sphere
+from ikopt.scene.exact import ExactChecker
+from ikopt.scene.fit import bounding_capsule
+
+ROOT = Path(__file__).resolve().parents[1]
+PLANAR = ROOT / "problems" / "planar_obstacle.yaml"
+SHORT = {"levels": (13, 25), "initial_configurations": 16, "n_runs": 8, "processes": 1}
+
+
+def planar_primitives():
+    return [
+        LinkPrimitive("link1", [0, 0, 0], 0.02, b=[0.176, 0, 0]),
+        LinkPrimitive("link2", [0, 0, 0], 0.02, b=[0.176, 0, 0]),
+        LinkPrimitive("link3", [0, 0, 0], 0.02, b=[0.1375, 0, 0]),
+    ]
+
+
+def mixed_scene(margin=0.01):
+    R = ikopt.task.rotation.rpy_matrix(np.array([0.3, -0.2, 0.5]))
+    return Scene(
+        [Sphere([0.2, 0.15, 0.0], 0.03, name="post"),
+         Box([0.0, 0.3, 0.02], [0.05, 0.04, 0.06], R, name="box"),
+         HalfSpace([0.0, 1.0, 0.2], -0.3, name="wall"),
+         Capsule([0.3, -0.2, -0.1], [0.3, -0.15, 0.1], 0.02, name="rod")],
+        planar_primitives(), margin=margin, tolerance=0.005,
+    )  # fmt: skip
+
+
+CONFIGS = np.array([[0.3, 0.8, 0.5], [-0.4, 1.9, 1.0], [1.2, -0.6, 2.0], [2.5, 0.4, -1.1]])
+
+
+def grouped_min(scene, d):
+    """The smallest row of each (primitive, obstacle) pair, in the checker's pair order."""
+    pairs = scene.pairs()
+    keys = list(dict.fromkeys(pairs))
+    return np.array([min(d[i] for i, p in enumerate(pairs) if p == k) for k in keys])
+
+
+@pytest.mark.parametrize("q", CONFIGS)
+def test_exact_pairs_match_coal(q):
+    """Sphere and half-space rows equal coal's distances (1e-9 m)."""
+    robot, scene = load_builtin("planar3r"), mixed_scene()
+    mine = grouped_min(scene, scene.distances(robot, q)[0]).reshape(3, 4)
+    coal = ExactChecker(robot, scene, "primitives").distances(q).reshape(3, 4)
+    np.testing.assert_allclose(mine[:, [0, 2]], coal[:, [0, 2]], atol=1e-9)
+
+
+@pytest.mark.parametrize("q", CONFIGS)
+def test_chain_and_box_rows_are_conservative_within_their_bound(q):
+    """Box and capsule rows lie in [coal - tolerance - eps, coal] (module docstring bound)."""
+    robot, scene = load_builtin("planar3r"), mixed_scene()
+    mine = grouped_min(scene, scene.distances(robot, q)[0]).reshape(3, 4)
+    coal = ExactChecker(robot, scene, "primitives").distances(q).reshape(3, 4)
+    bound = np.array([0.005 + 1e-3, 0.005])
+    assert np.all(mine[:, [1, 3]] <= coal[:, [1, 3]] + 1e-9)
+    assert np.all(mine[:, [1, 3]] >= coal[:, [1, 3]] - bound - 1e-9)
+
+
+def test_clearance_jacobian_matches_finite_differences():
+    """The exact Jacobian of every row against central differences (h = 1e-6 rad, 1e-6 m/rad)."""
+    robot, scene = load_builtin("planar3r"), mixed_scene()
+    fn = scene.function(robot)
+    q = ca.SX.sym("q", 3)
+    jac = ca.Function("clearance_jacobian", [q], [ca.jacobian(fn(q), q)])
+    x, h = CONFIGS[1], 1e-6
+    fd = np.column_stack([(np.asarray(fn(x + h * e)) - np.asarray(fn(x - h * e))).ravel() / (2 * h)
+                          for e in np.eye(3)])  # fmt: skip
+    np.testing.assert_allclose(np.asarray(jac(x)), fd, atol=1e-6)
+
+
+def test_clearance_hessian_matches_finite_differences():
+    """Second derivatives of the summed rows against differences of the exact gradient."""
+    robot, scene = load_builtin("planar3r"), mixed_scene()
+    fn = scene.function(robot)
+    q = ca.SX.sym("q", 3)
+    s = ca.sum1(fn(q))
+    grad = ca.Function("clearance_gradient", [q], [ca.gradient(s, q)])
+    hess = ca.Function("clearance_hessian", [q], [ca.hessian(s, q)[0]])
+    x, h = CONFIGS[0], 1e-6
+    fd = np.column_stack([(np.asarray(grad(x + h * e)) - np.asarray(grad(x - h * e))).ravel()
+                          / (2 * h) for e in np.eye(3)])  # fmt: skip
+    np.testing.assert_allclose(np.asarray(hess(x)), fd, atol=1e-4)
+
+
+def test_fitted_capsule_contains_every_point():
+    rng = np.random.default_rng(0)
+    P = rng.normal(size=(500, 3)) * [0.1, 0.03, 0.02] + [0.1, 0.2, 0.3]
+    a, b, r = bounding_capsule(P)
+    t = np.clip((P - a) @ (b - a) / np.dot(b - a, b - a), 0, 1)
+    d = np.linalg.norm(P - (a + t[:, None] * (b - a)), axis=1)
+    assert d.max() <= r + 1e-12
+
+
+def test_a_negative_radius_is_an_ikopt_error():
+    with pytest.raises(IkoptError, match=r"radius = -0\.1: must be positive"):
+        Sphere([0, 0, 0], -0.1)
+
+
+def test_a_primitive_on_an_unknown_frame_is_a_scene_error():
+    scene = Scene([Sphere([1, 0, 0], 0.1)], [LinkPrimitive("elbow", [0, 0, 0], 0.02)])
+    with pytest.raises(SceneError, match="frame = 'elbow': no such frame"):
+        scene.distances(load_builtin("planar3r"), np.zeros(3))
+
+
+def bad_scene(tmp_path: Path, edit) -> subprocess.CompletedProcess:
+    data = yaml.safe_load(PLANAR.read_text())
+    edit(data["scene"])
+    path = tmp_path / "p.yaml"
+    path.write_text(yaml.safe_dump(data))
+    out = subprocess.run([sys.executable, "-m", "ikopt.cli", "validate", str(path)],
+                         capture_output=True, text=True, cwd=ROOT, timeout=120)  # fmt: skip
+    return out, path
+
+
+def one_line(out) -> str:
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in out.stderr, out.stderr
+    return lines[0]
+
+
+def test_cli_refuses_a_negative_obstacle_radius(tmp_path):
+    out, path = bad_scene(tmp_path, lambda s: s["obstacles"][0].update(radius=-0.03))
+    assert out.returncode == 2
+    assert one_line(out) == (
+        f"ikopt: error: {path}: scene.obstacles[0].radius = -0.03: must be positive"
+    )
+
+
+def test_cli_refuses_an_obstacle_on_the_start_point(tmp_path):
+    out, path = bad_scene(tmp_path, lambda s: s["obstacles"][0].update(centre=[0.46, 0.0, 0.0]))
+    assert out.returncode == 2
+    assert one_line(out).startswith(
+        f"ikopt: error: {path}: scene.obstacles[0] = 'post': contains the path's start point"
+    )
+
+
+def test_cli_refuses_an_unknown_link(tmp_path):
+    out, path = bad_scene(tmp_path, lambda s: s["robot"][1].update(frame="forearm"))
+    assert out.returncode == 2
+    assert one_line(out) == (
+        f"ikopt: error: {path}: scene.robot[1].frame = 'forearm': no frame named 'forearm' in "
+        "planar3r"
+    )
+
+
+def test_a_start_configuration_inside_an_obstacle_is_refused(tmp_path):
+    p, _, _, _ = planar()
+    q = p.seed_configuration
+    elbow = p.robot.frame_placement(q, "link2").translation
+    data = yaml.safe_load(PLANAR.read_text())
+    data["initial"] = {"kind": "fixed", "configuration": q.tolist()}
+    data["scene"]["obstacles"][0].update(centre=elbow.tolist(), radius=0.02)
+    path = tmp_path / "p.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(IkoptError, match="overlaps robot primitive"):
+        ikopt.load_problem(path)
+
+
+@functools.cache
+def planar():
+    p = ikopt.load_problem(PLANAR)
+    free = Problem(p.name, p.robot, p.task, p.costs, (), p.initial, source=p.source,
+                   seed_configuration=p.seed_configuration, check_reach=False)  # fmt: skip
+    scene = p.constraint("clearance").scene
+    return p, free, scene, ExactChecker(p.robot, scene)
+
+
+@functools.cache
+def planar_result(constrained: bool):
+    p, free, _, _ = planar()
+    return IbgkpPlanner(IbgkpSettings(**SHORT)).plan(p if constrained else free)
+
+
+def test_candidate_penalty_ranks_colliding_candidates_behind():
+    p, _, _, _ = planar()
+    Q = np.stack([planar_result(False).trajectory.q, planar_result(True).trajectory.q])
+    pen = collision_penalty(p, Q, 1.0)
+    assert pen[0] > 1.0 and pen[1] == 0.0
+
+
+def test_planar_obstacle_free_optimum_collides():
+    _, _, _, checker = planar()
+    r = planar_result(False)
+    assert checker.clearance(r.trajectory.t, r.trajectory.q, 10).minimum < 0
+
+
+def test_planar_constrained_optimum_keeps_the_margin_at_every_node():
+    _, _, scene, checker = planar()
+    r = planar_result(True)
+    assert r.status.name == "SUCCESS"
+    nodes = np.array([checker.distances(q).min() for q in r.trajectory.q])
+    assert nodes.min() >= scene.margin - 1e-7
+
+
+def test_planar_constrained_optimum_is_clear_at_10x_resampling():
+    _, _, _, checker = planar()
+    r = planar_result(True)
+    assert checker.clearance(r.trajectory.t, r.trajectory.q, 10).minimum >= 0
+
+
+def test_planar_constrained_optimum_tracks_the_nodes():
+    r = planar_result(True)
+    assert r.evaluation.tracking_error.max() <= 1e-8
+
+
+def test_planar_avoidance_costs_energy():
+    """The constrained optimum's KE integral is not below the obstacle-free one (1e-9 J s)."""
+    free = planar_result(False).evaluation.kinetic_energy_integral
+    held = planar_result(True).evaluation.kinetic_energy_integral
+    assert held >= free - 1e-9
