@@ -230,3 +230,78 @@ def test_planar_avoidance_costs_energy():
     free = planar_result(False).evaluation.kinetic_energy_integral
     held = planar_result(True).evaluation.kinetic_energy_integral
     assert held >= free - 1e-9
+
+
+PANDA = ROOT / "problems" / "spatial" / "panda_box.yaml"
+PANDA_SHORT = {"levels": (7, 13), "initial_configurations": 8, "n_runs": 4, "processes": 1}
+
+
+@functools.cache
+def panda():
+    p = ikopt.load_problem(PANDA)
+    kept = tuple(c for c in p.constraints if c.name != "clearance")
+    free = Problem(p.name, p.robot, p.task, p.costs, kept, p.initial, source=p.source,
+                   seed_configuration=p.seed_configuration, check_reach=False)  # fmt: skip
+    scene = p.constraint("clearance").scene
+    return p, free, scene, ExactChecker(p.robot, scene, "meshes")
+
+
+@functools.cache
+def panda_result(constrained: bool):
+    p, free, _, _ = panda()
+    return IbgkpPlanner(IbgkpSettings(**PANDA_SHORT)).plan(p if constrained else free)
+
+
+def test_panda_fitted_capsules_contain_their_meshes():
+    """Every vertex of every URDF collision mesh lies in its fitted capsule (1e-9 m)."""
+    import pinocchio as pin
+
+    from ikopt.scene.exact import _package_dirs, urdf_path
+
+    p, _, scene, _ = panda()
+    path = urdf_path(p.robot)
+    model = pin.buildModelFromUrdf(str(path))
+    gmodel = pin.buildGeomFromUrdf(model, str(path), pin.COLLISION,
+                                   package_dirs=_package_dirs(path))  # fmt: skip
+    prims = {prim.name: prim for prim in scene.primitives}
+    worst = -np.inf
+    for obj in gmodel.geometryObjects:
+        if not hasattr(obj.geometry, "vertices"):
+            continue
+        M = model.frames[obj.parentFrame].placement.inverse() * obj.placement
+        V = np.asarray(obj.geometry.vertices()) @ M.rotation.T + M.translation
+        c = prims[obj.name]
+        ab = c.b - c.a
+        t = np.clip((V - c.a) @ ab / max(ab @ ab, 1e-24), 0, 1)
+        d = np.linalg.norm(V - (c.a + t[:, None] * ab), axis=1) - c.radius
+        worst = max(worst, d.max())
+    assert worst <= 1e-9
+
+
+@pytest.mark.slow
+def test_panda_obstacle_free_optimum_hits_the_box():
+    _, _, _, checker = panda()
+    r = panda_result(False)
+    assert checker.clearance(r.trajectory.t, r.trajectory.q, 10).minimum < 0
+
+
+@pytest.mark.slow
+def test_panda_constrained_optimum_keeps_the_margin_at_every_node():
+    """The fitted capsules keep the margin (CasADi rows, conservative) at every node."""
+    p, _, scene, _ = panda()
+    r = panda_result(True)
+    assert r.status.name == "SUCCESS"
+    assert scene.distances(p.robot, r.trajectory.q).min() >= scene.margin - 1e-7
+
+
+@pytest.mark.slow
+def test_panda_constrained_optimum_is_clear_on_the_meshes_at_10x_resampling():
+    _, _, _, checker = panda()
+    r = panda_result(True)
+    assert checker.clearance(r.trajectory.t, r.trajectory.q, 10).minimum >= 0
+
+
+@pytest.mark.slow
+def test_panda_constrained_optimum_tracks_the_nodes():
+    r = panda_result(True)
+    assert r.evaluation.tracking_error.max() <= 1e-8
