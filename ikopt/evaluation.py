@@ -59,7 +59,9 @@ class Evaluation:
     or the larger of it and the orientation error [rad]; ``tracking_errors`` has every part with
     its unit); kinetic_energy [J]; tau, tau_friction [N m] (nodes x nv); power
     (nodes x nv) [W] from the torques the problem uses; cost_integrals: each cost of the problem
-    by name; the integrals in [J s] and [N^2 m^2 s].
+    by name; the integrals in [J s] and [N^2 m^2 s]; clearance (problems with obstacles): the
+    worst clearance [m] of the constraint's rows at the nodes and where, and coal's exact one
+    along the trajectory resampled 10x (:mod:`ikopt.scene.exact`).
     """
 
     trajectory: JointTrajectory
@@ -77,6 +79,7 @@ class Evaluation:
     cost_integrals: dict[str, float]
     violations: dict[str, float]
     series: NodeSeries | None = field(default=None, repr=False, compare=False)
+    clearance: dict | None = None
 
     def integral(self, cost) -> float:
         """The integral of any :class:`~ikopt.costs.Cost` along the trajectory (numeric)."""
@@ -122,6 +125,8 @@ class Evaluation:
             "limit_violations": self.violations,
             "max_limit_violation": max(self.violations.values(), default=0.0),
         })  # fmt: skip
+        if self.clearance is not None:
+            out["clearance"] = self.clearance
         if self.series is not None and self.series.robot.actuators is not None:
             out["electrical"] = electrical_summary(self.series, self.weights)
         return out
@@ -184,7 +189,31 @@ def evaluate(problem: Problem, traj: JointTrajectory) -> Evaluation:
         cost_integrals=integrals,
         violations=viol,
         series=series,
+        clearance=clearance_report(problem, traj),
     )
+
+
+#: How much finer than the grid the exact clearance check samples the trajectory.
+CLEARANCE_RESAMPLING = 10
+
+
+def clearance_report(problem: Problem, traj: JointTrajectory) -> dict | None:
+    """Worst clearance [m]: of the constraint's rows at the nodes, and coal's exact one at
+    10x resampling (None without obstacles)."""
+    c = problem.constraint("clearance")
+    if c is None:
+        return None
+    from ikopt.scene.exact import checker_for
+
+    scene = c.scene
+    D = scene.distances(problem.robot, traj.q)
+    i, k = np.unravel_index(int(np.argmin(D)), D.shape)
+    prim, obs = scene.pairs()[k]
+    exact = checker_for(problem.robot, scene).clearance(traj.t, traj.q, CLEARANCE_RESAMPLING)
+    return {"margin_m": scene.margin,
+            "nodes": {"min_clearance_m": float(D[i, k]), "at_t_s": float(traj.t[i]),
+                      "robot_geometry": prim, "obstacle": obs},
+            "exact": exact.summary()}  # fmt: skip
 
 
 def boundary_violations(problem: Problem, traj: JointTrajectory) -> dict[str, float]:

@@ -305,3 +305,25 @@ def test_panda_constrained_optimum_is_clear_on_the_meshes_at_10x_resampling():
 def test_panda_constrained_optimum_tracks_the_nodes():
     r = panda_result(True)
     assert r.evaluation.tracking_error.max() <= 1e-8
+
+
+def test_evaluation_reports_the_exact_worst_clearance():
+    """The evaluation's exact clearance is coal's minimum at 10x resampling (same number)."""
+    _, _, _, checker = planar()
+    r = planar_result(True)
+    expected = checker.clearance(r.trajectory.t, r.trajectory.q, 10).minimum
+    got = r.evaluation.summary()["clearance"]["exact"]["min_clearance_m"]
+    assert abs(got - expected) <= 1e-12
+
+
+def test_a_scene_pickles_without_its_caches():
+    """A scene that has built its functions and coal checker crosses a process boundary and
+    gives the same rows (multi-start workers, studies)."""
+    import pickle
+
+    p, _, scene, _ = planar()
+    scene.distances(p.robot, CONFIGS[:1])
+    back = pickle.loads(pickle.dumps(scene))
+    np.testing.assert_array_equal(
+        back.distances(p.robot, CONFIGS), scene.distances(p.robot, CONFIGS)
+    )

@@ -183,8 +183,16 @@ def _joint_map(reduced, full) -> list[tuple[int, int, int]]:
     return out
 
 
+def checker_for(robot, scene, geometry: str = "auto") -> ExactChecker:
+    """The scene's :class:`ExactChecker` for ``robot`` (built once, kept by the scene)."""
+    key = ("exact", id(robot), geometry)
+    if key not in scene._cache:
+        scene._cache[key] = (robot, ExactChecker(robot, scene, geometry))
+    return scene._cache[key][1]
+
+
 def trajectory_clearance(problem_or_robot, scene, t, Q, factor: int = 10,
                          geometry: str = "auto") -> Clearance:  # fmt: skip
     """:meth:`ExactChecker.clearance` in one call (a robot, or a problem's robot)."""
     robot = getattr(problem_or_robot, "robot", problem_or_robot)
-    return ExactChecker(robot, scene, geometry).clearance(t, Q, factor)
+    return checker_for(robot, scene, geometry).clearance(t, Q, factor)

@@ -43,6 +43,15 @@ class Scene:
         if dup:
             raise SceneError(f"scene: obstacle name = {sorted(dup)[0]!r}: used twice")
 
+    def __getstate__(self) -> dict:
+        # the cached CasADi functions and coal checkers are rebuilt where the scene lands
+        return {k: v for k, v in self.__dict__.items() if k != "_cache"}
+
+    def __setstate__(self, state: dict) -> None:
+        for k, v in state.items():
+            object.__setattr__(self, k, v)
+        object.__setattr__(self, "_cache", {})
+
     def pairs(self) -> list[tuple[str, str]]:
         """(primitive name, obstacle name) of every constraint row, in row order."""
         out = []
