@@ -129,7 +129,9 @@ class Evaluation:
 
 def electrical_summary(series: NodeSeries, weights: np.ndarray) -> dict:
     """The motors' energies [J] (exact, non-smooth evaluation; with the actuators' own
-    regeneration, and with none and full recovery), peak current [A] and voltage [V] per joint."""
+    regeneration, and with none and full recovery; central scheme, trapezoid rule), peak current
+    [A] and voltage [V] per joint (at the nodes of the backward scheme, where the current and
+    voltage limits hold)."""
     from ikopt.costs import CopperLosses, ElectricalEnergy, PositiveWork
 
     motor = series.motor
@@ -161,7 +163,8 @@ def evaluate(problem: Problem, traj: JointTrajectory) -> Evaluation:
     ref = task.reference(traj.t)
     x = task.values(robot, traj.q)
     error = task.difference(ref.value, x)
-    series = NodeSeries(robot, traj.q, traj.qd, traj.qdd)
+    grid = (traj.dt, problem.initial.zero_velocity and not cyclic, cyclic)
+    series = NodeSeries(robot, traj.q, traj.qd, traj.qdd, grid)
     weights = differences.integral_weights(len(traj.t), traj.dt, cyclic)
     integrals = {c.name: c.integral(series, weights) for _, c in problem.costs}
     objective = sum(w * integrals[c.name] for w, c in problem.costs)

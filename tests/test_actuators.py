@@ -153,8 +153,9 @@ def quickstart_trajectory(problem):
 def test_electrical_energy_agrees_with_a_ten_times_finer_integration():
     """The evaluation's electrical energy of the quick start's LSV motion on the 0.005 s grid
     (IBGKP's final dt of configs/validation_ibgkp.yaml) is within 0.5 % of rnea + the motor
-    equations on a 10x finer spline resampling. (The grid scheme of eq. 3-20 is first-order: at
-    dt = 0.01 s the gap is 0.59 %, at 0.005 s 0.29 %, as for the kinetic energy.)"""
+    equations on a 10x finer spline resampling. (The motor costs integrate on central
+    differences, second order: -0.011 % here, -0.062 % at 0.01 s; the backward scheme of
+    eq. 3-20 gave +0.29 % and +0.59 %.)"""
     problem = load_problem(ELECTRICAL / "validation_line.yaml")
     lsv = quickstart_trajectory(problem)
     spline = CubicSpline(lsv.t, lsv.q, bc_type=((1, np.zeros(3)), "not-a-knot"))
@@ -171,6 +172,31 @@ def solve_coarse(problem, cost=None):
     return IbgkpPlanner(COARSE, seed=0).solve(problem)
 
 
+#: IBGKP at the final dt of the reproduction (0.01 s), fewer starts (tests only)
+FINE_DT = IbgkpSettings(first_dt=0.08, final_dt=0.01, initial_configurations=12, n_runs=4,
+                        processes=1)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "regeneration", (pytest.param(0.0, marks=pytest.mark.slow), 1.0)  # r = 0: 12 s
+)  # fmt: skip
+def test_electrical_optimum_agrees_with_a_ten_times_finer_integration(regeneration):
+    """IBGKP's electrical-energy optimum on the validation line at dt = 0.01 s: its evaluated
+    energy is within 0.5 % of rnea + the motor equations on the spline through its nodes 10x
+    finer. (On the backward scheme the gap was +3.1 % and +7.9 %: the lag between velocity and
+    acceleration adds (1/2) sum dqd^T M dqd of spurious inertial work.)"""
+    problem = load_problem(ELECTRICAL / "validation_line.yaml")
+    ((_, own),) = problem.costs
+    cost = ElectricalEnergy(own.smoothing, regeneration=regeneration)
+    problem = dataclasses.replace(problem, costs=((1.0, cost),))
+    res = IbgkpPlanner(FINE_DT, seed=0).solve(problem)
+    assert res.success
+    ev = res.evaluation
+    grid = ev.cost_integrals["electrical_energy"]
+    fine = fine_electrical_energy(problem.robot, ev.trajectory.t, ev.trajectory.q, 10, regeneration)
+    assert abs(grid - fine) <= 5e-3 * fine, (grid, fine)
+
+
 def test_smoothing_error_is_below_its_bound_on_the_validation_line():
     """At the coarse electrical-energy optimum of the validation line (where many joint powers
     sit at the clip), |smoothed - exact| <= the stated bound, for each motor cost."""
@@ -178,7 +204,7 @@ def test_smoothing_error_is_below_its_bound_on_the_validation_line():
     ev = solve_coarse(problem).evaluation
     for cost in (ElectricalEnergy(), PositiveWork(), CopperLosses()):
         exact = cost.integral(ev.series, ev.weights)
-        smooth = float(ev.weights @ cost.smoothed_values(ev.series))
+        smooth = cost.smoothed_integral(ev.series, ev.weights)
         bound = cost.smoothing_bound(ev.series, ev.weights)
         assert abs(smooth - exact) <= bound, (cost.name, smooth, exact, bound)
 

@@ -1,5 +1,6 @@
 """ikopt.transcription: the transcribed objective against independent numpy + Pinocchio sums of
-the backward-difference scheme (eq. 3-20, 3-32), the decision-vector size, and Ipopt solves:
+the backward-difference scheme (eq. 3-20, 3-32) and, for the motor costs, of the central scheme
+with the trapezoid rule, the decision-vector size, and Ipopt solves:
 convergence, exact node tracking (checked with the task's Pinocchio ``value``), local optimality along the
 tracking constraint's null space, the fixed initial configuration and the cyclic seam.
 
@@ -264,3 +265,64 @@ def test_cyclic_differences_match_numpy_wraparound():
     expected = (Q[:N] - np.roll(Q[:N], 1, axis=0)) / dt
     np.testing.assert_allclose(qd[:N], expected, rtol=0, atol=1e-12)
     np.testing.assert_allclose(qd[N], expected[0], rtol=0, atol=1e-12)
+
+
+def central_by_hand(Q: np.ndarray, dt: float):
+    """Central velocities and second differences at the nodes of a rest-start grid, written out:
+    interior (q_{k+1} - q_{k-1}) / 2dt and (q_{k+1} - 2 q_k + q_{k-1}) / dt^2; node 0 at rest
+    with the parabola's 2 (q_1 - q_0) / dt^2; node N one-sided second order."""
+    qd, qdd = np.zeros_like(Q), np.zeros_like(Q)
+    for k in range(1, len(Q) - 1):
+        qd[k] = (Q[k + 1] - Q[k - 1]) / (2 * dt)
+        qdd[k] = (Q[k + 1] - 2 * Q[k] + Q[k - 1]) / dt**2
+    qdd[0] = 2 * (Q[1] - Q[0]) / dt**2
+    qd[-1] = (3 * Q[-1] - 4 * Q[-2] + Q[-3]) / (2 * dt)
+    qdd[-1] = qdd[-2]
+    return qd, qdd
+
+
+@pytest.mark.parametrize("intervals", (13, 100))
+def test_electrical_objective_is_the_trapezoid_sum_on_central_differences(intervals):
+    """The electrical problem's objective(Q) = the trapezoid sum of the smoothed supply power on
+    central differences written out here (1e-12 rel)."""
+    from ikopt.model.series import NodeSeries
+
+    prob = load_problem(PROBLEMS / "electrical" / "validation_line.yaml")
+    tr = Transcription(prob, intervals)
+    dt = 1.0 / intervals
+    Q = arbitrary_positions(intervals + 1, seed=200 + intervals)
+    qd, qdd = central_by_hand(Q, dt)
+    ((_, cost),) = prob.costs
+    G = cost.smoothed_values(NodeSeries(prob.robot, Q, qd, qdd))
+    expected = dt * (G.sum() - (G[0] + G[-1]) / 2)
+    assert tr.objective(Q) == pytest.approx(expected, rel=OBJ_RTOL)
+
+
+@pytest.mark.parametrize("zero_initial", (True, False))
+def test_central_differences_are_exact_on_a_parabola(zero_initial):
+    """q = c + b t + a t^2 / 2 (b = 0 at a rest start): the central scheme's velocities and
+    accelerations are b + a t and a at every node, ends included, numpy and CasADi (1e-9)."""
+    import casadi as ca
+
+    N, dt = 12, 0.05
+    t = np.arange(N + 1)[:, None] * dt
+    c, a = np.array([0.3, -1.0]), np.array([2.0, 5.0])
+    b = np.zeros(2) if zero_initial else np.array([0.7, -0.4])
+    Q = c + b * t + a * t**2 / 2
+    for q in (Q, ca.DM(Q)):
+        qd, qdd = differences.central(q, dt, zero_initial)
+        np.testing.assert_allclose(np.array(qd), b + a * t, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(np.array(qdd), np.tile(a, (N + 1, 1)), rtol=0, atol=1e-9)
+
+
+def test_cyclic_central_differences_match_numpy_wraparound():
+    """differences.central(cyclic) wraps like np.roll central differences, the last node a copy
+    of the first (1e-9)."""
+    N, dt = 20, 0.05
+    Q = arbitrary_positions(N + 1, seed=11)
+    Q[-1] = Q[0]
+    qd, qdd = differences.central(Q, dt, zero_initial=False, cyclic=True)
+    nxt, prev = np.roll(Q[:N], -1, axis=0), np.roll(Q[:N], 1, axis=0)
+    np.testing.assert_allclose(qd[:N], (nxt - prev) / (2 * dt), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(qdd[:N], (nxt - 2 * Q[:N] + prev) / dt**2, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(qd[N], qd[0], rtol=0, atol=1e-9)

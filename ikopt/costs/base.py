@@ -27,6 +27,9 @@ class Cost(ABC):
     friction: bool = False
     #: whether the cost needs the robot's actuator model (``robot.actuators``)
     requires_actuators: bool = False
+    #: the difference scheme the NLPs evaluate the integrand on: "backward" (eq. 3-20, the
+    #: rectangle rule) or "central" (the trapezoid rule; :mod:`ikopt.transcription.differences`)
+    scheme: str = "backward"
 
     @abstractmethod
     def integrand(self, robot: Robot, q, qd, qdd):

@@ -23,15 +23,29 @@ def joint_sum(x):
     return casadi.sum1(x)
 
 
+def on_scheme(series: NodeSeries, weights: np.ndarray) -> tuple[NodeSeries, np.ndarray]:
+    """The central scheme's series and trapezoid weights [s] of a grid's series, or the given
+    ones when the series knows no grid."""
+    central = series.central
+    return (series, weights) if central is None else central
+
+
 class MotorCost(Cost):
     """A cost whose integrand is a sum over the actuated joints of motor quantities [W].
 
     ``smoothing`` gives the widths the NLPs use (:class:`~ikopt.model.actuators.Smoothing`);
     ``values`` is the exact (non-smooth) integrand, ``smoothed_values`` the one the NLPs
-    minimise, and ``smoothing_bound`` bounds the difference of their integrals [J]."""
+    minimise, and ``smoothing_bound`` bounds the difference of their integrals [J].
+
+    The integrals are on the central difference scheme with the trapezoid rule (``scheme``;
+    :mod:`ikopt.transcription.differences` says why: the backward scheme's lag between velocity
+    and acceleration adds a spurious first-order dissipation to the inertial power): on
+    ``series.central`` when the series knows its grid, else on the series' own nodes with the
+    given weights."""
 
     unit = "J"
     requires_actuators = True
+    scheme = "central"
 
     def __init__(self, smoothing: Smoothing | None = None) -> None:
         self.smoothing = Smoothing() if smoothing is None else smoothing
@@ -53,6 +67,16 @@ class MotorCost(Cost):
         actuators = actuators_of(series.robot)
         return joint_sum(self.node_power(actuators, series.motor, None))
 
+    def integral(self, series: NodeSeries, weights: np.ndarray) -> float:
+        """The exact integral [J] (central scheme, trapezoid rule, when ``series`` has a grid)."""
+        series, weights = on_scheme(series, weights)
+        return float(weights @ self.values(series))
+
+    def smoothed_integral(self, series: NodeSeries, weights: np.ndarray) -> float:
+        """The integral the NLPs minimise [J], numerically (same scheme as :meth:`integral`)."""
+        series, weights = on_scheme(series, weights)
+        return float(weights @ self.smoothed_values(series))
+
     def smoothed_values(self, series: NodeSeries) -> np.ndarray:
         """The integrand the NLPs minimise, numerically (N,) [W]."""
         state = series.motor_state(self.smoothing)
@@ -60,6 +84,7 @@ class MotorCost(Cost):
 
     def smoothing_bound(self, series: NodeSeries, weights: np.ndarray) -> float:
         """An upper bound of |smoothed integral - exact integral| [J] along the trajectory."""
+        series, weights = on_scheme(series, weights)
         act = np.asarray(series.robot.actuated, dtype=bool)
         bound = self.node_bound(actuators_of(series.robot), series.motor, series.qd[:, act])
         return float(weights @ joint_sum(bound))

@@ -15,10 +15,18 @@ class NodeSeries:
     """Per-node quantities of ``q`` (N, nq) [rad], ``qd``, ``qdd`` (N, nv) [rad/s], [rad/s^2]:
     ``tau`` (N, nv) rigid-body torques [N m], ``tau_friction`` with viscous friction,
     ``kinetic_energy`` (N,) [J], ``motor`` (the actuated joints' motor quantities, when the
-    robot has actuators), each computed on first use."""
+    robot has actuators), each computed on first use.
 
-    def __init__(self, robot: Robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> None:
-        self.robot, self.q, self.qd, self.qdd = robot, q, qd, qdd
+    ``grid`` = (dt [s], zero_initial, cyclic) when the nodes are a uniform grid's: then
+    :attr:`central` gives the same positions with the central scheme's velocities and
+    accelerations and the trapezoid weights (:func:`ikopt.model.central.central`),
+    on which the motor costs integrate."""
+
+    def __init__(
+        self, robot: Robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
+        grid: tuple[float, bool, bool] | None = None,
+    ) -> None:  # fmt: skip
+        self.robot, self.q, self.qd, self.qdd, self.grid = robot, q, qd, qdd, grid
 
     def __len__(self) -> int:
         return len(self.q)
@@ -35,6 +43,18 @@ class NodeSeries:
     def torque(self, friction: bool) -> np.ndarray:
         """Joint torques [N m], with viscous friction or without."""
         return self.tau_friction if friction else self.tau
+
+    @functools.cached_property
+    def central(self) -> tuple[NodeSeries, np.ndarray] | None:
+        """(series of the central scheme, trapezoid weights [s]), or None without a grid."""
+        if self.grid is None:
+            return None
+        from ikopt.model import central
+
+        dt, zero_initial, cyclic = self.grid
+        qd, qdd = central.central(self.q, dt, zero_initial, cyclic)
+        weights = central.trapezoid_weights(len(self.q), dt, cyclic)
+        return NodeSeries(self.robot, self.q, qd, qdd), weights
 
     @functools.cached_property
     def kinetic_energy(self) -> np.ndarray:

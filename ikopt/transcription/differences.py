@@ -12,12 +12,28 @@ On a uniform grid t_k = k dt, k = 0..N:
 Integrals of a per-node quantity G_k are the rectangle sums sum_k G_k dt over all N+1 nodes
 (eq. 3-32); for cyclic problems the duplicated last node is left out.
 
+The motor costs (electrical energy, positive work, copper losses; issue 16) use the *central*
+scheme instead (:func:`central`, :func:`trapezoid_weights`, in :mod:`ikopt.model.central` so
+that the model's node series can use them): q_k, the central velocity
+(q_{k+1} - q_{k-1}) / (2 dt) and the second difference (q_{k+1} - 2 q_k + q_{k-1}) / dt^2, all
+three at the same time t_k, and the trapezoid rule. The backward scheme pairs q at t_k with a
+velocity centred at t_{k-1/2} and an acceleration centred at t_{k-1}; in a power tau qd this
+lag is not harmless: the inertial work sum_k qd_k^T M qdd_k dt of backward differences is the
+kinetic energy's change plus sum_k (1/2) dqd_k^T M dqd_k, a spurious positive dissipation
+~ (dt/2) int qdd^T M qdd dt (first order; on IBGKP's electrical optima at 0.01 s it is +1.5 to
++7.9 % of the energy, REPRODUCTION.md). With central differences the average velocity
+(qd_{k+1/2} + qd_{k-1/2}) / 2 meets the velocity change qd_{k+1/2} - qd_{k-1/2}, so the
+inertial work telescopes to the kinetic energy's change (for constant M) and the integral is
+second order.
+
 The functions work on numpy arrays and on CasADi matrices alike (rows are nodes).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from ikopt.model.central import central, trapezoid_weights  # noqa: F401  (the central scheme)
 
 
 def velocities(q, dt: float, zero_initial: bool = True, cyclic: bool = False):

@@ -3,8 +3,10 @@ derivatives.
 
 Decision variables are the joint positions at the nodes of a uniform grid of ``intervals`` steps
 (for cyclic problems the last node is the first one, so it is not a variable). Velocities and
-accelerations follow from :mod:`ikopt.transcription.differences`; the per-node quantities are SX
-functions mapped over the nodes. Constraints: exact tracking, the task error e(q_k, ref(t_k)) = 0
+accelerations follow from :mod:`ikopt.transcription.differences` (the backward scheme of eq. 3-20
+with the rectangle rule, and for the motor costs the central scheme with the trapezoid rule:
+each cost term says which by its ``scheme``); the per-node quantities are SX functions mapped
+over the nodes. Constraints: exact tracking, the task error e(q_k, ref(t_k)) = 0
 at every node (eq. 4-8 at k = 0), the problem's path constraints, joint position limits as
 bounds (eq. 4-11),
 and optional integral constraints (the epsilon-constraint method) with bounds given per solve.
@@ -21,7 +23,7 @@ import casadi as ca
 import numpy as np
 
 from ikopt.constraints import Constraint
-from ikopt.costs import Cost
+from ikopt.costs import Cost, WeightedSum
 from ikopt.problem.problem import InitialKind, Problem
 from ikopt.transcription import differences
 
@@ -90,16 +92,31 @@ class Transcription:
         self.t = np.linspace(0.0, problem.task.duration, self.nodes)
         self.weights = differences.integral_weights(self.nodes, self.dt, self.cyclic)
 
-        # per-node SX function: tracking residual, integrands, path constraints
+        self.trapezoid = differences.trapezoid_weights(self.nodes, self.dt, self.cyclic)
+
+        # per-node SX function: tracking residual, integrands (each cost split by the difference
+        # scheme its terms integrate on), path constraints
         q, qd, qdd = ca.SX.sym("q", nq), ca.SX.sym("qd", nv), ca.SX.sym("qdd", nv)
+        qdc, qddc = ca.SX.sym("qd_central", nv), ca.SX.sym("qdd_central", nv)
         xr = ca.SX.sym("x_ref", p)
-        outs = [task.functions(robot).error(q, xr), self.cost.integrand(robot, q, qd, qdd)]
-        outs += [c.integrand(robot, q, qd, qdd) for c in self.extra]
+
+        def split(cost: Cost) -> list:
+            """[backward part, central part] of a cost's integrand (SX)."""
+            terms = cost.terms if isinstance(cost, WeightedSum) else ((1.0, cost),)
+            back = [w * c.integrand(robot, q, qd, qdd) for w, c in terms if c.scheme != "central"]
+            cent = [w * c.integrand(robot, q, qdc, qddc) for w, c in terms if c.scheme == "central"]
+            return [sum(back) if back else ca.SX(0), sum(cent) if cent else ca.SX(0)]
+
+        outs = [task.functions(robot).error(q, xr), *split(self.cost)]
+        for c in self.extra:
+            outs += split(c)
         path = [c.expression(robot, q, qd, qdd) for c in self.constraints]
         outs.append(ca.vertcat(*path) if path else ca.SX(0, 1))
+        extra_names = [f"extra{i}_{part}" for i in range(len(self.extra)) for part in "bc"]
         self.node_fn = ca.Function(
-            "node", [q, qd, qdd, xr], outs, ["q", "qd", "qdd", "x_ref"],
-            ["track", "G", *[f"extra{i}" for i in range(len(self.extra))], "path"],
+            "node", [q, qd, qdd, qdc, qddc, xr], outs,
+            ["q", "qd", "qdd", "qd_central", "qdd_central", "x_ref"],
+            ["track", "G", "G_central", *extra_names, "path"],
         )  # fmt: skip
         lo = [c.bounds()[0] for c in self.constraints]
         hi = [c.bounds()[1] for c in self.constraints]
@@ -110,20 +127,26 @@ class Transcription:
         X = ca.MX.sym("Q", nq, self.free_nodes)
         P = ca.MX.sym("X_ref", p, self.nodes)
         Qfull = ca.horzcat(X, X[:, 0]) if self.cyclic else X
-        QD = differences.velocities(Qfull.T, self.dt, problem.initial.zero_velocity, self.cyclic)
+        zero = problem.initial.zero_velocity
+        QD = differences.velocities(Qfull.T, self.dt, zero, self.cyclic)
         QDD = differences.accelerations(QD, self.dt, self.cyclic)
+        QDC, QDDC = differences.central(Qfull.T, self.dt, zero and not self.cyclic, self.cyclic)
         mapped = self.node_fn.map(self.nodes)
-        res = mapped(Qfull, QD.T, QDD.T, P)
-        track, G = res[0], res[1]
-        extras = res[2 : 2 + len(self.extra)]
+        res = mapped(Qfull, QD.T, QDD.T, QDC.T, QDDC.T, P)
+        w, wc = ca.DM(self.weights).T, ca.DM(self.trapezoid).T
+
+        def integral(back, cent):
+            return ca.mtimes(w, back.T) + ca.mtimes(wc, cent.T)
+
+        track = res[0]
+        f = integral(res[1], res[2])
+        extras = [integral(res[3 + 2 * i], res[4 + 2 * i]) for i in range(len(self.extra))]
         pathv = res[-1]
-        w = ca.DM(self.weights).T
-        f = ca.mtimes(w, G.T)
         # cyclic: the last node is the first, and so is its tracking constraint (not repeated)
         g_parts = [ca.vec(track[:, : self.free_nodes])]
         if self.constraints:
             g_parts.append(ca.vec(pathv))
-        g_parts += [ca.mtimes(w, e.T) for e in extras]
+        g_parts += extras
         g = ca.vertcat(*g_parts)
         self.n_track = m * self.free_nodes
         self.n_path = len(self.path_lo) * self.nodes

@@ -1,0 +1,54 @@
+"""The central difference scheme and the trapezoid rule on a uniform grid, on which the motor
+costs integrate (why: :mod:`ikopt.transcription.differences`). numpy arrays and CasADi matrices
+alike (rows are nodes)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def central(q, dt: float, zero_initial: bool = True, cyclic: bool = False):
+    """Velocities [rad/s] and accelerations [rad/s^2] of the central scheme at every node of
+    ``q`` (N+1 x n) [rad], N >= 3. Interior nodes: (q_{k+1} - q_{k-1}) / (2 dt) and
+    (q_{k+1} - 2 q_k + q_{k-1}) / dt^2. First node: at rest (``zero_initial``) qd_0 = 0 and
+    qdd_0 = 2 (q_1 - q_0) / dt^2 (the parabola leaving q_0 at rest through q_1), else the
+    one-sided (-3 q_0 + 4 q_1 - q_2) / (2 dt) and the second difference of nodes 0-2; last
+    node likewise (3 q_N - 4 q_{N-1} + q_{N-2}) / (2 dt) and the second difference of nodes
+    N-2..N. Cyclic (q_N = q_0): every node wraps around."""
+    lib = _lib(q)
+    def cat(parts):
+        return lib.vertcat(*parts) if lib is not np else np.vstack(parts)
+
+    if cyclic:
+        prev = cat([q[-2:-1, :], q[:-2, :], q[-2:-1, :]])  # q_{k-1}, with q_{-1} = q_{N-1}
+        nxt = cat([q[1:, :], q[1:2, :]])  # q_{k+1}, with q_{N+1} = q_1
+        return (nxt - prev) / (2 * dt), (nxt - 2 * q + prev) / dt**2
+    qd_mid = (q[2:, :] - q[:-2, :]) / (2 * dt)
+    qdd_mid = (q[2:, :] - 2 * q[1:-1, :] + q[:-2, :]) / dt**2
+    if zero_initial:
+        qd_0, qdd_0 = 0 * q[0:1, :], 2 * (q[1:2, :] - q[0:1, :]) / dt**2
+    else:
+        qd_0 = (-3 * q[0:1, :] + 4 * q[1:2, :] - q[2:3, :]) / (2 * dt)
+        qdd_0 = qdd_mid[0:1, :]
+    qd_n = (3 * q[-1:, :] - 4 * q[-2:-1, :] + q[-3:-2, :]) / (2 * dt)
+    qdd_n = qdd_mid[-1:, :]
+    return cat([qd_0, qd_mid, qd_n]), cat([qdd_0, qdd_mid, qdd_n])
+
+
+def trapezoid_weights(nodes: int, dt: float, cyclic: bool = False) -> np.ndarray:
+    """Quadrature weights [s] of the trapezoid rule over ``nodes`` nodes (cyclic: dt on every
+    node but the duplicated last one, the same rule on a closed loop)."""
+    w = np.full(nodes, dt)
+    if cyclic:
+        w[-1] = 0.0
+    else:
+        w[0] = w[-1] = dt / 2.0
+    return w
+
+
+def _lib(x):
+    if isinstance(x, np.ndarray):
+        return np
+    import casadi
+
+    return casadi
