@@ -1,12 +1,15 @@
-"""Electrical energy of IBGKP's plans (issue 16): on the validation line and the Panda line (with
-the illustrative actuators of problems/electrical/), IBGKP minimising the kinetic-energy
+"""Electrical energy of IBGKP's plans (issue 16): on the validation line and the Panda pose line
+(with the illustrative actuators of problems/electrical/), IBGKP minimising the kinetic-energy
 integral, the electrical energy without regeneration (braking power clipped at zero) and with
 full regeneration; every plan measured by all three (exact, non-smooth evaluation), with its
 copper losses, positive work, peak current and voltage, the gap to an independent 10x finer
-integration (tests/electrical_reference.py) and the smoothing error against its bound.
-Prints a Markdown section; --write puts it into REPRODUCTION.md.
+integration (tests/electrical_reference.py) and the smoothing error against its bound; and the
+difference scheme study ("scheme"): on the validation line at dt = 0.01, 0.005, 0.0025 s, the gap
+to the fine integration of the backward scheme (eq. 3-20) and of the central one the motor costs
+use, with the spurious inertial work (1/2) sum dqd^T M dqd of the backward differences.
+Prints Markdown sections; --write puts them into REPRODUCTION.md.
 
-Usage: python scripts/reproduce_electrical.py [--write] [--lines validation panda]
+Usage: python scripts/reproduce_electrical.py [--write] [--parts validation panda scheme]
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ import dataclasses
 import sys
 import time
 
+import numpy as np
+import pinocchio as pin
 from _report import ROOT, commit, machine, write_section
 
 sys.path.insert(0, str(ROOT))  # the fine integration lives beside the tests that use it
@@ -33,7 +38,7 @@ LINES = {
         IbgkpSettings(first_dt=0.08, final_dt=0.01, initial_configurations=66, n_runs=48),
     ),
     "panda": (
-        "problems/electrical/panda_line.yaml",
+        "problems/electrical/panda_pose_line.yaml",
         IbgkpSettings(first_dt=0.08, final_dt=0.02, initial_configurations=24, n_runs=8),
     ),
 }
@@ -69,7 +74,7 @@ def measure(problem, result, cost) -> dict:
     row["fine_gap"] = (e0 if r == 0.0 else e1).integral(s, w) / fine - 1.0
     if cost.name == "electrical_energy":
         exact = cost.integral(s, w)
-        row["smooth_err"] = abs(float(w @ cost.smoothed_values(s)) - exact)
+        row["smooth_err"] = abs(cost.smoothed_integral(s, w) - exact)
         row["bound"] = cost.smoothing_bound(s, w)
     return row
 
@@ -113,19 +118,90 @@ HEADER = (
 )
 
 
+def spurious_work(robot, q, qd) -> float:
+    """(1/2) sum_k dqd_k^T (M(q_k) + G^2 J_m) dqd_k [J]: the inertial work the backward scheme
+    adds (its sum_k qd_k^T M qdd_k dt is the kinetic energy's change plus this)."""
+    data, reflected = robot.model.createData(), np.diag(robot.actuators.reflected_inertia)
+    total = 0.0
+    for k in range(1, len(q)):
+        M = pin.crba(robot.model, data, q[k])
+        M = np.triu(M) + np.triu(M, 1).T + reflected
+        dv = qd[k] - qd[k - 1]
+        total += 0.5 * float(dv @ M @ dv)
+    return total
+
+
+SCHEME_DTS = (0.01, 0.005, 0.0025)
+
+
+def scheme_study(progress) -> str:
+    """The validation line's min-KE plan and full-regeneration plans (IBGKP minimising E on the
+    backward scheme and on the central one) at three dt: E on each scheme against the fine
+    integration, and the backward scheme's spurious inertial work."""
+    path, base_settings = LINES["validation"]
+    base = load_problem(ROOT / path)
+    ((_, own),) = base.costs
+    central = ElectricalEnergy(own.smoothing, regeneration=1.0)
+    backward = central.with_scheme("backward")
+    rows = []
+    for dt in SCHEME_DTS:
+        settings = dataclasses.replace(base_settings, final_dt=dt)
+        for label, cost in (("min kinetic energy", KineticEnergy()),
+                            ("min E (backward scheme)", backward),
+                            ("min E (central scheme)", central)):  # fmt: skip
+            problem = dataclasses.replace(base, costs=((1.0, cost),))
+            t0 = time.perf_counter()
+            res = IbgkpPlanner(settings, seed=0).solve(problem)
+            wall = time.perf_counter() - t0
+            ev = res.evaluation
+            tr = ev.trajectory
+            fine = fine_electrical_energy(problem.robot, tr.t, tr.q, 10, 1.0)
+            eb = backward.integral(ev.series, ev.weights)
+            ec = central.integral(ev.series, ev.weights)
+            spur = spurious_work(problem.robot, tr.q, tr.qd)
+            rows.append(
+                f"| {dt} | {label} | {fine:.5f} | {eb:.5f} | {100 * (eb / fine - 1):+.2f} % | "
+                f"{eb - fine:+.5f} | {spur:.5f} | {ec:.5f} | {100 * (ec / fine - 1):+.3f} % | "
+                f"{res.status.value} | {wall:.0f} |"
+            )
+            progress(f"scheme: dt {dt} {label} done in {wall:.0f} s")
+    s = base_settings
+    return "\n".join([
+        "Difference scheme study (the cause of the grid-vs-fine gap): "
+        f"`{path}`, full regeneration (r = 1), IBGKP first dt {s.first_dt} s, "
+        f"{s.initial_configurations} initial configurations, {s.n_runs} runs, seed 0, final dt "
+        "as listed. 'fine' is the 10x finer integration of the spline through the plan's nodes; "
+        "'spurious' is (1/2) sum_k dqd_k^T (M(q_k) + G^2 J_m) dqd_k with the backward "
+        "velocities (eq. 3-20): the backward scheme's inertial work sum_k qd_k^T M qdd_k dt is "
+        "the kinetic energy's change plus this term, a numerical dissipation ~ (dt/2) int "
+        "qdd^T M qdd dt.",
+        "",
+        "| dt [s] | plan (IBGKP minimises) | E fine [J] | E backward [J] | backward vs fine | "
+        "backward - fine [J] | spurious [J] | E central [J] | central vs fine | status | "
+        "wall time [s] |",
+        "| ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: |",
+        *rows,
+    ])  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--write", action="store_true", help="write into REPRODUCTION.md")
-    parser.add_argument("--lines", nargs="+", default=list(LINES), choices=list(LINES))
+    parts_all = [*LINES, "scheme"]
+    parser.add_argument("--parts", nargs="+", default=parts_all, choices=parts_all)
     args = parser.parse_args()
     parts = header()
     if args.write:
         write_section(ROOT / "REPRODUCTION.md", "reproduce_electrical", "\n".join(parts))
     print("\n".join(parts))
-    for name in args.lines:  # one section per line, so that each can be rerun alone
-        head, rows = run_line(name, lambda msg: print(msg, file=sys.stderr))
-        title = "Validation line" if name == "validation" else "Panda line"
-        body = "\n".join([f"{title}: {head}", "", HEADER, *rows])
+    progress = lambda msg: print(msg, file=sys.stderr)  # noqa: E731
+    for name in args.parts:  # one section per part, so that each can be rerun alone
+        if name == "scheme":
+            body = scheme_study(progress)
+        else:
+            head, rows = run_line(name, progress)
+            title = "Validation line" if name == "validation" else "Panda pose line"
+            body = "\n".join([f"{title}: {head}", "", HEADER, *rows])
         print(body)
         if args.write:
             write_section(ROOT / "REPRODUCTION.md", f"reproduce_electrical_{name}", body)
@@ -145,14 +221,22 @@ def header() -> list[str]:
         "(ikopt/costs/electrical_energy.py). E is the energy drawn from the supply, "
         "sum over motors of P/eta while motoring and r eta P while braking (P = V i, the "
         "terminal power: mechanical power plus copper losses); 'no regeneration' clips braking "
-        "power at zero (r = 0), 'full' returns it (r = 1). 'E grid vs 10x finer' compares the "
-        "plan's E with rnea and the motor equations on a C2 spline through its nodes sampled "
-        "10x finer (tests/electrical_reference.py); the grid scheme (eq. 3-20) is first-order, "
-        "so the gap scales with dt (0.59 % at 0.01 s and 0.29 % at 0.005 s on the quick start's "
-        "LSV motion, tests/test_actuators.py); on IBGKP's optima at 0.01 s the gap is larger (the "
-        "column), not explained yet. The actuator numbers are illustrative "
-        "(problems/electrical/*.yaml say so per value). The Panda line is the position line of "
-        "problems/panda_line.yaml (the 6-D pose line of issue 12 had not landed).",
+        "power at zero (r = 0), 'full' returns it (r = 1). The motor costs (E, copper losses, "
+        "positive work) integrate on central differences with the trapezoid rule "
+        "(ikopt/transcription/differences.py), in the NLP and in the evaluation alike; the "
+        "kinetic-energy integral keeps the backward scheme of eq. 3-20. 'E grid vs 10x finer' "
+        "compares the plan's E with rnea and the motor equations on a C2 spline through its "
+        "nodes sampled 10x finer (tests/electrical_reference.py). Before commit 4bea313 the "
+        "motor costs used the backward scheme, and the gap on IBGKP's optima at 0.01 s was "
+        "+1.5 to +7.9 %: the scheme study below measures why (the backward velocity lags the "
+        "position by dt/2 and the acceleration by dt, and in the power tau qd that lag adds "
+        "(1/2) sum dqd^T M dqd of spurious inertial work, halving with dt; central differences "
+        "put q, qd and qdd at the same instant and the inertial work telescopes). Peak current "
+        "and voltage are at the nodes of the backward scheme, where the current and voltage "
+        "limits are imposed. The actuator numbers are illustrative (problems/electrical/*.yaml "
+        "say so per value). The Panda line is the 6-D pose line (problems/spatial/"
+        "panda_pose_line.yaml with the actuators of problems/electrical/panda_line.yaml: "
+        "problems/electrical/panda_pose_line.yaml).",
         "",
     ]
 

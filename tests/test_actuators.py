@@ -166,6 +166,24 @@ def test_electrical_energy_agrees_with_a_ten_times_finer_integration():
     assert abs(grid - fine) <= 5e-3 * fine, (grid, fine)
 
 
+def test_backward_scheme_copy_integrates_on_the_grid_nodes():
+    """with_scheme("backward") sums the exact integrand at the evaluation's own (backward)
+    nodes with the rectangle weights (1e-12 rel), the default on the central scheme differs."""
+    problem = load_problem(ELECTRICAL / "validation_line.yaml")
+    ev = evaluate(problem, quickstart_trajectory(problem))
+    cost = ElectricalEnergy()
+    by_hand = float(ev.weights @ cost.values(ev.series))
+    assert cost.with_scheme("backward").integral(ev.series, ev.weights) == pytest.approx(
+        by_hand, rel=1e-12
+    )
+    assert abs(cost.integral(ev.series, ev.weights) - by_hand) > 1e-4 * by_hand
+
+
+def test_unknown_scheme_fails():
+    with pytest.raises(ModelError, match="scheme = forward"):
+        ElectricalEnergy().with_scheme("forward")
+
+
 def solve_coarse(problem, cost=None):
     if cost is not None:
         problem = dataclasses.replace(problem, costs=((1.0, cost),))

@@ -41,7 +41,8 @@ class MotorCost(Cost):
     :mod:`ikopt.transcription.differences` says why: the backward scheme's lag between velocity
     and acceleration adds a spurious first-order dissipation to the inertial power): on
     ``series.central`` when the series knows its grid, else on the series' own nodes with the
-    given weights."""
+    given weights. :meth:`with_scheme` gives the same cost on the backward scheme (for
+    measuring the difference; scripts/reproduce_electrical.py)."""
 
     unit = "J"
     requires_actuators = True
@@ -67,14 +68,29 @@ class MotorCost(Cost):
         actuators = actuators_of(series.robot)
         return joint_sum(self.node_power(actuators, series.motor, None))
 
+    def with_scheme(self, scheme: str) -> MotorCost:
+        """A copy integrating on ``scheme``: "central" or "backward"."""
+        if scheme not in ("central", "backward"):
+            from ikopt.errors import ModelError
+
+            raise ModelError(f"{self.name}: scheme = {scheme}: not 'central' or 'backward'")
+        import copy
+
+        out = copy.copy(self)
+        out.scheme = scheme
+        return out
+
+    def _on_scheme(self, series: NodeSeries, weights: np.ndarray):
+        return on_scheme(series, weights) if self.scheme == "central" else (series, weights)
+
     def integral(self, series: NodeSeries, weights: np.ndarray) -> float:
         """The exact integral [J] (central scheme, trapezoid rule, when ``series`` has a grid)."""
-        series, weights = on_scheme(series, weights)
+        series, weights = self._on_scheme(series, weights)
         return float(weights @ self.values(series))
 
     def smoothed_integral(self, series: NodeSeries, weights: np.ndarray) -> float:
         """The integral the NLPs minimise [J], numerically (same scheme as :meth:`integral`)."""
-        series, weights = on_scheme(series, weights)
+        series, weights = self._on_scheme(series, weights)
         return float(weights @ self.smoothed_values(series))
 
     def smoothed_values(self, series: NodeSeries) -> np.ndarray:
@@ -84,7 +100,7 @@ class MotorCost(Cost):
 
     def smoothing_bound(self, series: NodeSeries, weights: np.ndarray) -> float:
         """An upper bound of |smoothed integral - exact integral| [J] along the trajectory."""
-        series, weights = on_scheme(series, weights)
+        series, weights = self._on_scheme(series, weights)
         act = np.asarray(series.robot.actuated, dtype=bool)
         bound = self.node_bound(actuators_of(series.robot), series.motor, series.qd[:, act])
         return float(weights @ joint_sum(bound))
@@ -102,7 +118,7 @@ class MotorCost(Cost):
         return torque_smoothing_error(actuators.coulomb, qd, self.smoothing.velocity)
 
     def describe(self) -> dict:
-        return {"kind": self.name, "unit": self.unit,
+        return {"kind": self.name, "unit": self.unit, "scheme": self.scheme,
                 "smoothing": {"velocity_rad_s": self.smoothing.velocity,
                               "power_W": self.smoothing.power}}  # fmt: skip
 
