@@ -39,7 +39,9 @@ LINES = {
     ),
     "panda": (
         "problems/electrical/panda_pose_line.yaml",
-        IbgkpSettings(first_dt=0.08, final_dt=0.02, initial_configurations=24, n_runs=8),
+        # fewer starts than the validation line: one Panda electrical solve with these settings
+        # took 376 s on the shared 2-core machine (24 starts and 8 runs did not end in 14 min)
+        IbgkpSettings(first_dt=0.08, final_dt=0.02, initial_configurations=8, n_runs=2),
     ),
 }
 
