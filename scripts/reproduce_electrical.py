@@ -81,11 +81,11 @@ def measure(problem, result, cost) -> dict:
     return row
 
 
-def run_line(name: str, progress) -> tuple[str, list[str]]:
+def run_line(name: str, progress) -> tuple[str, list[str], str]:
     path, settings = LINES[name]
     base = load_problem(ROOT / path)
     ((_, own),) = base.costs
-    lines = []
+    lines, ms = [], []
     for label, cost in plans(base, own.smoothing).items():
         problem = dataclasses.replace(base, costs=((1.0, cost),))
         t0 = time.perf_counter()
@@ -101,14 +101,23 @@ def run_line(name: str, progress) -> tuple[str, list[str]]:
             f"{100 * m['fine_gap']:+.2f} % | {smooth} | {m['status']} | {m['violation']:.1e} | "
             f"{wall:.0f} |"
         )
+        ms.append(m)
         progress(f"{name}: {label} done in {wall:.0f} s")
+    ke, e0, e1 = ms
+    note = (
+        "Joules the electrical plans save against the min-KE plan, each under its own measure: "
+        f"no regeneration {ke['e0']:.4f} -> {e0['e0']:.4f} J ({100 * (e0['e0'] / ke['e0'] - 1):+.1f} "
+        f"%), full regeneration {ke['e1']:.4f} -> {e1['e1']:.4f} J "
+        f"({100 * (e1['e1'] / ke['e1'] - 1):+.1f} %); their KE integrals "
+        f"{100 * (e0['ke'] / ke['ke'] - 1):+.1f} % and {100 * (e1['ke'] / ke['ke'] - 1):+.1f} %."
+    )
     s = settings
     head = (
         f"`{path}`, IBGKP first dt {s.first_dt} s, final dt {s.final_dt} s, "
         f"{s.initial_configurations} initial configurations, {s.n_runs} runs, seed 0; "
         f"smoothing widths {own.smoothing.velocity} rad/s, {own.smoothing.power} W."
     )
-    return head, lines
+    return head, lines, note
 
 
 HEADER = (
@@ -201,9 +210,9 @@ def main() -> None:
         if name == "scheme":
             body = scheme_study(progress)
         else:
-            head, rows = run_line(name, progress)
+            head, rows, note = run_line(name, progress)
             title = "Validation line" if name == "validation" else "Panda pose line"
-            body = "\n".join([f"{title}: {head}", "", HEADER, *rows])
+            body = "\n".join([f"{title}: {head}", "", HEADER, *rows, "", note])
         print(body)
         if args.write:
             write_section(ROOT / "REPRODUCTION.md", f"reproduce_electrical_{name}", body)

@@ -22,6 +22,9 @@ def write_pareto(out_dir: Path, front: ParetoFront, config, timings: dict, figur
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
     names = tuple(o.name for o in config.objectives)
+    # the integral's unit: the table's for the thesis's costs, else the cost's own ([J] for the
+    # motor costs)
+    units = tuple(UNITS.get(o.name, getattr(o, "unit", "")) for o in config.objectives)
     try:
         rows = [p.row() for p in front.points]
         buf = io.StringIO()
@@ -39,7 +42,7 @@ def write_pareto(out_dir: Path, front: ParetoFront, config, timings: dict, figur
             "objectives": {
                 "f1": names[0],
                 "f2": names[1],
-                "units": [UNITS.get(n, "") for n in names],
+                "units": list(units),
             },
             "points_per_direction": config.points,
             "method": config.method,
@@ -55,7 +58,6 @@ def write_pareto(out_dir: Path, front: ParetoFront, config, timings: dict, figur
         }
         (staging / "pareto.json").write_text(json.dumps(jsonable(doc), indent=2), encoding="utf-8")
         if figures:
-            units = tuple(UNITS.get(n, "") for n in names)
             fig = front_figure(front, names, units, title=f"{config.problem.name}: Pareto front")
             save(fig, staging / "pareto.png")
         swap_in(staging, out_dir)
