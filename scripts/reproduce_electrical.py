@@ -207,12 +207,16 @@ def main() -> None:
     print("\n".join(parts))
     progress = lambda msg: print(msg, file=sys.stderr)  # noqa: E731
     for name in args.parts:  # one section per part, so that each can be rerun alone
+        stamp = (
+            f"Command: `python scripts/reproduce_electrical.py --write --parts {name}` — commit "
+            f"{commit()}, {machine()}."
+        )
         if name == "scheme":
-            body = scheme_study(progress)
+            body = stamp + "\n\n" + scheme_study(progress)
         else:
             head, rows, note = run_line(name, progress)
             title = "Validation line" if name == "validation" else "Panda pose line"
-            body = "\n".join([f"{title}: {head}", "", HEADER, *rows, "", note])
+            body = "\n".join([stamp, "", f"{title}: {head}", "", HEADER, *rows, "", note])
         print(body)
         if args.write:
             write_section(ROOT / "REPRODUCTION.md", f"reproduce_electrical_{name}", body)
