@@ -34,6 +34,9 @@ def write_pareto(
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
     names = tuple(o.name for o in config.objectives)
+    # the integral's unit: the table's for the thesis's costs, else the cost's own ([J] for the
+    # motor costs)
+    units = tuple(UNITS.get(o.name, getattr(o, "unit", "")) for o in config.objectives)
     try:
         rows = [p.row() for p in front.points]
         buf = io.StringIO()
@@ -51,7 +54,7 @@ def write_pareto(
             "objectives": {
                 "f1": names[0],
                 "f2": names[1],
-                "units": [UNITS.get(n, "") for n in names],
+                "units": list(units),
             },
             "points_per_direction": config.points,
             "method": config.method,
@@ -67,7 +70,6 @@ def write_pareto(
         }
         (staging / "pareto.json").write_text(json.dumps(jsonable(doc), indent=2), encoding="utf-8")
         if figures:
-            units = tuple(UNITS.get(n, "") for n in names)
             fig = front_figure(front, names, units, title=f"{config.problem.name}: Pareto front")
             save(fig, staging / "pareto.png")
         if store is not None:
