@@ -39,6 +39,7 @@ class RuleKind(Enum):
     JOINT_SPEED = "joint_speed"  # max_i |qd_i| above threshold [rad/s]
     TRACKING_ERROR = "tracking_error"  # the task's tracking norm above threshold [m]
     SOLVER = "solver"  # a non-finite state or a singular linear system (always on)
+    COLLISION = "collision"  # penetration depth -min(d) above threshold [m] (d: scene rows)
 
 
 @dataclass(frozen=True)
@@ -71,7 +72,9 @@ class EngineSettings:
     compute the five kinematic indices per node; friction: add the robot's viscous friction to
     the torques; threads: CasADi map threads; dynamics: compute M, n and Jdot qd (without them,
     for kinematic velocity-level methods such as the weighted pseudoinverse, energies and torques
-    are not logged)."""
+    are not logged); avoidance: the null-space obstacle avoidance of velocity-level methods
+    (:class:`ikopt.local.avoidance.AvoidanceSettings`: gain [1/s], activation distance [m];
+    needs a scene)."""
 
     dt: float = 0.001
     feedback_gain: float = 0.0
@@ -81,6 +84,7 @@ class EngineSettings:
     friction: bool = False
     threads: int = 1
     dynamics: bool = True
+    avoidance: object = None  # AvoidanceSettings (ikopt.local.avoidance) or None: off
 
 
 @dataclass
@@ -235,10 +239,10 @@ class StopRecord:
         live &= ~done
 
 
-def _checked_start(robot, method, tasks, q0, settings, duration, secondary):
+def _checked_start(robot, method, tasks, q0, settings, duration, secondary, scene=None):
     """The batch's start configurations q0 (B, nq) [rad], duration T [s] and step count N,
-    after checking the robot, the batch size, the dynamics the method and the rules need and
-    the secondary task."""
+    after checking the robot, the batch size, the dynamics the method and the rules need, the
+    secondary task and the scene that avoidance and the collision rule need."""
     if robot.floating_base:
         raise ModelError(
             f"robot {robot.name}: the fixed-base local methods need every joint actuated "
@@ -258,6 +262,11 @@ def _checked_start(robot, method, tasks, q0, settings, duration, secondary):
         raise ValueError("acceleration-level methods, indices and power rules need dynamics=True")
     if secondary is not None and not isinstance(method, LSV):
         raise ValueError(f"a secondary task needs LSV's null space, not {method.name}")
+    collision = any(r.kind is RuleKind.COLLISION for r in settings.rules)
+    if scene is None and (collision or settings.avoidance is not None):
+        raise ValueError("obstacle avoidance and the collision rule need a scene")
+    if settings.avoidance is not None and method.level is not Level.VELOCITY:
+        raise ValueError(f"obstacle avoidance needs a velocity-level method, not {method.name}")
     return q0, T, N
 
 
@@ -266,14 +275,21 @@ class _Scheme:
     batched terms, step dt [s], feedback gain K [1/s], joint friction [N m s/rad] (zero unless
     ``settings.friction``) and the optional secondary task."""
 
-    def __init__(self, robot, method, tasks, settings, secondary, n: int) -> None:
-        """The scheme for ``tasks`` from configurations of n joints."""
+    def __init__(self, robot, method, tasks, settings, secondary, n: int, scene=None) -> None:
+        """The scheme for ``tasks`` from configurations of n joints (``scene``: the obstacles
+        of avoidance and the collision rule, or None)."""
         self.method, self.tasks, self.settings, self.secondary = method, tasks, settings, secondary
         self.space = common_task(tasks)
         self.terms = BatchTerms(robot, self.space, len(tasks), settings.threads,
                                 dynamics=settings.dynamics)  # fmt: skip
         self.friction = robot.friction if settings.friction else np.zeros(n)
         self.dt, self.gain = settings.dt, settings.feedback_gain
+        self.clearance = None
+        if scene is not None:
+            from ikopt.local.avoidance import ClearanceTerms
+
+            self.clearance = ClearanceTerms(robot, scene, len(tasks),
+                                            jacobians=settings.avoidance is not None)  # fmt: skip
 
     def initial_velocity(self, terms, xd_ref):
         """qd_0 [rad/s] realising the task's initial velocity xd_ref: the method's own solution,
@@ -281,12 +297,19 @@ class _Scheme:
         start = self.method if self.method.level is Level.VELOCITY else _MIN_NORM
         return start.joint_velocity(terms, xd_ref)
 
-    def step(self, k, t, q, qd, terms, x_ref, x_next, xd_ref, xdd_ref):
+    def step(self, k, t, q, qd, terms, x_ref, x_next, xd_ref, xdd_ref, distances=None):
         """Step k -> k+1 from node k at time t [s]: q_{k+1} [rad], qd_{k+1} [rad/s] and
-        qdd_{k+1} [rad/s^2]; x_next is the reference at node k+1."""
+        qdd_{k+1} [rad/s^2]; x_next is the reference at node k+1; ``distances``: the scene's
+        rows [m] and their Jacobians [m/rad] at node k (avoidance only)."""
         e = self.space.difference(terms.x, x_ref)
         if self.method.level is Level.VELOCITY:
             qd_next, qdd_next = self._velocity_step(k, t, q, qd, terms, x_ref, x_next, e)
+            if self.settings.avoidance is not None:
+                from ikopt.local.avoidance import avoidance_velocity
+
+                qd_next = avoidance_velocity(terms.J, qd_next, *distances,
+                                             self.settings.avoidance)  # fmt: skip
+                qdd_next = (qd_next - qd) / self.dt
         else:
             qd_next, qdd_next = self._acceleration_step(qd, terms, xd_ref, xdd_ref, e)
         return q + self.dt * qd_next, qd_next, qdd_next
@@ -362,16 +385,21 @@ def _march(scheme: _Scheme, q0, N: int, logs, series, integrals, record: StopRec
         r = k - ref_start
         x_ref, xd_ref, xdd_ref = ref[0][r], ref[1][r], ref[2][r]
         terms = scheme.terms(q, qd)
+        distances = None if scheme.clearance is None else scheme.clearance(q)
         if k == 0 and np.any(xd_ref):  # zero on rest-to-rest tasks
             qd = scheme.initial_velocity(terms, xd_ref)
             terms = scheme.terms(q, qd)
         if k < N:
-            step = scheme.step(k, t_all[k], q, qd, terms, x_ref, ref[0][r + 1], xd_ref, xdd_ref)
+            step = scheme.step(k, t_all[k], q, qd, terms, x_ref, ref[0][r + 1], xd_ref, xdd_ref,
+                               distances)  # fmt: skip
             q_next, qd_next, qdd_next = step
         qdd_k = qdd_next if k == 0 else qdd_cur
         m = scheme.metrics(terms, qd, qdd_k, x_ref)
         finite = m.finite(q, qd, settings.dynamics)
-        record.apply_rules(settings.rules, m.rule_values(qd), finite, active, rows, k,
+        values = m.rule_values(qd)
+        if distances is not None:  # penetration depth [m]: positive once a distance is negative
+            values[RuleKind.COLLISION] = -distances[0].min(axis=1)
+        record.apply_rules(settings.rules, values, finite, active, rows, k,
                            float(t_all[k]))  # fmt: skip
         E_prev = _integrate(integrals, active, dt, m, E_prev)
         if k % every == 0:
@@ -398,17 +426,20 @@ def run_batch(
     duration: float | None = None,
     secondary=None,
     progress=None,
+    scene=None,
 ) -> BatchRun:
     """Run ``method`` on every task from the matching row of ``q0`` (B, nq) [rad].
 
     ``secondary(k, t, q, qd, terms)`` may return null-space joint velocities (B, n) [rad/s] for
     velocity-level methods built on LSV (eq. 3-12). ``progress(done, total)`` is called per chunk.
+    ``scene`` (:class:`ikopt.scene.Scene`) gives the distances of ``settings.avoidance`` and of
+    the collision rule.
     """
-    q0, T, N = _checked_start(robot, method, tasks, q0, settings, duration, secondary)
+    q0, T, N = _checked_start(robot, method, tasks, q0, settings, duration, secondary, scene)
     B, n = q0.shape
     dt = settings.dt
     logged = np.arange(0, N + 1, max(1, settings.log_every))
-    scheme = _Scheme(robot, method, tasks, settings, secondary, n)
+    scheme = _Scheme(robot, method, tasks, settings, secondary, n, scene)
     logs, series, integrals = empty_logs(B, len(logged), n, n, settings.indices)
     record = StopRecord.start(B, N)
     if N < 1:

@@ -55,6 +55,19 @@ class LocalSettings(Settings):
         doc="success needs tracking (position and orientation) within this (open-loop Euler drifts ~1 mm)",
     )
     indices: bool = field(True, doc="log the five kinematic indices")
+    avoidance_gain: float = field(
+        0.0, unit="[1/s]", check=non_negative, reason="cannot be negative",
+        doc="obstacle avoidance (problems with a scene; lsv, lmke, pmke, pmci): the null-space "
+        "velocity asks the nearest distance d to grow at gain * (avoidance_distance - d) [m/s] "
+        "(ikopt.local.avoidance; 0 = off)",
+    )  # fmt: skip
+    avoidance_distance: float = field(
+        0.05, unit="[m]", check=positive, reason="must be positive",
+        doc="obstacle avoidance: activation distance (no push farther than this)",
+    )  # fmt: skip
+    collision_rule: bool = field(
+        True, doc="problems with a scene: stop when a distance goes negative (rule collision)"
+    )
     horizon: int | None = field(
         None, check=positive, reason="must be positive",
         doc="PMKE/PMCI prediction samples h (default Table 6-2: 2 for PMKE, 1 for PMCI)",
@@ -93,8 +106,20 @@ class LocalSettings(Settings):
             ki=self.ki_coefficients,
         )
 
-    def rules(self) -> tuple[StopRule, ...]:
+    def avoidance(self):
+        """The engine's avoidance settings (None when the gain is 0)."""
+        from ikopt.local.avoidance import AvoidanceSettings
+
+        if not self.avoidance_gain:
+            return None
+        return AvoidanceSettings(gain=self.avoidance_gain, distance=self.avoidance_distance)
+
+    def rules(self, scene: bool = False) -> tuple[StopRule, ...]:
+        """The stop rules; with ``scene`` (and ``collision_rule``), the collision rule: a
+        negative distance [m] stops the run (not singular)."""
         rules = [StopRule(RuleKind.POWER, self.power_limit)]
+        if scene and self.collision_rule:
+            rules.append(StopRule(RuleKind.COLLISION, 0.0, singular=False))
         if self.joint_speed_limit is not None:
             rules.append(StopRule(RuleKind.JOINT_SPEED, self.joint_speed_limit, singular=False))
         if self.tracking_error_limit is not None:
@@ -123,6 +148,12 @@ class LocalPlanner(Planner):
         check_count(s, "dt", steps, MAX_STEPS, "steps of the run")
         # logs: q, qd, qdd, tau and about eight per-node series, float64
         check_bytes(s, "dt", (steps + 1) * (4 * problem.robot.nv + 8) * 8.0, "the run's logs")
+        if s.avoidance_gain and problem.constraint("clearance") is None:
+            problem.fail("planner.avoidance_gain", s.avoidance_gain,
+                         "obstacle avoidance needs a scene in the problem")  # fmt: skip
+        if s.avoidance_gain and s.method is MethodKind.LSE:
+            problem.fail("planner.avoidance_gain", s.avoidance_gain,
+                         "obstacle avoidance needs a velocity-level method (not lse)")  # fmt: skip
         if problem.robot.floating_base:
             problem.fail(
                 "robot", problem.robot.name,
@@ -152,9 +183,11 @@ class LocalPlanner(Planner):
         robot, tasks = problems[0].robot, [p.task for p in problems]
         prediction = s.prediction()
         method = METHODS["lsv" if prediction else s.method.value](damping=s.damping)
+        clearance = problems[0].constraint("clearance")
+        scene = None if clearance is None else clearance.scene
         engine = EngineSettings(
-            dt=s.dt, feedback_gain=s.feedback_gain, rules=s.rules(), indices=s.indices,
-            friction=problems[0].uses_friction,
+            dt=s.dt, feedback_gain=s.feedback_gain, rules=s.rules(scene is not None),
+            indices=s.indices, friction=problems[0].uses_friction, avoidance=s.avoidance(),
         )  # fmt: skip
         q0 = np.array([start_configuration(p) for p in problems])
         secondary = None
@@ -162,7 +195,8 @@ class LocalPlanner(Planner):
             from ikopt.local.predictive import PredictiveSecondary
 
             secondary = PredictiveSecondary(robot, tasks, prediction, s.dt)
-        run = run_batch(robot, method, tasks, q0, engine, secondary=secondary, progress=progress)
+        run = run_batch(robot, method, tasks, q0, engine, secondary=secondary, progress=progress,
+                        scene=scene)  # fmt: skip
         elapsed = time.perf_counter() - start
         return [self._result(p, run, b, q0[b], secondary, elapsed) for b, p in enumerate(problems)]
 

@@ -1,0 +1,95 @@
+"""Obstacle avoidance of the local methods (issue 15): the null-space push away from the
+nearest obstacle (ikopt.local.avoidance), the collision stop rule, and PMKE with the clearance
+rows in its prediction NLP, on the planar obstacle case; clearances checked by coal on the
+declared primitives at 10x resampling (independent of the CasADi distances)."""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import ikopt
+from ikopt.config import load_problem
+from ikopt.errors import IkoptError
+from ikopt.scene.exact import trajectory_clearance
+
+ROOT = Path(__file__).resolve().parents[1]
+PLANAR = ROOT / "problems" / "planar_obstacle.yaml"
+AVOID = {"avoidance_gain": 5.0, "avoidance_distance": 0.03, "feedback_gain": 10.0}
+
+
+@functools.cache
+def planar():
+    return load_problem(PLANAR)
+
+
+@functools.cache
+def run(method: str, avoid: bool):
+    extra = AVOID if avoid else {"feedback_gain": 10.0}
+    return ikopt.plan(planar(), "local", method=method, indices=False, **extra)
+
+
+def coal_clearance(res) -> float:
+    """coal's worst distance [m] on the scene's primitives, the trajectory resampled 10x."""
+    p = planar()
+    scene = p.constraint("clearance").scene
+    t, q = res.trajectory.t, res.trajectory.q
+    return trajectory_clearance(p, scene, t, q, factor=10, geometry="primitives").minimum
+
+
+def tracking_error(res) -> float:
+    """The largest position error [m] at the nodes, Pinocchio's forward kinematics of the
+    end-effector frame (x, y) against the line."""
+    p = planar()
+    model, data = p.robot.model, p.robot.model.createData()
+    x = []
+    for q in res.trajectory.q:
+        pin.framesForwardKinematics(model, data, q)
+        x.append(data.oMf[p.robot.ee_id].translation[:2].copy())
+    ref = p.task.reference(res.trajectory.t).value
+    return float(np.max(np.linalg.norm(np.array(x) - ref, axis=1)))
+
+
+def test_plain_lsv_stops_on_the_collision_rule():
+    res = run("lsv", False)
+    assert res.details["rule"]["kind"] == "collision"
+
+
+def test_plain_lsv_without_the_rule_penetrates_the_post():
+    res = ikopt.plan(planar(), "local", method="lsv", indices=False, feedback_gain=10.0,
+                     collision_rule=False)  # fmt: skip
+    assert coal_clearance(res) < 0.0
+
+
+@pytest.mark.parametrize("method", ["lsv", "lmke"])
+def test_avoidance_runs_the_whole_path(method):
+    res = run(method, True)
+    assert res.details["rule"] is None
+    assert res.trajectory.t[-1] == pytest.approx(planar().task.duration, abs=1e-12)
+
+
+@pytest.mark.parametrize("method", ["lsv", "lmke"])
+def test_avoidance_keeps_clear_of_the_post(method):
+    assert coal_clearance(run(method, True)) >= 0.0
+
+
+@pytest.mark.parametrize("method", ["lsv", "lmke"])
+def test_avoidance_keeps_the_path(method):
+    assert tracking_error(run(method, True)) <= 1e-3
+
+
+def test_avoidance_without_a_scene_is_refused():
+    p = load_problem(ROOT / "problems" / "validation_line.yaml")
+    with pytest.raises(
+        IkoptError, match=r"avoidance_gain = 5\.0: obstacle avoidance needs a scene"
+    ):
+        ikopt.plan(p, "local", method="lsv", avoidance_gain=5.0)
+
+
+def test_a_negative_avoidance_gain_is_refused():
+    with pytest.raises(IkoptError, match=r"avoidance_gain = -1\.0: cannot be negative"):
+        ikopt.plan(planar(), "local", method="lsv", avoidance_gain=-1.0)
