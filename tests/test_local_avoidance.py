@@ -93,3 +93,46 @@ def test_avoidance_without_a_scene_is_refused():
 def test_a_negative_avoidance_gain_is_refused():
     with pytest.raises(IkoptError, match=r"avoidance_gain = -1\.0: cannot be negative"):
         ikopt.plan(planar(), "local", method="lsv", avoidance_gain=-1.0)
+
+
+def test_the_push_changes_no_end_effector_velocity():
+    """J qd of the corrected velocity equals J qd of the primary one (1e-12 m/s)."""
+    from ikopt.local.avoidance import AvoidanceSettings, ClearanceTerms, avoidance_velocity
+    from ikopt.local.terms import BatchTerms
+
+    p = planar()
+    q = p.seed_configuration[None]
+    J = BatchTerms(p.robot, p.task, 1)(q, np.zeros_like(q)).J
+    d, G = ClearanceTerms(p.robot, p.constraint("clearance").scene, 1)(q)
+    qd_p = np.array([[0.3, -0.2, 0.1]])
+    qd = avoidance_velocity(J, qd_p, d, G, AvoidanceSettings(gain=5.0, distance=0.03))
+    assert np.abs(qd - qd_p).max() > 1e-3  # the push is active at this start (d = 0.008 m)
+    np.testing.assert_allclose(J[0] @ qd[0], J[0] @ qd_p[0], rtol=0, atol=1e-12)
+
+
+@functools.cache
+def pmke():
+    return ikopt.plan(planar(), "local", method="pmke", indices=False, feedback_gain=10.0)
+
+
+def test_pmke_with_the_clearance_rows_runs_the_whole_path():
+    assert pmke().details["rule"] is None
+
+
+def test_pmke_with_the_clearance_rows_keeps_clear_of_the_post():
+    assert coal_clearance(pmke()) >= 0.0
+
+
+def test_the_prediction_keeps_the_margin():
+    """One prediction from the start: every predicted configuration's rows >= margin - 1e-8 m."""
+    from ikopt.local.predictive import PredictionNlp, PredictionSettings
+
+    p = planar()
+    scene = p.constraint("clearance").scene
+    s = PredictionSettings(horizon=2, step=0.1)
+    nlp = PredictionNlp(p.robot, p.task, s, scene)
+    q0 = p.seed_configuration
+    x_ref = p.task.reference(np.array([0.3, 0.4])).value  # past the post
+    Q, _, ok = nlp.solve(q0, x_ref, 0.1, np.repeat(q0[None], 2, axis=0))
+    assert ok
+    assert scene.distances(p.robot, Q).min() >= scene.margin - 1e-8

@@ -91,9 +91,12 @@ def condition_number(JJt):
 class PredictionNlp:
     """The parametric prediction NLP of one robot, built once. The predicted configurations
     keep the robot's joint position limits and, through their finite-difference velocities,
-    its joint speed limits (where the model has finite ones: URDF arms such as the panda)."""
+    its joint speed limits (where the model has finite ones: URDF arms such as the panda).
+    With a ``scene`` (:class:`ikopt.scene.Scene`), every predicted configuration also keeps
+    the scene's margin [m]: its distance rows (the clearance constraint's, exact CasADi
+    derivatives) are inequality rows d(q_i) >= margin."""
 
-    def __init__(self, robot: Robot, task: Task, s: PredictionSettings) -> None:
+    def __init__(self, robot: Robot, task: Task, s: PredictionSettings, scene=None) -> None:
         n, m, h = robot.nv, task.dim, s.horizon
         self.robot, self.s, self.n, self.h = robot, s, n, h
         Qv = ca.SX.sym("Q", n, h)
@@ -104,6 +107,8 @@ class PredictionNlp:
         f, g, lbg, ubg = 0, [], [], []
         vmax = np.asarray(robot.limits.velocity, dtype=float)
         speed_rows = np.flatnonzero(np.isfinite(vmax))  # the robot's joint speed limits
+        clearance = None if scene is None else scene.function(robot)
+        self.scene = scene
         prev = q0
         for i in range(h):
             qi = Qv[:, i]
@@ -124,6 +129,11 @@ class PredictionNlp:
                 g.append(qd[speed_rows.tolist()])
                 lbg += (-vmax[speed_rows]).tolist()
                 ubg += vmax[speed_rows].tolist()
+            if clearance is not None:
+                d = clearance(qi)
+                g.append(d)
+                lbg += [scene.margin] * d.shape[0]
+                ubg += [np.inf] * d.shape[0]
             prev = qi
         p = ca.vertcat(q0, ca.vec(X), dT)
         nlp = {"x": ca.vec(Qv), "p": p, "f": f, "g": ca.vertcat(*g) if g else ca.SX(0, 1)}
@@ -135,6 +145,7 @@ class PredictionNlp:
         self._limited = bool(
             len(speed_rows) or np.isfinite(self.lbx).any() or np.isfinite(self.ubx).any()
         )
+        self._clear = clearance
         opts = {
             "qpsol": "qrqp",
             "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
@@ -153,7 +164,12 @@ class PredictionNlp:
         self.ascents = 0  # solutions costlier than their guess, replaced by it
 
     def _keeps_limits(self, q0: np.ndarray, Q: np.ndarray, dT: float) -> bool:
-        """Whether predicted configurations Q (h, n) keep the position and speed limits."""
+        """Whether predicted configurations Q (h, n) keep the position and speed limits and
+        the scene's margin [m]."""
+        if self._clear is not None:
+            d = np.asarray(self._clear.map(self.h)(Q.reshape(self.h, self.n).T))
+            if np.any(d < self.scene.margin):
+                return False
         if not self._limited:
             return True
         z = Q.reshape(-1)
@@ -227,13 +243,16 @@ class PredictiveSecondary:
     """The secondary task of PMKE/PMCI for a batch run by :func:`ikopt.local.engine.run_batch`
     with LSV. Records every update's wall time [s] and SQP iterations."""
 
-    def __init__(self, robot: Robot, tasks, settings: PredictionSettings, dt: float) -> None:
+    def __init__(
+        self, robot: Robot, tasks, settings: PredictionSettings, dt: float, scene=None
+    ) -> None:
+        """``scene``: the obstacles whose margin the predictions keep (None: no obstacles)."""
         import time
 
         self._clock = time.perf_counter
         self.robot, self.tasks, self.s, self.dt = robot, list(tasks), settings, dt
         space = common_task(self.tasks)
-        self.nlp = PredictionNlp(robot, space, settings)
+        self.nlp = PredictionNlp(robot, space, settings, scene)
         self.space = space
         self.spline = HermiteSpline(settings.horizon)
         self.interval_steps = max(1, round(settings.interval / dt))

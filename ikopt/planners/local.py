@@ -194,7 +194,7 @@ class LocalPlanner(Planner):
         if prediction is not None:
             from ikopt.local.predictive import PredictiveSecondary
 
-            secondary = PredictiveSecondary(robot, tasks, prediction, s.dt)
+            secondary = PredictiveSecondary(robot, tasks, prediction, s.dt, scene)
         run = run_batch(robot, method, tasks, q0, engine, secondary=secondary, progress=progress,
                         scene=scene)  # fmt: skip
         elapsed = time.perf_counter() - start
