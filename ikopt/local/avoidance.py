@@ -6,20 +6,24 @@ that pushes the robot away from its nearest obstacle inside the primary task's n
 At each step, with d (rows,) [m] the scene's signed distances (:meth:`ikopt.scene.Scene.rows`,
 one per primitive-obstacle pair or per ball of a chain) and k the nearest row, the secondary
 task is the scalar distance d_k with Jacobian g = dd_k/dq (1, n) [m/rad]. When d_k is below the
-activation distance d_act [m], the desired distance rate is
+activation distance d_act [m], its rate must not fall below
 
-    ddot_des = gain (d_act - d_k)   [m/s], gain [1/s],
+    ddot_min = gain (target - d_k)   [m/s], gain [1/s], target [m] (the scene's margin),
 
-and the primary solution qd_p (the method's own: LSV, LMKE, ...) is corrected by
+a velocity damper: far from the obstacle the arm may approach at up to gain (d_k - target),
+the allowed approach speed falls linearly to zero at the target, and below the target the
+distance must grow at gain (target - d_k). The primary solution qd_p (the method's own: LSV,
+LMKE, ...) is corrected by
 
-    qd = qd_p + w^T / (w w^T + DAMPING^2) max(ddot_des - g qd_p, 0),   w = g P,
+    qd = qd_p + w^T / (w w^T + DAMPING^2) max(ddot_min - g qd_p, 0),   w = g P,
 
 with P = I - J+ J the orthogonal projector onto the null space of the task Jacobian J: the
 correction lies in that null space, so the end-effector velocity J qd is that of the primary
-solution (the path stays exact), and it is one-sided: it only adds separation where the
-primary motion approaches faster than ddot_des allows, never pulls towards the obstacle. Outside
-d_act no correction is made. ``DAMPING`` keeps the step finite where the null space has no
-lever on d_k (w = 0).
+solution (the path stays exact), and it is one-sided: it only acts where the primary motion
+approaches faster than ddot_min allows and never pulls towards the obstacle. Outside d_act no
+correction is made; the push is continuous across d_act while the primary approach speed there
+stays below gain (d_act - target), so choose gain (d_act - target) above the expected approach
+speed. ``DAMPING`` keeps the step finite where the null space has no lever on d_k (w = 0).
 """
 
 from __future__ import annotations
@@ -35,10 +39,12 @@ DAMPING = 1e-3
 
 @dataclass(frozen=True)
 class AvoidanceSettings:
-    """gain [1/s] of the distance rate gain (d_act - d); activation distance d_act [m]."""
+    """gain [1/s] of the least distance rate gain (target - d); activation distance d_act
+    [m]; target distance [m] (the scene's margin)."""
 
     gain: float
     distance: float
+    target: float = 0.0
 
 
 class ClearanceTerms:
@@ -80,7 +86,7 @@ def avoidance_velocity(J, qd_p, d, G, s: AvoidanceSettings) -> np.ndarray:
     g = G[np.arange(B), k]  # (B, n)
     P = np.eye(J.shape[2]) - np.linalg.pinv(J) @ J
     w = (P @ g[..., None])[..., 0]  # P symmetric: (g P)^T = P g
-    rate = s.gain * (s.distance - dk) - np.einsum("bi,bi->b", g, qd_p)
+    rate = s.gain * (s.target - dk) - np.einsum("bi,bi->b", g, qd_p)
     rate = np.where(active, np.maximum(rate, 0.0), 0.0)
     scale = rate / (np.einsum("bi,bi->b", w, w) + DAMPING**2)
     return qd_p + scale[:, None] * w

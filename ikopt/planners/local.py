@@ -57,9 +57,9 @@ class LocalSettings(Settings):
     indices: bool = field(True, doc="log the five kinematic indices")
     avoidance_gain: float = field(
         0.0, unit="[1/s]", check=non_negative, reason="cannot be negative",
-        doc="obstacle avoidance (problems with a scene; lsv, lmke, pmke, pmci): the null-space "
-        "velocity asks the nearest distance d to grow at gain * (avoidance_distance - d) [m/s] "
-        "(ikopt.local.avoidance; 0 = off)",
+        doc="obstacle avoidance (problems with a scene; lsv, lmke, pmke, pmci): within "
+        "avoidance_distance, a null-space velocity keeps the nearest distance d's rate above "
+        "gain * (margin - d) [m/s] (ikopt.local.avoidance; 0 = off)",
     )  # fmt: skip
     avoidance_distance: float = field(
         0.05, unit="[m]", check=positive, reason="must be positive",
@@ -106,13 +106,14 @@ class LocalSettings(Settings):
             ki=self.ki_coefficients,
         )
 
-    def avoidance(self):
-        """The engine's avoidance settings (None when the gain is 0)."""
+    def avoidance(self, margin: float = 0.0):
+        """The engine's avoidance settings towards the scene's ``margin`` [m] (None when the
+        gain is 0)."""
         from ikopt.local.avoidance import AvoidanceSettings
 
         if not self.avoidance_gain:
             return None
-        return AvoidanceSettings(gain=self.avoidance_gain, distance=self.avoidance_distance)
+        return AvoidanceSettings(self.avoidance_gain, self.avoidance_distance, margin)
 
     def rules(self, scene: bool = False) -> tuple[StopRule, ...]:
         """The stop rules; with ``scene`` (and ``collision_rule``), the collision rule: a
@@ -187,7 +188,7 @@ class LocalPlanner(Planner):
         scene = None if clearance is None else clearance.scene
         engine = EngineSettings(
             dt=s.dt, feedback_gain=s.feedback_gain, rules=s.rules(scene is not None),
-            indices=s.indices, friction=problems[0].uses_friction, avoidance=s.avoidance(),
+            indices=s.indices, friction=problems[0].uses_friction, avoidance=s.avoidance(0.0 if scene is None else scene.margin),
         )  # fmt: skip
         q0 = np.array([start_configuration(p) for p in problems])
         secondary = None
