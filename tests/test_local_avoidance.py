@@ -103,10 +103,12 @@ def test_the_push_changes_no_end_effector_velocity():
     p = planar()
     q = p.seed_configuration[None]
     J = BatchTerms(p.robot, p.task, 1)(q, np.zeros_like(q)).J
-    d, G = ClearanceTerms(p.robot, p.constraint("clearance").scene, 1)(q)
-    qd_p = np.array([[0.3, -0.2, 0.1]])
-    qd = avoidance_velocity(J, qd_p, d, G, AvoidanceSettings(gain=5.0, distance=0.03))
-    assert np.abs(qd - qd_p).max() > 1e-3  # the push is active at this start (d = 0.008 m)
+    scene = p.constraint("clearance").scene
+    d, G = ClearanceTerms(p.robot, scene, 1)(q)
+    qd_p = np.array([[-0.3, 0.2, -0.1]])
+    s = AvoidanceSettings(gain=5.0, distance=0.03, target=scene.margin)
+    qd = avoidance_velocity(J, qd_p, d, G, s)
+    assert np.abs(qd - qd_p).max() > 1e-3  # active: d = 0.008 m is below the 0.01 m margin
     np.testing.assert_allclose(J[0] @ qd[0], J[0] @ qd_p[0], rtol=0, atol=1e-12)
 
 
