@@ -138,3 +138,13 @@ def test_the_prediction_keeps_the_margin():
     Q, _, ok = nlp.solve(q0, x_ref, 0.1, np.repeat(q0[None], 2, axis=0))
     assert ok
     assert scene.distances(p.robot, Q).min() >= scene.margin - 1e-8
+
+
+def test_the_obstacle_figure_draws_the_post_and_its_margin():
+    """One panel per run, each with two circles: the post (radius 0.035 m) and its margin."""
+    from ikopt.report.figures import obstacle_figure
+
+    p = planar()
+    fig = obstacle_figure(p, {"start": np.repeat(p.seed_configuration[None], 3, axis=0)})
+    radii = sorted(c.radius for c in fig.axes[0].patches)
+    np.testing.assert_allclose(radii, [0.035, 0.045], rtol=0, atol=1e-12)

@@ -101,6 +101,46 @@ def joint_figure(problem: Problem, ev: Evaluation, title: str = "", strobes: int
     return fig
 
 
+def obstacle_figure(problem: Problem, runs: dict, strobes: int = 12, title: str = ""):
+    """Stroboscopic plots of a planar arm's joint trajectories ``runs`` (label -> (N, nq) [rad]),
+    one panel each, with the path, the problem scene's sphere obstacles drawn as filled circles
+    in the x-y plane and their margin [m] as a dashed circle (other obstacle kinds are not
+    drawn). The trajectories are taken as evenly sampled over the task's duration [s]."""
+    from matplotlib.patches import Circle
+
+    robot = problem.robot
+    scene = problem.constraint("clearance").scene
+    n = len(runs)
+    cols = min(3, n)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 4.0 * rows), squeeze=False)
+    for ax in axes.ravel()[n:]:
+        ax.set_visible(False)
+    for ax, (label, Q) in zip(axes.ravel(), runs.items()):
+        idx = np.unique(np.linspace(0, len(Q) - 1, strobes).round().astype(int))
+        t = np.linspace(0.0, problem.task.duration, len(Q))
+        xr = problem.task.reference_points(t)
+        shades = plt.cm.Greys(np.linspace(0.35, 0.95, len(idx)))
+        for k, c in zip(idx, shades):
+            pts = robot.drawing_points(Q[k])
+            ax.plot(pts[:, 0], pts[:, 1], "-o", color=c, ms=2.5, lw=1.2)
+        ax.plot(xr[:, 0], xr[:, 1], "--", color="tab:green", lw=1.5, label="path")
+        for obs in scene.obstacles:
+            if obs.kind != "sphere":
+                continue
+            ax.add_patch(Circle(obs.centre[:2], obs.radius, color="tab:red", alpha=0.5))
+            ax.add_patch(Circle(obs.centre[:2], obs.radius + scene.margin, fill=False,
+                                ls="--", color="tab:red", lw=0.8))  # fmt: skip
+        ax.set_aspect("equal")
+        ax.set_title(label, fontsize=9)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.grid(alpha=0.3)
+    fig.suptitle(title or f"{problem.name}: stroboscopic plots with the obstacle")
+    fig.tight_layout()
+    return fig
+
+
 def save(fig, path) -> None:
     fig.savefig(path, dpi=110)
     plt.close(fig)
