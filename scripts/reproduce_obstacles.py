@@ -41,6 +41,15 @@ CASES = {
         "ibgkp": {},  # the shipped config: levels 7-50, 16 starts, 8 runs
         "feedback_gain": 50.0,
         "avoidance": {"avoidance_gain": 2.0, "avoidance_distance": 0.15},
+        "note": "On the Panda, LSV/LMKE with avoidance end singular: the pose task leaves a "
+        "one-dimensional null space whose motion changes the nearest row by about 0.02 m per "
+        "rad (measured on LSV while the push acts), against an approach of about 0.2 m/s, so "
+        "the push needs several rad/s and the power rule (100 W) fires. PMKE's predictions keep "
+        "the margin at their samples (every 0.1 s) but the run between them reaches a negative "
+        "row (the ball chains of the fitted capsules, conservative by up to the scene's 0.02 m "
+        "tolerance, the capsules themselves bounding the meshes) while coal on the meshes still "
+        "reports the clearance in the table; the collision rule stops it. IBGKP, free to choose "
+        "the start on the self-motion manifold, avoids the box.",
     },
 }
 FIGURE = ROOT / "docs" / "figures" / "obstacle_planar.png"
@@ -113,11 +122,13 @@ def section(name, problem, scene, settings, runs) -> str:
     rows = []
     for label, r in runs.items():
         base = runs.get(PRICE_OF.get(label, ""))
-        price = (
-            "-"
-            if base is None
-            else f"{r['ke'] - base['ke']:+.5f} ({(r['ke'] - base['ke']) / base['ke']:+.1%})"
-        )
+        T = problem.task.duration
+        if base is None:
+            price = "-"
+        elif r["t_end"] < T - 1e-9:  # a stopped run's integral covers part of the path only
+            price = "- (stopped)"
+        else:
+            price = f"{r['ke'] - base['ke']:+.5f} ({(r['ke'] - base['ke']) / base['ke']:+.1%})"
         orient = "" if r["orientation"] is None else f" / {r['orientation']:.1e}"
         stopped = "" if r["status"] != "failed" and r["status"] != "singular" else (
             f" ({r['message']})")  # fmt: skip
@@ -154,6 +165,7 @@ def section(name, problem, scene, settings, runs) -> str:
         "Wall times "
         "measured with other jobs on the machine: compare within a run only.",
         "",
+        *([case["note"], ""] if "note" in case else []),
         "| planner | status | reached t [s] | clearance, nodes [m] | clearance, coal 10x [m] "
         "| KE integral [J s] | price of avoidance [J s] | tracking error | wall time [s] |",
         "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
