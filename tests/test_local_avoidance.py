@@ -13,7 +13,7 @@ import pinocchio as pin
 import pytest
 
 import ikopt
-from ikopt.config import load_problem
+from ikopt.config import load_problem, load_run
 from ikopt.errors import IkoptError
 from ikopt.scene.exact import trajectory_clearance
 
@@ -82,12 +82,30 @@ def test_avoidance_keeps_the_path(method):
     assert tracking_error(run(method, True)) <= 1e-3
 
 
-def test_avoidance_without_a_scene_is_refused():
-    p = load_problem(ROOT / "problems" / "validation_line.yaml")
-    with pytest.raises(
-        IkoptError, match=r"avoidance_gain = 5\.0: obstacle avoidance needs a scene"
-    ):
-        ikopt.plan(p, "local", method="lsv", avoidance_gain=5.0)
+def run_config(tmp_path: Path, problem: str, planner: str) -> Path:
+    path = tmp_path / "run.yaml"
+    path.write_text(f"problem: {ROOT / 'problems' / problem}\nplanner:\n  kind: local\n"
+                    f"{planner}output:\n  dir: {tmp_path / 'out'}\n")  # fmt: skip
+    return path
+
+
+def test_avoidance_without_a_scene_is_refused_on_the_run_config(tmp_path):
+    path = run_config(tmp_path, "validation_line.yaml", "  method: lsv\n  avoidance_gain: 5.0\n")
+    with pytest.raises(IkoptError) as exc:
+        load_run(path)
+    assert str(exc.value) == (
+        f"{path}: planner.avoidance_gain = 5.0: obstacle avoidance needs a scene in the problem"
+    )
+
+
+def test_avoidance_with_lse_is_refused_on_the_run_config(tmp_path):
+    path = run_config(tmp_path, "planar_obstacle.yaml", "  method: lse\n  avoidance_gain: 5.0\n")
+    with pytest.raises(IkoptError) as exc:
+        load_run(path)
+    assert str(exc.value) == (
+        f"{path}: planner.avoidance_gain = 5.0: obstacle avoidance needs a velocity-level "
+        "method (not lse)"
+    )
 
 
 def test_a_negative_avoidance_gain_is_refused():

@@ -106,6 +106,11 @@ class LocalSettings(Settings):
             ki=self.ki_coefficients,
         )
 
+    def validate(self) -> None:
+        if self.avoidance_gain and self.method is MethodKind.LSE:
+            self.fail("avoidance_gain", self.avoidance_gain,
+                      "obstacle avoidance needs a velocity-level method (not lse)")  # fmt: skip
+
     def avoidance(self, margin: float = 0.0):
         """The engine's avoidance settings towards the scene's ``margin`` [m] (None when the
         gain is 0)."""
@@ -150,11 +155,8 @@ class LocalPlanner(Planner):
         # logs: q, qd, qdd, tau and about eight per-node series, float64
         check_bytes(s, "dt", (steps + 1) * (4 * problem.robot.nv + 8) * 8.0, "the run's logs")
         if s.avoidance_gain and problem.constraint("clearance") is None:
-            problem.fail("planner.avoidance_gain", s.avoidance_gain,
-                         "obstacle avoidance needs a scene in the problem")  # fmt: skip
-        if s.avoidance_gain and s.method is MethodKind.LSE:
-            problem.fail("planner.avoidance_gain", s.avoidance_gain,
-                         "obstacle avoidance needs a velocity-level method (not lse)")  # fmt: skip
+            s.fail("avoidance_gain", s.avoidance_gain,
+                   "obstacle avoidance needs a scene in the problem")  # fmt: skip
         if problem.robot.floating_base:
             problem.fail(
                 "robot", problem.robot.name,
