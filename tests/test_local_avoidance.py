@@ -59,6 +59,20 @@ def test_plain_lsv_stops_on_the_collision_rule():
     assert res.details["rule"]["kind"] == "collision"
 
 
+def test_the_collision_rule_fires_at_the_first_penetrating_node():
+    """The rule's time is the first node at which coal (the declared capsules, exact against a
+    sphere) finds a negative distance on the same run without the rule (1e-12 s)."""
+    from ikopt.scene.exact import ExactChecker
+
+    p = planar()
+    free = ikopt.plan(p, "local", method="lsv", indices=False, feedback_gain=10.0,
+                      collision_rule=False)  # fmt: skip
+    checker = ExactChecker(p.robot, p.constraint("clearance").scene, "primitives")
+    d = np.array([checker.distances(q).min() for q in free.trajectory.q])
+    first = free.trajectory.t[np.argmax(d < 0)]
+    assert run("lsv", False).details["rule"]["time_s"] == pytest.approx(first, abs=1e-12)
+
+
 def test_plain_lsv_without_the_rule_penetrates_the_post():
     res = ikopt.plan(planar(), "local", method="lsv", indices=False, feedback_gain=10.0,
                      collision_rule=False)  # fmt: skip

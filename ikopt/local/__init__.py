@@ -1,5 +1,6 @@
 """Local redundancy resolution (LSV, LMKE, LSE, weighted pseudoinverse) on a batched engine."""
 
+from ikopt.local.avoidance import AvoidanceSettings
 from ikopt.local.engine import (
     SINGULARITY_RULES,
     WORKSPACE_RULES,
@@ -20,6 +21,7 @@ __all__ = [
     "METHODS",
     "SINGULARITY_RULES",
     "WORKSPACE_RULES",
+    "AvoidanceSettings",
     "BatchRun",
     "EngineSettings",
     "Level",

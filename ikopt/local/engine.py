@@ -14,6 +14,11 @@ the way back to the reference:
 * acceleration-level methods resolve a = xdd_ref + 2K (xd_ref - J qd) + K^2 e - Jdot qd (all at
   t_{k-1}) into qdd_k, then qd_k = qd_{k-1} + dt qdd_k and q_k = q_{k-1} + dt qd_k.
 
+With ``settings.avoidance`` and a scene, a velocity-level step adds the null-space push away from
+the nearest obstacle (:mod:`ikopt.local.avoidance`) to qd_k; the rule ``collision`` compares the
+penetration depth -min_k d_k(q) [m] of the scene's rows at each node with its threshold (0: a
+negative row fires it; the rows are conservative within the scene's tolerance for ball chains).
+
 Node velocities are thus the backward differences of the positions and node accelerations those
 of the velocities (with qdd_0 = qdd_1), as in :mod:`ikopt.transcription.differences`; integrals
 are rectangle sums over the nodes a trajectory completed.
