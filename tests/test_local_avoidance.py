@@ -180,3 +180,11 @@ def test_the_obstacle_figure_draws_the_post_and_its_margin():
     fig = obstacle_figure(p, {"start": np.repeat(p.seed_configuration[None], 3, axis=0)})
     radii = sorted(c.radius for c in fig.axes[0].patches)
     np.testing.assert_allclose(radii, [0.035, 0.045], rtol=0, atol=1e-12)
+
+
+def test_a_batch_of_problems_with_different_scenes_is_refused():
+    from ikopt.planners.local import LocalPlanner, LocalSettings
+
+    other = load_problem(ROOT / "problems" / "validation_line.yaml")
+    with pytest.raises(IkoptError, match=r"a batch runs one scene \(the first problem's\)"):
+        LocalPlanner(LocalSettings(method="lsv")).solve_batch([planar(), other])

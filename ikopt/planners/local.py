@@ -142,6 +142,12 @@ def start_configuration(problem: Problem) -> np.ndarray:
     return problem.seed_configuration
 
 
+def _scene_of(problem: Problem) -> dict | None:
+    """The description of the problem's scene (None without obstacles)."""
+    c = problem.constraint("clearance")
+    return None if c is None else c.scene.describe()
+
+
 class LocalPlanner(Planner):
     """Runs the configured local method; a singular run is a result with status ``singular``."""
 
@@ -173,11 +179,14 @@ class LocalPlanner(Planner):
         if not problems:
             return []
         first = problems[0].robot
+        scene = _scene_of(problems[0])
         for problem in problems:
             self.check(problem)
             r = problem.robot
             if (r.name, r.nq, r.nv) != (first.name, first.nq, first.nv):
                 problem.fail("robot", r.name, f"a batch runs one robot ({first.name})")
+            if _scene_of(problem) != scene:
+                problem.fail("scene", problem.name, "a batch runs one scene (the first problem's)")
         return self._run(list(problems), progress)
 
     def _run(self, problems: list[Problem], progress=None) -> list[Result]:
