@@ -16,6 +16,7 @@ def central(q, dt: float, zero_initial: bool = True, cyclic: bool = False):
     node likewise (3 q_N - 4 q_{N-1} + q_{N-2}) / (2 dt) and the second difference of nodes
     N-2..N. Cyclic (q_N = q_0): every node wraps around."""
     lib = _lib(q)
+
     def cat(parts):
         return lib.vertcat(*parts) if lib is not np else np.vstack(parts)
 
