@@ -6,7 +6,10 @@ elbow branches, analytic inverse kinematics; per start an LSV guess and, where i
 limits, a fixed-last-link-angle guess; each solved on its own coarse-then-final, and for 1a also
 directly on the final grid). Prints a Markdown table; --write puts it into REPRODUCTION.md.
 
-Usage: python scripts/reference_dense.py [--write] [--processes 2] [--cases 1a 1b ...]
+With --cases planar_obstacle, the same reference on the validation line past a post (issue 15,
+configs/planar_obstacle_ibgkp.yaml; every guess solved with the obstacle constraint).
+
+Usage: python scripts/reference_dense.py [--write] [--processes 2] [--cases 1a 1b ... | planar_obstacle]
 """
 
 from __future__ import annotations
@@ -24,6 +27,13 @@ from ikopt.planners import make_planner
 from tests.dense_reference import STARTS, dense_reference
 
 CASES = ("1a", "1b", "1c", "1d")
+#: Other planar problems with a dense reference (issue 15: the validation line past a post); each
+#: writes its own REPRODUCTION.md section.
+OTHER = {"planar_obstacle": "configs/planar_obstacle_ibgkp.yaml"}
+
+
+def config_of(case: str) -> str:
+    return OTHER.get(case, f"configs/global/case_{case}.yaml")
 
 
 def main() -> None:
@@ -33,9 +43,10 @@ def main() -> None:
     parser.add_argument("--cases", nargs="+", default=list(CASES), help="cases to run (e.g. 2e)")
     args = parser.parse_args()
     rows, total, above = [], 0.0, []
+    other = [c for c in args.cases if c in OTHER]
     cases = "" if args.cases == list(CASES) else " --cases " + " ".join(args.cases)
     for case in args.cases:
-        cfg = load_run(ROOT / f"configs/global/case_{case}.yaml")
+        cfg = load_run(ROOT / config_of(case))
         start = time.perf_counter()
         res = make_planner(cfg.planner, cfg.settings, seed=cfg.seed).solve(cfg.problem)
         wall = time.perf_counter() - start
@@ -57,7 +68,7 @@ def main() -> None:
             if rel > 1e-3:
                 above.append(f"{case} ({mode}, {rel:+.1%})")
     lines = [
-        f"### Dense reference for the global cases {', '.join(args.cases)} (issue 4)",
+        f"### Dense reference for {', '.join(args.cases)} (issue {15 if other else 4})",
         "",
         f"Command: `python scripts/reference_dense.py --write{cases}` — commit {commit()}, "
         f"{machine()}. "
@@ -78,7 +89,16 @@ def main() -> None:
         "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: |",
         *rows,
         "",
-        f"Total dense time: {total:.1f} s with {args.processes} processes. On 1b-1d only LSV "
+        f"Total dense time: {total:.1f} s with {args.processes} processes."
+        + (
+            " The obstacle's clearance rows (ikopt/constraints/clearance.py) are constraints of "
+            "every dense solve; IBGKP ranks colliding candidates behind the clear ones."
+            if other
+            else ""
+        ),
+        ""
+        if other
+        else "On 1b-1d only LSV "
         "guesses remain (holding the last link's angle would bend the elbow past 120 deg), and about "
         "half of them (mostly starts with q1 > 0 and the elbow angle q2 < 0) end infeasible at the "
         "coarse level: with Table 4-2's joint limits only part of the manifold leads to a motion "
@@ -91,7 +111,8 @@ def main() -> None:
     text = "\n".join(lines)
     print(text)
     if args.write:
-        write_section(ROOT / "REPRODUCTION.md", "reference_dense", text)
+        section = "reference_dense" + "".join(f"_{c}" for c in other)
+        write_section(ROOT / "REPRODUCTION.md", section, text)
 
 
 if __name__ == "__main__":
