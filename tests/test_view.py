@@ -256,3 +256,49 @@ def test_run_no_view_skips_the_page(tmp_path):
     out = tmp_path / "res"
     assert main(["run", str(replay_config(tmp_path)), "--out", str(out), "--no-view"]) == 0
     assert (out / "result.json").is_file() and not (out / view.VIEW_FILE).exists()
+
+
+# -- obstacles ----------------------------------------------------------------------------------
+def _scene_problem(obstacle):
+    """A stand-in problem whose one constraint carries a scene holding ``obstacle``."""
+    from types import SimpleNamespace
+
+    scene = SimpleNamespace(obstacles=(obstacle,))
+    return SimpleNamespace(constraints=(SimpleNamespace(scene=scene),))
+
+
+@pytest.mark.parametrize("normal", [(0, 0, 1), (1, 1, 0), (0, 0, -1)])
+def test_half_space_slab_has_its_top_face_on_the_plane(normal):
+    """The slab's z axis is the plane's normal and its top face centre satisfies n . x = offset."""
+    from ikopt.scene import HalfSpace
+
+    ob = HalfSpace(normal, 0.3)
+    (part,) = view.obstacle_parts(_scene_problem(ob))
+    top = part.placement @ np.array([0, 0, view.HALF_SPACE_THICKNESS / 2, 1])
+    np.testing.assert_allclose(part.placement[:3, 2], ob.normal, atol=1e-12)
+    assert ob.normal @ top[:3] == pytest.approx(0.3, abs=1e-12)
+    R = part.placement[:3, :3]
+    np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
+
+
+def test_capsule_is_a_cylinder_between_its_end_spheres():
+    """The cylinder (meshcat: along y) runs from a to b; the two spheres sit at a and b."""
+    from ikopt.scene import Capsule
+
+    ob = Capsule([0.1, 0.2, 0.3], [0.4, -0.2, 0.5], 0.05)
+    cyl, end_a, end_b = view.obstacle_parts(_scene_problem(ob))
+    half = np.linalg.norm(ob.b - ob.a) / 2
+    np.testing.assert_allclose((cyl.placement @ [0, -half, 0, 1])[:3], ob.a, atol=1e-12)
+    np.testing.assert_allclose((cyl.placement @ [0, half, 0, 1])[:3], ob.b, atol=1e-12)
+    np.testing.assert_allclose(end_a.placement[:3, 3], ob.a, atol=1e-12)
+    np.testing.assert_allclose(end_b.placement[:3, 3], ob.b, atol=1e-12)
+
+
+def test_box_is_placed_at_its_centre_and_rotation():
+    from ikopt.scene import Box
+
+    R = pin.rpy.rpyToMatrix(0.1, -0.2, 0.3)
+    ob = Box([0.5, 0.0, 0.2], [0.1, 0.2, 0.3], rotation=R)
+    (part,) = view.obstacle_parts(_scene_problem(ob))
+    np.testing.assert_allclose(part.placement[:3, :3], R, atol=1e-12)
+    np.testing.assert_allclose(part.placement[:3, 3], ob.centre, atol=1e-12)

@@ -60,6 +60,9 @@ LINK_COLOUR = 0xC8CDD2  # arms without meshes, and URDF meshes without a materia
 JOINT_COLOUR = 0x3A4A5C
 REFERENCE_COLOUR = 0xD62728
 MARKER_COLOUR = 0xFF7F0E
+OBSTACLE_COLOUR = 0x8C564B
+#: Half-spaces are drawn as a square slab this wide [m] and thick [m], its top on the plane.
+HALF_SPACE_SIZE, HALF_SPACE_THICKNESS = 2.0, 0.01
 _PINOCCHIO_DEFAULT_RGBA = (0.9, 0.9, 0.9, 1.0)
 
 
@@ -289,6 +292,57 @@ def _rotation_from_x(u: np.ndarray) -> np.ndarray:
 
 
 # -- the page ---------------------------------------------------------------------------------------
+def obstacle_parts(problem: Problem) -> list[Part]:
+    """The obstacles of the problem's clearance constraints (world-fixed, ``joint`` 0):
+    spheres, boxes, capsules (a cylinder and two end spheres) and half-spaces (a slab of
+    ``HALF_SPACE_SIZE`` [m] whose top face is the plane), semi-transparent."""
+    import meshcat.geometry as mg
+
+    material = mg.MeshPhongMaterial(color=OBSTACLE_COLOUR, opacity=0.45, transparent=True)
+    parts: list[Part] = []
+    for constraint in problem.constraints:
+        scene = getattr(constraint, "scene", None)
+        for ob in getattr(scene, "obstacles", ()):
+            for k, (geometry, pose) in enumerate(_obstacle_shapes(ob)):
+                parts.append(Part(0, f"{ob.name}_{k}", pose, mg.Mesh(geometry, material)))
+    return parts
+
+
+def _obstacle_shapes(ob) -> list[tuple[object, np.ndarray]]:
+    """(meshcat geometry, 4 x 4 world pose [m]) pieces drawing one obstacle."""
+    import meshcat.geometry as mg
+
+    if ob.kind == "sphere":
+        return [(mg.Sphere(ob.radius), _translation(ob.centre))]
+    if ob.kind == "box":
+        pose = _translation(ob.centre)
+        pose[:3, :3] = ob.rotation
+        return [(mg.Box(2 * ob.half_extents), pose)]
+    if ob.kind == "capsule":
+        axis = ob.b - ob.a
+        length = float(np.linalg.norm(axis))
+        pose = _translation((ob.a + ob.b) / 2)
+        pose[:3, :3] = _rotation_from_y(axis / length)  # meshcat cylinders lie along y
+        ends = [(mg.Sphere(ob.radius), _translation(p)) for p in (ob.a, ob.b)]
+        return [(mg.Cylinder(length, ob.radius), pose), *ends]
+    if ob.kind == "half_space":
+        pose = _translation(ob.normal * (ob.offset - HALF_SPACE_THICKNESS / 2))
+        pose[:3, :3] = _rotation_from_y(ob.normal) @ np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]])
+        size = [HALF_SPACE_SIZE, HALF_SPACE_SIZE, HALF_SPACE_THICKNESS]
+        return [(mg.Box(size), pose)]
+    raise IkoptError(f"obstacle {ob.name}: kind {ob.kind!r} cannot be drawn")
+
+
+def _rotation_from_y(direction: np.ndarray) -> np.ndarray:
+    """A rotation taking the y axis onto the unit ``direction`` (Rodrigues)."""
+    y = np.array([0.0, 1.0, 0.0])
+    v, c = np.cross(y, direction), float(y @ direction)
+    if np.linalg.norm(v) < 1e-12:
+        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + vx + vx @ vx / (1 + c)
+
+
 def _node(name: str) -> str:
     return name.replace("/", "_") or "joint"
 
@@ -342,6 +396,10 @@ def build_view(
     names = {j: _node(robot.model.names[j]) for j in range(robot.model.njoints)}
     for k, part in enumerate(parts):
         node = vis["robot"][names[part.joint]][f"{k:02d}_{_node(part.name)}"]
+        node.set_object(part.obj)
+        node.set_transform(part.placement)
+    for part in obstacle_parts(problem):
+        node = vis["obstacles"][_node(part.name)]
         node.set_object(part.obj)
         node.set_transform(part.placement)
 
