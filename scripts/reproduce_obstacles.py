@@ -53,6 +53,7 @@ CASES = {
     },
 }
 FIGURE = ROOT / "docs" / "figures" / "obstacle_planar.png"
+VIEW = ROOT / "docs" / "figures" / "view_panda_box.png"  # scripts/render_view.py (section text)
 
 
 def without_obstacles(p: Problem) -> Problem:
@@ -198,6 +199,12 @@ def main() -> None:
             body += (f"\n\n![planar obstacle case](docs/figures/{FIGURE.name})\n\n"
                      "Stroboscopic plots (12 poses, light to dark in time) of the planar case: "
                      "the post (filled) and its margin (dashed).")  # fmt: skip
+        else:
+            body += (f"\n\n![Panda past the box](docs/figures/{VIEW.name})\n\n"
+                     "The constrained IBGKP optimum at t = 0.5 s in its 3-D view (the box drawn "
+                     "semi-transparent), rendered by `ikopt run configs/spatial/panda_box.yaml "
+                     "--out results/spatial/panda_box && python scripts/render_view.py "
+                     "results/spatial/panda_box --out docs/figures/view_panda_box.png`.")  # fmt: skip
         if args.write:
             write_section(ROOT / "REPRODUCTION.md", f"reproduce_obstacles_{name}", body)
 
