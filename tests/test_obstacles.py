@@ -327,3 +327,70 @@ def test_a_scene_pickles_without_its_caches():
     np.testing.assert_array_equal(
         back.distances(p.robot, CONFIGS), scene.distances(p.robot, CONFIGS)
     )
+
+
+# -- self-collision --------------------------------------------------------------------------------
+def _self_scene():
+    """A far-away post and the planar arm's three capsules, self-collision on."""
+    return Scene([Sphere([5.0, 5.0, 0.0], 0.01, name="far")], planar_primitives(),
+                 margin=0.0, tolerance=0.005, self_collision=True)  # fmt: skip
+
+
+def _segment_distance(a, b, c, d, samples: int = 4001) -> float:
+    """Segment-segment distance [m] by dense sampling of the first segment (numpy alone)."""
+    s = np.linspace(0.0, 1.0, samples)[:, None]
+    p = a + s * (b - a)
+    t = np.clip(((p - c) @ (d - c)) / ((d - c) @ (d - c)), 0.0, 1.0)[:, None]
+    return float(np.min(np.linalg.norm(p - (c + t * (d - c)), axis=1)))
+
+
+def test_self_collision_pairs_skip_adjacent_links():
+    """On the 3R arm only links 1 and 3 are non-adjacent: one pair, its chain's rows appended."""
+    robot = load_builtin("planar3r")
+    scene = _self_scene()
+    assert scene.self_pairs(robot) == [(0, 2)]
+    scene.function(robot)
+    self_rows = [p for p in scene.pairs() if p[1] != "far"]
+    assert set(self_rows) == {("link1", "link3")}
+    assert len(self_rows) == planar_primitives()[0].chain(0.005)[0]
+    assert len(scene.pairs()) == scene.distances(robot, np.zeros(3)).shape[1]
+
+
+@pytest.mark.parametrize("q", [[0.0, 2.6, 2.6], [0.3, 2.9, 2.2], [0.0, 2.2, 2.9], [0.5, 1.0, 0.5]])
+def test_self_collision_rows_bound_the_true_capsule_distance(q):
+    """min of the link1-link3 rows is within [true - tolerance, true] of the capsule distance
+    (segments by Pinocchio frame placements, distance by dense sampling), folded or not."""
+    robot = load_builtin("planar3r")
+    scene = _self_scene()
+    d = scene.distances(robot, np.array(q))[0]
+    rows = [v for v, p in zip(d, scene.pairs()) if p == ("link1", "link3")]
+    ends = []
+    for prim in (scene.primitives[0], scene.primitives[2]):
+        M = robot.frame_placement(np.array(q), prim.frame)
+        ends.append([M.translation + M.rotation @ prim.a, M.translation + M.rotation @ prim.b])
+    true = _segment_distance(*ends[0], *ends[1]) - 2 * 0.02
+    assert true - 0.005 - 1e-9 <= min(rows) <= true + 1e-6, (min(rows), true)
+
+
+def test_self_collision_is_checked_by_coal():
+    """The exact checker adds the non-adjacent pair; its distance at a folded pose is negative
+    like the rows'."""
+    robot = load_builtin("planar3r")
+    scene = _self_scene()
+    checker = ExactChecker(robot, scene, geometry="primitives")
+    assert ("link1", "link3") in checker.pairs and ("link1", "link2") not in checker.pairs
+    q = np.array([0.0, 2.6, 2.6])
+    k = checker.pairs.index(("link1", "link3"))
+    d = scene.distances(robot, q)[0]
+    rows = [v for v, p in zip(d, scene.pairs()) if p == ("link1", "link3")]
+    assert checker.distances(q)[k] < 0 and min(rows) < 0
+
+
+def test_self_collision_key_reaches_the_scene(tmp_path):
+    doc = yaml.safe_load(PLANAR.read_text())
+    doc["scene"]["self_collision"] = True
+    path = tmp_path / "p.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    problem = ikopt.load_problem(path)
+    scene = problem.constraint("clearance").scene
+    assert scene.self_collision and scene.describe()["self_collision"] is True

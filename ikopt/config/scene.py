@@ -84,7 +84,8 @@ def read_scene(spec: schema.SceneYaml, robot, task, start_q, reader: Reader, rot
     primitives = _primitives(spec.robot, robot, reader)
     if not primitives:
         reader.fail("scene.robot", [], "give at least one primitive")
-    scene = Scene(obstacles, primitives, margin=spec.margin, tolerance=spec.tolerance)
+    scene = Scene(obstacles, primitives, margin=spec.margin, tolerance=spec.tolerance,
+                  self_collision=spec.self_collision)  # fmt: skip
     point = np.zeros(3)
     start = np.asarray(task.reference_points(np.zeros(1))[0], dtype=float)
     point[: len(start)] = start

@@ -266,6 +266,9 @@ class SceneYaml:
         0.005, unit="[m]", check=positive, reason="must be positive",
         doc="ball-chain bound of capsule-box and capsule-capsule distances",
     )  # fmt: skip
+    self_collision: bool = field(
+        False, doc="also keep the margin between primitives on non-adjacent links"
+    )
 
 
 @dataclass(frozen=True)

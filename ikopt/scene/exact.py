@@ -86,7 +86,8 @@ class Clearance:
 
 
 class ExactChecker:
-    """coal distances of one robot's geometry against a scene's obstacles."""
+    """coal distances of one robot's geometry against a scene's obstacles (and between its own
+    geometries on non-adjacent links when the scene asks for self-collision)."""
 
     def __init__(self, robot, scene, geometry: str = "auto") -> None:
         import pinocchio as pin
@@ -127,9 +128,25 @@ class ExactChecker:
             for k in range(len(scene.obstacles)):
                 gmodel.addCollisionPair(pin.CollisionPair(i, self.n_robot + k))
                 self.pairs.append((self.robot_names[i], scene.obstacles[k].name))
+        if scene.self_collision:
+            self._add_self_pairs(model, gmodel)
         self.model, self.gmodel = model, gmodel
         self.data, self.gdata = model.createData(), gmodel.createData()
         self._map = _joint_map(robot.model, model) if model is not robot.model else None
+
+    def _add_self_pairs(self, model, gmodel) -> None:
+        """Collision pairs of the robot's geometries on non-adjacent joints (as the scene's
+        self-collision rows: the same joint, or a joint and its parent, are excluded)."""
+        import pinocchio as pin
+
+        objs = gmodel.geometryObjects
+        for i in range(self.n_robot):
+            for j in range(i + 1, self.n_robot):
+                ji, jj = objs[i].parentJoint, objs[j].parentJoint
+                if ji == jj or model.parents[ji] == jj or model.parents[jj] == ji:
+                    continue
+                gmodel.addCollisionPair(pin.CollisionPair(i, j))
+                self.pairs.append((self.robot_names[i], self.robot_names[j]))
 
     def full_q(self, q: np.ndarray) -> np.ndarray:
         """The checker model's configuration for the arm's q [rad]."""

@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 
 from ikopt.errors import SceneError
+from ikopt.scene import distance
 from ikopt.scene.link_primitive import LinkPrimitive
 
 #: Default ball-chain tolerance [m] (:mod:`ikopt.scene.distance`).
@@ -19,12 +20,19 @@ class Scene:
     """``obstacles`` (Sphere, Capsule, Box, HalfSpace, fixed in the world), the robot's
     ``primitives`` (:class:`LinkPrimitive`), the clearance ``margin`` [m] every primitive keeps
     from every obstacle, and the ball-chain ``tolerance`` [m] of capsule-box and
-    capsule-capsule distances (their constraint rows are at most this much conservative)."""
+    capsule-capsule distances (their constraint rows are at most this much conservative).
+
+    ``self_collision``: also keep ``margin`` between every two robot primitives on links that
+    are not adjacent (the same joint, or a joint and its parent, are excluded): each pair's rows
+    are the first primitive's ball chain against the second's exact capsule. The pairs depend
+    on the robot's kinematic tree, so they are found when :meth:`function` first sees a robot
+    (the rows of the last robot seen name :meth:`pairs`)."""
 
     obstacles: tuple
     primitives: tuple[LinkPrimitive, ...]
     margin: float = 0.0
     tolerance: float = TOLERANCE
+    self_collision: bool = False
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -53,23 +61,54 @@ class Scene:
         object.__setattr__(self, "_cache", {})
 
     def pairs(self) -> list[tuple[str, str]]:
-        """(primitive name, obstacle name) of every constraint row, in row order."""
+        """(primitive name, obstacle or primitive name) of every constraint row, in row order."""
         out = []
         for prim in self.primitives:
             n, _ = prim.chain(self.tolerance)
             for obs in self.obstacles:
                 rows = obs.capsule_rows(ca.DM.zeros(3), ca.DM.ones(3), 0.0, n, 0.0)
                 out += [(prim.name, obs.name)] * len(rows)
+        if self.self_collision:
+            pairs = self._cache.get("self_pairs")
+            if pairs is None:
+                raise SceneError("scene: self_collision = true: the pairs are known once the "
+                                 "scene has seen its robot (Scene.function(robot))")  # fmt: skip
+            for i, j in pairs:
+                a, b = self.primitives[i], self.primitives[j]
+                out += [(a.name, b.name)] * a.chain(self.tolerance)[0]
+        return out
+
+    def self_pairs(self, robot) -> list[tuple[int, int]]:
+        """Index pairs (i < j) of the primitives on non-adjacent links of ``robot``."""
+        model = robot.model
+        joint = [model.frames[model.getFrameId(p.frame)].parentJoint for p in self.primitives]
+        out = []
+        for i in range(len(joint)):
+            for j in range(i + 1, len(joint)):
+                ji, jj = joint[i], joint[j]
+                if ji == jj or model.parents[ji] == jj or model.parents[jj] == ji:
+                    continue
+                out.append((i, j))
         return out
 
     def rows(self, robot, q) -> list:
         """The constraint rows [m] at configuration q (SX or MX column)."""
         out = []
-        for prim in self.primitives:
-            a, b = prim.world_axis(robot, q)
+        axes = [prim.world_axis(robot, q) for prim in self.primitives]
+        for prim, (a, b) in zip(self.primitives, axes):
             n, extra = prim.chain(self.tolerance)
             for obs in self.obstacles:
                 out += obs.capsule_rows(a, b, prim.radius, n, extra)
+        if self.self_collision:
+            for i, j in self.self_pairs(robot):
+                (a, b), (c, d) = axes[i], axes[j]
+                other = self.primitives[j]
+
+                def to_other(p, c=c, d=d, r=other.radius, sphere=other.is_sphere):
+                    return distance.point_segment(p, c, d, degenerate=sphere) - r
+
+                n, extra = self.primitives[i].chain(self.tolerance)
+                out += distance.chain_rows(to_other, a, b, self.primitives[i].radius, n, extra)
         return out
 
     def function(self, robot) -> ca.Function:
@@ -80,6 +119,8 @@ class Scene:
                 prim.check(robot)
             q = ca.SX.sym("q", robot.nq)
             d = ca.vertcat(*self.rows(robot, q))
+            if self.self_collision:
+                self._cache["self_pairs"] = self.self_pairs(robot)
             self._cache[key] = (robot, ca.Function("clearance", [q], [d], ["q"], ["d"],
                                                    {"cse": True}))  # fmt: skip
         return self._cache[key][1]
@@ -111,5 +152,6 @@ class Scene:
 
     def describe(self) -> dict:
         return {"margin_m": self.margin, "tolerance_m": self.tolerance,
+                "self_collision": self.self_collision,
                 "obstacles": [o.describe() for o in self.obstacles],
                 "robot": [p.describe() for p in self.primitives]}  # fmt: skip
