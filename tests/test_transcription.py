@@ -264,3 +264,36 @@ def test_cyclic_differences_match_numpy_wraparound():
     expected = (Q[:N] - np.roll(Q[:N], 1, axis=0)) / dt
     np.testing.assert_allclose(qd[:N], expected, rtol=0, atol=1e-12)
     np.testing.assert_allclose(qd[N], expected[0], rtol=0, atol=1e-12)
+
+
+def _derivatives(trans: Transcription, x, p, lam_f, lam_g):
+    s = trans.solver
+    grad = np.asarray(s.get_function("nlp_grad_f")(x, p)[1]).ravel()
+    jac = s.get_function("nlp_jac_g")(x, p)[1].sparse().toarray()
+    hess = s.get_function("nlp_hess_l")(x, p, lam_f, lam_g).sparse().toarray()
+    return grad, jac, hess
+
+
+@pytest.mark.parametrize(
+    "name, with_extra",
+    [("case_1a", False), ("case_3a", False), ("case_2e", False), ("case_1a", True)],
+)
+def test_structured_derivatives_equal_casadi_ones(name, with_extra):
+    """The per-node assembled gradient, Jacobian and Hessian of the Lagrangian equal CasADi's
+    derivatives of the whole mapped graph at a random point, to 1e-9 relative (free, cyclic,
+    torque cost with friction, an integral constraint)."""
+    from ikopt.costs.squared_torque import SquaredTorque
+    from ikopt.transcription.nlp import IpoptOptions
+
+    prob = problem(name)
+    extra = [SquaredTorque()] if with_extra else []
+    mine = Transcription(prob, 6, extra=extra)
+    ref = Transcription(
+        prob, 6, extra=extra, options=IpoptOptions(derivatives="casadi", expand=True)
+    )
+    rng = np.random.default_rng(3)
+    x = rng.uniform(-1.0, 1.0, mine.n_variables)
+    p = mine.x_ref.reshape(-1, order="F")
+    lam_g = rng.standard_normal(mine.lbg.size)
+    for a, b in zip(_derivatives(mine, x, p, 0.7, lam_g), _derivatives(ref, x, p, 0.7, lam_g)):
+        assert np.max(np.abs(a - b)) <= 1e-9 * max(1.0, np.max(np.abs(b)))

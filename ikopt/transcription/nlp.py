@@ -19,11 +19,12 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+import scipy.sparse as sp
 
 from ikopt.constraints import Constraint
 from ikopt.costs import Cost
 from ikopt.problem.problem import InitialKind, Problem
-from ikopt.transcription import differences
+from ikopt.transcription import differences, structured
 
 #: Ipopt return statuses counted as converged.
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -34,7 +35,10 @@ class IpoptOptions:
     """Ipopt settings: tol (dual and complementarity), constr_viol_tol [constraint units],
     max_iter, and whether to expand the MX graph to SX: faster iterations, slower build; ``None``
     expands when the expanded graph stays small (nodes x per-node instructions below
-    ``expand_limit``), which measured best on planar3r (expand) and the Panda (do not)."""
+    ``expand_limit``), which measured best on planar3r (expand) and the Panda (do not).
+    ``derivatives``: "structured" (default) assembles Ipopt's gradient, Jacobian and Hessian of the
+    Lagrangian from per-node SX derivatives (:mod:`ikopt.transcription.structured`; ``expand``
+    does not apply); "casadi" lets CasADi differentiate the whole mapped graph."""
 
     tol: float = 1e-10
     constr_viol_tol: float = 1e-10
@@ -43,6 +47,7 @@ class IpoptOptions:
     expand: bool | None = None
     expand_limit: int = 50_000
     linear_solver: str = "mumps"
+    derivatives: str = "structured"
 
 
 @dataclass(frozen=True)
@@ -106,34 +111,23 @@ class Transcription:
         self.path_lo = np.concatenate(lo) if lo else np.zeros(0)
         self.path_hi = np.concatenate(hi) if hi else np.zeros(0)
 
-        # MX graph: variables, differences, mapped node function
         X = ca.MX.sym("Q", nq, self.free_nodes)
         P = ca.MX.sym("X_ref", p, self.nodes)
-        Qfull = ca.horzcat(X, X[:, 0]) if self.cyclic else X
-        QD = differences.velocities(Qfull.T, self.dt, problem.initial.zero_velocity, self.cyclic)
-        QDD = differences.accelerations(QD, self.dt, self.cyclic)
-        mapped = self.node_fn.map(self.nodes)
-        res = mapped(Qfull, QD.T, QDD.T, P)
-        track, G = res[0], res[1]
-        extras = res[2 : 2 + len(self.extra)]
-        pathv = res[-1]
-        w = ca.DM(self.weights).T
-        f = ca.mtimes(w, G.T)
-        # cyclic: the last node is the first, and so is its tracking constraint (not repeated)
-        g_parts = [ca.vec(track[:, : self.free_nodes])]
-        if self.constraints:
-            g_parts.append(ca.vec(pathv))
-        g_parts += [ca.mtimes(w, e.T) for e in extras]
-        g = ca.vertcat(*g_parts)
         self.n_track = m * self.free_nodes
         self.n_path = len(self.path_lo) * self.nodes
         self.n_extra = len(self.extra)
-        expand = options.expand
-        if expand is None:
-            expand = self.node_fn.n_instructions() * self.nodes < options.expand_limit
-        self.expanded = bool(expand)
+        if options.derivatives == "structured":
+            f, g, derivative_opts = self._structured(X, P)
+            self.expanded = False
+        else:
+            f, g = self._mapped(X, P)
+            expand = options.expand
+            if expand is None:
+                expand = self.node_fn.n_instructions() * self.nodes < options.expand_limit
+            self.expanded = bool(expand)
+            derivative_opts = {"expand": self.expanded}
         opts = {
-            "expand": self.expanded,
+            **derivative_opts,
             "print_time": False,
             "ipopt": {
                 "print_level": 0,
@@ -154,6 +148,101 @@ class Transcription:
         )
         self.x_ref = task.reference(self.t).value.T
         self._bounds()
+
+    def _mapped(self, X: ca.MX, P: ca.MX) -> tuple[ca.MX, ca.MX]:
+        """Objective and constraints as the node function mapped over the grid (CasADi
+        differentiates the whole graph)."""
+        problem = self.problem
+        Qfull = ca.horzcat(X, X[:, 0]) if self.cyclic else X
+        QD = differences.velocities(Qfull.T, self.dt, problem.initial.zero_velocity, self.cyclic)
+        QDD = differences.accelerations(QD, self.dt, self.cyclic)
+        res = self.node_fn.map(self.nodes)(Qfull, QD.T, QDD.T, P)
+        track, G = res[0], res[1]
+        extras = res[2 : 2 + len(self.extra)]
+        w = ca.DM(self.weights).T
+        f = ca.mtimes(w, G.T)
+        # cyclic: the last node is the first, and so is its tracking constraint (not repeated)
+        g_parts = [ca.vec(track[:, : self.free_nodes])]
+        if self.constraints:
+            g_parts.append(ca.vec(res[-1]))
+        g_parts += [ca.mtimes(w, e.T) for e in extras]
+        return f, ca.vertcat(*g_parts)
+
+    def _node_map(self) -> sp.csr_matrix:
+        """A (3 nq nodes x n_variables): the node variables z_k = (q_k, qd_k, qdd_k), stacked
+        node after node, as a linear map of the decision vector."""
+        nq, problem = self.problem.robot.nq, self.problem
+        Xs = ca.SX.sym("Q", nq, self.free_nodes)
+        Qfull = ca.horzcat(Xs, Xs[:, 0]) if self.cyclic else Xs
+        QD = differences.velocities(Qfull.T, self.dt, problem.initial.zero_velocity, self.cyclic)
+        QDD = differences.accelerations(QD, self.dt, self.cyclic)
+        Z = ca.vec(ca.vertcat(Qfull, QD.T, QDD.T))
+        A = ca.Function("node_map", [ca.vec(Xs)], [ca.jacobian(Z, ca.vec(Xs))])
+        return sp.csr_matrix(A(np.zeros(self.n_variables)).sparse())
+
+    def _combination(self, R: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+        """K_f (1 x R nodes) and K_g (n_g x R nodes): the objective and the constraints as
+        linear combinations of the stacked node outputs c_k = (track, G, extras, path)."""
+        m = self.problem.task.dim
+        ne, npath, N = self.n_extra, len(self.path_lo), self.nodes
+        k = np.arange(N)
+        kf = sp.csr_matrix((self.weights, (np.zeros(N, int), k * R + m)), shape=(1, R * N))
+        rows, cols, vals = [], [], []
+        kt = np.repeat(np.arange(self.free_nodes), m)
+        it = np.tile(np.arange(m), self.free_nodes)
+        rows.append(kt * m + it), cols.append(kt * R + it), vals.append(np.ones(kt.size))
+        kp, jp = np.repeat(k, npath), np.tile(np.arange(npath), N)
+        rows.append(self.n_track + kp * npath + jp)
+        cols.append(kp * R + m + 1 + ne + jp)
+        vals.append(np.ones(kp.size))
+        for e in range(ne):
+            rows.append(np.full(N, self.n_track + self.n_path + e))
+            cols.append(k * R + m + 1 + e)
+            vals.append(self.weights)
+        n_g = self.n_track + self.n_path + ne
+        kg = sp.csr_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(n_g, R * N),
+        )
+        return kf, kg
+
+    def _structured(self, X: ca.MX, P: ca.MX) -> tuple[ca.MX, ca.MX, dict]:
+        """Objective, constraints and Ipopt's derivative functions assembled from per-node
+        derivatives (:mod:`ikopt.transcription.structured`)."""
+        robot, N = self.problem.robot, self.nodes
+        nd = structured.node_derivatives(self.node_fn, robot.nq, robot.nv, self.problem.task.dim)
+        self.node_derivatives = nd
+        R = nd.value.size1_out(0)
+        A = self._node_map()
+        kf, kg = self._combination(R)
+        x, p = ca.vec(X), ca.vec(P)
+        Z = ca.reshape(ca.mtimes(structured.casadi_sparse(A), x), A.shape[0] // N, N)
+        Pm = ca.reshape(p, P.shape[0], N)
+        c = ca.vec(nd.value.map(N)(Z, Pm))
+        f = ca.mtimes(structured.casadi_sparse(kf), c)
+        g = ca.mtimes(structured.casadi_sparse(kg), c)
+        derivs = []
+        for left, fn in ((kf[:, nd.objective_row :: R], nd.objective_gradient), (kg, nd.jacobian)):
+            jnz = ca.vec(fn.map(N)(Z, Pm).nz[:])
+            T, r, cc, shape = structured.assembly(fn.sparsity_out(0), N, A, left, False)
+            vals = ca.mtimes(structured.casadi_sparse(T), jnz)
+            derivs.append(structured.place(vals, r, cc, shape))
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", kg.shape[0])
+        K = sp.vstack([kf, kg]).T.tocsr()
+        mu = ca.reshape(ca.mtimes(structured.casadi_sparse(K), ca.vertcat(lam_f, lam_g)), R, N)
+        hess = nd.hessian.map(N)(Z, Pm, mu)
+        T, r, cc, shape = structured.assembly(nd.hessian.sparsity_out(0), N, A, None, True)
+        H = structured.place(ca.mtimes(structured.casadi_sparse(T), ca.vec(hess.nz[:])), r, cc, shape)
+        opts = {
+            "grad_f": ca.Function(
+                "nlp_grad_f", [x, p], [f, derivs[0].T], ["x", "p"], ["f", "grad"]
+            ),
+            "jac_g": ca.Function("nlp_jac_g", [x, p], [g, derivs[1]], ["x", "p"], ["g", "jac"]),
+            "hess_lag": ca.Function(
+                "nlp_hess_l", [x, p, lam_f, lam_g], [H], ["x", "p", "lam_f", "lam_g"], ["hess"]
+            ),
+        }
+        return f, g, opts
 
     def _bounds(self) -> None:
         problem = self.problem
@@ -198,13 +287,36 @@ class Transcription:
 
     def objectives(self, Qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The objective (C,) and the integral-constraint values (C, n_extra) of many
-        trajectories Qs (C, nodes, nq), in one mapped call."""
+        trajectories Qs (C, nodes, nq), in one mapped call of the integrands alone (no
+        tracking or path constraints)."""
         C = Qs.shape[0]
         X = Qs[:, : self.free_nodes].reshape(C, -1).T
         p = self.x_ref.reshape(-1, order="F")
-        f, g = self.evaluate_fn.map(C)(X, np.tile(p[:, None], (1, C)))
-        g = np.asarray(g)
-        return np.asarray(f).ravel(), g[g.shape[0] - self.n_extra :].T
+        out = np.asarray(self._integrals_fn().map(C)(X, np.tile(p[:, None], (1, C))))
+        return out[0], out[1:].T
+
+    def _integrals_fn(self) -> ca.Function:
+        """(x, p) -> [f; extra integrals], from the integrands alone (built on first use)."""
+        if not hasattr(self, "_integrals"):
+            robot, problem = self.problem.robot, self.problem
+            q, qd = ca.SX.sym("q", robot.nq), ca.SX.sym("qd", robot.nv)
+            qdd = ca.SX.sym("qdd", robot.nv)
+            G = [self.cost.integrand(robot, q, qd, qdd)]
+            G += [c.integrand(robot, q, qd, qdd) for c in self.extra]
+            node = ca.Function("node_integrands", [q, qd, qdd], [ca.vertcat(*G)],
+                               ["q", "qd", "qdd"], ["G"], {"cse": True})  # fmt: skip
+            X = ca.MX.sym("Q", robot.nq, self.free_nodes)
+            Qfull = ca.horzcat(X, X[:, 0]) if self.cyclic else X
+            zero = problem.initial.zero_velocity
+            QD = differences.velocities(Qfull.T, self.dt, zero, self.cyclic)
+            QDD = differences.accelerations(QD, self.dt, self.cyclic)
+            Gm = node.map(self.nodes)(Qfull, QD.T, QDD.T)
+            P = ca.MX.sym("p", self.x_ref.size)  # unused: the integrands do not see the task
+            self._integrals = ca.Function(
+                "integrals", [ca.vec(X), P], [ca.mtimes(Gm, ca.DM(self.weights))], ["x", "p"],
+                ["values"],
+            )  # fmt: skip
+        return self._integrals
 
     def violation(self, x: np.ndarray, g: np.ndarray) -> tuple[float, float]:
         """Largest violation of bounds and constraints, and the largest node tracking error (the
