@@ -24,7 +24,7 @@ import scipy.sparse as sp
 from ikopt.constraints import Constraint
 from ikopt.costs import Cost
 from ikopt.problem.problem import InitialKind, Problem
-from ikopt.transcription import differences, structured
+from ikopt.transcription import cache, differences, structured
 
 #: Ipopt return statuses counted as converged.
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -38,7 +38,9 @@ class IpoptOptions:
     ``expand_limit``), which measured best on planar3r (expand) and the Panda (do not).
     ``derivatives``: "structured" (default) assembles Ipopt's gradient, Jacobian and Hessian of the
     Lagrangian from per-node SX derivatives (:mod:`ikopt.transcription.structured`; ``expand``
-    does not apply); "casadi" lets CasADi differentiate the whole mapped graph."""
+    does not apply); "casadi" lets CasADi differentiate the whole mapped graph. ``compiled``:
+    the per-node functions compiled to C (None: when a compiler and the cache are available,
+    :mod:`ikopt.transcription.cache`; False: interpreted)."""
 
     tol: float = 1e-10
     constr_viol_tol: float = 1e-10
@@ -48,6 +50,7 @@ class IpoptOptions:
     expand_limit: int = 50_000
     linear_solver: str = "mumps"
     derivatives: str = "structured"
+    compiled: bool | None = None
 
 
 @dataclass(frozen=True)
@@ -121,6 +124,7 @@ class Transcription:
             self.expanded = False
         else:
             f, g = self._mapped(X, P)
+            self.derivatives_source = "casadi"
             expand = options.expand
             if expand is None:
                 expand = self.node_fn.n_instructions() * self.nodes < options.expand_limit
@@ -210,7 +214,19 @@ class Transcription:
         """Objective, constraints and Ipopt's derivative functions assembled from per-node
         derivatives (:mod:`ikopt.transcription.structured`)."""
         robot, N = self.problem.robot, self.nodes
-        nd = structured.node_derivatives(self.node_fn, robot.nq, robot.nv, self.problem.task.dim)
+        m = self.problem.task.dim
+
+        def build() -> list[ca.Function]:
+            nd = structured.node_derivatives(self.node_fn, robot.nq, robot.nv, m)
+            return [nd.value, nd.jacobian, nd.hessian, nd.objective_gradient]
+
+        fns, native, self.derivatives_source = cache.node_functions(
+            self.node_fn, structured.NODE_FUNCTIONS, build, self.options.compiled
+        )
+        self.compiled = native is not None
+        # CasADi differentiates the NLP's f and g once more (its multipliers): SX values there
+        value = fns[0]
+        nd = structured.NodeDerivatives(*(native or fns), objective_row=m)
         self.node_derivatives = nd
         R = nd.value.size1_out(0)
         A = self._node_map()
@@ -218,9 +234,10 @@ class Transcription:
         x, p = ca.vec(X), ca.vec(P)
         Z = ca.reshape(ca.mtimes(structured.casadi_sparse(A), x), A.shape[0] // N, N)
         Pm = ca.reshape(p, P.shape[0], N)
+        KF, KG = structured.casadi_sparse(kf), structured.casadi_sparse(kg)
         c = ca.vec(nd.value.map(N)(Z, Pm))
-        f = ca.mtimes(structured.casadi_sparse(kf), c)
-        g = ca.mtimes(structured.casadi_sparse(kg), c)
+        f, g = ca.mtimes(KF, c), ca.mtimes(KG, c)
+        c_sx = c if value is nd.value else ca.vec(value.map(N)(Z, Pm))
         derivs = []
         for left, fn in ((kf[:, nd.objective_row :: R], nd.objective_gradient), (kg, nd.jacobian)):
             jnz = ca.vec(fn.map(N)(Z, Pm).nz[:])
@@ -232,7 +249,9 @@ class Transcription:
         mu = ca.reshape(ca.mtimes(structured.casadi_sparse(K), ca.vertcat(lam_f, lam_g)), R, N)
         hess = nd.hessian.map(N)(Z, Pm, mu)
         T, r, cc, shape = structured.assembly(nd.hessian.sparsity_out(0), N, A, None, True)
-        H = structured.place(ca.mtimes(structured.casadi_sparse(T), ca.vec(hess.nz[:])), r, cc, shape)
+        H = structured.place(
+            ca.mtimes(structured.casadi_sparse(T), ca.vec(hess.nz[:])), r, cc, shape
+        )
         opts = {
             "grad_f": ca.Function(
                 "nlp_grad_f", [x, p], [f, derivs[0].T], ["x", "p"], ["f", "grad"]
@@ -242,7 +261,7 @@ class Transcription:
                 "nlp_hess_l", [x, p, lam_f, lam_g], [H], ["x", "p", "lam_f", "lam_g"], ["hess"]
             ),
         }
-        return f, g, opts
+        return ca.mtimes(KF, c_sx), ca.mtimes(KG, c_sx), opts
 
     def _bounds(self) -> None:
         problem = self.problem

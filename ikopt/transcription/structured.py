@@ -24,6 +24,9 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
+#: The names of the per-node functions, in :class:`NodeDerivatives`'s field order.
+NODE_FUNCTIONS = ("node_value", "node_jacobian", "node_hessian", "node_objective_gradient")
+
 
 @dataclass(frozen=True)
 class NodeDerivatives:

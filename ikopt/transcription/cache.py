@@ -1,0 +1,189 @@
+"""A disk cache of the transcription's built per-node derivative functions, and their compiled C
+code.
+
+Building the per-node Jacobian and Hessian of a 7-joint arm takes seconds, and compiling them
+with the system C compiler longer still; both depend only on the per-node function (robot model,
+task, cost, path constraints), not on the grid. Entries are keyed by a SHA-256 of the per-node
+function's CasADi serialisation (which changes with any of those), the CasADi version and this
+module's format number (compiled files also by the compiler command), so one entry serves every level and every
+later process.
+
+* Location: ``$IKOPT_CACHE_DIR``, else ``$XDG_CACHE_HOME/ikopt``, else ``~/.cache/ikopt``;
+  ``IKOPT_CACHE_DIR=off`` disables the cache (everything is built in memory, nothing compiled).
+* Compiled code: ``$IKOPT_CC`` (default: ``gcc``, else ``cc``, when on the PATH) with
+  ``$IKOPT_CFLAGS`` (default ``-O0``: measured in BENCHMARKS.md, higher levels compile much
+  longer for a small gain); ``IKOPT_COMPILE=0`` keeps the interpreted functions. The interpreted
+  SX functions are the fallback whenever no compiler is found or compiling fails.
+* Concurrency: every file is written under a temporary name in the cache folder and moved into
+  place with ``os.replace``, so readers see a whole file or none; two processes filling one
+  entry both write complete files, and the last one wins.
+* A file that does not load (truncated, corrupt) logs a warning and is rebuilt.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import shlex
+import shutil
+import subprocess
+import tempfile
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import casadi as ca
+
+log = logging.getLogger(__name__)
+
+#: Bump when the cached functions' meaning changes.
+FORMAT = 1
+
+_MEMO: dict[str, tuple[list[ca.Function], list[ca.Function] | None, str]] = {}
+
+
+def cache_dir() -> Path | None:
+    """The cache folder, or None when the cache is off (``IKOPT_CACHE_DIR=off``)."""
+    value = os.environ.get("IKOPT_CACHE_DIR", "").strip()
+    if value.lower() in ("off", "none", "0"):
+        return None
+    if value:
+        return Path(value).expanduser()
+    xdg = os.environ.get("XDG_CACHE_HOME", "").strip()
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "ikopt"
+
+
+def compiler() -> list[str] | None:
+    """The C compiler command with its flags, or None (none found, or ``IKOPT_COMPILE=0``)."""
+    if os.environ.get("IKOPT_COMPILE", "1").strip().lower() in ("0", "off", "no", "false"):
+        return None
+    cc = os.environ.get("IKOPT_CC", "").strip()
+    cc = cc or shutil.which("gcc") or shutil.which("cc") or ""
+    if not cc:
+        return None
+    flags = shlex.split(os.environ.get("IKOPT_CFLAGS", "-O0"))
+    return [cc, *flags]
+
+
+def describe() -> str:
+    """One line for ``ikopt info``: where the cache is and whether compiled code is active."""
+    folder, cc = cache_dir(), compiler()
+    if folder is None:
+        return "NLP derivatives: interpreted CasADi SX (cache off: IKOPT_CACHE_DIR=off)"
+    how = f"compiled C ({' '.join(cc)})" if cc else "interpreted CasADi SX (no C compiler)"
+    return f"NLP derivatives: {how}, cache {folder}"
+
+
+def _key(node_fn: ca.Function) -> str:
+    h = hashlib.sha256()
+    h.update(f"ikopt-node-derivatives {FORMAT} casadi {ca.__version__}\n".encode())
+    h.update(node_fn.serialize().encode())
+    return h.hexdigest()[:32]
+
+
+def _compiled_key(key: str, cc: list[str]) -> str:
+    return hashlib.sha256(f"{key} {json.dumps(cc)}".encode()).hexdigest()[:32]
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _load_serialized(path: Path, names: Sequence[str]) -> list[ca.Function] | None:
+    if not path.exists():
+        return None
+    try:
+        stored = json.loads(path.read_text())
+        if stored.get("format") != FORMAT:
+            raise ValueError(f"format {stored.get('format')} is not {FORMAT}")
+        return [ca.Function.deserialize(stored["functions"][n]) for n in names]
+    except Exception as exc:  # any unreadable file is rebuilt
+        log.warning("cache file %s does not load (%s); rebuilding it", path, exc)
+        return None
+
+
+def _compile(folder: Path, key: str, functions: Sequence[ca.Function], cc: list[str]) -> Path:
+    """Generate one C file of ``functions`` and compile it into ``folder/key.so`` (atomic)."""
+    so = folder / f"{key}.so"
+    with tempfile.TemporaryDirectory(dir=folder, prefix=f"{key}.build.") as tmp:
+        gen = ca.CodeGenerator(f"ikopt_{key}.c", {"with_header": False})
+        for f in functions:
+            gen.add(f)
+        source = gen.generate(tmp + os.sep)
+        out = Path(tmp) / f"{key}.so"
+        subprocess.run(
+            [*cc, "-shared", "-fPIC", source, "-o", str(out)],
+            check=True, capture_output=True, text=True,
+        )  # fmt: skip
+        os.replace(out, so)
+    return so
+
+
+def _load_compiled(so: Path, names: Sequence[str]) -> list[ca.Function] | None:
+    if not so.exists():
+        return None
+    try:
+        return [ca.external(n, str(so)) for n in names]
+    except Exception as exc:
+        log.warning("compiled cache file %s does not load (%s); rebuilding it", so, exc)
+        return None
+
+
+def node_functions(
+    node_fn: ca.Function,
+    names: Sequence[str],
+    build: Callable[[], list[ca.Function]],
+    compiled: bool | None = None,
+) -> tuple[list[ca.Function], list[ca.Function] | None, str]:
+    """The functions ``build()`` returns (named ``names``, derived from ``node_fn`` alone), from
+    the cache when it holds them, else built and stored; compiled to C when ``compiled`` (None:
+    whenever a compiler is available and the cache is on). Returns the interpreted SX functions
+    (differentiable), the compiled ones (not differentiable; None when not compiled) and how they
+    were obtained: "built", "cache", "memory", plus "+compiled" / "+compiled (cache)"."""
+    folder = cache_dir()
+    cc = compiler() if compiled is not False and folder is not None else None
+    if compiled and cc is None:
+        log.info("no C compiler (or the cache is off): the interpreted functions are used")
+    key = _key(node_fn)
+    memo = key if cc is None else _compiled_key(key, cc)
+    if memo in _MEMO:
+        interpreted, native, how = _MEMO[memo]
+        return interpreted, native, "memory" + ("+compiled" if native else "")
+    native = None
+    if folder is None:
+        functions, how = build(), "built"
+    else:
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"{key}.casadi.json"
+        functions = _load_serialized(path, names)
+        how = "cache"
+        if functions is None:
+            functions, how = build(), "built"
+            stored = {"format": FORMAT, "functions": {f.name(): f.serialize() for f in functions}}
+            _write_atomic(path, json.dumps(stored).encode())
+        if cc is not None:
+            loaded = _load_compiled(folder / f"{memo}.so", names)
+            tag = "+compiled (cache)"
+            if loaded is None:
+                tag = "+compiled"
+                try:
+                    loaded = _load_compiled(_compile(folder, memo, functions, cc), names)
+                except (OSError, subprocess.CalledProcessError) as exc:
+                    log.warning("compiling the node derivatives failed (%s); interpreted", exc)
+            if loaded is not None:
+                native, how = loaded, how + tag
+    _MEMO[memo] = (functions, native, how)
+    return functions, native, how
+
+
+def clear_memory() -> None:
+    """Forget the functions held in this process (tests: force the disk path)."""
+    _MEMO.clear()
