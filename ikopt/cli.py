@@ -303,8 +303,7 @@ def _fmt(x: float) -> str:
 
 def cmd_info(args) -> int:
     from ikopt.config.loader import load_robot_argument
-    from ikopt.model import active_backend_name
-    from ikopt.transcription import cache
+    from ikopt.model import active_backend_name, cache
 
     robot = load_robot_argument(args.robot, ee_frame=args.ee_frame, task_space=args.task_space)
     model = robot.model

@@ -1,5 +1,6 @@
 """Session fixtures: small result folders (short grids) of the Panda and of the planar arm,
-written by ``ikopt run`` once per test session and shared by the view and export tests."""
+written by ``ikopt run`` once per test session and shared by the view and export tests; the
+derivative cache (:mod:`ikopt.model.cache`) in a folder of the session's own, never the user's."""
 
 from __future__ import annotations
 
@@ -13,6 +14,20 @@ from tests.helpers import PROBLEMS
 #: IBGKP on short grids (intervals per level), few starts: several distinct optima on both
 #: problems in a few seconds. The Panda's final step, 0.1 s, puts its nodes on a 1 kHz grid.
 LEVELS = {"panda_line": [5, 10], "validation_line": [8, 16]}
+
+
+@pytest.fixture(scope="session", autouse=True)
+def session_cache(tmp_path_factory):
+    """IKOPT_CACHE_DIR in a session temporary folder (tests that need another set their own)."""
+    import os
+
+    old = os.environ.get("IKOPT_CACHE_DIR")
+    os.environ["IKOPT_CACHE_DIR"] = str(tmp_path_factory.mktemp("ikopt-cache"))
+    yield
+    if old is None:
+        os.environ.pop("IKOPT_CACHE_DIR", None)
+    else:
+        os.environ["IKOPT_CACHE_DIR"] = old
 
 
 def small_result(folder: Path, problem: str) -> Path:

@@ -1,4 +1,4 @@
-"""ikopt.transcription.cache: the disk cache of the per-node derivative functions and their
+"""ikopt.model.cache: the disk cache of the per-node derivative functions and their
 compiled C code. Each test uses its own cache folder (``IKOPT_CACHE_DIR``) and the planar arm on
 a tiny grid.
 
@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from ikopt.config import load_problem
-from ikopt.transcription import cache
+from ikopt.model import cache
 from ikopt.transcription.nlp import IpoptOptions, Transcription
 from tests.helpers import PROBLEMS
 
@@ -80,7 +80,7 @@ def test_corrupt_cache_file_warns_and_rebuilds(folder, caplog):
     (path,) = folder.glob("*.casadi.json")
     path.write_text(path.read_text()[:1000])  # truncated
     cache.clear_memory()
-    with caplog.at_level(logging.WARNING, logger="ikopt.transcription.cache"):
+    with caplog.at_level(logging.WARNING, logger="ikopt.model.cache"):
         trans, again = _solve()
     assert trans.derivatives_source == "built"
     assert any("does not load" in r.getMessage() for r in caplog.records)
@@ -126,7 +126,7 @@ def test_corrupt_compiled_file_is_rebuilt(folder, caplog):
     (so,) = folder.glob("*.so")
     so.write_bytes(b"not a shared object")
     cache.clear_memory()
-    with caplog.at_level(logging.WARNING, logger="ikopt.transcription.cache"):
+    with caplog.at_level(logging.WARNING, logger="ikopt.model.cache"):
         trans, _ = _solve(compiled=None)
     assert trans.compiled and trans.derivatives_source == "cache+compiled"
     assert any("does not load" in r.getMessage() for r in caplog.records)

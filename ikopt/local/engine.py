@@ -71,7 +71,8 @@ class EngineSettings:
     compute the five kinematic indices per node; friction: add the robot's viscous friction to
     the torques; threads: CasADi map threads; dynamics: compute M, n and Jdot qd (without them,
     for kinematic velocity-level methods such as the weighted pseudoinverse, energies and torques
-    are not logged)."""
+    are not logged); compiled: the per-configuration terms compiled to C through the cache
+    (:func:`ikopt.model.cache.compiled`, interpreted when that is not possible)."""
 
     dt: float = 0.001
     feedback_gain: float = 0.0
@@ -81,6 +82,7 @@ class EngineSettings:
     friction: bool = False
     threads: int = 1
     dynamics: bool = True
+    compiled: bool = False
 
 
 @dataclass
@@ -271,7 +273,7 @@ class _Scheme:
         self.method, self.tasks, self.settings, self.secondary = method, tasks, settings, secondary
         self.space = common_task(tasks)
         self.terms = BatchTerms(robot, self.space, len(tasks), settings.threads,
-                                dynamics=settings.dynamics)  # fmt: skip
+                                dynamics=settings.dynamics, compiled=settings.compiled)  # fmt: skip
         self.friction = robot.friction if settings.friction else np.zeros(n)
         self.dt, self.gain = settings.dt, settings.feedback_gain
 

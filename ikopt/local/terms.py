@@ -27,10 +27,18 @@ class Terms:
 
 class BatchTerms:
     """Evaluates :class:`Terms` for B configurations at once (``threads`` worker threads).
-    With ``dynamics=False`` only x and J are computed (M is the identity, n and Jdqd zero)."""
+    With ``dynamics=False`` only x and J are computed (M is the identity, n and Jdqd zero).
+    ``compiled``: the per-configuration function compiled to C through
+    :func:`ikopt.model.cache.compiled` (interpreted when that is not possible)."""
 
     def __init__(
-        self, robot: Robot, task: Task, batch: int, threads: int = 1, dynamics: bool = True
+        self,
+        robot: Robot,
+        task: Task,
+        batch: int,
+        threads: int = 1,
+        dynamics: bool = True,
+        compiled: bool = False,
     ) -> None:
         S, T = robot.symbolic, task.functions(robot)
         q = ca.SX.sym("q", robot.nq)
@@ -48,6 +56,10 @@ class BatchTerms:
         self.robot, self.task = robot, task
         self.batch = batch
         self.single = single
+        if compiled:
+            from ikopt.model import cache
+
+            single = cache.compiled(single)
         if batch == 1:
             self.fn = single
         elif threads > 1:

@@ -146,7 +146,13 @@ def weighted_trajectories(
     B = len(weights)
     dt = problem.task.duration / (intervals * substeps)
     settings = EngineSettings(
-        dt=dt, feedback_gain=1.0 / dt, rules=(), indices=False, log_every=substeps, dynamics=False
+        dt=dt,
+        feedback_gain=1.0 / dt,
+        rules=(),
+        indices=False,
+        log_every=substeps,
+        dynamics=False,
+        compiled=True,
     )
     run = run_batch(robot, WeightedPseudoinverse(weights), [problem.task] * B, starts, settings)
     Q = run.q

@@ -83,6 +83,12 @@ class IbgkpSettings(Settings):
         "different optimum found so too (the level-to-level chain can drift to a worse optimum "
         "when the cost surface changes with the grid)",
     )
+    refine_drifted_only: bool = field(
+        True,
+        doc="with refine_from_first, re-solve only the optima whose chain has merged into "
+        "another optimum's on some level (the drift that re-solve repairs); measured in "
+        "BENCHMARKS.md: the re-solves of the others found no new optimum",
+    )
     cluster_cost_rtol: float = field(1e-3, check=positive, reason="must be positive")
     cluster_joint_tol: float = field(0.02, unit="[rad]", check=positive, reason="must be positive")
     tol: float = field(1e-10, check=positive, reason="must be positive", doc="Ipopt tol")
@@ -119,6 +125,7 @@ class Optimum:
     outcome: SolveOutcome
     history: list[dict] = dc_field(default_factory=list)
     coarse: tuple[np.ndarray, np.ndarray] | None = None
+    drifted: bool = False  # its chain merged into another optimum's on some level
 
 
 @dataclass
@@ -422,14 +429,28 @@ class IbgkpPlanner(Planner):
             guess = interpolate(opt.outcome.Q, trans.t, nxt.t, cyclic)
             opt.outcome = nxt.solve(guess, self.extra_upper)
             opt.history.append(self._record(n, opt.outcome))
-            # final level only; with two levels the chain's guess is the coarse one already
-            if resolve:
-                t_c, Q_c = opt.coarse
-                other = nxt.solve(interpolate(Q_c, t_c, nxt.t, cyclic), self.extra_upper)
-                if other.converged:
-                    found.append(Optimum(other, [*opt.history[:-1], self._record(n, other)],
-                                         opt.coarse))  # fmt: skip
+        self._mark_drift(optima)
+        # final level only; with two levels the chain's guess is the coarse one already
+        for opt in optima if resolve else ():
+            if self.settings.refine_drifted_only and not opt.drifted:
+                continue
+            t_c, Q_c = opt.coarse
+            other = nxt.solve(interpolate(Q_c, t_c, nxt.t, cyclic), self.extra_upper)
+            if other.converged:
+                found.append(Optimum(other, [*opt.history[:-1], self._record(n, other)],
+                                     opt.coarse))  # fmt: skip
         return self._merge_found(optima, found)
+
+    def _mark_drift(self, optima: list[Optimum]) -> None:
+        """Mark the optima whose chain outcome on this level is one optimum with a better
+        one's (clustering as on the first level)."""
+        s: IbgkpSettings = self.settings
+        kept = cluster([o.outcome for o in optima], s.cluster_cost_rtol, s.cluster_joint_tol,
+                       self._same)  # fmt: skip
+        kept_ids = {id(o) for o in kept}
+        for o in optima:
+            if o.outcome.converged and id(o.outcome) not in kept_ids:
+                o.drifted = True
 
     def _merge_found(self, optima: list[Optimum], found: list[Optimum]) -> list[Optimum]:
         """The optima followed on: those re-solved from the first level (``found``) within the

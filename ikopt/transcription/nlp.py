@@ -23,8 +23,9 @@ import scipy.sparse as sp
 
 from ikopt.constraints import Constraint
 from ikopt.costs import Cost
+from ikopt.model import cache
 from ikopt.problem.problem import InitialKind, Problem
-from ikopt.transcription import cache, differences, structured
+from ikopt.transcription import differences, structured
 
 #: Ipopt return statuses counted as converged.
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -40,7 +41,7 @@ class IpoptOptions:
     Lagrangian from per-node SX derivatives (:mod:`ikopt.transcription.structured`; ``expand``
     does not apply); "casadi" lets CasADi differentiate the whole mapped graph. ``compiled``:
     the per-node functions compiled to C (None: when a compiler and the cache are available,
-    :mod:`ikopt.transcription.cache`; False: interpreted)."""
+    :mod:`ikopt.model.cache`; False: interpreted)."""
 
     tol: float = 1e-10
     constr_viol_tol: float = 1e-10
@@ -329,6 +330,8 @@ class Transcription:
             zero = problem.initial.zero_velocity
             QD = differences.velocities(Qfull.T, self.dt, zero, self.cyclic)
             QDD = differences.accelerations(QD, self.dt, self.cyclic)
+            if self.options.compiled is not False:
+                node = cache.compiled(node)  # evaluated only: never differentiated
             Gm = node.map(self.nodes)(Qfull, QD.T, QDD.T)
             P = ca.MX.sym("p", self.x_ref.size)  # unused: the integrands do not see the task
             self._integrals = ca.Function(

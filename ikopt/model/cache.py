@@ -184,6 +184,30 @@ def node_functions(
     return functions, native, how
 
 
+def compiled(fn: ca.Function) -> ca.Function:
+    """``fn`` compiled to C through the cache (for evaluation only: the compiled function has
+    no derivatives), or ``fn`` itself when the cache is off, no compiler is found or compiling
+    fails."""
+    folder, cc = cache_dir(), compiler()
+    if folder is None or cc is None:
+        return fn
+    h = hashlib.sha256(f"ikopt-function {FORMAT} casadi {ca.__version__}\n".encode())
+    h.update(fn.serialize().encode())
+    memo = _compiled_key(h.hexdigest()[:32], cc)
+    if memo in _MEMO:
+        return _MEMO[memo][1][0]
+    folder.mkdir(parents=True, exist_ok=True)
+    loaded = _load_compiled(folder / f"{memo}.so", [fn.name()])
+    if loaded is None:
+        try:
+            loaded = _load_compiled(_compile(folder, memo, [fn], cc), [fn.name()])
+        except (OSError, subprocess.CalledProcessError) as exc:
+            log.warning("compiling %s failed (%s); interpreted", fn.name(), exc)
+    out = loaded[0] if loaded else fn
+    _MEMO[memo] = ([fn], [out], "compiled")
+    return out
+
+
 def clear_memory() -> None:
     """Forget the functions held in this process (tests: force the disk path)."""
     _MEMO.clear()
