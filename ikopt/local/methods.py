@@ -94,12 +94,12 @@ class WeightedPseudoinverse(VelocityMethod):
     def __init__(self, W: np.ndarray, damping: float = 0.0) -> None:
         super().__init__(damping)
         self.W = np.asarray(W, dtype=float)
+        # W is constant: invert it once (a batched solve per step cost 2.8 us per element)
+        self.W_inv = np.linalg.inv(self.W)
 
     def joint_velocity(self, terms, v, secondary=None):
         J = terms.J
-        JT = np.swapaxes(J, 1, 2)
-        W = np.broadcast_to(self.W, (J.shape[0], *self.W.shape[-2:]))
-        Winv_JT = np.linalg.solve(W, JT)
+        Winv_JT = self.W_inv @ np.swapaxes(J, 1, 2)
         return _gram_solve(J, Winv_JT, v, self.damping)
 
 
