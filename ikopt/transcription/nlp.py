@@ -4,7 +4,9 @@ derivatives.
 Decision variables are the joint positions at the nodes of a uniform grid of ``intervals`` steps
 (for cyclic problems the last node is the first one, so it is not a variable). Velocities and
 accelerations follow from :mod:`ikopt.transcription.differences`; the per-node quantities are SX
-functions mapped over the nodes. Constraints: exact tracking, the task error e(q_k, ref(t_k)) = 0
+functions mapped over the nodes, and Ipopt's derivatives are assembled from their per-node
+derivatives (:mod:`ikopt.transcription.structured`, cached and compiled by
+:mod:`ikopt.model.cache`). Constraints: exact tracking, the task error e(q_k, ref(t_k)) = 0
 at every node (eq. 4-8 at k = 0), the problem's path constraints, joint position limits as
 bounds (eq. 4-11),
 and optional integral constraints (the epsilon-constraint method) with bounds given per solve.
