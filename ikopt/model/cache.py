@@ -71,7 +71,9 @@ def describe() -> str:
     folder, cc = cache_dir(), compiler()
     if folder is None:
         return "NLP derivatives: interpreted CasADi SX (cache off: IKOPT_CACHE_DIR=off)"
-    how = f"compiled C ({' '.join(cc)})" if cc else "interpreted CasADi SX (no C compiler)"
+    off = os.environ.get("IKOPT_COMPILE", "1").strip().lower() in ("0", "off", "no", "false")
+    why = "IKOPT_COMPILE=0" if off else "no C compiler"
+    how = f"compiled C ({' '.join(cc)})" if cc else f"interpreted CasADi SX ({why})"
     return f"NLP derivatives: {how}, cache {folder}"
 
 
