@@ -100,7 +100,8 @@ def _fill(args) -> float:
 
 
 def _in_processes(folder, compiled, count: int) -> list[float]:
-    with mp.get_context("spawn").Pool(count) as pool:
+    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+    with mp.get_context(method).Pool(count) as pool:
         return pool.map(_fill, [(str(folder), compiled)] * count)
 
 
