@@ -79,7 +79,8 @@ class EngineSettings:
     for kinematic velocity-level methods such as the weighted pseudoinverse, energies and torques
     are not logged); avoidance: the null-space obstacle avoidance of velocity-level methods
     (:class:`ikopt.local.avoidance.AvoidanceSettings`: gain [1/s], activation distance [m];
-    needs a scene)."""
+    needs a scene); compiled: the per-configuration terms compiled to C through the cache
+    (:func:`ikopt.model.cache.compiled`, interpreted when that is not possible)."""
 
     dt: float = 0.001
     feedback_gain: float = 0.0
@@ -90,6 +91,7 @@ class EngineSettings:
     threads: int = 1
     dynamics: bool = True
     avoidance: object = None  # AvoidanceSettings (ikopt.local.avoidance) or None: off
+    compiled: bool = False
 
 
 @dataclass
@@ -286,7 +288,7 @@ class _Scheme:
         self.method, self.tasks, self.settings, self.secondary = method, tasks, settings, secondary
         self.space = common_task(tasks)
         self.terms = BatchTerms(robot, self.space, len(tasks), settings.threads,
-                                dynamics=settings.dynamics)  # fmt: skip
+                                dynamics=settings.dynamics, compiled=settings.compiled)  # fmt: skip
         self.friction = robot.friction if settings.friction else np.zeros(n)
         self.dt, self.gain = settings.dt, settings.feedback_gain
         self.clearance = None

@@ -6,7 +6,8 @@ Decision variables are the joint positions at the nodes of a uniform grid of ``i
 accelerations follow from :mod:`ikopt.transcription.differences` (the backward scheme of eq. 3-20
 with the rectangle rule, and for the motor costs the central scheme with the trapezoid rule:
 each cost term says which by its ``scheme``); the per-node quantities are SX functions mapped
-over the nodes. Constraints: exact tracking, the task error e(q_k, ref(t_k)) = 0
+over the nodes, and Ipopt's derivatives are assembled from their per-node derivatives (:mod:`ikopt.transcription.structured`, cached and compiled by
+:mod:`ikopt.model.cache`). Constraints: exact tracking, the task error e(q_k, ref(t_k)) = 0
 at every node (eq. 4-8 at k = 0), the problem's path constraints, joint position limits as
 bounds (eq. 4-11),
 and optional integral constraints (the epsilon-constraint method) with bounds given per solve.
@@ -21,11 +22,13 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+import scipy.sparse as sp
 
 from ikopt.constraints import Constraint
 from ikopt.costs import Cost, WeightedSum
+from ikopt.model import cache
 from ikopt.problem.problem import InitialKind, Problem
-from ikopt.transcription import differences
+from ikopt.transcription import differences, structured
 
 #: Ipopt return statuses counted as converged.
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -36,7 +39,12 @@ class IpoptOptions:
     """Ipopt settings: tol (dual and complementarity), constr_viol_tol [constraint units],
     max_iter, and whether to expand the MX graph to SX: faster iterations, slower build; ``None``
     expands when the expanded graph stays small (nodes x per-node instructions below
-    ``expand_limit``), which measured best on planar3r (expand) and the Panda (do not)."""
+    ``expand_limit``), which measured best on planar3r (expand) and the Panda (do not).
+    ``derivatives``: "structured" (default) assembles Ipopt's gradient, Jacobian and Hessian of the
+    Lagrangian from per-node SX derivatives (:mod:`ikopt.transcription.structured`; ``expand``
+    does not apply); "casadi" lets CasADi differentiate the whole mapped graph. ``compiled``:
+    the per-node functions compiled to C (None: when a compiler and the cache are available,
+    :mod:`ikopt.model.cache`; False: interpreted)."""
 
     tol: float = 1e-10
     constr_viol_tol: float = 1e-10
@@ -45,6 +53,8 @@ class IpoptOptions:
     expand: bool | None = None
     expand_limit: int = 50_000
     linear_solver: str = "mumps"
+    derivatives: str = "structured"
+    compiled: bool | None = None
 
 
 @dataclass(frozen=True)
@@ -65,6 +75,15 @@ class SolveOutcome:
     @property
     def converged(self) -> bool:
         return self.status in CONVERGED
+
+
+def split_integrand(cost: Cost, robot, q, qd, qdd, qdc, qddc) -> list:
+    """[backward part, central part] of a cost's integrand (SX): each term on the difference
+    scheme it names (``scheme``: the motor costs integrate on central differences)."""
+    terms = cost.terms if isinstance(cost, WeightedSum) else ((1.0, cost),)
+    back = [w * c.integrand(robot, q, qd, qdd) for w, c in terms if c.scheme != "central"]
+    cent = [w * c.integrand(robot, q, qdc, qddc) for w, c in terms if c.scheme == "central"]
+    return [sum(back) if back else ca.SX(0), sum(cent) if cent else ca.SX(0)]
 
 
 class Transcription:
@@ -101,11 +120,7 @@ class Transcription:
         xr = ca.SX.sym("x_ref", p)
 
         def split(cost: Cost) -> list:
-            """[backward part, central part] of a cost's integrand (SX)."""
-            terms = cost.terms if isinstance(cost, WeightedSum) else ((1.0, cost),)
-            back = [w * c.integrand(robot, q, qd, qdd) for w, c in terms if c.scheme != "central"]
-            cent = [w * c.integrand(robot, q, qdc, qddc) for w, c in terms if c.scheme == "central"]
-            return [sum(back) if back else ca.SX(0), sum(cent) if cent else ca.SX(0)]
+            return split_integrand(cost, robot, q, qd, qdd, qdc, qddc)
 
         outs = [task.functions(robot).error(q, xr), *split(self.cost)]
         for c in self.extra:
@@ -123,40 +138,24 @@ class Transcription:
         self.path_lo = np.concatenate(lo) if lo else np.zeros(0)
         self.path_hi = np.concatenate(hi) if hi else np.zeros(0)
 
-        # MX graph: variables, differences, mapped node function
         X = ca.MX.sym("Q", nq, self.free_nodes)
         P = ca.MX.sym("X_ref", p, self.nodes)
-        Qfull = ca.horzcat(X, X[:, 0]) if self.cyclic else X
-        zero = problem.initial.zero_velocity
-        QD = differences.velocities(Qfull.T, self.dt, zero, self.cyclic)
-        QDD = differences.accelerations(QD, self.dt, self.cyclic)
-        QDC, QDDC = differences.central(Qfull.T, self.dt, zero and not self.cyclic, self.cyclic)
-        mapped = self.node_fn.map(self.nodes)
-        res = mapped(Qfull, QD.T, QDD.T, QDC.T, QDDC.T, P)
-        w, wc = ca.DM(self.weights).T, ca.DM(self.trapezoid).T
-
-        def integral(back, cent):
-            return ca.mtimes(w, back.T) + ca.mtimes(wc, cent.T)
-
-        track = res[0]
-        f = integral(res[1], res[2])
-        extras = [integral(res[3 + 2 * i], res[4 + 2 * i]) for i in range(len(self.extra))]
-        pathv = res[-1]
-        # cyclic: the last node is the first, and so is its tracking constraint (not repeated)
-        g_parts = [ca.vec(track[:, : self.free_nodes])]
-        if self.constraints:
-            g_parts.append(ca.vec(pathv))
-        g_parts += extras
-        g = ca.vertcat(*g_parts)
         self.n_track = m * self.free_nodes
         self.n_path = len(self.path_lo) * self.nodes
         self.n_extra = len(self.extra)
-        expand = options.expand
-        if expand is None:
-            expand = self.node_fn.n_instructions() * self.nodes < options.expand_limit
-        self.expanded = bool(expand)
+        if options.derivatives == "structured":
+            f, g, derivative_opts = self._structured(X, P)
+            self.expanded = False
+        else:
+            f, g = self._mapped(X, P)
+            self.derivatives_source = "casadi"
+            expand = options.expand
+            if expand is None:
+                expand = self.node_fn.n_instructions() * self.nodes < options.expand_limit
+            self.expanded = bool(expand)
+            derivative_opts = {"expand": self.expanded}
         opts = {
-            "expand": self.expanded,
+            **derivative_opts,
             "print_time": False,
             "ipopt": {
                 "print_level": 0,
@@ -177,6 +176,134 @@ class Transcription:
         )
         self.x_ref = task.reference(self.t).value.T
         self._bounds()
+
+    def _differences(self, X):
+        """(Qfull, QD, QDD, QDC, QDDC) of the decision variables X (nq, free nodes): positions on
+        the full grid, backward and central velocities and accelerations (nodes, nv)."""
+        zero = self.problem.initial.zero_velocity
+        Qfull = ca.horzcat(X, X[:, 0]) if self.cyclic else X
+        QD = differences.velocities(Qfull.T, self.dt, zero, self.cyclic)
+        QDD = differences.accelerations(QD, self.dt, self.cyclic)
+        QDC, QDDC = differences.central(Qfull.T, self.dt, zero and not self.cyclic, self.cyclic)
+        return Qfull, QD, QDD, QDC, QDDC
+
+    def _mapped(self, X: ca.MX, P: ca.MX) -> tuple[ca.MX, ca.MX]:
+        """Objective and constraints as the node function mapped over the grid (CasADi
+        differentiates the whole graph)."""
+        Qfull, QD, QDD, QDC, QDDC = self._differences(X)
+        res = self.node_fn.map(self.nodes)(Qfull, QD.T, QDD.T, QDC.T, QDDC.T, P)
+        w, wc = ca.DM(self.weights).T, ca.DM(self.trapezoid).T
+
+        def integral(back, cent):
+            return ca.mtimes(w, back.T) + ca.mtimes(wc, cent.T)
+
+        f = integral(res[1], res[2])
+        extras = [integral(res[3 + 2 * i], res[4 + 2 * i]) for i in range(len(self.extra))]
+        # cyclic: the last node is the first, and so is its tracking constraint (not repeated)
+        g_parts = [ca.vec(res[0][:, : self.free_nodes])]
+        if self.constraints:
+            g_parts.append(ca.vec(res[-1]))
+        g_parts += extras
+        return f, ca.vertcat(*g_parts)
+
+    def _node_map(self) -> sp.csr_matrix:
+        """A ((nq + 4 nv) nodes x n_variables): the node variables z_k = (q_k, qd_k, qdd_k,
+        qd_central_k, qdd_central_k), stacked node after node, as a linear map of the decision
+        vector."""
+        nq = self.problem.robot.nq
+        Xs = ca.SX.sym("Q", nq, self.free_nodes)
+        Qfull, QD, QDD, QDC, QDDC = self._differences(Xs)
+        Z = ca.vec(ca.vertcat(Qfull, QD.T, QDD.T, QDC.T, QDDC.T))
+        A = ca.Function("node_map", [ca.vec(Xs)], [ca.jacobian(Z, ca.vec(Xs))])
+        return sp.csr_matrix(A(np.zeros(self.n_variables)).sparse())
+
+    def _combination(self, R: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+        """K_f (1 x R nodes) and K_g (n_g x R nodes): the objective and the constraints as
+        linear combinations of the stacked node outputs c_k = (track, G, G_central, extras as
+        (backward, central) pairs, path): backward parts with the rectangle weights, central
+        parts with the trapezoid weights."""
+        m = self.problem.task.dim
+        ne, npath, N = self.n_extra, len(self.path_lo), self.nodes
+        k = np.arange(N)
+        kf = sp.csr_matrix(
+            (np.concatenate([self.weights, self.trapezoid]),
+             (np.zeros(2 * N, int), np.concatenate([k * R + m, k * R + m + 1]))),
+            shape=(1, R * N),
+        )  # fmt: skip
+        rows, cols, vals = [], [], []
+        kt = np.repeat(np.arange(self.free_nodes), m)
+        it = np.tile(np.arange(m), self.free_nodes)
+        rows.append(kt * m + it), cols.append(kt * R + it), vals.append(np.ones(kt.size))
+        kp, jp = np.repeat(k, npath), np.tile(np.arange(npath), N)
+        rows.append(self.n_track + kp * npath + jp)
+        cols.append(kp * R + m + 2 + 2 * ne + jp)
+        vals.append(np.ones(kp.size))
+        for e in range(ne):
+            for part, weights in ((0, self.weights), (1, self.trapezoid)):
+                rows.append(np.full(N, self.n_track + self.n_path + e))
+                cols.append(k * R + m + 2 + 2 * e + part)
+                vals.append(weights)
+        n_g = self.n_track + self.n_path + ne
+        kg = sp.csr_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(n_g, R * N),
+        )
+        return kf, kg
+
+    def _structured(self, X: ca.MX, P: ca.MX) -> tuple[ca.MX, ca.MX, dict]:
+        """Objective, constraints and Ipopt's derivative functions assembled from per-node
+        derivatives (:mod:`ikopt.transcription.structured`)."""
+        N = self.nodes
+        m = self.problem.task.dim
+
+        def build() -> list[ca.Function]:
+            nd = structured.node_derivatives(self.node_fn, (m, m + 1))
+            return [nd.value, nd.jacobian, nd.hessian, nd.objective_gradient]
+
+        fns, native, self.derivatives_source = cache.node_functions(
+            self.node_fn, structured.NODE_FUNCTIONS, build, self.options.compiled
+        )
+        self.compiled = native is not None
+        # CasADi differentiates the NLP's f and g once more (its multipliers): SX values there
+        value = fns[0]
+        nd = structured.NodeDerivatives(*(native or fns), objective_rows=(m, m + 1))
+        self.node_derivatives = nd
+        R = nd.value.size1_out(0)
+        A = self._node_map()
+        kf, kg = self._combination(R)
+        x, p = ca.vec(X), ca.vec(P)
+        Z = ca.reshape(ca.mtimes(structured.casadi_sparse(A), x), A.shape[0] // N, N)
+        Pm = ca.reshape(p, P.shape[0], N)
+        KF, KG = structured.casadi_sparse(kf), structured.casadi_sparse(kg)
+        c = ca.vec(nd.value.map(N)(Z, Pm))
+        f, g = ca.mtimes(KF, c), ca.mtimes(KG, c)
+        c_sx = c if value is nd.value else ca.vec(value.map(N)(Z, Pm))
+        derivs = []
+        k = np.arange(N)[:, None] * R
+        objective_cols = (k + np.array(nd.objective_rows)[None, :]).ravel()  # node by node
+        for left, fn in ((kf[:, objective_cols], nd.objective_gradient), (kg, nd.jacobian)):
+            jnz = ca.vec(fn.map(N)(Z, Pm).nz[:])
+            T, r, cc, shape = structured.assembly(fn.sparsity_out(0), N, A, left, False)
+            vals = ca.mtimes(structured.casadi_sparse(T), jnz)
+            derivs.append(structured.place(vals, r, cc, shape))
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", kg.shape[0])
+        K = sp.vstack([kf, kg]).T.tocsr()
+        mu = ca.reshape(ca.mtimes(structured.casadi_sparse(K), ca.vertcat(lam_f, lam_g)), R, N)
+        hess = nd.hessian.map(N)(Z, Pm, mu)
+        T, r, cc, shape = structured.assembly(nd.hessian.sparsity_out(0), N, A, None, True)
+        H = structured.place(
+            ca.mtimes(structured.casadi_sparse(T), ca.vec(hess.nz[:])), r, cc, shape
+        )
+        opts = {
+            "grad_f": ca.Function(
+                "nlp_grad_f", [x, p], [f, derivs[0].T], ["x", "p"], ["f", "grad"]
+            ),
+            "jac_g": ca.Function("nlp_jac_g", [x, p], [g, derivs[1]], ["x", "p"], ["g", "jac"]),
+            "hess_lag": ca.Function(
+                "nlp_hess_l", [x, p, lam_f, lam_g], [H], ["x", "p", "lam_f", "lam_g"], ["hess"]
+            ),
+        }
+        return ca.mtimes(KF, c_sx), ca.mtimes(KG, c_sx), opts
 
     def _bounds(self) -> None:
         problem = self.problem
@@ -221,13 +348,40 @@ class Transcription:
 
     def objectives(self, Qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The objective (C,) and the integral-constraint values (C, n_extra) of many
-        trajectories Qs (C, nodes, nq), in one mapped call."""
+        trajectories Qs (C, nodes, nq), in one mapped call of the integrands alone (no
+        tracking or path constraints)."""
         C = Qs.shape[0]
         X = Qs[:, : self.free_nodes].reshape(C, -1).T
         p = self.x_ref.reshape(-1, order="F")
-        f, g = self.evaluate_fn.map(C)(X, np.tile(p[:, None], (1, C)))
-        g = np.asarray(g)
-        return np.asarray(f).ravel(), g[g.shape[0] - self.n_extra :].T
+        out = np.asarray(self._integrals_fn().map(C)(X, np.tile(p[:, None], (1, C))))
+        return out[0], out[1:].T
+
+    def _integrals_fn(self) -> ca.Function:
+        """(x, p) -> [f; extra integrals], from the integrands alone (built on first use)."""
+        if not hasattr(self, "_integrals"):
+            robot = self.problem.robot
+            q, qd = ca.SX.sym("q", robot.nq), ca.SX.sym("qd", robot.nv)
+            qdd = ca.SX.sym("qdd", robot.nv)
+            qdc, qddc = ca.SX.sym("qd_central", robot.nv), ca.SX.sym("qdd_central", robot.nv)
+            parts = [split_integrand(c, robot, q, qd, qdd, qdc, qddc)
+                     for c in (self.cost, *self.extra)]  # fmt: skip
+            node = ca.Function(
+                "node_integrands", [q, qd, qdd, qdc, qddc],
+                [ca.vertcat(*[p[0] for p in parts]), ca.vertcat(*[p[1] for p in parts])],
+                ["q", "qd", "qdd", "qd_central", "qdd_central"], ["G", "G_central"],
+                {"cse": True},
+            )  # fmt: skip
+            X = ca.MX.sym("Q", robot.nq, self.free_nodes)
+            Qfull, QD, QDD, QDC, QDDC = self._differences(X)
+            if self.options.compiled is not False:
+                node = cache.compiled(node)  # evaluated only: never differentiated
+            Gb, Gc = node.map(self.nodes)(Qfull, QD.T, QDD.T, QDC.T, QDDC.T)
+            values = ca.mtimes(Gb, ca.DM(self.weights)) + ca.mtimes(Gc, ca.DM(self.trapezoid))
+            P = ca.MX.sym("p", self.x_ref.size)  # unused: the integrands do not see the task
+            self._integrals = ca.Function(
+                "integrals", [ca.vec(X), P], [values], ["x", "p"], ["values"]
+            )
+        return self._integrals
 
     def violation(self, x: np.ndarray, g: np.ndarray) -> tuple[float, float]:
         """Largest violation of bounds and constraints, and the largest node tracking error (the
