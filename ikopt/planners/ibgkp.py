@@ -52,6 +52,7 @@ from ikopt.planners.sizes import (
 from ikopt.problem.problem import InitialKind, Problem
 from ikopt.settings import Settings, field, non_negative, positive
 from ikopt.transcription.nlp import IpoptOptions, SolveOutcome, Transcription
+from ikopt.transcription.spline import cubic_spline
 
 
 @dataclass(frozen=True)
@@ -191,14 +192,12 @@ def solve_many(
 
 
 def interpolate(Q: np.ndarray, t_from: np.ndarray, t_to: np.ndarray, cyclic: bool) -> np.ndarray:
-    """Cubic-spline interpolation of joint positions (nodes, nq) onto a new grid."""
-    bc = "periodic" if cyclic else "not-a-knot"
+    """Cubic-spline interpolation of joint positions (nodes, nq) onto a new grid (not-a-knot
+    ends, periodic for cyclic problems: :func:`ikopt.transcription.spline.cubic_spline`)."""
     if cyclic:
         Q = Q.copy()
         Q[-1] = Q[0]
-    from scipy.interpolate import CubicSpline  # imported on use: start-up stays short
-
-    return CubicSpline(t_from, Q, axis=0, bc_type=bc)(t_to)
+    return cubic_spline(t_from, Q, t_to, periodic=cyclic)
 
 
 def cluster(
