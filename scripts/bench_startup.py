@@ -61,8 +61,8 @@ def main() -> None:
         "### Start-up overhead of `ikopt run --no-figures` (issue 13)",
         "",
         f"Command: `python scripts/bench_startup.py --repeats {args.repeats} --write` — commit "
-        f"{commit()}, {machine()}; load average (1 min) {load:.1f} at the end (2 cores: other "
-        "jobs were running, the minimum is the least disturbed figure). Fresh processes of "
+        f"{commit()}, {machine()}; load average (1 min) {load:.1f} at the end (on a shared "
+        "machine the minimum is the least disturbed figure). Fresh processes of "
         f"`ikopt run {args.config} --no-figures` (the result folder with trajectory files, "
         "result.json, the problem's copy and view.html, no PNG figures); overhead = process wall "
         "- the planner's own wall time (result.json `timings_s.total`).",
