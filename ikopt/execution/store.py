@@ -15,12 +15,12 @@ import os
 import pickle
 import re
 import shutil
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 from ikopt.execution.base import ExecutionError
+from ikopt.files import atomic_write
 
 RECORDS = "tasks"
 MANIFEST = "manifest.json"
@@ -65,7 +65,7 @@ class RecordStore:
         store.folder.mkdir(parents=True, exist_ok=True)
         for stale in store.folder.glob(".*.tmp"):
             stale.unlink(missing_ok=True)
-        _atomic_write(path, json.dumps({**manifest, "keys": keys}, indent=1).encode())
+        atomic_write(path, json.dumps({**manifest, "keys": keys}, indent=1).encode(), durable=True)
         return store
 
     def path(self, key: str) -> Path:
@@ -76,7 +76,7 @@ class RecordStore:
         return {p.stem for p in self.folder.glob("*.pkl")}
 
     def write(self, key: str, value: Any) -> None:
-        _atomic_write(self.path(key), pickle.dumps(value, protocol=5))
+        atomic_write(self.path(key), pickle.dumps(value, protocol=5), durable=True)
 
     def read(self, key: str) -> Any:
         with self.path(key).open("rb") as stream:
@@ -94,20 +94,6 @@ class RecordStore:
                 os.link(p, target / p.name)
             except OSError:
                 shutil.copy2(p, target / p.name)
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    """Write ``data`` to a temporary sibling, flush it to disk and rename it over ``path``."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as stream:
-            stream.write(data)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def fingerprint(doc: Any) -> str:

@@ -35,6 +35,8 @@ from pathlib import Path
 
 import casadi as ca
 
+from ikopt.files import atomic_write
+
 log = logging.getLogger(__name__)
 
 #: Bump when the cached functions' meaning changes.
@@ -86,17 +88,6 @@ def _key(node_fn: ca.Function) -> str:
 
 def _compiled_key(key: str, cc: list[str]) -> str:
     return hashlib.sha256(f"{key} {json.dumps(cc)}".encode()).hexdigest()[:32]
-
-
-def _write_atomic(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _load_serialized(path: Path, names: Sequence[str]) -> list[ca.Function] | None:
@@ -170,7 +161,7 @@ def node_functions(
         if functions is None:
             functions, how = build(), "built"
             stored = {"format": FORMAT, "functions": {f.name(): f.serialize() for f in functions}}
-            _write_atomic(path, json.dumps(stored).encode())
+            atomic_write(path, json.dumps(stored).encode())
         if cc is not None:
             loaded = _load_compiled(folder / f"{memo}.so", names)
             tag = "+compiled (cache)"

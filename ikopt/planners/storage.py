@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from ikopt.files import atomic_write
 from ikopt.model.symbolic import active_backend_name
 from ikopt.problem.problem import Problem
 
@@ -133,14 +134,7 @@ def swap_in(staging: Path, target: Path) -> None:
 
 
 def atomic_write_text(path: Path, text: str) -> None:
-    """Write a text file through a temporary sibling and a rename."""
+    """Write a UTF-8 text file atomically (:func:`ikopt.files.atomic_write`), its folder made."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write(path, text.encode("utf-8"))
