@@ -334,13 +334,8 @@ def _obstacle_shapes(ob) -> list[tuple[object, np.ndarray]]:
 
 
 def _rotation_from_y(direction: np.ndarray) -> np.ndarray:
-    """A rotation taking the y axis onto the unit ``direction`` (Rodrigues)."""
-    y = np.array([0.0, 1.0, 0.0])
-    v, c = np.cross(y, direction), float(y @ direction)
-    if np.linalg.norm(v) < 1e-12:
-        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
-    vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-    return np.eye(3) + vx + vx @ vx / (1 + c)
+    """A rotation taking the y axis onto the unit ``direction`` (meshcat cylinders lie along y)."""
+    return pin.Quaternion.FromTwoVectors(np.array([0.0, 1.0, 0.0]), direction).matrix()
 
 
 def _node(name: str) -> str:
