@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ikopt.errors import SceneError
+from ikopt.scene.scene import non_adjacent_pairs
 
 log = logging.getLogger(__name__)
 
@@ -139,14 +140,10 @@ class ExactChecker:
         self-collision rows: the same joint, or a joint and its parent, are excluded)."""
         import pinocchio as pin
 
-        objs = gmodel.geometryObjects
-        for i in range(self.n_robot):
-            for j in range(i + 1, self.n_robot):
-                ji, jj = objs[i].parentJoint, objs[j].parentJoint
-                if ji == jj or model.parents[ji] == jj or model.parents[jj] == ji:
-                    continue
-                gmodel.addCollisionPair(pin.CollisionPair(i, j))
-                self.pairs.append((self.robot_names[i], self.robot_names[j]))
+        joints = [o.parentJoint for o in gmodel.geometryObjects[: self.n_robot]]
+        for i, j in non_adjacent_pairs(model, joints):
+            gmodel.addCollisionPair(pin.CollisionPair(i, j))
+            self.pairs.append((self.robot_names[i], self.robot_names[j]))
 
     def full_q(self, q: np.ndarray) -> np.ndarray:
         """The checker model's configuration for the arm's q [rad]."""

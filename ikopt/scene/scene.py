@@ -15,6 +15,18 @@ from ikopt.scene.link_primitive import LinkPrimitive
 TOLERANCE = 0.005
 
 
+def non_adjacent_pairs(model, joints: list[int]) -> list[tuple[int, int]]:
+    """Index pairs (i < j) of ``joints`` (Pinocchio joint indices of ``model``) that are
+    neither the same joint nor a joint and its parent: the pairs self-collision checks."""
+    out = []
+    for i in range(len(joints)):
+        for j in range(i + 1, len(joints)):
+            a, b = joints[i], joints[j]
+            if a != b and model.parents[a] != b and model.parents[b] != a:
+                out.append((i, j))
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class Scene:
     """``obstacles`` (Sphere, Capsule, Box, HalfSpace, fixed in the world), the robot's
@@ -82,14 +94,7 @@ class Scene:
         """Index pairs (i < j) of the primitives on non-adjacent links of ``robot``."""
         model = robot.model
         joint = [model.frames[model.getFrameId(p.frame)].parentJoint for p in self.primitives]
-        out = []
-        for i in range(len(joint)):
-            for j in range(i + 1, len(joint)):
-                ji, jj = joint[i], joint[j]
-                if ji == jj or model.parents[ji] == jj or model.parents[jj] == ji:
-                    continue
-                out.append((i, j))
-        return out
+        return non_adjacent_pairs(model, joint)
 
     def rows(self, robot, q) -> list:
         """The constraint rows [m] at configuration q (SX or MX column)."""
