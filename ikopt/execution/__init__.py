@@ -27,6 +27,12 @@ def make_executor(spec: ExecutorSpec) -> Executor:
     return DaskExecutor(spec.address, spec.timeout)
 
 
+def local_executor(processes: int) -> Executor:
+    """A study's default executor: ``processes`` local processes when more than one, else the
+    calling process."""
+    return ProcessExecutor(processes) if processes > 1 else InProcessExecutor()
+
+
 __all__ = [
     "ExecutionError",
     "Executor",
@@ -37,6 +43,7 @@ __all__ = [
     "RecordStore",
     "TaskRun",
     "fingerprint",
+    "local_executor",
     "make_executor",
     "run_tasks",
     "task_seed",

@@ -20,10 +20,9 @@ import numpy as np
 
 from ikopt.execution import (
     Executor,
-    InProcessExecutor,
-    ProcessExecutor,
     RecordStore,
     fingerprint,
+    local_executor,
     run_tasks,
     task_seed,
 )
@@ -196,7 +195,7 @@ def run_campaign(
     job = CampaignJob(problems, dict(cfg.methods), glob, cfg.seed)
     tasks = plan_tasks(cfg)
     own = executor is None
-    executor = executor or (ProcessExecutor(processes) if processes > 1 else InProcessExecutor())
+    executor = executor or local_executor(processes)
     try:
         ran = run_tasks(executor, run_campaign_task, job, tasks, store, progress)
     finally:

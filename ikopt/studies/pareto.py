@@ -28,10 +28,9 @@ import numpy as np
 
 from ikopt.execution import (
     Executor,
-    InProcessExecutor,
-    ProcessExecutor,
     RecordStore,
     fingerprint,
+    local_executor,
     run_tasks,
 )
 
@@ -240,7 +239,7 @@ def pareto_front(
         raise ValueError(f"k = {k}: at least 2 levels per direction are needed")
     names = sweep_names(method)
     own = executor is None
-    executor = executor or (ProcessExecutor(processes) if processes > 1 else InProcessExecutor())
+    executor = executor or local_executor(processes)
     rounds = _Rounds(executor, problem, store, progress, 2 + k * len(names))
     try:
         anchors = rounds.run({"anchor_f1": ("anchor", 0), "anchor_f2": ("anchor", 1)})

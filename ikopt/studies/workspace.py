@@ -30,10 +30,9 @@ import numpy as np
 
 from ikopt.execution import (
     Executor,
-    InProcessExecutor,
-    ProcessExecutor,
     RecordStore,
     fingerprint,
+    local_executor,
     run_tasks,
 )
 from ikopt.local.engine import EngineSettings, RuleKind, StopRule, run_batch
@@ -342,7 +341,7 @@ def run_workspaces(
     warm_up(cfg, directions)
     job = WorkspaceJob(cfg, tuple(pairs), directions, engine_settings(cfg))
     own = executor is None
-    executor = executor or (ProcessExecutor(processes) if processes > 1 else InProcessExecutor())
+    executor = executor or local_executor(processes)
     try:
         ran = run_tasks(executor, run_batch_task, job, batches, store, progress)
     finally:
