@@ -6,10 +6,11 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 from ikopt.model import build_chain, load_builtin
 from ikopt.model.builtin import planar3r_spec
-from ikopt.task import Line, PositionTask, SmoothProfile
+from ikopt.task import Line, PoseTask, PositionTask, SmoothProfile
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ROOT / "problems"
@@ -69,3 +70,25 @@ def position_task(robot, trajectory=None):
         direction[0] = 1.0
         trajectory = Line(np.zeros(len(axes)), direction, SmoothProfile(0.1, 1.0))
     return PositionTask(trajectory, axes=axes)
+
+
+def node_errors(p, traj) -> tuple[float, float]:
+    """Largest position [m] and orientation [rad] errors over the nodes, by Pinocchio alone:
+    |p - p_ref| and |log3(R_ref^T R)| (pose), or the angle between the tool axis and its
+    reference direction (position_axis)."""
+    model = p.robot.model
+    data = model.createData()
+    fid = p.robot.frame_id(p.task.frame)
+    ref = p.task.reference(traj.t).value
+    pos, ang = 0.0, 0.0
+    for q, x in zip(traj.q, ref):
+        pin.framesForwardKinematics(model, data, q)
+        M = data.oMf[fid]
+        pos = max(pos, float(np.linalg.norm(M.translation - x[:3])))
+        if isinstance(p.task, PoseTask):
+            R_ref = x[3:12].reshape(3, 3)
+            ang = max(ang, float(np.linalg.norm(pin.log3(R_ref.T @ M.rotation))))
+        else:
+            d = M.rotation @ np.asarray(p.task.axis)
+            ang = max(ang, float(np.arctan2(np.linalg.norm(np.cross(x[3:6], d)), x[3:6] @ d)))
+    return pos, ang

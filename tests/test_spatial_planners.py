@@ -14,7 +14,7 @@ import pytest
 import ikopt
 from ikopt.evaluation import JointTrajectory
 from ikopt.problem.problem import InitialCondition, InitialKind, Problem
-from tests.helpers import PROBLEMS
+from tests.helpers import PROBLEMS, node_errors
 
 SPATIAL = ("panda_pose_line", "panda_pose_turn", "panda_pose_circle", "xarm7_waypoints",
            "ur5_torch")  # fmt: skip
@@ -25,28 +25,6 @@ SHORT = {"levels": (5, 10), "initial_configurations": 8, "n_runs": 4, "processes
 @functools.cache
 def problem(name: str) -> Problem:
     return ikopt.load_problem(PROBLEMS / "spatial" / f"{name}.yaml")
-
-
-def node_errors(p: Problem, traj: JointTrajectory) -> tuple[float, float]:
-    """Largest position [m] and orientation [rad] errors over the nodes, by Pinocchio alone:
-    |p - p_ref| and |log3(R_ref^T R)| (pose), or the angle between the tool axis and its
-    reference direction (position_axis)."""
-    model = p.robot.model
-    data = model.createData()
-    fid = p.robot.frame_id(p.task.frame)
-    ref = p.task.reference(traj.t).value
-    pos, ang = 0.0, 0.0
-    for q, x in zip(traj.q, ref):
-        pin.framesForwardKinematics(model, data, q)
-        M = data.oMf[fid]
-        pos = max(pos, float(np.linalg.norm(M.translation - x[:3])))
-        if isinstance(p.task, ikopt.PoseTask):
-            R_ref = x[3:12].reshape(3, 3)
-            ang = max(ang, float(np.linalg.norm(pin.log3(R_ref.T @ M.rotation))))
-        else:
-            d = M.rotation @ np.asarray(p.task.axis)
-            ang = max(ang, float(np.arctan2(np.linalg.norm(np.cross(x[3:6], d)), x[3:6] @ d)))
-    return pos, ang
 
 
 def limit_excess(p: Problem, traj: JointTrajectory) -> float:

@@ -17,7 +17,7 @@ import scipy.linalg
 
 from ikopt.config import load_run
 from ikopt.planners.variational import Shooter, VariationalPlanner
-from tests.helpers import CONFIGS
+from tests.helpers import CONFIGS, node_errors
 
 CONFIG = CONFIGS / "spatial" / "variational_panda_pose.yaml"
 #: The reduced scan: the component of the problem's start configuration only.
@@ -51,14 +51,6 @@ def solutions(cfg, settings, result):
     ]
 
 
-def _hand_placement(problem, q) -> pin.SE3:
-    """The placement of the task frame at q, by Pinocchio alone."""
-    model = problem.robot.model
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, q)
-    return data.oMf[problem.robot.frame_id(problem.task.frame)]
-
-
 def test_the_scan_finds_a_minimum(result):
     """The reduced scan finds at least one minimum and one saddle on the start's component."""
     kinds = [o["minimum"] for o in result.details["optima"]]
@@ -67,14 +59,9 @@ def test_the_scan_finds_a_minimum(result):
 
 def test_solutions_track_the_pose(cfg, solutions):
     """|p - p_ref| <= 1e-8 m and |log3(R_ref^T R)| <= 1e-8 rad at every node (Pinocchio)."""
-    problem = cfg.problem
     for o, traj in solutions:
-        ref = problem.task.reference(traj.t).value
-        for q, x in zip(traj.q, ref):
-            M = _hand_placement(problem, q)
-            pos = np.linalg.norm(M.translation - x[:3])
-            ang = np.linalg.norm(pin.log3(x[3:12].reshape(3, 3).T @ M.rotation))
-            assert pos <= 1e-8 and ang <= 1e-8, f"rank {o['rank']}: {pos:.2g} m, {ang:.2g} rad"
+        pos, ang = node_errors(cfg.problem, traj)
+        assert pos <= 1e-8 and ang <= 1e-8, f"rank {o['rank']}: {pos:.2g} m, {ang:.2g} rad"
 
 
 def test_solutions_start_and_end_at_rest(solutions):
