@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+import scipy.linalg
 
 from ikopt.model import build_chain, load_builtin
 from ikopt.model.builtin import planar3r_spec
@@ -92,3 +93,19 @@ def node_errors(p, traj) -> tuple[float, float]:
             d = M.rotation @ np.asarray(p.task.axis)
             ang = max(ang, float(np.arctan2(np.linalg.norm(np.cross(x[3:6], d)), x[3:6] @ d)))
     return pos, ang
+
+
+def null_torque_ratio(robot, task, zero_gravity, traj, nodes) -> np.ndarray:
+    """|z^T tau| / (|M qdd| + |n|) at the given nodes, tau = M qdd + n from Pinocchio's RNEA
+    (gravity zero) and z the unit null vector of J from scipy (not from ikopt)."""
+    model, data = zero_gravity
+    out = []
+    for k in nodes:
+        q, qd, qdd = traj.q[k], traj.qd[k], traj.qdd[k]
+        tau = pin.rnea(model, data, q, qd, qdd)
+        n = pin.rnea(model, data, q, qd, np.zeros_like(qd))
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        z = scipy.linalg.null_space(task.jacobian(robot, q))[:, 0]
+        out.append(abs(z @ tau) / (np.linalg.norm(M @ qdd) + np.linalg.norm(n)))
+    return np.array(out)

@@ -13,7 +13,6 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 import pytest
-import scipy.linalg
 import yaml
 
 from ikopt.cli import main
@@ -27,7 +26,7 @@ from ikopt.planners.variational import (
     trace_manifold,
 )
 from ikopt.transcription.nlp import Transcription
-from tests.helpers import CONFIGS, PROBLEMS
+from tests.helpers import CONFIGS, PROBLEMS, null_torque_ratio
 
 CONFIG = CONFIGS / "variational_validation.yaml"
 #: KE integrals [J s] of the five minima, measured (REPRODUCTION.md, Table 4-4 reproduction).
@@ -173,22 +172,6 @@ def own_trajectories(cfg, result):
     }
 
 
-def _null_torque_ratio(robot, task, zero_gravity, traj: JointTrajectory, nodes) -> np.ndarray:
-    """|z^T tau| / (|M qdd| + |n|) at the given nodes, tau = M qdd + n from Pinocchio's RNEA
-    (gravity zero) and z the unit null vector of J from scipy (not from ikopt)."""
-    model, data = zero_gravity
-    out = []
-    for k in nodes:
-        q, qd, qdd = traj.q[k], traj.qd[k], traj.qdd[k]
-        tau = pin.rnea(model, data, q, qd, qdd)
-        n = pin.rnea(model, data, q, qd, np.zeros_like(qd))
-        M = pin.crba(model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        z = scipy.linalg.null_space(task.jacobian(robot, q))[:, 0]
-        out.append(abs(z @ tau) / (np.linalg.norm(M @ qdd) + np.linalg.norm(n)))
-    return np.array(out)
-
-
 @pytest.fixture(scope="module")
 def curve(cfg, result):
     """The self-motion manifold of the start point traced from the best solution's start."""
@@ -264,9 +247,7 @@ def test_solutions_end_at_rest(solutions):
 def test_torque_lies_in_the_range_of_jacobian_transpose(cfg, solutions, zero_gravity):
     """Euler-Lagrange: M qdd + n (Pinocchio RNEA) has no null-space component (1e-6 relative)."""
     for o, traj in solutions:
-        ratio = _null_torque_ratio(
-            cfg.problem.robot, cfg.problem.task, zero_gravity, traj, INTERIOR
-        )
+        ratio = null_torque_ratio(cfg.problem.robot, cfg.problem.task, zero_gravity, traj, INTERIOR)
         assert ratio.max() <= 1e-6, f"rank {o['rank']}: null-space torque ratio {ratio.max():.3g}"
 
 
@@ -327,7 +308,7 @@ def test_own_ode_with_derived_sign_reproduces_the_planner(result, own_trajectori
 
 def test_printed_sign_violates_the_range_condition(cfg, own_trajectories, zero_gravity):
     """With eq. 4-24's plus sign the torque has a null-space component >= 1e-2 relative."""
-    ratio = _null_torque_ratio(
+    ratio = null_torque_ratio(
         cfg.problem.robot, cfg.problem.task, zero_gravity, own_trajectories[1.0], INTERIOR
     )
     assert ratio.max() >= 1e-2, f"null-space torque ratio only {ratio.max():.3g}"

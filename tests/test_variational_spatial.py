@@ -13,11 +13,10 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 import pytest
-import scipy.linalg
 
 from ikopt.config import load_run
 from ikopt.planners.variational import Shooter, VariationalPlanner
-from tests.helpers import CONFIGS, node_errors
+from tests.helpers import CONFIGS, node_errors, null_torque_ratio
 
 CONFIG = CONFIGS / "spatial" / "variational_panda_pose.yaml"
 #: The reduced scan: the component of the problem's start configuration only.
@@ -77,15 +76,10 @@ def test_torque_lies_in_the_range_of_the_pose_jacobian_transpose(cfg, solutions)
     problem = cfg.problem
     model = problem.robot.model.copy()
     model.gravity = pin.Motion.Zero()
-    data = model.createData()
+    zero_gravity = (model, model.createData())
     for o, traj in solutions:
-        for k in INTERIOR:
-            q, qd, qdd = traj.q[k], traj.qd[k], traj.qdd[k]
-            tau = pin.rnea(model, data, q, qd, qdd)
-            n = pin.rnea(model, data, q, qd, np.zeros_like(qd))
-            z = scipy.linalg.null_space(problem.task.jacobian(problem.robot, q))[:, 0]
-            ratio = abs(z @ tau) / (np.linalg.norm(tau - n) + np.linalg.norm(n))
-            assert ratio <= 1e-6, f"rank {o['rank']}, node {k}: null-space torque {ratio:.3g}"
+        ratio = null_torque_ratio(problem.robot, problem.task, zero_gravity, traj, INTERIOR)
+        assert ratio.max() <= 1e-6, f"rank {o['rank']}: null-space torque {ratio.max():.3g}"
 
 
 def test_two_pi_copies_are_reported_once(cfg, solutions):
