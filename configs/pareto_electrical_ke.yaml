@@ -3,7 +3,7 @@
 # epsilon-constraint method (braking power not recovered: the file's regeneration 0).
 problem: ../problems/electrical/validation_line.yaml
 objectives: [kinetic_energy, electrical_energy]   # f1 [J s], f2 [J]
-smoothing: {velocity: 0.01, power: 0.01}          # [rad/s], [W] widths of the NLP's smoothing
+smoothing: {velocity: 0.01}                       # [rad/s] width of the Coulomb sign (clips are lifted)
 points: 4                                         # epsilon levels per direction
 method: epsilon
 planner:                                          # IBGKP settings of every solve

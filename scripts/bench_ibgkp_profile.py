@@ -119,7 +119,7 @@ class _SolveEveryStep(methods.WeightedPseudoinverse):
 def candidates(problem, first: Transcription, rounds: int):
     rng = np.random.default_rng(0)
     S = start_configurations(problem, 66, rng)
-    count = first.n_variables**2
+    count = first.n_positions**2
     W = random_spd(count, problem.robot.nv, rng)
     starts = S[rng.permutation(count) % len(S)]
     import ikopt.planners.candidates as cand

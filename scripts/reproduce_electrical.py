@@ -1,15 +1,17 @@
 """Electrical energy of IBGKP's plans (issue 16): on the validation line and the Panda pose line
-(with the illustrative actuators of problems/electrical/), IBGKP minimising the kinetic-energy
-integral, the electrical energy without regeneration (braking power clipped at zero) and with
-full regeneration; every plan measured by all three (exact, non-smooth evaluation), with its
-copper losses, positive work, peak current and voltage, the gap to an independent 10x finer
-integration (tests/electrical_reference.py) and the smoothing error against its bound; and the
+from a fixed start (with the illustrative actuators of problems/electrical/), IBGKP minimising
+the kinetic-energy integral, the electrical energy without regeneration (braking power clipped
+at zero) and with full regeneration; every plan measured by all three (exact, non-smooth
+evaluation), with its copper losses, positive work, potential-energy change, peak current and
+voltage, the gap to an independent 10x finer integration (tests/electrical_reference.py) and
+the smoothing error against its bound; and the
 difference scheme study ("scheme"): on the validation line at dt = 0.01, 0.005, 0.0025 s, the gap
 to the fine integration of the backward scheme (eq. 3-20) and of the central one the motor costs
 use, with the spurious inertial work (1/2) sum dqd^T M dqd of the backward differences.
 Prints Markdown sections; --write puts them into REPRODUCTION.md.
 
 Usage: python scripts/reproduce_electrical.py [--write] [--parts validation panda scheme]
+(--panda is --parts panda)
 """
 
 from __future__ import annotations
@@ -31,6 +33,8 @@ from ikopt.evaluation import electrical_summary
 from ikopt.planners import IbgkpPlanner, IbgkpSettings
 from tests.electrical_reference import fine_electrical_energy
 
+#: the Panda's final grid step [s]
+PANDA_DT = 0.005
 #: line -> (problem file, IBGKP settings)
 LINES = {
     "validation": (
@@ -38,10 +42,10 @@ LINES = {
         IbgkpSettings(first_dt=0.08, final_dt=0.01, initial_configurations=66, n_runs=48),
     ),
     "panda": (
-        "problems/electrical/panda_pose_line.yaml",
-        # fewer starts than the validation line: one Panda electrical solve with these settings
-        # took 376 s on the shared 2-core machine (24 starts and 8 runs did not end in 14 min)
-        IbgkpSettings(first_dt=0.08, final_dt=0.02, initial_configurations=8, n_runs=2),
+        # the fixed start (the problem's start configuration): a free start lets the plan begin
+        # with the arm high and recover its potential energy (REPRODUCTION.md)
+        "problems/electrical/panda_pose_line_fixed.yaml",
+        IbgkpSettings(first_dt=0.08, final_dt=PANDA_DT, initial_configurations=1, n_runs=8),
     ),
 }
 
@@ -53,6 +57,13 @@ def plans(problem, smoothing):
         "min electrical energy, no regeneration": ElectricalEnergy(smoothing, regeneration=0.0),
         "min electrical energy, full regeneration": ElectricalEnergy(smoothing, regeneration=1.0),
     }
+
+
+def potential_change(robot, q) -> float:
+    """Potential energy at the end minus at the start [J] (Pinocchio)."""
+    data = robot.model.createData()
+    end, start = (pin.computePotentialEnergy(robot.model, data, q[k]) for k in (-1, 0))
+    return float(end - start)
 
 
 def measure(problem, result, cost) -> dict:
@@ -70,6 +81,7 @@ def measure(problem, result, cost) -> dict:
         "voltage": elec["peak_voltage_V"],
         "status": result.status.value,
         "violation": ev.summary()["max_limit_violation"],
+        "dpe": potential_change(problem.robot, ev.trajectory.q),
     }
     r = 0.0 if cost.name == "kinetic_energy" else cost.regeneration
     fine = fine_electrical_energy(problem.robot, ev.trajectory.t, ev.trajectory.q, 10, r)
@@ -97,7 +109,7 @@ def run_line(name: str, progress) -> tuple[str, list[str], str]:
         )  # fmt: skip
         lines.append(
             f"| {label} | {m['ke']:.4f} | {m['e0']:.4f} | {m['e1']:.4f} | {m['copper']:.4f} | "
-            f"{m['work']:.4f} | {m['current']:.3f} | {m['voltage']:.2f} | "
+            f"{m['work']:.4f} | {m['dpe']:+.4f} | {m['current']:.3f} | {m['voltage']:.2f} | "
             f"{100 * m['fine_gap']:+.2f} % | {smooth} | {m['status']} | {m['violation']:.1e} | "
             f"{wall:.0f} |"
         )
@@ -114,18 +126,27 @@ def run_line(name: str, progress) -> tuple[str, list[str], str]:
     s = settings
     head = (
         f"`{path}`, IBGKP first dt {s.first_dt} s, final dt {s.final_dt} s, "
-        f"{s.initial_configurations} initial configurations, {s.n_runs} runs, seed 0; "
-        f"smoothing widths {own.smoothing.velocity} rad/s, {own.smoothing.power} W."
+        f"{start(base, s)}, {s.n_runs} runs, seed 0; Coulomb smoothing width "
+        f"{own.smoothing.velocity} rad/s."
     )
     return head, lines, note
 
 
+def start(problem, settings) -> str:
+    """How the plans start: the fixed configuration, or the count of initial configurations."""
+    if problem.initial.configuration is not None and problem.initial.kind.value == "fixed":
+        q0 = ", ".join(f"{v:g}" for v in problem.initial.configuration)
+        return f"fixed start q0 = ({q0}) rad"
+    return f"{settings.initial_configurations} initial configurations"
+
+
 HEADER = (
     "| plan (IBGKP minimises) | KE integral [J s] | E, no regeneration [J] | "
-    "E, full regeneration [J] | copper losses [J] | positive work [J] | peak current [A] | "
-    "peak voltage [V] | E grid vs 10x finer | smoothing error / bound [J] | status | "
-    "limit violation | wall time [s] |\n"
-    "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: |"
+    "E, full regeneration [J] | copper losses [J] | positive work [J] | potential-energy "
+    "change [J] | peak current [A] | peak voltage [V] | E grid vs 10x finer | smoothing error "
+    "/ bound [J] | status | limit violation | wall time [s] |\n"
+    "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: "
+    "| ---: |"
 )
 
 
@@ -200,7 +221,10 @@ def main() -> None:
     parser.add_argument("--write", action="store_true", help="write into REPRODUCTION.md")
     parts_all = [*LINES, "scheme"]
     parser.add_argument("--parts", nargs="+", default=parts_all, choices=parts_all)
+    parser.add_argument("--panda", action="store_true", help="the Panda pose line only")
     args = parser.parse_args()
+    if args.panda:
+        args.parts = ["panda"]
     parts = header()
     if args.write:
         write_section(ROOT / "REPRODUCTION.md", "reproduce_electrical", "\n".join(parts))
@@ -230,28 +254,36 @@ def header() -> list[str]:
         f"Command: `python scripts/reproduce_electrical.py --write` — commit {commit()}, "
         f"{machine()}.",
         "",
-        "Every number is the exact (non-smooth) evaluation of the plan on its grid; the NLP "
-        "minimised the smoothed cost (`|P| ~ sqrt(P^2 + eps^2)`, `sign(qd) ~ tanh(qd/delta)`), "
-        "whose gap to the exact one is the 'smoothing error' beside its stated bound "
-        "(ikopt/costs/electrical_energy.py). E is the energy drawn from the supply, "
-        "sum over motors of P/eta while motoring and r eta P while braking (P = V i, the "
-        "terminal power: mechanical power plus copper losses); 'no regeneration' clips braking "
-        "power at zero (r = 0), 'full' returns it (r = 1). The motor costs (E, copper losses, "
-        "positive work) integrate on central differences with the trapezoid rule "
-        "(ikopt/transcription/differences.py), in the NLP and in the evaluation alike; the "
-        "kinetic-energy integral keeps the backward scheme of eq. 3-20. 'E grid vs 10x finer' "
-        "compares the plan's E with rnea and the motor equations on a C2 spline through its "
-        "nodes sampled 10x finer (tests/electrical_reference.py). Before commit 4bea313 the "
-        "motor costs used the backward scheme, and the gap on IBGKP's optima at 0.01 s was "
-        "+1.5 to +7.9 %: the scheme study below measures why (the backward velocity lags the "
-        "position by dt/2 and the acceleration by dt, and in the power tau qd that lag adds "
-        "(1/2) sum dqd^T M dqd of spurious inertial work, halving with dt; central differences "
-        "put q, qd and qdd at the same instant and the inertial work telescopes). Peak current "
-        "and voltage are at the nodes of the backward scheme, where the current and voltage "
-        "limits are imposed. The actuator numbers are illustrative (problems/electrical/*.yaml "
-        "say so per value). The Panda line is the 6-D pose line (problems/spatial/"
-        "panda_pose_line.yaml with the actuators of problems/electrical/panda_line.yaml: "
-        "problems/electrical/panda_pose_line.yaml).",
+        "Every number is the exact (non-smooth) evaluation of the plan on its grid. The NLP "
+        "minimised the electrical energy with the Coulomb friction's sign smoothed "
+        "(`sign(qd) ~ tanh(qd/delta)`), whose gap to the exact energy is the 'smoothing error' "
+        "beside its stated bound (ikopt/costs/electrical_energy.py), and the clip of braking "
+        "power lifted, not smoothed: w max(P, 0) = w P + w max(-P, 0) with a slack s >= 0, "
+        "s >= -P dt per node and joint (ikopt/transcription/nlp.py), exact at the solution. "
+        "E is the energy drawn from the supply, sum over motors of P/eta while motoring and "
+        "r eta P while braking (P = V i, the terminal power: mechanical power plus copper "
+        "losses); 'no regeneration' clips braking power at zero (r = 0), 'full' returns it "
+        "(r = 1). The motor costs (E, copper losses, positive work) integrate on central "
+        "differences with the trapezoid rule (ikopt/transcription/differences.py), in the NLP "
+        "and in the evaluation alike; the kinetic-energy integral keeps the backward scheme of "
+        "eq. 3-20. 'E grid vs 10x finer' compares the plan's E with rnea and the motor "
+        "equations on a C2 spline through its nodes sampled 10x finer "
+        "(tests/electrical_reference.py). Before commit 4bea313 the motor costs used the "
+        "backward scheme, and the gap on IBGKP's optima at 0.01 s was +1.5 to +7.9 %: the "
+        "scheme study below measures why (the backward velocity lags the position by dt/2 and "
+        "the acceleration by dt, and in the power tau qd that lag adds (1/2) sum dqd^T M dqd of "
+        "spurious inertial work, halving with dt; central differences put q, qd and qdd at the "
+        "same instant and the inertial work telescopes). The end nodes' velocities are the "
+        "means over their half cells, so that the telescoping includes the ends: with qd_0 = 0 "
+        "at a rest start the first step's kinetic energy was free, and the full-regeneration "
+        "NLP on the Panda used that (a jump to full speed in one step, -46 % against the fine "
+        "integration). 'Potential-energy change' is V(q_N) - V(q_0) (Pinocchio): energy the "
+        "plan stores (> 0) or takes out of the arm's height (< 0). Peak current and voltage "
+        "are at the nodes of the backward scheme, where the current and voltage limits are "
+        "imposed. The actuator numbers are illustrative (problems/electrical/*.yaml say so per "
+        "value). The Panda line is the 6-D pose line (problems/spatial/panda_pose_line.yaml "
+        "with the actuators of problems/electrical/panda_line.yaml) from the fixed start "
+        "configuration (problems/electrical/panda_pose_line_fixed.yaml; why fixed: below).",
         "",
     ]
 

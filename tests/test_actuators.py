@@ -317,12 +317,19 @@ def test_yaml_motor_voltage_robot_without_a_rating_fails(tmp_path):
 
 
 def test_yaml_smoothing_on_a_plain_cost_fails(tmp_path):
-    cost = "{kind: kinetic_energy, smoothing: {power: 0.1}}"
+    cost = "{kind: kinetic_energy, smoothing: {velocity: 0.1}}"
     with pytest.raises(ConfigError, match=r"only the motor costs"):
         load_problem(write_problem(tmp_path, ONE_MOTOR, cost=cost))
 
 
-def test_yaml_smoothing_sets_the_widths(tmp_path):
-    cost = "{kind: electrical_energy, smoothing: {velocity: 0.05, power: 0.1}}"
+def test_yaml_smoothing_sets_the_width(tmp_path):
+    cost = "{kind: electrical_energy, smoothing: {velocity: 0.05}}"
     ((_, c),) = load_problem(write_problem(tmp_path, ONE_MOTOR, cost=cost)).costs
-    assert (c.smoothing.velocity, c.smoothing.power) == (0.05, 0.1)
+    assert c.smoothing.velocity == 0.05
+
+
+def test_yaml_smoothing_power_width_is_refused(tmp_path):
+    """The clip is lifted, not smoothed: a power width is an unknown key."""
+    cost = "{kind: electrical_energy, smoothing: {velocity: 0.05, power: 0.1}}"
+    with pytest.raises(ConfigError, match="power"):
+        load_problem(write_problem(tmp_path, ONE_MOTOR, cost=cost))

@@ -269,14 +269,18 @@ def test_cyclic_differences_match_numpy_wraparound():
 
 def central_by_hand(Q: np.ndarray, dt: float):
     """Central velocities and second differences at the nodes of a rest-start grid, written out:
-    interior (q_{k+1} - q_{k-1}) / 2dt and (q_{k+1} - 2 q_k + q_{k-1}) / dt^2; node 0 at rest
-    with the parabola's 2 (q_1 - q_0) / dt^2; node N one-sided second order."""
+    interior (q_{k+1} - q_{k-1}) / 2dt and (q_{k+1} - 2 q_k + q_{k-1}) / dt^2; node 0 at rest:
+    the mean velocity of its half cell, (0 + (q_1 - q_0) / dt) / 2, and the parabola's
+    2 (q_1 - q_0) / dt^2; node N: the mean of the last step's velocity and the one-sided
+    second-order end velocity, and the last three nodes' second difference."""
     qd, qdd = np.zeros_like(Q), np.zeros_like(Q)
     for k in range(1, len(Q) - 1):
         qd[k] = (Q[k + 1] - Q[k - 1]) / (2 * dt)
         qdd[k] = (Q[k + 1] - 2 * Q[k] + Q[k - 1]) / dt**2
+    qd[0] = (Q[1] - Q[0]) / (2 * dt)
     qdd[0] = 2 * (Q[1] - Q[0]) / dt**2
-    qd[-1] = (3 * Q[-1] - 4 * Q[-2] + Q[-3]) / (2 * dt)
+    v_end = (3 * Q[-1] - 4 * Q[-2] + Q[-3]) / (2 * dt)
+    qd[-1] = ((Q[-1] - Q[-2]) / dt + v_end) / 2
     qdd[-1] = qdd[-2]
     return qd, qdd
 
@@ -300,8 +304,9 @@ def test_electrical_objective_is_the_trapezoid_sum_on_central_differences(interv
 
 @pytest.mark.parametrize("zero_initial", (True, False))
 def test_central_differences_are_exact_on_a_parabola(zero_initial):
-    """q = c + b t + a t^2 / 2 (b = 0 at a rest start): the central scheme's velocities and
-    accelerations are b + a t and a at every node, ends included, numpy and CasADi (1e-9)."""
+    """q = c + b t + a t^2 / 2 (b = 0 at a rest start): the central scheme's accelerations are a
+    at every node, its velocities b + a t at the interior nodes and the mean velocity of the half
+    cell at the ends (b + a dt/4 at t = 0, b + a (T - dt/4) at T), numpy and CasADi (1e-9)."""
     import casadi as ca
 
     N, dt = 12, 0.05
@@ -309,10 +314,26 @@ def test_central_differences_are_exact_on_a_parabola(zero_initial):
     c, a = np.array([0.3, -1.0]), np.array([2.0, 5.0])
     b = np.zeros(2) if zero_initial else np.array([0.7, -0.4])
     Q = c + b * t + a * t**2 / 2
+    cell_mean = t.copy()
+    cell_mean[0], cell_mean[-1] = dt / 4, N * dt - dt / 4
     for q in (Q, ca.DM(Q)):
         qd, qdd = differences.central(q, dt, zero_initial)
-        np.testing.assert_allclose(np.array(qd), b + a * t, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(np.array(qd), b + a * cell_mean, rtol=0, atol=1e-9)
         np.testing.assert_allclose(np.array(qdd), np.tile(a, (N + 1, 1)), rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("zero_initial", (True, False))
+def test_central_inertial_work_telescopes(zero_initial):
+    """With the trapezoid weights, sum_k w_k qd_k qdd_k = (v_N^2 - v_0^2) / 2 for any positions
+    (v_0 = 0 at a rest start, else the one-sided start velocity; v_N the one-sided end velocity):
+    a rest start pays the first step's kinetic energy (1e-9 rel)."""
+    N, dt = 17, 0.04
+    Q = arbitrary_positions(N + 1, seed=21)
+    qd, qdd = differences.central(Q, dt, zero_initial)
+    work = differences.trapezoid_weights(N + 1, dt) @ (qd * qdd)
+    v0 = np.zeros(Q.shape[1]) if zero_initial else (-3 * Q[0] + 4 * Q[1] - Q[2]) / (2 * dt)
+    vn = (3 * Q[-1] - 4 * Q[-2] + Q[-3]) / (2 * dt)
+    np.testing.assert_allclose(work, (vn**2 - v0**2) / 2, rtol=1e-9)
 
 
 def test_cyclic_central_differences_match_numpy_wraparound():

@@ -5,7 +5,7 @@ over the nodes) and numerically (the evaluation). Add a cost by subclassing :cla
 list of weighted costs is a :class:`WeightedSum`.
 """
 
-from ikopt.costs.base import Cost, WeightedSum, objective
+from ikopt.costs.base import Cost, Lifted, WeightedSum, objective
 from ikopt.costs.copper_losses import CopperLosses
 from ikopt.costs.electrical_energy import ElectricalEnergy
 from ikopt.costs.kinetic_energy import KineticEnergy
@@ -18,6 +18,7 @@ __all__ = [
     "Cost",
     "ElectricalEnergy",
     "KineticEnergy",
+    "Lifted",
     "MotorCost",
     "PositiveWork",
     "SquaredTorque",

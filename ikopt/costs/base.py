@@ -5,12 +5,29 @@ from __future__ import annotations
 import re
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from ikopt.model.robot import Robot
 from ikopt.model.series import NodeSeries
+
+
+@dataclass(frozen=True)
+class Lifted:
+    """An integrand ``smooth + weights^T max(clipped, 0)``: ``smooth`` an SX scalar,
+    ``weights`` (m,) >= 0 [-], ``clipped`` an SX column (m). The NLPs lift the clips with
+    slacks (:mod:`ikopt.transcription.nlp`): smooth derivatives, no width, exact at a
+    solution."""
+
+    smooth: object
+    weights: np.ndarray
+    clipped: object
+
+    @property
+    def size(self) -> int:
+        return len(self.weights)
 
 
 class Cost(ABC):
@@ -42,6 +59,11 @@ class Cost(ABC):
     def integral(self, series: NodeSeries, weights: np.ndarray) -> float:
         """The cost of a trajectory: ``weights @ values`` (the grid's quadrature weights [s])."""
         return float(weights @ self.values(series))
+
+    def lifted(self, robot: Robot, q, qd, qdd) -> Lifted:
+        """The integrand as the NLPs transcribe it (:class:`Lifted`); without clipped parts,
+        the integrand itself and no slacks."""
+        return Lifted(self.integrand(robot, q, qd, qdd), np.zeros(0), ca.SX(0, 1))
 
     def function(self, robot: Robot) -> ca.Function:
         """The integrand as a named CasADi function ``(q, qd, qdd) -> G``."""

@@ -13,8 +13,8 @@ class CopperLosses(MotorCost):
 
     name = "copper_losses"
 
-    def node_power(self, actuators, state, smoothing):
-        return state.copper
+    def clip_parts(self, actuators, state):
+        return state.copper, None, None
 
     def node_bound(self, actuators, state, qd):
         return self.copper_bound(actuators, state, qd)

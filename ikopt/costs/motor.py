@@ -1,6 +1,6 @@
 """The shared base of the costs on the actuators' motor equations (:mod:`ikopt.model.actuators`):
-the smoothed integrand for the NLPs, the exact one for the evaluation, and the bound between
-them."""
+the integrand as a linear part plus clipped parts (lifted by the NLPs), the smoothed Coulomb
+friction for the NLPs, the exact integrand for the evaluation, and the bound between them."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from abc import abstractmethod
 
 import numpy as np
 
-from ikopt.costs.base import Cost
-from ikopt.model.actuators import ActuatorSet, MotorState, Smoothing
+from ikopt.costs.base import Cost, Lifted
+from ikopt.model.actuators import ActuatorSet, MotorState, Smoothing, positive_part
 from ikopt.model.motor import actuators_of, symbolic_motor_state
 from ikopt.model.series import NodeSeries
 
@@ -31,11 +31,15 @@ def on_scheme(series: NodeSeries, weights: np.ndarray) -> tuple[NodeSeries, np.n
 
 
 class MotorCost(Cost):
-    """A cost whose integrand is a sum over the actuated joints of motor quantities [W].
+    """A cost whose integrand is a sum over the actuated joints of motor quantities [W], each a
+    linear part plus w max(p, 0) (w >= 0 per joint; :meth:`clip_parts`).
 
-    ``smoothing`` gives the widths the NLPs use (:class:`~ikopt.model.actuators.Smoothing`);
-    ``values`` is the exact (non-smooth) integrand, ``smoothed_values`` the one the NLPs
-    minimise, and ``smoothing_bound`` bounds the difference of their integrals [J].
+    ``smoothing`` gives the Coulomb friction's width the NLPs use
+    (:class:`~ikopt.model.actuators.Smoothing`); the clips are not smoothed: the NLPs lift them
+    (:meth:`lifted`: per node and joint a slack s >= 0, s >= p, w s in the integrand, exact at a
+    solution, where s = max(p, 0)). ``values`` is the exact integrand, ``smoothed_values`` the one
+    the NLPs minimise (tanh Coulomb sign, exact clip), and ``smoothing_bound`` bounds the
+    difference of their integrals [J].
 
     The integrals are on the central difference scheme with the trapezoid rule (``scheme``;
     :mod:`ikopt.transcription.differences` says why: the backward scheme's lag between velocity
@@ -52,21 +56,45 @@ class MotorCost(Cost):
         self.smoothing = Smoothing() if smoothing is None else smoothing
 
     @abstractmethod
-    def node_power(self, actuators: ActuatorSet, state: MotorState, smoothing: Smoothing | None):
-        """The per-joint integrand [W] from the motor state (exact when ``smoothing`` is None)."""
+    def clip_parts(self, actuators: ActuatorSet, state: MotorState):
+        """(linear, w, p): the per-joint integrand [W] is ``linear + w max(p, 0)``; ``w`` (n,)
+        >= 0 [-] (None: no clipped part), ``linear`` and ``p`` [W] per joint."""
 
     @abstractmethod
     def node_bound(self, actuators: ActuatorSet, state: MotorState, qd: np.ndarray) -> np.ndarray:
         """Per node and joint, an upper bound of |smoothed - exact integrand| [W], from the
         exact state and the actuated joints' velocities ``qd`` [rad/s]."""
 
+    def node_power(self, actuators: ActuatorSet, state: MotorState):
+        """The per-joint integrand [W] of a motor state (exact clip)."""
+        linear, w, p = self.clip_parts(actuators, state)
+        if w is None:
+            return linear
+        if isinstance(p, np.ndarray):
+            return linear + w * positive_part(p)
+        import casadi
+
+        return linear + casadi.DM(w) * positive_part(p)
+
     def integrand(self, robot, q, qd, qdd):
+        """The integrand (SX) with the smoothed Coulomb sign and the exact clip (fmax): what
+        the lifted NLP objective equals at tight slacks; scores candidates."""
         state = symbolic_motor_state(robot, q, qd, qdd, self.smoothing)
-        return joint_sum(self.node_power(actuators_of(robot), state, self.smoothing))
+        return joint_sum(self.node_power(actuators_of(robot), state))
+
+    def lifted(self, robot, q, qd, qdd) -> Lifted:
+        import casadi
+
+        state = symbolic_motor_state(robot, q, qd, qdd, self.smoothing)
+        linear, w, p = self.clip_parts(actuators_of(robot), state)
+        if w is None:
+            return Lifted(joint_sum(linear), np.zeros(0), casadi.SX(0, 1))
+        keep = [j for j in range(len(w)) if w[j] > 0.0]  # w = 0: nothing clipped
+        return Lifted(joint_sum(linear), np.asarray(w, dtype=float)[keep], p[keep])
 
     def values(self, series: NodeSeries) -> np.ndarray:
         actuators = actuators_of(series.robot)
-        return joint_sum(self.node_power(actuators, series.motor, None))
+        return joint_sum(self.node_power(actuators, series.motor))
 
     def with_scheme(self, scheme: str) -> MotorCost:
         """A copy integrating on ``scheme``: "central" or "backward"."""
@@ -94,9 +122,9 @@ class MotorCost(Cost):
         return float(weights @ self.smoothed_values(series))
 
     def smoothed_values(self, series: NodeSeries) -> np.ndarray:
-        """The integrand the NLPs minimise, numerically (N,) [W]."""
+        """The integrand the NLPs minimise at tight slacks, numerically (N,) [W]."""
         state = series.motor_state(self.smoothing)
-        return joint_sum(self.node_power(actuators_of(series.robot), state, self.smoothing))
+        return joint_sum(self.node_power(actuators_of(series.robot), state))
 
     def smoothing_bound(self, series: NodeSeries, weights: np.ndarray) -> float:
         """An upper bound of |smoothed integral - exact integral| [J] along the trajectory."""
@@ -119,8 +147,8 @@ class MotorCost(Cost):
 
     def describe(self) -> dict:
         return {"kind": self.name, "unit": self.unit, "scheme": self.scheme,
-                "smoothing": {"velocity_rad_s": self.smoothing.velocity,
-                              "power_W": self.smoothing.power}}  # fmt: skip
+                "smoothing": {"velocity_rad_s": self.smoothing.velocity},
+                "clip": "lifted"}  # fmt: skip
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.smoothing})"

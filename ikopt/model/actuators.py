@@ -17,14 +17,15 @@ J_m, viscous friction b, Coulomb friction f_c, drive efficiency eta, regeneratio
   losses, ``P = V i = tau_m qd + R i^2``;
 * power drawn from the supply [W]: ``P / eta`` while the motor draws power (P > 0), and
   ``r eta P`` while it brakes (P < 0: a fraction r of the braking power is recovered, r = 0
-  clips it at zero). Written as ``a P + c |P|`` with ``a = (1/eta + r eta) / 2`` and
-  ``c = (1/eta - r eta) / 2``.
+  clips it at zero). Written as ``r eta P + w max(P, 0)`` with ``w = 1/eta - r eta >= 0``
+  (:meth:`ActuatorSet.supply_parts`): a linear part and a clipped one.
 
 Every function takes numpy arrays (rows are nodes, columns the actuated joints) or a CasADi
-column (one node) alike. With a :class:`Smoothing` the two non-smooth parts are replaced by
-smooth ones, ``sign(qd) ~ tanh(qd / delta)`` and ``|P| ~ sqrt(P^2 + eps^2)``; without one the
-exact (non-smooth) expressions are evaluated. The error bounds of the smoothing are in
-:func:`torque_smoothing_error` and :func:`abs_smoothing_error` (used by the costs).
+column (one node) alike. With a :class:`Smoothing` the Coulomb friction's sign is replaced by
+``tanh(qd / delta)``; without one the exact expression is evaluated (its error bound is
+:func:`torque_smoothing_error`, used by the costs). The clip ``max(P, 0)`` is not smoothed: the
+NLPs lift it (a slack s >= 0, s >= P per node and joint; :mod:`ikopt.transcription.nlp`), which is
+exact at their solutions.
 """
 
 from __future__ import annotations
@@ -83,13 +84,11 @@ class Actuator(Settings):
 
 @dataclass(frozen=True)
 class Smoothing(Settings):
-    """Widths of the smooth approximations used by the NLPs: ``sign(qd) ~ tanh(qd / velocity)``
-    and ``|P| ~ sqrt(P^2 + power^2)``."""
+    """Width of the smooth approximation used by the NLPs: ``sign(qd) ~ tanh(qd / velocity)``
+    in the Coulomb friction (the clips at zero are lifted, not smoothed)."""
 
     velocity: float = field(1e-2, unit="[rad/s]", check=positive, reason="must be positive",
                             doc="width of the Coulomb friction's sign")  # fmt: skip
-    power: float = field(1e-2, unit="[W]", check=positive, reason="must be positive",
-                         doc="width of |P| (the clip of braking power at zero)")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -180,9 +179,9 @@ class ActuatorSet:
 
     @functools.cached_property
     def supply_coefficients(self) -> tuple[np.ndarray, np.ndarray]:
-        """(a, c) of the supply power a P + c |P| [-]."""
+        """(r eta, w) of the supply power r eta P + w max(P, 0) [-], w = 1/eta - r eta >= 0."""
         eta, r = self.efficiency, self.regeneration
-        return (1.0 / eta + r * eta) / 2.0, (1.0 / eta - r * eta) / 2.0
+        return r * eta, 1.0 / eta - r * eta
 
     def with_regeneration(self, r: float) -> ActuatorSet:
         """The same actuators with regeneration efficiency ``r`` [-] on every joint."""
@@ -205,11 +204,16 @@ class ActuatorSet:
         mechanical = torque * qd
         return MotorState(torque, current, voltage, mechanical + copper, copper, mechanical)
 
-    def supply_power(self, power, smoothing: Smoothing | None = None):
-        """Power drawn from the supply [W] for terminal powers ``power`` [W]."""
-        a, b = self.supply_coefficients
-        c = _coef(power)
-        return c(a) * power + c(b) * absolute(power, None if smoothing is None else smoothing.power)
+    def supply_parts(self, power):
+        """(linear part [W], weights w [-], clipped quantity [W]) of the supply power
+        ``linear + w max(clipped, 0)`` for terminal powers ``power`` [W]."""
+        a, w = self.supply_coefficients
+        return _coef(power)(a) * power, w, power
+
+    def supply_power(self, power):
+        """Power drawn from the supply [W] for terminal powers ``power`` [W] (exact)."""
+        linear, w, clipped = self.supply_parts(power)
+        return linear + _coef(power)(w) * positive_part(clipped)
 
     def describe(self) -> list[dict]:
         import dataclasses
@@ -228,24 +232,11 @@ def sign(x, width: float | None):
     return lib.sign(x) if width is None else lib.tanh(x / width)
 
 
-def absolute(x, width: float | None):
-    """|x|, or sqrt(x^2 + width^2) when ``width`` [unit of x] is given."""
+def positive_part(x):
+    """max(x, 0) (numpy, or CasADi's fmax: evaluated, never differentiated by the NLPs, which
+    lift it)."""
     lib = _lib(x)
-    if width is None:
-        return np.abs(x) if lib is np else lib.fabs(x)
-    return lib.sqrt(x * x + width * width)
-
-
-def positive_part(x, width: float | None):
-    """max(x, 0), or (x + sqrt(x^2 + width^2)) / 2."""
-    return (x + absolute(x, width)) / 2.0
-
-
-def abs_smoothing_error(x: np.ndarray, width: float) -> np.ndarray:
-    """Upper bound of sqrt(x^2 + w^2) - |x| (which lies in (0, w]): min(w, w^2 / (2 |x|))."""
-    ax = np.abs(np.asarray(x, dtype=float))
-    with np.errstate(divide="ignore"):
-        return np.minimum(width, np.where(ax > 0, width**2 / (2.0 * ax), np.inf))
+    return np.maximum(x, 0.0) if lib is np else lib.fmax(x, 0)
 
 
 def torque_smoothing_error(coulomb: np.ndarray, qd: np.ndarray, width: float) -> np.ndarray:

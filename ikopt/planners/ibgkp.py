@@ -387,7 +387,7 @@ class IbgkpPlanner(Planner):
             starts = problem.initial.configuration[None]
         else:
             starts = start_configurations(problem, s.initial_configurations, rng)
-        count = s.candidates or first.n_variables**2
+        count = s.candidates or first.n_positions**2
         weights = random_spd(count, problem.robot.nv, rng)
         order = rng.permutation(count) % len(starts)
         Qc = weighted_trajectories(problem, starts[order], weights, intervals, s.candidate_substeps)

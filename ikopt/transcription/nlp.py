@@ -11,7 +11,18 @@ over the nodes, and Ipopt's derivatives are assembled from their per-node deriva
 at every node (eq. 4-8 at k = 0), the problem's path constraints, joint position limits as
 bounds (eq. 4-11),
 and optional integral constraints (the epsilon-constraint method) with bounds given per solve.
-The task reference is a parameter, so one built solver serves any task on the same grid.
+
+Clipped parts of an integrand (w max(p, 0), w >= 0: the braking clip of the electrical energy,
+the positive work; :class:`~ikopt.costs.Lifted`) are lifted, written w p + w max(-p, 0) with a
+slack for the second part: per node and clipped entry a variable s >= 0 [J] with the path row
+s + p dt >= 0, and w p + w s / dt in the integrand. The NLP stays smooth without a smoothing
+width, and at a solution s = max(-p, 0) dt (a larger s only costs more), so the transcribed
+integral is the exact clipped one. Measured on the Panda pose line (REPRODUCTION.md, issue 16):
+lifting max(p, 0) itself leaves the objective without a gradient in the positions when the
+part outside the clip is zero (no regeneration), and Ipopt wandered (iteration limit, invalid
+numbers); w p keeps it there, and s in joules per step (not watts) keeps the objective's
+gradient in s O(w) against the barrier. The slacks follow the positions in the decision
+vector; guesses start them at max(-p, 0) dt.
 """
 
 from __future__ import annotations
@@ -25,7 +36,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ikopt.constraints import Constraint
-from ikopt.costs import Cost, WeightedSum
+from ikopt.costs import Cost, Lifted, WeightedSum
+from ikopt.errors import ModelError
 from ikopt.model import cache
 from ikopt.problem.problem import InitialKind, Problem
 from ikopt.transcription import differences, structured
@@ -86,6 +98,28 @@ def split_integrand(cost: Cost, robot, q, qd, qdd, qdc, qddc) -> list:
     return [sum(back) if back else ca.SX(0), sum(cent) if cent else ca.SX(0)]
 
 
+def lifted_integrand(cost: Cost, robot, q, qd, qdd, qdc, qddc) -> list[Lifted]:
+    """[backward part, central part] of a cost's integrand as the NLP transcribes it
+    (:meth:`Cost.lifted`: smooth part, clipped entries with their weights), each term on the
+    difference scheme it names."""
+    terms = cost.terms if isinstance(cost, WeightedSum) else ((1.0, cost),)
+    out = []
+    for central in (False, True):
+        vel, acc = (qdc, qddc) if central else (qd, qdd)
+        parts = [(w, c.lifted(robot, q, vel, acc)) for w, c in terms
+                 if (c.scheme == "central") == central]  # fmt: skip
+        for w, part in parts:
+            if part.size and w < 0.0:
+                raise ModelError(f"{cost.name}: weight = {w}: a cost with clipped parts needs a "
+                                 "non-negative weight (its clip is lifted)")  # fmt: skip
+        out.append(Lifted(
+            sum((w * part.smooth for w, part in parts), ca.SX(0)),
+            np.concatenate([np.zeros(0), *(w * part.weights for w, part in parts)]),
+            ca.vertcat(ca.SX(0, 1), *(part.clipped for _, part in parts)),
+        ))  # fmt: skip
+    return out
+
+
 class Transcription:
     """The NLP of ``problem`` on ``intervals`` uniform steps; build once, solve many times."""
 
@@ -119,26 +153,44 @@ class Transcription:
         qdc, qddc = ca.SX.sym("qd_central", nv), ca.SX.sym("qdd_central", nv)
         xr = ca.SX.sym("x_ref", p)
 
-        def split(cost: Cost) -> list:
-            return split_integrand(cost, robot, q, qd, qdd, qdc, qddc)
-
-        outs = [task.functions(robot).error(q, xr), *split(self.cost)]
-        for c in self.extra:
-            outs += split(c)
+        # each cost's (backward, central) parts; their clipped entries get the slacks s
+        pieces = [part for c in (self.cost, *self.extra)
+                  for part in lifted_integrand(c, robot, q, qd, qdd, qdc, qddc)]  # fmt: skip
+        self.n_slack = sum(part.size for part in pieces)
+        s = ca.SX.sym("s", self.n_slack)
+        integrands, start = [], 0
+        for part in pieces:
+            chunk = s[start : start + part.size]
+            if part.size:  # w max(p, 0) = w p + w max(-p, 0), the second part lifted
+                w = ca.DM(part.weights)
+                integrands.append(
+                    part.smooth + ca.dot(w, part.clipped) + ca.dot(w, chunk) / self.dt
+                )
+            else:
+                integrands.append(part.smooth)
+            start += part.size
+        clipped = ca.vertcat(ca.SX(0, 1), *(part.clipped for part in pieces))
+        outs = [task.functions(robot).error(q, xr), *integrands]
         path = [c.expression(robot, q, qd, qdd) for c in self.constraints]
+        if self.n_slack:
+            path.append(s + self.dt * clipped)  # the lifted clips: s >= -p dt [J]
         outs.append(ca.vertcat(*path) if path else ca.SX(0, 1))
         extra_names = [f"extra{i}_{part}" for i in range(len(self.extra)) for part in "bc"]
+        slack_in = [s] if self.n_slack else []  # problems without clips keep their node function
         self.node_fn = ca.Function(
-            "node", [q, qd, qdd, qdc, qddc, xr], outs,
-            ["q", "qd", "qdd", "qd_central", "qdd_central", "x_ref"],
+            "node", [q, qd, qdd, qdc, qddc, *slack_in, xr], outs,
+            ["q", "qd", "qdd", "qd_central", "qdd_central", *(["s"] if self.n_slack else []),
+             "x_ref"],
             ["track", "G", "G_central", *extra_names, "path"],
         )  # fmt: skip
-        lo = [c.bounds()[0] for c in self.constraints]
-        hi = [c.bounds()[1] for c in self.constraints]
+        if self.n_slack:
+            self._clipped_fn = ca.Function("clipped", [q, qd, qdd, qdc, qddc], [clipped])
+        lo = [c.bounds()[0] for c in self.constraints] + [np.zeros(self.n_slack)]
+        hi = [c.bounds()[1] for c in self.constraints] + [np.full(self.n_slack, np.inf)]
         self.path_lo = np.concatenate(lo) if lo else np.zeros(0)
         self.path_hi = np.concatenate(hi) if hi else np.zeros(0)
 
-        X = ca.MX.sym("Q", nq, self.free_nodes)
+        X = ca.MX.sym("x", self.n_variables)
         P = ca.MX.sym("X_ref", p, self.nodes)
         self.n_track = m * self.free_nodes
         self.n_path = len(self.path_lo) * self.nodes
@@ -169,13 +221,24 @@ class Transcription:
             },
         }
         self.solver = ca.nlpsol(
-            "ibgkp_level", "ipopt", {"x": ca.vec(X), "p": ca.vec(P), "f": f, "g": g}, opts
+            "ibgkp_level", "ipopt", {"x": X, "p": ca.vec(P), "f": f, "g": g}, opts
         )
-        self.evaluate_fn = ca.Function(
-            "evaluate", [ca.vec(X), ca.vec(P)], [f, g], ["x", "p"], ["f", "g"]
-        )
+        self.evaluate_fn = ca.Function("evaluate", [X, ca.vec(P)], [f, g], ["x", "p"], ["f", "g"])
         self.x_ref = task.reference(self.t).value.T
         self._bounds()
+
+    def _unpack(self, x):
+        """(positions (nq, free nodes), slacks (n_slack, nodes)) of a decision vector x."""
+        nq, n = self.problem.robot.nq, self.n_positions
+        X = ca.reshape(x[:n], nq, self.free_nodes)
+        return X, ca.reshape(x[n:], self.n_slack, self.nodes)
+
+    def _node_inputs(self, x) -> list:
+        """The node function's inputs but x_ref, over the grid (each nodes as columns), from
+        the decision vector x."""
+        X, S = self._unpack(x)
+        Qfull, QD, QDD, QDC, QDDC = self._differences(X)
+        return [Qfull, QD.T, QDD.T, QDC.T, QDDC.T, *([S] if self.n_slack else [])]
 
     def _differences(self, X):
         """(Qfull, QD, QDD, QDC, QDDC) of the decision variables X (nq, free nodes): positions on
@@ -190,8 +253,7 @@ class Transcription:
     def _mapped(self, X: ca.MX, P: ca.MX) -> tuple[ca.MX, ca.MX]:
         """Objective and constraints as the node function mapped over the grid (CasADi
         differentiates the whole graph)."""
-        Qfull, QD, QDD, QDC, QDDC = self._differences(X)
-        res = self.node_fn.map(self.nodes)(Qfull, QD.T, QDD.T, QDC.T, QDDC.T, P)
+        res = self.node_fn.map(self.nodes)(*self._node_inputs(X), P)
         w, wc = ca.DM(self.weights).T, ca.DM(self.trapezoid).T
 
         def integral(back, cent):
@@ -201,20 +263,18 @@ class Transcription:
         extras = [integral(res[3 + 2 * i], res[4 + 2 * i]) for i in range(len(self.extra))]
         # cyclic: the last node is the first, and so is its tracking constraint (not repeated)
         g_parts = [ca.vec(res[0][:, : self.free_nodes])]
-        if self.constraints:
+        if len(self.path_lo):
             g_parts.append(ca.vec(res[-1]))
         g_parts += extras
         return f, ca.vertcat(*g_parts)
 
     def _node_map(self) -> sp.csr_matrix:
-        """A ((nq + 4 nv) nodes x n_variables): the node variables z_k = (q_k, qd_k, qdd_k,
-        qd_central_k, qdd_central_k), stacked node after node, as a linear map of the decision
-        vector."""
-        nq = self.problem.robot.nq
-        Xs = ca.SX.sym("Q", nq, self.free_nodes)
-        Qfull, QD, QDD, QDC, QDDC = self._differences(Xs)
-        Z = ca.vec(ca.vertcat(Qfull, QD.T, QDD.T, QDC.T, QDDC.T))
-        A = ca.Function("node_map", [ca.vec(Xs)], [ca.jacobian(Z, ca.vec(Xs))])
+        """A ((nq + 4 nv + n_slack) nodes x n_variables): the node variables z_k = (q_k, qd_k,
+        qdd_k, qd_central_k, qdd_central_k, s_k), stacked node after node, as a linear map of
+        the decision vector."""
+        xs = ca.SX.sym("x", self.n_variables)
+        Z = ca.vec(ca.vertcat(*self._node_inputs(xs)))
+        A = ca.Function("node_map", [xs], [ca.jacobian(Z, xs)])
         return sp.csr_matrix(A(np.zeros(self.n_variables)).sparse())
 
     def _combination(self, R: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
@@ -271,7 +331,7 @@ class Transcription:
         R = nd.value.size1_out(0)
         A = self._node_map()
         kf, kg = self._combination(R)
-        x, p = ca.vec(X), ca.vec(P)
+        x, p = X, ca.vec(P)
         Z = ca.reshape(ca.mtimes(structured.casadi_sparse(A), x), A.shape[0] // N, N)
         Pm = ca.reshape(p, P.shape[0], N)
         KF, KG = structured.casadi_sparse(kf), structured.casadi_sparse(kg)
@@ -310,8 +370,9 @@ class Transcription:
         nq = problem.robot.nq
         box = problem.position_bounds()
         lower, upper = box if box is not None else (np.full(nq, -np.inf), np.full(nq, np.inf))
-        self.lbx = np.tile(lower, self.free_nodes)
-        self.ubx = np.tile(upper, self.free_nodes)
+        slack = self.n_slack * self.nodes
+        self.lbx = np.concatenate([np.tile(lower, self.free_nodes), np.zeros(slack)])
+        self.ubx = np.concatenate([np.tile(upper, self.free_nodes), np.full(slack, np.inf)])
         if problem.initial.kind is InitialKind.FIXED:
             self.lbx[:nq] = self.ubx[:nq] = problem.initial.configuration
         self.lbg = np.concatenate(
@@ -330,15 +391,33 @@ class Transcription:
         )
 
     @property
-    def n_variables(self) -> int:
+    def n_positions(self) -> int:
+        """The joint positions among the decision variables."""
         return self.problem.robot.nq * self.free_nodes
 
+    @property
+    def n_variables(self) -> int:
+        """Positions and the lifted clips' slacks."""
+        return self.n_positions + self.n_slack * self.nodes
+
     def variables(self, Q: np.ndarray) -> np.ndarray:
-        """Decision vector from positions on the full grid (nodes, nq) [rad]."""
-        return np.asarray(Q[: self.free_nodes], dtype=float).reshape(-1)
+        """Decision vector from positions on the full grid (nodes, nq) [rad]; the slacks at
+        max(p, 0) of those positions (the lifted clips tight)."""
+        xq = np.asarray(Q[: self.free_nodes], dtype=float).reshape(-1)
+        if not self.n_slack:
+            return xq
+        if not hasattr(self, "_slack_start"):
+            xs = ca.MX.sym("xq", self.n_positions)
+            X = ca.reshape(xs, self.problem.robot.nq, self.free_nodes)
+            Qfull, QD, QDD, QDC, QDDC = self._differences(X)
+            p = self._clipped_fn.map(self.nodes)(Qfull, QD.T, QDD.T, QDC.T, QDDC.T)
+            self._slack_start = ca.Function("slack_start", [xs], [self.dt * ca.fmax(-p, 0)])
+        S = np.asarray(self._slack_start(xq))
+        return np.concatenate([xq, S.reshape(-1, order="F")])
 
     def full_grid(self, x: np.ndarray) -> np.ndarray:
-        Q = np.asarray(x, dtype=float).reshape(self.free_nodes, -1)
+        x = np.asarray(x, dtype=float)[: self.n_positions]
+        Q = x.reshape(self.free_nodes, -1)
         return np.vstack([Q, Q[:1]]) if self.cyclic else Q
 
     def objective(self, Q: np.ndarray) -> float:
