@@ -7,11 +7,13 @@ voltage, the gap to an independent 10x finer integration (tests/electrical_refer
 the smoothing error against its bound; and the
 difference scheme study ("scheme"): on the validation line at dt = 0.01, 0.005, 0.0025 s, the gap
 to the fine integration of the backward scheme (eq. 3-20) and of the central one the motor costs
-use, with the spurious inertial work (1/2) sum dqd^T M dqd of the backward differences.
+use, with the spurious inertial work (1/2) sum dqd^T M dqd of the backward differences; and the
+formulation study ("formulation"): the Panda's electrical NLP per transcription of the braking
+clip (smoothed with a width, lifted as it stands, lifted after its linear part).
 Prints Markdown sections; --write puts them into REPRODUCTION.md.
 
-Usage: python scripts/reproduce_electrical.py [--write] [--parts validation panda scheme]
-(--panda is --parts panda)
+Usage: python scripts/reproduce_electrical.py [--write]
+    [--parts validation panda scheme formulation] (--panda is --parts panda)
 """
 
 from __future__ import annotations
@@ -29,8 +31,10 @@ sys.path.insert(0, str(ROOT))  # the fine integration lives beside the tests tha
 
 from ikopt.config import load_problem
 from ikopt.costs import ElectricalEnergy, KineticEnergy
-from ikopt.evaluation import electrical_summary
+from ikopt.evaluation import JointTrajectory, electrical_summary, evaluate
 from ikopt.planners import IbgkpPlanner, IbgkpSettings
+from ikopt.planners.ibgkp import interpolate
+from ikopt.transcription.nlp import IpoptOptions, Transcription
 from tests.electrical_reference import fine_electrical_energy
 
 #: the Panda's final grid step [s]
@@ -123,6 +127,16 @@ def run_line(name: str, progress) -> tuple[str, list[str], str]:
         f"({100 * (e1['e1'] / ke['e1'] - 1):+.1f} %); their KE integrals "
         f"{100 * (e0['ke'] / ke['ke'] - 1):+.1f} % and {100 * (e1['ke'] / ke['ke'] - 1):+.1f} %."
     )
+    if any(abs(m["dpe"]) > 1e-3 * abs(m["e1"]) for m in ms):
+        eta = float(np.max(base.robot.actuators.efficiency))
+        ke_back, e1_back = (m["e1"] + max(-m["dpe"], 0.0) / eta for m in (ke, e1))
+        note += (
+            f" The plans change the arm's potential energy by {ke['dpe']:+.4f}, "
+            f"{e0['dpe']:+.4f} and {e1['dpe']:+.4f} J: with full regeneration, E plus the "
+            f"least energy to lift the arm back (-change / eta, eta = {eta:g}, copper losses "
+            f"not counted) is {ke_back:.4f} J for the min-KE plan and {e1_back:.4f} J for the "
+            "full-regeneration plan."
+        )
     s = settings
     head = (
         f"`{path}`, IBGKP first dt {s.first_dt} s, final dt {s.final_dt} s, "
@@ -216,10 +230,94 @@ def scheme_study(progress) -> str:
     ])  # fmt: skip
 
 
+class SmoothClip(ElectricalEnergy):
+    """The clip as it was transcribed before the lift (for the study only): w max(P, 0) ~
+    w (P + sqrt(P^2 + eps^2)) / 2 in the integrand, ``width`` eps [W], no slack."""
+
+    def __init__(self, smoothing, regeneration, width: float) -> None:
+        super().__init__(smoothing, regeneration)
+        self.width = width
+
+    def clip_parts(self, actuators, state):
+        import casadi
+
+        linear, w, p = super().clip_parts(actuators, state)
+        smooth = (p + casadi.sqrt(p * p + self.width**2)) / 2
+        return linear + casadi.DM(w) * smooth, None, None
+
+
+class LiftedPositivePart(ElectricalEnergy):
+    """The clip lifted as it stands (for the study only): w s / dt with s >= P dt, s >= 0 (the
+    transcription lifts w max(-p, 0) after w p: here p = -P and the linear part + w P)."""
+
+    def clip_parts(self, actuators, state):
+        import casadi
+
+        linear, w, p = super().clip_parts(actuators, state)
+        return linear + casadi.DM(w) * p, w, -p
+
+
+FORMULATION_DT = 0.01
+
+
+def formulation_study(progress) -> str:
+    """The Panda's electrical NLP at one grid from the min-KE optimum, per formulation of the
+    braking clip: Ipopt's status, iterations and time, and the exact E of the result against
+    the 10x finer integration."""
+    path, _ = LINES["panda"]
+    base = load_problem(ROOT / path)
+    ((_, own),) = base.costs
+    n = round(base.task.duration / FORMULATION_DT)
+    settings = IbgkpSettings(first_dt=0.08, final_dt=FORMULATION_DT, initial_configurations=1,
+                             n_runs=8)  # fmt: skip
+    ke = (
+        IbgkpPlanner(settings, seed=0)
+        .solve(dataclasses.replace(base, costs=((1.0, KineticEnergy()),)))
+        .trajectory
+    )
+    rows = []
+    for r in (0.0, 1.0):
+        variants = {
+            "smooth, eps = 0.01 W": SmoothClip(own.smoothing, r, 0.01),
+            "smooth, eps = 0.1 W": SmoothClip(own.smoothing, r, 0.1),
+            "lifted max(P, 0): s >= P dt": LiftedPositivePart(own.smoothing, r),
+            "lifted w P + w max(-P, 0): s >= -P dt (kept)": ElectricalEnergy(own.smoothing, r),
+        }
+        exact = ElectricalEnergy(regeneration=r)
+        for label, cost in variants.items():
+            problem = dataclasses.replace(base, costs=((1.0, cost),))
+            trans = Transcription(
+                problem, n, options=IpoptOptions(tol=settings.tol, max_iter=settings.max_iter)
+            )
+            out = trans.solve(interpolate(ke.q, ke.t, trans.t, False))
+            traj = JointTrajectory.from_positions(trans.t, out.Q, True)
+            ev = evaluate(dataclasses.replace(base, costs=((1.0, exact),)), traj)
+            e = exact.integral(ev.series, ev.weights)
+            fine = fine_electrical_energy(base.robot, trans.t, out.Q, 10, r)
+            rows.append(
+                f"| {r:g} | {label} | {out.status} | {out.iterations} | {out.time:.1f} | "
+                f"{e:.4f} | {100 * (e / fine - 1):+.2f} % | {out.violation:.1e} |"
+            )
+            progress(f"formulation: r = {r} {label} done in {out.time:.0f} s")
+    return "\n".join([
+        "Formulation study (why the clip is lifted): "
+        f"`{path}`, one Ipopt solve (tol {settings.tol:g}, at most {settings.max_iter} "
+        f"iterations, as IBGKP's) on the {FORMULATION_DT} s grid from IBGKP's min-KE optimum "
+        "there, per transcription of the braking clip; Coulomb width "
+        f"{own.smoothing.velocity} rad/s. E is the exact energy of the result, 'vs fine' its "
+        "gap to the 10x finer integration.",
+        "",
+        "| r | clip in the NLP | Ipopt status | iterations | time [s] | E [J] | vs fine | "
+        "violation |",
+        "| ---: | --- | --- | ---: | ---: | ---: | ---: | ---: |",
+        *rows,
+    ])  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--write", action="store_true", help="write into REPRODUCTION.md")
-    parts_all = [*LINES, "scheme"]
+    parts_all = [*LINES, "scheme", "formulation"]
     parser.add_argument("--parts", nargs="+", default=parts_all, choices=parts_all)
     parser.add_argument("--panda", action="store_true", help="the Panda pose line only")
     args = parser.parse_args()
@@ -237,6 +335,8 @@ def main() -> None:
         )
         if name == "scheme":
             body = stamp + "\n\n" + scheme_study(progress)
+        elif name == "formulation":
+            body = stamp + "\n\n" + formulation_study(progress)
         else:
             head, rows, note = run_line(name, progress)
             title = "Validation line" if name == "validation" else "Panda pose line"

@@ -227,6 +227,87 @@ def test_smoothing_error_is_below_its_bound_on_the_validation_line():
         assert abs(smooth - exact) <= bound, (cost.name, smooth, exact, bound)
 
 
+def test_lifted_clip_is_tight_at_the_optimum():
+    """The NLP lifts the braking clip with slacks; at IBGKP's coarse optimum of the validation
+    line (braking at many nodes) its objective equals the integral with the exact clip (and the
+    smoothed Coulomb sign) to 1e-7 relative: the slacks sit at max(-P, 0) dt."""
+    problem = load_problem(ELECTRICAL / "validation_line.yaml")
+    ((_, cost),) = problem.costs
+    res = solve_coarse(problem)
+    assert res.success
+    ev = res.evaluation
+    objective = res.details["optima"][0]["objective"]
+    assert objective == pytest.approx(cost.smoothed_integral(ev.series, ev.weights), rel=1e-7)
+
+
+def test_clipped_cost_with_a_negative_weight_fails():
+    """A weighted sum (a planner's cost override; problems refuse negative weights themselves)
+    that subtracts a clipped cost cannot be lifted (its slack would be unbounded): ModelError
+    naming the weight."""
+    from ikopt.costs import WeightedSum
+    from ikopt.transcription.nlp import Transcription
+
+    problem = load_problem(ELECTRICAL / "validation_line.yaml")
+    cost = WeightedSum(((1.0, KineticEnergy()), (-0.5, ElectricalEnergy())))
+    with pytest.raises(ModelError, match=r"weight = -0\.5"):
+        Transcription(problem, 6, cost=cost)
+
+
+#: IBGKP on the Panda pose line from its fixed start at dt = 0.005 s (tests only: few runs)
+PANDA = IbgkpSettings(first_dt=0.08, final_dt=0.005, initial_configurations=1, n_runs=2,
+                      processes=1)  # fmt: skip
+
+
+def panda_problem(cost=None):
+    problem = load_problem(ELECTRICAL / "panda_pose_line_fixed.yaml")
+    if cost is None:
+        return problem
+    return dataclasses.replace(problem, costs=((1.0, cost),))
+
+
+@pytest.fixture(scope="module")
+def panda_ke_plan():
+    """IBGKP's kinetic-energy optimum on the Panda pose line (fixed start, 0.005 s)."""
+    return IbgkpPlanner(PANDA, seed=0).solve(panda_problem(KineticEnergy()))
+
+
+@pytest.mark.parametrize("regeneration", (0.0, 1.0))
+def test_panda_electrical_energy_agrees_with_a_ten_times_finer_integration(
+    regeneration, panda_ke_plan
+):
+    """The electrical energy of IBGKP's kinetic-energy optimum on the Panda pose line (fixed
+    start, 0.005 s) is within 0.5 % of rnea + the motor equations on the spline through its
+    nodes 10x finer, with and without regeneration (measured -0.02 %)."""
+    assert panda_ke_plan.success
+    ev = panda_ke_plan.evaluation
+    grid = ElectricalEnergy(regeneration=regeneration).integral(ev.series, ev.weights)
+    robot, tr = ev.series.robot, ev.trajectory
+    fine = fine_electrical_energy(robot, tr.t, tr.q, 10, regeneration)
+    assert abs(grid - fine) <= 5e-3 * abs(fine), (grid, fine)
+
+
+@pytest.mark.slow  # about 80 s
+@pytest.mark.parametrize("regeneration", (0.0, 1.0))
+def test_panda_electrical_optimum_agrees_and_saves_energy(regeneration, panda_ke_plan):
+    """IBGKP minimising the electrical energy on the Panda pose line (fixed start, 0.005 s)
+    converges; its energy is within 0.5 % of the 10x finer integration, its smoothing error
+    below the stated bound, and it draws less than the kinetic-energy optimum by the same
+    measure (REPRODUCTION.md: -2.1 % and -72 %)."""
+    ((_, own),) = panda_problem().costs
+    cost = ElectricalEnergy(own.smoothing, regeneration=regeneration)
+    res = IbgkpPlanner(PANDA, seed=0).solve(panda_problem(cost))
+    assert res.success
+    ev = res.evaluation
+    grid = cost.integral(ev.series, ev.weights)
+    robot, tr = ev.series.robot, ev.trajectory
+    fine = fine_electrical_energy(robot, tr.t, tr.q, 10, regeneration)
+    assert abs(grid - fine) <= 5e-3 * abs(fine), (grid, fine)
+    smooth = cost.smoothed_integral(ev.series, ev.weights)
+    assert abs(smooth - grid) <= cost.smoothing_bound(ev.series, ev.weights)
+    ke = panda_ke_plan.evaluation
+    assert grid < cost.integral(ke.series, ke.weights)
+
+
 def test_summary_reports_the_electrical_metrics():
     """Evaluation.summary has the electrical block when the robot has actuators, and its peak
     current is the largest |i| of the motor equations written out here (1e-10)."""

@@ -24,7 +24,8 @@ kinetic energy's change plus sum_k (1/2) dqd_k^T M dqd_k, a spurious positive di
 +7.9 % of the energy, REPRODUCTION.md). With central differences the average velocity
 (qd_{k+1/2} + qd_{k-1/2}) / 2 meets the velocity change qd_{k+1/2} - qd_{k-1/2}, so the
 inertial work telescopes to the kinetic energy's change (for constant M) and the integral is
-second order.
+second order. The end nodes take the mean velocity of their half cells, so that the telescoping
+holds to the ends (:func:`ikopt.model.central.central`).
 
 The functions work on numpy arrays and on CasADi matrices alike (rows are nodes).
 """

@@ -17,11 +17,14 @@ the positive work; :class:`~ikopt.costs.Lifted`) are lifted, written w p + w max
 slack for the second part: per node and clipped entry a variable s >= 0 [J] with the path row
 s + p dt >= 0, and w p + w s / dt in the integrand. The NLP stays smooth without a smoothing
 width, and at a solution s = max(-p, 0) dt (a larger s only costs more), so the transcribed
-integral is the exact clipped one. Measured on the Panda pose line (REPRODUCTION.md, issue 16):
-lifting max(p, 0) itself leaves the objective without a gradient in the positions when the
-part outside the clip is zero (no regeneration), and Ipopt wandered (iteration limit, invalid
-numbers); w p keeps it there, and s in joules per step (not watts) keeps the objective's
-gradient in s O(w) against the barrier. The slacks follow the positions in the decision
+integral is the exact clipped one. Measured on the Panda pose line (REPRODUCTION.md, issue 16,
+the formulation study): the smoothed clip sqrt(P^2 + eps^2) ran into Ipopt's iteration limit
+(eps = 0.01 W, and 0.1 W with regeneration); lifting max(p, 0) as it stands converged but
+slower (70 and 199 iterations against 62 and 53), and during development, from a coarser
+guess and with s in watts, it ended at the iteration limit or on invalid numbers: without the
+w p term the objective has no gradient in the positions when the part outside the clip is zero
+(no regeneration). s in joules per step (not watts) keeps the objective's gradient in s O(w)
+against the barrier. The slacks follow the positions in the decision
 vector; guesses start them at max(-p, 0) dt.
 """
 
