@@ -382,3 +382,17 @@ def test_structured_derivatives_equal_casadi_ones(name, with_extra):
     lam_g = rng.standard_normal(mine.lbg.size)
     for a, b in zip(_derivatives(mine, x, p, 0.7, lam_g), _derivatives(ref, x, p, 0.7, lam_g)):
         assert np.max(np.abs(a - b)) <= 1e-9 * max(1.0, np.max(np.abs(b)))
+
+
+def test_solve_with_a_lifted_integral_constraint_is_deterministic():
+    """Kinetic-energy objective with the electrical energy as an integral constraint: its
+    lifted clip's slacks are absent from the objective (structural zeros of the gradient); two
+    solves from one guess give the same iterations and the same solution (exact)."""
+    from ikopt.costs import ElectricalEnergy, KineticEnergy
+
+    prob = load_problem(PROBLEMS / "electrical" / "validation_line.yaml")
+    tr = Transcription(prob, 13, cost=KineticEnergy(), extra=[ElectricalEnergy()])
+    guess = lsv_guess(prob, planar_start(0.4, +1), 13)
+    a, b = tr.solve(guess, [0.2933]), tr.solve(guess, [0.2933])
+    assert a.iterations == b.iterations
+    assert np.array_equal(a.Q, b.Q)

@@ -358,8 +358,11 @@ class Transcription:
             ca.mtimes(structured.casadi_sparse(T), ca.vec(hess.nz[:])), r, cc, shape
         )
         opts = {
+            # dense: Ipopt's gradient buffer is dense, and CasADi leaves the entries of a sparse
+            # gradient's structural zeros (the slacks of an integral constraint's lifted clip,
+            # absent from the objective) unwritten: the solves came out nondeterministic
             "grad_f": ca.Function(
-                "nlp_grad_f", [x, p], [f, derivs[0].T], ["x", "p"], ["f", "grad"]
+                "nlp_grad_f", [x, p], [f, ca.densify(derivs[0].T)], ["x", "p"], ["f", "grad"]
             ),
             "jac_g": ca.Function("nlp_jac_g", [x, p], [g, derivs[1]], ["x", "p"], ["g", "jac"]),
             "hess_lag": ca.Function(
