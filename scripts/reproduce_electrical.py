@@ -1,15 +1,19 @@
 """Electrical energy of IBGKP's plans (issue 16): on the validation line and the Panda pose line
-(with the illustrative actuators of problems/electrical/), IBGKP minimising the kinetic-energy
-integral, the electrical energy without regeneration (braking power clipped at zero) and with
-full regeneration; every plan measured by all three (exact, non-smooth evaluation), with its
-copper losses, positive work, peak current and voltage, the gap to an independent 10x finer
-integration (tests/electrical_reference.py) and the smoothing error against its bound; and the
+from a fixed start (with the illustrative actuators of problems/electrical/), IBGKP minimising
+the kinetic-energy integral, the electrical energy without regeneration (braking power clipped
+at zero) and with full regeneration; every plan measured by all three (exact, non-smooth
+evaluation), with its copper losses, positive work, potential-energy change, peak current and
+voltage, the gap to an independent 10x finer integration (tests/electrical_reference.py) and
+the smoothing error against its bound; and the
 difference scheme study ("scheme"): on the validation line at dt = 0.01, 0.005, 0.0025 s, the gap
 to the fine integration of the backward scheme (eq. 3-20) and of the central one the motor costs
-use, with the spurious inertial work (1/2) sum dqd^T M dqd of the backward differences.
+use, with the spurious inertial work (1/2) sum dqd^T M dqd of the backward differences; and the
+formulation study ("formulation"): the Panda's electrical NLP per transcription of the braking
+clip (smoothed with a width, lifted as it stands, lifted after its linear part).
 Prints Markdown sections; --write puts them into REPRODUCTION.md.
 
-Usage: python scripts/reproduce_electrical.py [--write] [--parts validation panda scheme]
+Usage: python scripts/reproduce_electrical.py [--write]
+    [--parts validation panda scheme formulation] (--panda is --parts panda)
 """
 
 from __future__ import annotations
@@ -27,10 +31,14 @@ sys.path.insert(0, str(ROOT))  # the fine integration lives beside the tests tha
 
 from ikopt.config import load_problem
 from ikopt.costs import ElectricalEnergy, KineticEnergy
-from ikopt.evaluation import electrical_summary
+from ikopt.evaluation import JointTrajectory, electrical_summary, evaluate
 from ikopt.planners import IbgkpPlanner, IbgkpSettings
+from ikopt.planners.ibgkp import interpolate
+from ikopt.transcription.nlp import IpoptOptions, Transcription
 from tests.electrical_reference import fine_electrical_energy
 
+#: the Panda's final grid step [s]
+PANDA_DT = 0.005
 #: line -> (problem file, IBGKP settings)
 LINES = {
     "validation": (
@@ -38,10 +46,10 @@ LINES = {
         IbgkpSettings(first_dt=0.08, final_dt=0.01, initial_configurations=66, n_runs=48),
     ),
     "panda": (
-        "problems/electrical/panda_pose_line.yaml",
-        # fewer starts than the validation line: one Panda electrical solve with these settings
-        # took 376 s on the shared 2-core machine (24 starts and 8 runs did not end in 14 min)
-        IbgkpSettings(first_dt=0.08, final_dt=0.02, initial_configurations=8, n_runs=2),
+        # the fixed start (the problem's start configuration): a free start lets the plan begin
+        # with the arm high and recover its potential energy (REPRODUCTION.md)
+        "problems/electrical/panda_pose_line_fixed.yaml",
+        IbgkpSettings(first_dt=0.08, final_dt=PANDA_DT, initial_configurations=1, n_runs=8),
     ),
 }
 
@@ -53,6 +61,13 @@ def plans(problem, smoothing):
         "min electrical energy, no regeneration": ElectricalEnergy(smoothing, regeneration=0.0),
         "min electrical energy, full regeneration": ElectricalEnergy(smoothing, regeneration=1.0),
     }
+
+
+def potential_change(robot, q) -> float:
+    """Potential energy at the end minus at the start [J] (Pinocchio)."""
+    data = robot.model.createData()
+    end, start = (pin.computePotentialEnergy(robot.model, data, q[k]) for k in (-1, 0))
+    return float(end - start)
 
 
 def measure(problem, result, cost) -> dict:
@@ -70,6 +85,7 @@ def measure(problem, result, cost) -> dict:
         "voltage": elec["peak_voltage_V"],
         "status": result.status.value,
         "violation": ev.summary()["max_limit_violation"],
+        "dpe": potential_change(problem.robot, ev.trajectory.q),
     }
     r = 0.0 if cost.name == "kinetic_energy" else cost.regeneration
     fine = fine_electrical_energy(problem.robot, ev.trajectory.t, ev.trajectory.q, 10, r)
@@ -97,7 +113,7 @@ def run_line(name: str, progress) -> tuple[str, list[str], str]:
         )  # fmt: skip
         lines.append(
             f"| {label} | {m['ke']:.4f} | {m['e0']:.4f} | {m['e1']:.4f} | {m['copper']:.4f} | "
-            f"{m['work']:.4f} | {m['current']:.3f} | {m['voltage']:.2f} | "
+            f"{m['work']:.4f} | {m['dpe']:+.4f} | {m['current']:.3f} | {m['voltage']:.2f} | "
             f"{100 * m['fine_gap']:+.2f} % | {smooth} | {m['status']} | {m['violation']:.1e} | "
             f"{wall:.0f} |"
         )
@@ -111,21 +127,40 @@ def run_line(name: str, progress) -> tuple[str, list[str], str]:
         f"({100 * (e1['e1'] / ke['e1'] - 1):+.1f} %); their KE integrals "
         f"{100 * (e0['ke'] / ke['ke'] - 1):+.1f} % and {100 * (e1['ke'] / ke['ke'] - 1):+.1f} %."
     )
+    if any(abs(m["dpe"]) > 1e-3 * abs(m["e1"]) for m in ms):
+        eta = float(np.max(base.robot.actuators.efficiency))
+        ke_back, e1_back = (m["e1"] + max(-m["dpe"], 0.0) / eta for m in (ke, e1))
+        note += (
+            f" The plans change the arm's potential energy by {ke['dpe']:+.4f}, "
+            f"{e0['dpe']:+.4f} and {e1['dpe']:+.4f} J: with full regeneration, E plus the "
+            f"least energy to lift the arm back (-change / eta, eta = {eta:g}, copper losses "
+            f"not counted) is {ke_back:.4f} J for the min-KE plan and {e1_back:.4f} J for the "
+            "full-regeneration plan."
+        )
     s = settings
     head = (
         f"`{path}`, IBGKP first dt {s.first_dt} s, final dt {s.final_dt} s, "
-        f"{s.initial_configurations} initial configurations, {s.n_runs} runs, seed 0; "
-        f"smoothing widths {own.smoothing.velocity} rad/s, {own.smoothing.power} W."
+        f"{start(base, s)}, {s.n_runs} runs, seed 0; Coulomb smoothing width "
+        f"{own.smoothing.velocity} rad/s."
     )
     return head, lines, note
 
 
+def start(problem, settings) -> str:
+    """How the plans start: the fixed configuration, or the count of initial configurations."""
+    if problem.initial.configuration is not None and problem.initial.kind.value == "fixed":
+        q0 = ", ".join(f"{v:g}" for v in problem.initial.configuration)
+        return f"fixed start q0 = ({q0}) rad"
+    return f"{settings.initial_configurations} initial configurations"
+
+
 HEADER = (
     "| plan (IBGKP minimises) | KE integral [J s] | E, no regeneration [J] | "
-    "E, full regeneration [J] | copper losses [J] | positive work [J] | peak current [A] | "
-    "peak voltage [V] | E grid vs 10x finer | smoothing error / bound [J] | status | "
-    "limit violation | wall time [s] |\n"
-    "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: |"
+    "E, full regeneration [J] | copper losses [J] | positive work [J] | potential-energy "
+    "change [J] | peak current [A] | peak voltage [V] | E grid vs 10x finer | smoothing error "
+    "/ bound [J] | status | limit violation | wall time [s] |\n"
+    "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: "
+    "| ---: |"
 )
 
 
@@ -195,12 +230,99 @@ def scheme_study(progress) -> str:
     ])  # fmt: skip
 
 
+class SmoothClip(ElectricalEnergy):
+    """The clip as it was transcribed before the lift (for the study only): w max(P, 0) ~
+    w (P + sqrt(P^2 + eps^2)) / 2 in the integrand, ``width`` eps [W], no slack."""
+
+    def __init__(self, smoothing, regeneration, width: float) -> None:
+        super().__init__(smoothing, regeneration)
+        self.width = width
+
+    def clip_parts(self, actuators, state):
+        import casadi
+
+        linear, w, p = super().clip_parts(actuators, state)
+        smooth = (p + casadi.sqrt(p * p + self.width**2)) / 2
+        return linear + casadi.DM(w) * smooth, None, None
+
+
+class LiftedPositivePart(ElectricalEnergy):
+    """The clip lifted as it stands (for the study only): w s / dt with s >= P dt, s >= 0 (the
+    transcription lifts w max(-p, 0) after w p: here p = -P and the linear part + w P)."""
+
+    def clip_parts(self, actuators, state):
+        import casadi
+
+        linear, w, p = super().clip_parts(actuators, state)
+        return linear + casadi.DM(w) * p, w, -p
+
+
+FORMULATION_DT = 0.01
+
+
+def formulation_study(progress) -> str:
+    """The Panda's electrical NLP at one grid from the min-KE optimum, per formulation of the
+    braking clip: Ipopt's status, iterations and time, and the exact E of the result against
+    the 10x finer integration."""
+    path, _ = LINES["panda"]
+    base = load_problem(ROOT / path)
+    ((_, own),) = base.costs
+    n = round(base.task.duration / FORMULATION_DT)
+    settings = IbgkpSettings(first_dt=0.08, final_dt=FORMULATION_DT, initial_configurations=1,
+                             n_runs=8)  # fmt: skip
+    ke = (
+        IbgkpPlanner(settings, seed=0)
+        .solve(dataclasses.replace(base, costs=((1.0, KineticEnergy()),)))
+        .trajectory
+    )
+    rows = []
+    for r in (0.0, 1.0):
+        variants = {
+            "smooth, eps = 0.01 W": SmoothClip(own.smoothing, r, 0.01),
+            "smooth, eps = 0.1 W": SmoothClip(own.smoothing, r, 0.1),
+            "lifted max(P, 0): s >= P dt": LiftedPositivePart(own.smoothing, r),
+            "lifted w P + w max(-P, 0): s >= -P dt (kept)": ElectricalEnergy(own.smoothing, r),
+        }
+        exact = ElectricalEnergy(regeneration=r)
+        for label, cost in variants.items():
+            problem = dataclasses.replace(base, costs=((1.0, cost),))
+            trans = Transcription(
+                problem, n, options=IpoptOptions(tol=settings.tol, max_iter=settings.max_iter)
+            )
+            out = trans.solve(interpolate(ke.q, ke.t, trans.t, False))
+            traj = JointTrajectory.from_positions(trans.t, out.Q, True)
+            ev = evaluate(dataclasses.replace(base, costs=((1.0, exact),)), traj)
+            e = exact.integral(ev.series, ev.weights)
+            fine = fine_electrical_energy(base.robot, trans.t, out.Q, 10, r)
+            rows.append(
+                f"| {r:g} | {label} | {out.status} | {out.iterations} | {out.time:.1f} | "
+                f"{e:.4f} | {100 * (e / fine - 1):+.2f} % | {out.violation:.1e} |"
+            )
+            progress(f"formulation: r = {r} {label} done in {out.time:.0f} s")
+    return "\n".join([
+        "Formulation study (why the clip is lifted): "
+        f"`{path}`, one Ipopt solve (tol {settings.tol:g}, at most {settings.max_iter} "
+        f"iterations, as IBGKP's) on the {FORMULATION_DT} s grid from IBGKP's min-KE optimum "
+        "there, per transcription of the braking clip; Coulomb width "
+        f"{own.smoothing.velocity} rad/s. E is the exact energy of the result, 'vs fine' its "
+        "gap to the 10x finer integration.",
+        "",
+        "| r | clip in the NLP | Ipopt status | iterations | time [s] | E [J] | vs fine | "
+        "violation |",
+        "| ---: | --- | --- | ---: | ---: | ---: | ---: | ---: |",
+        *rows,
+    ])  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--write", action="store_true", help="write into REPRODUCTION.md")
-    parts_all = [*LINES, "scheme"]
+    parts_all = [*LINES, "scheme", "formulation"]
     parser.add_argument("--parts", nargs="+", default=parts_all, choices=parts_all)
+    parser.add_argument("--panda", action="store_true", help="the Panda pose line only")
     args = parser.parse_args()
+    if args.panda:
+        args.parts = ["panda"]
     parts = header()
     if args.write:
         write_section(ROOT / "REPRODUCTION.md", "reproduce_electrical", "\n".join(parts))
@@ -213,6 +335,8 @@ def main() -> None:
         )
         if name == "scheme":
             body = stamp + "\n\n" + scheme_study(progress)
+        elif name == "formulation":
+            body = stamp + "\n\n" + formulation_study(progress)
         else:
             head, rows, note = run_line(name, progress)
             title = "Validation line" if name == "validation" else "Panda pose line"
@@ -230,28 +354,36 @@ def header() -> list[str]:
         f"Command: `python scripts/reproduce_electrical.py --write` — commit {commit()}, "
         f"{machine()}.",
         "",
-        "Every number is the exact (non-smooth) evaluation of the plan on its grid; the NLP "
-        "minimised the smoothed cost (`|P| ~ sqrt(P^2 + eps^2)`, `sign(qd) ~ tanh(qd/delta)`), "
-        "whose gap to the exact one is the 'smoothing error' beside its stated bound "
-        "(ikopt/costs/electrical_energy.py). E is the energy drawn from the supply, "
-        "sum over motors of P/eta while motoring and r eta P while braking (P = V i, the "
-        "terminal power: mechanical power plus copper losses); 'no regeneration' clips braking "
-        "power at zero (r = 0), 'full' returns it (r = 1). The motor costs (E, copper losses, "
-        "positive work) integrate on central differences with the trapezoid rule "
-        "(ikopt/transcription/differences.py), in the NLP and in the evaluation alike; the "
-        "kinetic-energy integral keeps the backward scheme of eq. 3-20. 'E grid vs 10x finer' "
-        "compares the plan's E with rnea and the motor equations on a C2 spline through its "
-        "nodes sampled 10x finer (tests/electrical_reference.py). Before commit 4bea313 the "
-        "motor costs used the backward scheme, and the gap on IBGKP's optima at 0.01 s was "
-        "+1.5 to +7.9 %: the scheme study below measures why (the backward velocity lags the "
-        "position by dt/2 and the acceleration by dt, and in the power tau qd that lag adds "
-        "(1/2) sum dqd^T M dqd of spurious inertial work, halving with dt; central differences "
-        "put q, qd and qdd at the same instant and the inertial work telescopes). Peak current "
-        "and voltage are at the nodes of the backward scheme, where the current and voltage "
-        "limits are imposed. The actuator numbers are illustrative (problems/electrical/*.yaml "
-        "say so per value). The Panda line is the 6-D pose line (problems/spatial/"
-        "panda_pose_line.yaml with the actuators of problems/electrical/panda_line.yaml: "
-        "problems/electrical/panda_pose_line.yaml).",
+        "Every number is the exact (non-smooth) evaluation of the plan on its grid. The NLP "
+        "minimised the electrical energy with the Coulomb friction's sign smoothed "
+        "(`sign(qd) ~ tanh(qd/delta)`), whose gap to the exact energy is the 'smoothing error' "
+        "beside its stated bound (ikopt/costs/electrical_energy.py), and the clip of braking "
+        "power lifted, not smoothed: w max(P, 0) = w P + w max(-P, 0) with a slack s >= 0, "
+        "s >= -P dt per node and joint (ikopt/transcription/nlp.py), exact at the solution. "
+        "E is the energy drawn from the supply, sum over motors of P/eta while motoring and "
+        "r eta P while braking (P = V i, the terminal power: mechanical power plus copper "
+        "losses); 'no regeneration' clips braking power at zero (r = 0), 'full' returns it "
+        "(r = 1). The motor costs (E, copper losses, positive work) integrate on central "
+        "differences with the trapezoid rule (ikopt/transcription/differences.py), in the NLP "
+        "and in the evaluation alike; the kinetic-energy integral keeps the backward scheme of "
+        "eq. 3-20. 'E grid vs 10x finer' compares the plan's E with rnea and the motor "
+        "equations on a C2 spline through its nodes sampled 10x finer "
+        "(tests/electrical_reference.py). Before commit 4bea313 the motor costs used the "
+        "backward scheme, and the gap on IBGKP's optima at 0.01 s was +1.5 to +7.9 %: the "
+        "scheme study below measures why (the backward velocity lags the position by dt/2 and "
+        "the acceleration by dt, and in the power tau qd that lag adds (1/2) sum dqd^T M dqd of "
+        "spurious inertial work, halving with dt; central differences put q, qd and qdd at the "
+        "same instant and the inertial work telescopes). The end nodes' velocities are the "
+        "means over their half cells, so that the telescoping includes the ends: with qd_0 = 0 "
+        "at a rest start the first step's kinetic energy was free, and the full-regeneration "
+        "NLP on the Panda used that (a jump to full speed in one step, -46 % against the fine "
+        "integration). 'Potential-energy change' is V(q_N) - V(q_0) (Pinocchio): energy the "
+        "plan stores (> 0) or takes out of the arm's height (< 0). Peak current and voltage "
+        "are at the nodes of the backward scheme, where the current and voltage limits are "
+        "imposed. The actuator numbers are illustrative (problems/electrical/*.yaml say so per "
+        "value). The Panda line is the 6-D pose line (problems/spatial/panda_pose_line.yaml "
+        "with the actuators of problems/electrical/panda_line.yaml) from the fixed start "
+        "configuration (problems/electrical/panda_pose_line_fixed.yaml; why fixed: below).",
         "",
     ]
 
