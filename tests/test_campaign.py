@@ -24,11 +24,12 @@ CHAPTER6 = PROBLEMS / "chapter6"
 FILES = ("c4_line_7_8pi_010.yaml", "c2_line_7_8pi_010.yaml", "c4_circle_010.yaml")
 METHODS = ("lsv", "lmke", "pmke")
 LINES = {"c4_line_7_8pi_010", "c2_line_7_8pi_010"}
+NAMES = {f.removesuffix(".yaml") for f in FILES}
 
 
 def config(**changes) -> dict:
-    """The reduced campaign: two 0.10 m lines and one 0.10 m circle, LSV, LMKE and PMKE, and a
-    small IBGKP global comparison."""
+    """The reduced campaign: two 0.10 m lines and one 0.10 m circle, LSV, LMKE and PMKE, a
+    small IBGKP global comparison and the feasibility check under the 100 W power rule."""
     cfg = {
         "problems": [str(CHAPTER6 / f) for f in FILES],
         "baseline": "lsv",
@@ -41,6 +42,7 @@ def config(**changes) -> dict:
             "n_runs": 2,
             "max_optima": 2,
         },
+        "feasibility": {"power_limit": 100.0},
         "processes": 1,
     }
     cfg.update(changes)
@@ -80,13 +82,13 @@ def records(out: Path) -> list[dict]:
 
 def test_campaign_writes_every_output(campaign):
     """The output folder holds records.csv, tables.md, one table CSV per shape, campaign.json, a
-    PNG figure and the task records (one per method and per line, and the manifest), and
-    nothing half-written."""
+    PNG figure and the task records (one per method, one global and one feasibility solve per
+    task, and the manifest), and nothing half-written."""
     names = {p.name for p in campaign.iterdir()}
     assert names == {"records.csv", "tables.md", "table_rectilinear.csv", "table_circular.csv",
                      "campaign.json", "campaign.png", "tasks"}  # fmt: skip
     tasks = sorted(p.name for p in (campaign / "tasks").iterdir())
-    assert len(tasks) == len(METHODS) + len(LINES) + 1 and "manifest.json" in tasks
+    assert len(tasks) == len(METHODS) + 2 * len(FILES) + 1 and "manifest.json" in tasks
     assert (campaign / "campaign.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not [p for p in campaign.parent.iterdir() if p.name.startswith(".")]
 
@@ -141,24 +143,58 @@ def test_change_against_lsv_equals_records(campaign):
 
 
 def test_gap_equals_local_over_global_minus_one(campaign):
-    """Every line's gap is KE_local / KE_global - 1 from its record (1e-12), its global objective
-    is campaign.json's IBGKP objective, circles have none, and the JSON gap table's "all" is
-    100 x the mean of the method's gaps (1e-9 relative)."""
+    """Every task's gap (lines and circles) is KE_local / KE_global - 1 from its record (1e-12),
+    its global objective is campaign.json's IBGKP objective, and each JSON gap table's "all" is
+    100 x the mean of the method's gaps on that shape (1e-9 relative)."""
     rows = records(campaign)
     doc = json.loads((campaign / "campaign.json").read_text(encoding="utf-8"))
-    assert set(doc["global"]) == LINES
+    assert set(doc["global"]) == NAMES
     for r in rows:
-        if r["shape"] != "rectilinear":
-            assert r["gap"] is None and r["global_objective"] is None
-            continue
         assert r["global_objective"] == pytest.approx(doc["global"][r["problem"]]["objective"],
                                                       rel=1e-12)  # fmt: skip
         expected = r["kinetic_energy_integral"] / r["global_objective"] - 1
         assert r["gap"] == pytest.approx(expected, rel=1e-12, abs=1e-12)
-    for row in doc["gaps"]:
-        gaps = [r["gap"] for r in rows if r["method"] == row["method"] and r["gap"] is not None]
-        assert row["non_singular"] == len(gaps) == 2
-        assert row["all"] == pytest.approx(100 * np.mean(gaps), rel=1e-9)
+    for key, shape, count in (("gaps", "rectilinear", 2), ("gaps_circular", "circular", 1)):
+        for row in doc[key]:
+            gaps = [r["gap"] for r in rows
+                    if r["method"] == row["method"] and r["shape"] == shape]  # fmt: skip
+            assert row["non_singular"] == len(gaps) == count
+            assert row["all"] == pytest.approx(100 * np.mean(gaps), rel=1e-9)
+
+
+def test_feasibility_keeps_the_power_rule(campaign):
+    """Each task's feasibility record is an IBGKP solution under the 100 W rule: feasible on
+    these 0.10 m tasks, its largest joint power within 100 W (1e-6), its objective not below
+    the unconstrained global optimum's (1e-6 relative: the constraint can only cost), and every
+    record of records.csv carries its task's verdict."""
+    doc = json.loads((campaign / "campaign.json").read_text(encoding="utf-8"))
+    assert set(doc["feasibility"]) == NAMES
+    for name, f in doc["feasibility"].items():
+        assert f["feasible"] and f["max_power_W"] <= 100.0 + 1e-6
+        assert f["objective"] >= doc["global"][name]["objective"] * (1 - 1e-6)
+    for row in read_csv(campaign / "records.csv"):
+        assert row["feasible"] == str(doc["feasibility"][row["problem"]]["feasible"])
+
+
+def test_power_limited_problem_bounds_the_engine_quantity():
+    """The feasibility check's constraint bounds the quantity of the engine's power rule: on an
+    LSV run, its values are the signed joint powers tau_i qd_i from the engine's own torques
+    (M qdd + n, its logs; 1e-9 relative), and the rule fires on |tau_i qd_i| of the same."""
+    from ikopt.evaluation import JointTrajectory, evaluate
+    from ikopt.local import LSV, EngineSettings, run_batch
+    from ikopt.studies.campaign import power_limited
+
+    problem = load_problem(CHAPTER6 / FILES[0])
+    run = run_batch(problem.robot, LSV(), [problem.task], problem.initial.configuration[None],
+                    EngineSettings(indices=False))  # fmt: skip
+    traj = JointTrajectory(run.t, run.q[0], run.qd[0], run.qdd[0])
+    limited = power_limited(problem, 100.0)
+    rule = limited.constraints[-1]
+    assert rule.name == "joint_power" and np.all(rule.bounds()[1] == 100.0)
+    values = rule.values(evaluate(limited, traj).series)
+    engine = run.tau[0] * run.qd[0]
+    assert np.abs(engine).max() > 0.01  # a moving arm, not a trivially equal zero
+    np.testing.assert_allclose(values, engine, rtol=1e-9, atol=1e-12)
 
 
 @pytest.mark.parametrize("method", ["lsv", "pmke"])
@@ -191,6 +227,10 @@ def bad(key: str):
     if key == "bad value":
         methods["pmke"]["update_interval"] = -0.05
         return {"methods": methods}, ("methods.pmke.update_interval", "-0.05")
+    if key == "feasibility key":
+        return {"feasibility": {"power_limt": 100.0}}, ("feasibility.power_limt", "100")
+    if key == "feasibility value":
+        return {"feasibility": {"power_limit": -1.0}}, ("feasibility.power_limit", "-1")
     if key == "global levels":
         glob = {**config()["global_optimum"], "first_dt": 0.01}
         return {"global_optimum": glob}, ("global_optimum.first_dt", "0.01")
@@ -206,6 +246,8 @@ def bad(key: str):
         "empty problems",
         "bad value",
         "global levels",
+        "feasibility key",
+        "feasibility value",
     ],
 )
 def test_bad_config_exits_2_and_writes_nothing(tmp_path, capsys, key):

@@ -24,7 +24,8 @@ from ikopt.problem.problem import Problem
 @dataclass(frozen=True)
 class CampaignConfig:
     """A campaign: problems, local methods (label -> settings), the baseline label, optional
-    IBGKP settings for the global comparison, output."""
+    IBGKP settings for the global comparison and the per-joint power limit [W] of the optional
+    feasibility check (IBGKP with the singularity rule as a constraint), output."""
 
     source: str
     problems: tuple[Problem, ...]
@@ -36,6 +37,7 @@ class CampaignConfig:
     figures: bool
     seed: int
     executor: ExecutorSpec = field(default_factory=ExecutorSpec)
+    power_limit: float | None = None  # [W] the feasibility check's power rule (None: no check)
 
 
 def load_campaign(
@@ -74,6 +76,9 @@ def load_campaign(
         raw = dict(spec.global_optimum)
         global_settings = read_settings(IbgkpSettings, raw, reader, "global_optimum", path.parent)
         check_planner(IbgkpPlanner(global_settings), problems[0], reader, "global_optimum")
+    if spec.feasibility is not None and global_settings is None:
+        reader.fail("feasibility", {"power_limit": spec.feasibility.power_limit},
+                    "needs global_optimum (its IBGKP settings)")  # fmt: skip
     return CampaignConfig(
         source=str(path),
         problems=problems,
@@ -85,4 +90,5 @@ def load_campaign(
         figures=spec.output.figures,
         seed=spec.seed,
         executor=read_executor(spec.executor, spec.processes, reader, scheduler),
+        power_limit=None if spec.feasibility is None else spec.feasibility.power_limit,
     )

@@ -351,6 +351,17 @@ class ParetoYaml:
 
 
 @dataclass(frozen=True)
+class FeasibilityYaml:
+    """The feasibility check of a campaign: IBGKP from each problem's start with the stop rule
+    of the local methods, |tau_i qd_i| <= power_limit at every node and joint, as a constraint."""
+
+    power_limit: float = field(
+        100.0, unit="[W]", check=positive, reason="must be positive",
+        doc="per-joint power |tau_i qd_i| of the singularity rule (thesis §6.3.3)",
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
 class CampaignYaml:
     problems: tuple[Path, ...] = field(
         doc="problem YAMLs or folders of them, relative to this file"
@@ -358,8 +369,12 @@ class CampaignYaml:
     methods: dict[str, Any] = field(doc="label -> local planner settings (method, dt, ...)")
     baseline: str = field("lsv", doc="the label the percentages are taken against")
     global_optimum: dict[str, Any] | None = field(
-        None, doc="IBGKP settings: also solve every rectilinear task globally (gap per method)"
+        None, doc="IBGKP settings: also solve every task globally from its start (gap per method)"
     )
+    feasibility: FeasibilityYaml | None = field(
+        None, doc="also solve every task by IBGKP (global_optimum's settings) with the "
+        "singularity rule as a constraint: whether any trajectory from that start keeps it",
+    )  # fmt: skip
     processes: int = field(0, check=non_negative, reason="cannot be negative",
                            doc="global solves in parallel (0 = all cores)")  # fmt: skip
     executor: ExecutorYaml = field(ExecutorYaml(), doc="where the tasks run")

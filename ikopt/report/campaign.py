@@ -16,7 +16,13 @@ import numpy as np
 from ikopt.execution import RecordStore
 from ikopt.report.figures import save
 from ikopt.report.writer import jsonable, swap_in, versions
-from ikopt.studies.campaign import CampaignResult, gap_table, pooled_table, subset_table
+from ikopt.studies.campaign import (
+    CampaignResult,
+    feasibility_table,
+    gap_table,
+    pooled_table,
+    subset_table,
+)
 
 
 def _cell(v, pct=False) -> str:
@@ -64,17 +70,53 @@ def markdown_tables(result: CampaignResult) -> str:
         )
     out.append("")
     if result.global_records:
-        gaps = gap_table(result)
+        out += gap_markdown(result)
+    if result.feasibility_records:
+        out += feasibility_markdown(result)
+    return "\n".join(out)
+
+
+def gap_markdown(result: CampaignResult) -> list[str]:
+    """The gap tables (one per shape): each method's mean KE / KE_global - 1 per size."""
+    out = []
+    shapes = [s for s in ("rectilinear", "circular")
+              if any(r.shape == s and r.global_objective is not None for r in result.records)]  # fmt: skip
+    for shape in shapes:
+        gaps = gap_table(result, shape)
         sizes = [k for k in gaps[0] if k not in ("method", "all", "non_singular")]
-        out += ["**Gap to the global optimum** (IBGKP, same fixed initial configuration) on the "
-                "rectilinear tasks: mean of KE / KE_global - 1 over non-singular trajectories", "",
-                "| method | " + " | ".join(f"{s} m" for s in sizes) + " | all lines | non-singular |",
+        kind = "lines" if shape == "rectilinear" else "circles"
+        out += [f"**Gap to the global optimum** (IBGKP, same fixed initial configuration) on the "
+                f"{shape} tasks: mean of KE / KE_global - 1 over non-singular trajectories", "",
+                "| method | " + " | ".join(f"{s} m" for s in sizes)
+                + f" | all {kind} | non-singular |",
                 "| --- |" + " ---: |" * (len(sizes) + 2)]  # fmt: skip
         for row in gaps:
             out.append(f"| {row['method']} | " + " | ".join(_cell(row[s], True) for s in sizes)
                        + f" | {_cell(row['all'], True)} | {row['non_singular']} |")  # fmt: skip
         out.append("")
-    return "\n".join(out)
+    return out
+
+
+def feasibility_markdown(result: CampaignResult) -> list[str]:
+    """The feasibility table: per method and shape, singular trajectories on the tasks IBGKP
+    keeps the power rule on (those count against the method) and on all tasks."""
+    rows = feasibility_table(result)
+    shapes = [k for k in rows[0] if k != "method"]
+    limit = next(iter(result.feasibility_records.values()))["power_limit_W"]
+    out = [f"**Feasibility under the singularity rule** (IBGKP from the same start with "
+           f"|tau_i qd_i| <= {limit:g} W as a constraint): singular trajectories on the feasible "
+           "tasks (they count against the method) / feasible tasks, and singular on all tasks", "",
+           "| method | " + " | ".join(f"{s}: singular on feasible | {s}: singular, all"
+                                      for s in shapes) + " |",
+           "| --- |" + " ---: | ---: |" * len(shapes)]  # fmt: skip
+    for row in rows:
+        cells = []
+        for s in shapes:
+            c = row[s]
+            cells += [f"{c['singular_feasible']}/{c['feasible']}", f"{c['singular']}/{c['tasks']}"]
+        out.append(f"| {row['method']} | " + " | ".join(cells) + " |")
+    out.append("")
+    return out
 
 
 def campaign_figure(result: CampaignResult, title: str = ""):
@@ -96,8 +138,8 @@ def campaign_figure(result: CampaignResult, title: str = ""):
         ax.bar(np.arange(len(groups)) + j * width, vals, width, label=m)
     if result.global_records:
         g = [np.mean([r.global_objective for r in result.records if r.method == result.baseline
-                      and r.shape == s and r.size == size and r.global_objective is not None])
-             if s == "rectilinear" else np.nan for s, size in groups]  # fmt: skip
+                      and r.shape == s and r.size == size and r.global_objective is not None]
+                     or [np.nan]) for s, size in groups]  # fmt: skip
         ax.plot(
             np.arange(len(groups)) + 0.4 - width / 2, g, "k_", ms=30, mew=2, label="global (IBGKP)"
         )
@@ -158,7 +200,11 @@ def write_campaign(
             "tables": {s: subset_table(result, s) for s in ("rectilinear", "circular")},
             "pooled": pooled_table(result),
             "gaps": gap_table(result) if result.global_records else None,
+            "gaps_circular": gap_table(result, "circular") if result.global_records else None,
             "global": result.global_records,
+            "feasibility": result.feasibility_records,
+            "feasibility_table": feasibility_table(result) if result.feasibility_records else None,
+            "power_limit_W": cfg.power_limit,
             "records": rows,
             "timings_s": timings,
             "versions": versions(),

@@ -2,10 +2,14 @@
 thesis's tables (mean kinetic-energy integral per subset over the non-singular trajectories,
 change against the baseline method, share of singular trajectories), and, beyond the thesis,
 each method's gap to the global optimum (IBGKP with the same fixed initial configuration) on
-every rectilinear task.
+every task, and whether the task is feasible under the singularity rule at all: IBGKP from the
+same start with the rule's quantity, the per-joint power |tau_i qd_i| [W] (the engine's
+:class:`~ikopt.local.engine.RuleKind` ``power``, torques with friction when the problem uses
+it), bounded by the rule's limit as a constraint (:class:`~ikopt.constraints.JointPowerLimit`).
+A singular trajectory on an infeasible task cannot count against a method.
 
 Each method runs the whole set as one batch of the local planner (one task); each global solve
-is one task, seeded from its key. The tasks run on an :mod:`ikopt.execution` executor (local
+and each feasibility solve is one task, seeded from its key. The tasks run on an :mod:`ikopt.execution` executor (local
 processes, in-process or Dask), each finished task stored in the output folder as it arrives. Pooled changes (Table 6-5) follow the thesis's printed numbers: the ratio
 of the summed subset means, not the mean of the percentages.
 """
@@ -45,6 +49,7 @@ class Record:
     max_tracking_error: float  # [m]
     global_objective: float | None = None  # IBGKP's kinetic-energy integral [J s]
     update_median_s: float | None = None
+    feasible: bool | None = None  # IBGKP keeps the power rule as a constraint (None: unchecked)
 
     @property
     def gap(self) -> float | None:
@@ -60,6 +65,7 @@ class CampaignResult:
     baseline: str
     global_records: dict[str, dict] = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
+    feasibility_records: dict[str, dict] = field(default_factory=dict)
 
 
 def describe(problem) -> tuple[str, float]:
@@ -97,18 +103,21 @@ def run_method(problems, label: str, settings) -> list[Record]:
 @dataclass(frozen=True)
 class CampaignJob:
     """What every campaign task shares: the problems, the local methods (label -> settings),
-    the IBGKP settings of the global comparison (one process each) and the campaign's seed."""
+    the IBGKP settings of the global comparison (one process each), the campaign's seed and
+    the feasibility check's per-joint power limit [W] (None: no check)."""
 
     problems: tuple
     methods: dict
     global_settings: object
     seed: int
+    power_limit: float | None = None
 
 
 @dataclass(frozen=True)
 class CampaignTask:
     """One task: ``kind`` "local" (every problem with the method ``label``, one batch of the
-    local planner) or "global" (IBGKP on problem ``index``, seeded ``seed``)."""
+    local planner), "global" (IBGKP on problem ``index``, seeded ``seed``) or "feasibility"
+    (the same with the power rule as a constraint)."""
 
     kind: str
     label: str = ""
@@ -120,6 +129,10 @@ def run_campaign_task(job: CampaignJob, task: CampaignTask):
     """The task: a local method's records, or one global solve's summary (pure function)."""
     if task.kind == "local":
         return run_method(job.problems, task.label, job.methods[task.label])
+    if task.kind == "feasibility":
+        return solve_feasibility(
+            job.problems[task.index], job.global_settings, task.seed, job.power_limit
+        )
     return solve_global(job.problems[task.index], job.global_settings, task.seed)
 
 
@@ -139,23 +152,55 @@ def solve_global(problem, settings, seed: int) -> dict:
     }
 
 
+def power_limited(problem, limit: float):
+    """The problem with the singularity rule as a constraint: |tau_i qd_i| <= ``limit`` [W] at
+    every node and joint, torques with viscous friction when the problem uses it (as the
+    local planner's engine computes them)."""
+    from ikopt.constraints import JointPowerLimit
+
+    rule = JointPowerLimit(np.full(problem.robot.nv, float(limit)), problem.uses_friction)
+    return dataclasses.replace(problem, constraints=(*problem.constraints, rule))
+
+
+def solve_feasibility(problem, settings, seed: int, limit: float) -> dict:
+    """IBGKP on the power-limited problem (:func:`power_limited`): ``feasible`` when its best
+    optimum converged with every constraint kept (violation <= 1e-6, IBGKP's success), its
+    kinetic-energy integral [J s], largest joint power [W] on its grid, status and time [s]."""
+    from ikopt.planners.base import Status
+    from ikopt.planners.ibgkp import IbgkpPlanner
+
+    res = IbgkpPlanner(settings, seed=seed).solve(power_limited(problem, limit))
+    best = res.details["optima"][0]
+    return {
+        "feasible": res.status is Status.SUCCESS,
+        "objective": float(res.evaluation.kinetic_energy_integral),
+        "max_power_W": float(np.max(np.abs(res.evaluation.power))),
+        "power_limit_W": float(limit),
+        "status": res.status.value,
+        "violation": float(best["max_constraint_violation"]),
+        "time_s": float(res.timings.get("total", 0.0)),
+        "seed": int(seed),
+    }
+
+
 def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.=+-]", "_", name)
 
 
-def rectilinear(problems) -> list[int]:
-    """Indices of the rectilinear tasks (those solved globally)."""
-    return [i for i, p in enumerate(problems) if describe(p)[0] == "rectilinear"]
-
-
 def plan_tasks(cfg) -> dict[str, CampaignTask]:
-    """Every task by key: one per local method, then one per rectilinear task when the config
-    has a global comparison (its seed derived from its key and the campaign's seed)."""
+    """Every task by key: one per local method, then, when the config has a global
+    comparison, one global solve per problem and, with a feasibility check, one feasibility
+    solve per problem (each seed derived from its key and the campaign's seed)."""
     tasks = {f"local_{_safe(label)}": CampaignTask("local", label=label) for label in cfg.methods}
+    kinds = []
     if cfg.global_settings is not None:
-        for i in rectilinear(cfg.problems):
-            key = f"global_{i:04d}_{_safe(cfg.problems[i].name)}"
-            tasks[key] = CampaignTask("global", index=i, seed=task_seed(cfg.seed, key))
+        kinds.append("global")
+        if cfg.power_limit is not None:
+            kinds.append("feasibility")
+    for kind in kinds:
+        for i, problem in enumerate(cfg.problems):
+            key = f"{kind}_{i:04d}_{_safe(problem.name)}"
+            tasks[key] = CampaignTask(kind, index=i, seed=task_seed(cfg.seed, key))
     return tasks
 
 
@@ -166,7 +211,8 @@ def study_fingerprint(cfg) -> str:
         (p.name, p.robot.name, p.task.trajectory.describe(), p.initial) for p in cfg.problems
     ]
     return fingerprint({"problems": problems, "methods": cfg.methods,
-                        "global": cfg.global_settings, "seed": cfg.seed})  # fmt: skip
+                        "global": cfg.global_settings, "seed": cfg.seed,
+                        "power_limit": cfg.power_limit})  # fmt: skip
 
 
 def open_store(cfg, resume: bool) -> RecordStore:
@@ -192,7 +238,8 @@ def run_campaign(
     glob = None
     if cfg.global_settings is not None:
         glob = dataclasses.replace(cfg.global_settings, processes=1)
-    job = CampaignJob(problems, dict(cfg.methods), glob, cfg.seed)
+    job = CampaignJob(problems, dict(cfg.methods), glob, cfg.seed,
+                      cfg.power_limit)  # fmt: skip
     tasks = plan_tasks(cfg)
     own = executor is None
     executor = executor or local_executor(processes)
@@ -202,17 +249,21 @@ def run_campaign(
         if own:
             executor.close()
     records: list[Record] = []
-    global_records: dict[str, dict] = {}
+    solved: dict[str, dict[str, dict]] = {"global": {}, "feasibility": {}}
     for key, task in tasks.items():
         if task.kind == "local":
             records += ran.values[key]
         else:
-            global_records[problems[task.index].name] = ran.values[key]
+            solved[task.kind][problems[task.index].name] = ran.values[key]
+    global_records, feasibility = solved["global"], solved["feasibility"]
     for r in records:
         if r.problem in global_records:
             r.global_objective = global_records[r.problem]["objective"]
+        if r.problem in feasibility:
+            r.feasible = feasibility[r.problem]["feasible"]
     timings = {"executor": executor.describe(), **ran.counts()}
-    return CampaignResult(records, list(cfg.methods), cfg.baseline, global_records, timings)
+    return CampaignResult(records, list(cfg.methods), cfg.baseline, global_records, timings,
+                          feasibility)  # fmt: skip
 
 
 # -- tables ---------------------------------------------------------------------------------
@@ -266,19 +317,39 @@ def pooled_table(result: CampaignResult) -> list[dict]:
     return rows
 
 
-def gap_table(result: CampaignResult) -> list[dict]:
-    """Per method and line length: mean gap to the global optimum [%] over non-singular lines."""
+def gap_table(result: CampaignResult, shape: str = "rectilinear") -> list[dict]:
+    """Per method and size of ``shape``: mean gap to the global optimum [%] over the
+    non-singular trajectories of that size ("all": over every size; "non_singular": how many)."""
     rows = []
-    sizes = sorted({r.size for r in result.records if r.shape == "rectilinear"})
+    sizes = sorted({r.size for r in result.records if r.shape == shape})
     for m in result.methods:
         row = {"method": m}
         allg = []
         for size in sizes:
-            g = [r.gap for r in result.records if r.method == m and r.shape == "rectilinear"
+            g = [r.gap for r in result.records if r.method == m and r.shape == shape
                  and r.size == size and r.gap is not None]  # fmt: skip
             row[f"{size:g}"] = 100 * float(np.mean(g)) if g else None
             allg += g
         row["all"] = 100 * float(np.mean(allg)) if allg else None
         row["non_singular"] = len(allg)
+        rows.append(row)
+    return rows
+
+
+def feasibility_table(result: CampaignResult) -> list[dict]:
+    """Per method and shape: the tasks the feasibility check found feasible, and how many of
+    those the method's trajectory is singular on (the count that is against the method)."""
+    rows = []
+    for m in result.methods:
+        row = {"method": m}
+        for shape in sorted({r.shape for r in result.records}):
+            recs = [r for r in result.records if r.method == m and r.shape == shape]
+            feasible = [r for r in recs if r.feasible]
+            row[shape] = {
+                "tasks": len(recs),
+                "feasible": len(feasible),
+                "singular_feasible": sum(r.singular for r in feasible),
+                "singular": sum(r.singular for r in recs),
+            }
         rows.append(row)
     return rows
