@@ -1,6 +1,7 @@
 # The thesis's chapter 6 campaign (§6.3, ERRATA.md): 5 initial configurations x (3 directions
 # x 3 lengths + 3 circle diameters), T = 1 s, dt = 0.001 s, with LSV, LMKE, LSE, PMKE and PMCI
-# at Table 6-2's parameters, plus a tuned PMKE (h = 4, hard tracking: see REPRODUCTION.md); every
+# at Table 6-2's parameters, a tuned PMKE (h = 4, hard tracking: see REPRODUCTION.md) and the
+# near-global pmke_global (issue 18); every
 # task is also solved by IBGKP from the same fixed initial configuration (the gap to the global
 # optimum), and once more with the singularity rule (100 W per joint) as a constraint: whether any
 # trajectory from that start can stay under the rule (issue 18).
@@ -13,6 +14,9 @@ methods:
   pmke: {method: pmke, horizon: 2, prediction_step: 0.1, update_interval: 0.05}   # [s]
   pmci: {method: pmci, horizon: 1, prediction_step: 0.1, update_interval: 0.05}
   pmke_tuned: {method: pmke, horizon: 4, prediction_step: 0.1, update_interval: 0.05, hard_tracking: true}
+  # issue 18: PMKE with a multi-start first prediction over the whole path, then shrinking-window
+  # updates (h = 20, dT = 0.05 s, soft tracking; the levers: configs/chapter6_ablation.yaml)
+  pmke_global: {method: pmke_global}
 global_optimum:                  # IBGKP settings of the global comparison
   first_dt: 0.08                 # [s]
   final_dt: 0.01                 # [s]

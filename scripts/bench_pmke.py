@@ -1,5 +1,7 @@
-"""PMKE/PMCI prediction latency: median and 99th-percentile time per update (the whole update:
-warm-start guess, SQP solve, spline fit) on planar3r and the Panda, and the wall time of a whole
+"""PMKE/PMCI/pmke_global prediction latency: median and 99th-percentile time per update (the whole
+update: warm-start guess, SQP solve, spline fit) on planar3r and the Panda, its ratio to one LSV
+step (LSV's whole trajectory over its 1000 steps, measured in the same repeat), pmke_global's
+first prediction (the multi-start at t = 0, before the arm moves), and the wall time of a whole
 1 s trajectory at dt = 0.001 s.
 
 Usage: python scripts/bench_pmke.py [--repeats 5] [--write]
@@ -14,8 +16,10 @@ import numpy as np
 from _report import ROOT, commit, machine, write_section
 
 from ikopt.local import LSV, EngineSettings, run_batch
-from ikopt.local.predictive import PredictionSettings, PredictiveSecondary
+from ikopt.local.predictive import PredictiveSecondary
+from ikopt.local.predictive_variants import GlobalPredictiveSecondary
 from ikopt.model import load_builtin
+from ikopt.planners.local import LocalSettings
 from ikopt.task import Line, PositionTask, SmoothProfile
 
 CASES = {
@@ -26,12 +30,21 @@ CASES = {
     ),
     "panda": (np.array([-0.3, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785]), np.array([0.0, 1.0, 0.0]), 0.1),
 }
-VARIANTS = {
-    "PMKE (Table 6-2: h = 2, dT = 0.1 s, I = 0.05 s)": dict(horizon=2),
-    "PMKE tuned (h = 4, hard tracking)": dict(horizon=4, hard_tracking=True),
-    "PMKE hard tracking, h = 10": dict(horizon=10, hard_tracking=True),
-    "PMCI (h = 1)": dict(horizon=1, cost="indices"),
+VARIANTS = {  # label: the local planner's settings (the planner builds the same secondary)
+    "PMKE (Table 6-2: h = 2, dT = 0.1 s, I = 0.05 s)": dict(method="pmke"),
+    "PMKE tuned (h = 4, hard tracking)": dict(method="pmke", horizon=4, hard_tracking=True),
+    "PMKE hard tracking, h = 10": dict(method="pmke", horizon=10, hard_tracking=True),
+    "PMCI (h = 1)": dict(method="pmci"),
+    "pmke_global (h = 20 over the whole path, soft)": dict(method="pmke_global"),
 }
+
+
+def secondary(robot, task, settings: LocalSettings):
+    """The predictive secondary task the local planner builds for ``settings``."""
+    start = settings.global_start()
+    if start is None:
+        return PredictiveSecondary(robot, [task], settings.prediction(), 0.001)
+    return GlobalPredictiveSecondary(robot, [task], settings.prediction(), 0.001, start)
 
 
 def main() -> None:
@@ -47,9 +60,9 @@ def main() -> None:
         line = Line(start, direction / np.linalg.norm(direction), SmoothProfile(length, 1.0))
         task = PositionTask(line, axes=axes)
         for label, kw in VARIANTS.items():
-            updates, walls, lsv_walls = [], [], []
+            updates, walls, lsv_walls, firsts = [], [], [], []
             for _ in range(args.repeats):
-                sec = PredictiveSecondary(robot, [task], PredictionSettings(**kw), 0.001)
+                sec = secondary(robot, task, LocalSettings(**kw))
                 t0 = time.perf_counter()
                 run = run_batch(
                     robot, LSV(), [task], q0[None], EngineSettings(indices=False), secondary=sec
@@ -57,17 +70,22 @@ def main() -> None:
                 walls.append(time.perf_counter() - t0)
                 fired = run.fired[0]
                 updates += sec.update_times
+                firsts += getattr(sec, "first_times", [])
                 t0 = time.perf_counter()
                 run_batch(robot, LSV(), [task], q0[None], EngineSettings(indices=False))
                 lsv_walls.append(time.perf_counter() - t0)
             u = np.array(updates)
+            steps = round(task.duration / 0.001)
+            lsv_step = np.median(lsv_walls) / steps  # [s] one LSV step of the same run
             rows.append((robot_name, label, len(u) // args.repeats, 1e3 * np.median(u),
                          1e3 * np.percentile(u, 99), np.median(walls), np.median(lsv_walls),
                          "completed" if fired is None
-                         else f"{fired[0].value} rule at {fired[1]:.3f} s"))  # fmt: skip
+                         else f"{fired[0].value} rule at {fired[1]:.3f} s",
+                         np.median(u) / lsv_step,
+                         1e3 * np.median(firsts) if firsts else None))  # fmt: skip
             print(*rows[-1], sep=" | ", flush=True)
     lines = [
-        "### PMKE / PMCI prediction latency (issue 7)",
+        "### PMKE / PMCI / pmke_global prediction latency (issues 7, 18)",
         "",
         f"Command: `python scripts/bench_pmke.py --repeats {args.repeats} --write` — commit "
         f"{commit()}, {machine()}. Time per update = warm-start guess + SQP (CasADi `sqpmethod`, "
@@ -75,17 +93,16 @@ def main() -> None:
         "the Panda on a 0.1 m line; 1 s trajectories at dt = 0.001 s, medians over repeats.",
         "",
         "| robot | method | updates per trajectory | median update [ms] | p99 update [ms] | "
-        "whole trajectory [s] | LSV alone [s] | trajectory | target |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | --- | --- |",
+        "median update / LSV step | first prediction [ms] | whole trajectory [s] | "
+        "LSV alone [s] | trajectory | target (median update) |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- |",
     ]
-    for robot_name, label, n, med, p99, wall, lsv, end in rows:
-        target = (
-            "median < 1 ms, trajectory < 0.5 s (thesis 44.9 ms per update)"
-            if robot_name == "planar3r"
-            else "-"
-        )
+    for robot_name, label, n, med, p99, wall, lsv, end, ratio, first in rows:
+        target = "<= 1 ms (thesis 44.9 ms)" if robot_name == "planar3r" else "<= 2 ms"
+        first_cell = "-" if first is None else f"{first:.0f}"
         lines.append(
-            f"| {robot_name} | {label} | {n} | {med:.3f} | {p99:.3f} | {wall:.3f} | {lsv:.3f} | {end} | {target} |"
+            f"| {robot_name} | {label} | {n} | {med:.3f} | {p99:.3f} | {ratio:.1f} | "
+            f"{first_cell} | {wall:.3f} | {lsv:.3f} | {end} | {target} |"
         )
     text = "\n".join(lines)
     print(text)

@@ -1,6 +1,8 @@
-# Every local method on the Panda pose lines (constant orientation, 90-degree turn; dt = 0.001 s,
-# feedback 50 1/s), each line also solved by IBGKP for the gap to the global optimum.
-problems: [../../problems/spatial/panda_pose_line.yaml, ../../problems/spatial/panda_pose_turn.yaml]
+# Every local method on the Panda pose line and pose circle from fixed starts (issue 18; dt =
+# 0.001 s, feedback 50 1/s), each task also solved by IBGKP from the same fixed start for the gap
+# to the global optimum, and once more with the singularity rule (100 W per joint) as a
+# constraint: whether any trajectory from that start can keep it.
+problems: [../../problems/spatial/panda_pose_line_fixed.yaml, ../../problems/spatial/panda_pose_circle_fixed.yaml]
 baseline: lsv
 methods:
   lsv:  {method: lsv, feedback_gain: 50.0}                 # [1/s]
@@ -8,11 +10,14 @@ methods:
   lse:  {method: lse, feedback_gain: 50.0}
   pmke: {method: pmke, feedback_gain: 50.0}
   pmci: {method: pmci, feedback_gain: 50.0}
+  pmke_global: {method: pmke_global, feedback_gain: 50.0}  # h = 20 over the whole path
 global_optimum:                  # IBGKP settings of the global comparison
   levels: [7, 13, 25]            # intervals per level
   initial_configurations: 16
   n_runs: 12
-processes: 0                     # global solves in parallel (0 = all cores)
+feasibility:                     # IBGKP (the settings above) with the singularity rule as a constraint
+  power_limit: 100.0             # [W] per joint, |tau_i qd_i| (thesis §6.3.3)
+processes: 0                     # tasks in parallel (0 = all cores)
 output:
   dir: results/spatial/campaign_spatial
 seed: 0

@@ -137,6 +137,7 @@ class PredictionNlp:
             prev = qi
         p = ca.vertcat(q0, ca.vec(X), dT)
         nlp = {"x": ca.vec(Qv), "p": p, "f": f, "g": ca.vertcat(*g) if g else ca.SX(0, 1)}
+        self.problem = nlp  # the NLP (x, p, f, g) itself, for other solvers of the same problem
         # predicted configurations keep the robot's joint position limits (where finite)
         self.lbx = np.tile(np.asarray(robot.limits.lower, dtype=float), h)
         self.ubx = np.tile(np.asarray(robot.limits.upper, dtype=float), h)

@@ -25,11 +25,16 @@ class MethodKind(Enum):
     LSE = "lse"  # torque-minimising accelerations (eq. 5-4, corrected)
     PMKE = "pmke"  # predictive minimisation of kinetic energy (§6.2)
     PMCI = "pmci"  # predictive minimisation of the configuration index KI (eq. 5-15)
+    PMKE_GLOBAL = "pmke_global"  # PMKE with a multi-start first prediction (issue 18)
+
+
+#: The predictive methods (a prediction NLP steering LSV's null space).
+PREDICTIVE = (MethodKind.PMKE, MethodKind.PMCI, MethodKind.PMKE_GLOBAL)
 
 
 @dataclass(frozen=True)
 class LocalSettings(Settings):
-    method: MethodKind = field(doc="lsv, lmke or lse")
+    method: MethodKind = field(doc="lsv, lmke, lse, pmke, pmci or pmke_global")
     dt: float = field(0.001, unit="[s]", check=positive, reason="must be positive")
     feedback_gain: float = field(
         0.0, unit="[1/s]", check=non_negative, reason="cannot be negative",
@@ -70,10 +75,14 @@ class LocalSettings(Settings):
     )
     horizon: int | None = field(
         None, check=positive, reason="must be positive",
-        doc="PMKE/PMCI prediction samples h (default Table 6-2: 2 for PMKE, 1 for PMCI)",
+        doc="PMKE/PMCI prediction samples h (default Table 6-2: 2 for PMKE, 1 for PMCI; "
+        "pmke_global: 20)",
     )  # fmt: skip
-    prediction_step: float = field(0.1, unit="[s]", check=positive, reason="must be positive",
-                                   doc="PMKE/PMCI dT (Table 6-2)")  # fmt: skip
+    prediction_step: float | None = field(
+        None, unit="[s]", check=positive, reason="must be positive",
+        doc="PMKE/PMCI dT (default Table 6-2: 0.1; pmke_global: the whole remaining path, "
+        "dT = (T - t) / h at every update)",
+    )  # fmt: skip
     update_interval: float = field(0.05, unit="[s]", check=positive, reason="must be positive",
                                    doc="PMKE/PMCI I (Table 6-2)")  # fmt: skip
     tracking_weight: float = field(1e4, unit="[J/m^2]", check=positive, reason="must be positive",
@@ -83,6 +92,30 @@ class LocalSettings(Settings):
     ki_coefficients: tuple[float, float] = field(
         (31.0116, 0.1234), doc="PMCI: KI = a * dynamic manipulability + b * condition number"
     )
+    start_candidates: int | None = field(
+        None, check=positive, reason="must be positive",
+        doc="pmke_global: weighted-pseudoinverse rollouts scored for the first prediction "
+        "(default 1024; ikopt.local.predictive_variants)",
+    )  # fmt: skip
+    start_solves: int | None = field(
+        None, check=positive, reason="must be positive",
+        doc="pmke_global: Ipopt solves of the best-scored rollouts (default 8)",
+    )  # fmt: skip
+    min_prediction_step: float | None = field(
+        None, unit="[s]", check=positive, reason="must be positive",
+        doc="PMKE/PMCI/pmke_global: no update once the remaining time is below horizon times "
+        "this, the shrinking window's smallest step (default 0.002; pmke_global: 0.005); the "
+        "last spline runs to the end",
+    )  # fmt: skip
+    warm_start_projection: int | None = field(
+        None, check=lambda k: k >= 0, reason="cannot be negative",
+        doc="pmke_global: Gauss-Newton iterations moving an update's warm start onto the path "
+        "(default 0: the previous prediction's samples as they are; PMKE's: 3)",
+    )  # fmt: skip
+    prediction_iterations: int | None = field(
+        None, check=positive, reason="must be positive",
+        doc="PMKE/PMCI/pmke_global: SQP iterations per update at most (default 20)",
+    )  # fmt: skip
     ki_file: Path | None = field(
         None, doc="PMCI: read (a, b) from this KI file (ki.yaml of `ikopt workspace`), relative "
         "to the run config; replaces ki_coefficients",
@@ -92,21 +125,43 @@ class LocalSettings(Settings):
         """The PMKE/PMCI prediction settings (None for the other methods)."""
         from ikopt.local.predictive import PredictionSettings
 
-        if self.method not in (MethodKind.PMKE, MethodKind.PMCI):
+        if self.method not in PREDICTIVE:
             return None
-        pmke = self.method is MethodKind.PMKE
+        pmci = self.method is MethodKind.PMCI
+        glob = self.method is MethodKind.PMKE_GLOBAL
         return PredictionSettings(
-            horizon=self.horizon or (2 if pmke else 1),
-            step=self.prediction_step,
+            horizon=self.horizon or (20 if glob else 1 if pmci else 2),
+            step=self.prediction_step or (np.inf if glob else 0.1),
             interval=self.update_interval,
             tracking_weight=self.tracking_weight,
             hard_tracking=self.hard_tracking,
             freeze=self.freeze,
-            cost="kinetic" if pmke else "indices",
+            cost="indices" if pmci else "kinetic",
             ki=self.ki_coefficients,
+            max_iter=self.prediction_iterations or 20,
+            min_step=self.min_prediction_step or (0.005 if glob else 0.002),
         )
 
+    def global_start(self):
+        """pmke_global's first-prediction settings (None for the other methods)."""
+        from ikopt.local.predictive_variants import GlobalStartSettings
+
+        if self.method is not MethodKind.PMKE_GLOBAL:
+            return None
+        projection = self.warm_start_projection
+        return GlobalStartSettings(candidates=self.start_candidates or 1024,
+                                   solves=self.start_solves or 8,
+                                   projection=0 if projection is None else projection)  # fmt: skip
+
     def validate(self) -> None:
+        for key in ("start_candidates", "start_solves", "warm_start_projection"):
+            if getattr(self, key) is not None and self.method is not MethodKind.PMKE_GLOBAL:
+                self.fail(
+                    key, getattr(self, key), f"only for pmke_global (not {self.method.value})"
+                )
+        if self.prediction_iterations is not None and self.method not in PREDICTIVE:
+            self.fail("prediction_iterations", self.prediction_iterations,
+                      f"only for the predictive methods (not {self.method.value})")  # fmt: skip
         if self.avoidance_gain and self.method is MethodKind.LSE:
             self.fail("avoidance_gain", self.avoidance_gain,
                       "obstacle avoidance needs a velocity-level method (not lse)")  # fmt: skip
@@ -133,6 +188,12 @@ class LocalSettings(Settings):
                 StopRule(RuleKind.TRACKING_ERROR, self.tracking_error_limit, singular=False)
             )
         return tuple(rules)
+
+
+def _first_times(secondary) -> list[float] | None:
+    """pmke_global's first-prediction wall times [s] (None for PMKE and PMCI)."""
+    times = getattr(secondary, "first_times", None)
+    return None if times is None else [float(x) for x in times]
 
 
 def start_configuration(problem: Problem) -> np.ndarray:
@@ -205,8 +266,13 @@ class LocalPlanner(Planner):
         secondary = None
         if prediction is not None:
             from ikopt.local.predictive import PredictiveSecondary
+            from ikopt.local.predictive_variants import GlobalPredictiveSecondary
 
-            secondary = PredictiveSecondary(robot, tasks, prediction, s.dt, scene)
+            first = s.global_start()
+            if first is None:
+                secondary = PredictiveSecondary(robot, tasks, prediction, s.dt, scene)
+            else:
+                secondary = GlobalPredictiveSecondary(robot, tasks, prediction, s.dt, first, scene)
         run = run_batch(robot, method, tasks, q0, engine, secondary=secondary, progress=progress,
                         scene=scene)  # fmt: skip
         elapsed = time.perf_counter() - start
@@ -234,6 +300,7 @@ class LocalPlanner(Planner):
             "max_tracking_error_m": float(np.nanmax(run.series["tracking_error"][b])),
             "prediction_updates": None if secondary is None else {
                 "count": len(secondary.update_times),
+                "first_s": _first_times(secondary),
                 "median_s": float(np.median(secondary.update_times)),
                 "p99_s": float(np.percentile(secondary.update_times, 99)),
                 "failures": secondary.failures,

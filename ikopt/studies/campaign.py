@@ -47,8 +47,9 @@ class Record:
     rule: str | None
     rule_time: float | None
     max_tracking_error: float  # [m]
-    global_objective: float | None = None  # IBGKP's kinetic-energy integral [J s]
+    global_objective: float | None = None  # the global reference [J s] (best_known)
     update_median_s: float | None = None
+    first_prediction_median_s: float | None = None  # pmke_global's multi-start at t = 0 [s]
     feasible: bool | None = None  # IBGKP keeps the power rule as a constraint (None: unchecked)
 
     @property
@@ -82,6 +83,7 @@ def run_method(problems, label: str, settings) -> list[Record]:
     results = LocalPlanner(settings).solve_batch(list(problems))
     updates = results[0].details["prediction_updates"] if results else None
     median = None if updates is None else updates["median_s"]
+    first = None if updates is None or not updates.get("first_s") else updates["first_s"]
     records = []
     for p, res in zip(problems, results):
         shape, size = describe(p)
@@ -95,6 +97,7 @@ def run_method(problems, label: str, settings) -> list[Record]:
                 rule_time=None if d["rule"] is None else d["rule"]["time_s"],
                 max_tracking_error=d["max_tracking_error_m"],
                 update_median_s=median,
+                first_prediction_median_s=None if first is None else float(np.median(first)),
             )
         )  # fmt: skip
     return records
@@ -183,6 +186,17 @@ def solve_feasibility(problem, settings, seed: int, limit: float) -> dict:
     }
 
 
+def best_known(solved: dict, feasible: dict | None) -> float:
+    """The global reference [J s]: the unconstrained IBGKP optimum's kinetic-energy integral,
+    or the power-limited solve's when that converged lower (a trajectory that keeps the rule is
+    one of the unconstrained problem too; IBGKP from one seed can miss the best basin, seen on
+    2 of the 60 chapter 6 tasks: REPRODUCTION.md)."""
+    best = solved["objective"]
+    if feasible is not None and feasible["feasible"]:
+        best = min(best, feasible["objective"])
+    return best
+
+
 def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.=+-]", "_", name)
 
@@ -258,7 +272,7 @@ def run_campaign(
     global_records, feasibility = solved["global"], solved["feasibility"]
     for r in records:
         if r.problem in global_records:
-            r.global_objective = global_records[r.problem]["objective"]
+            r.global_objective = best_known(global_records[r.problem], feasibility.get(r.problem))
         if r.problem in feasibility:
             r.feasible = feasibility[r.problem]["feasible"]
     timings = {"executor": executor.describe(), **ran.counts()}
