@@ -25,7 +25,9 @@ methods:
   global_h20_hard_min5_p0: {method: pmke_global, hard_tracking: true}
   pmke_global: {method: pmke_global}
   # one lever changed from the default
-  global_h16: {method: pmke_global, horizon: 16, prediction_step: 0.0625}
+  global_h16: {method: pmke_global, horizon: 16}
+  global_h10: {method: pmke_global, horizon: 10}
+  global_h5: {method: pmke_global, horizon: 5}
   global_3_iterations: {method: pmke_global, prediction_iterations: 3}
   global_64_candidates: {method: pmke_global, start_candidates: 64}
   global_1_solve: {method: pmke_global, start_solves: 1}

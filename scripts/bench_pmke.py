@@ -36,6 +36,8 @@ VARIANTS = {  # label: the local planner's settings (the planner builds the same
     "PMKE hard tracking, h = 10": dict(method="pmke", horizon=10, hard_tracking=True),
     "PMCI (h = 1)": dict(method="pmci"),
     "pmke_global (h = 20 over the whole path, soft)": dict(method="pmke_global"),
+    "pmke_global, h = 10": dict(method="pmke_global", horizon=10),
+    "pmke_global, h = 5": dict(method="pmke_global", horizon=5),
 }
 
 
@@ -104,6 +106,20 @@ def main() -> None:
             f"| {robot_name} | {label} | {n} | {med:.3f} | {p99:.3f} | {ratio:.1f} | "
             f"{first_cell} | {wall:.3f} | {lsv:.3f} | {end} | {target} |"
         )
+    lines += ["", "Issue 18's latency targets for pmke_global (median update, this run; its p99 is "
+              "the t = 0 multi-start, counted as an update; the machine is shared, so the ratio "
+              "to the same run's LSV step and to Table 6-2's PMKE update is the stable "
+              "measure):", ""]  # fmt: skip
+    pmke = {r[0]: r[3] for r in rows if r[1].startswith("PMKE (Table 6-2")}
+    for robot_name, label, _, med, _, _, _, _, ratio, first in rows:
+        if not label.startswith("pmke_global"):
+            continue
+        limit = 1.0 if robot_name == "planar3r" else 2.0
+        verdict = "met" if med <= limit else "not met"
+        lines.append(f"* {robot_name}, {label}: {med:.3f} ms = {ratio:.1f} LSV steps = "
+                     f"{med / pmke[robot_name]:.2f} x Table 6-2 PMKE's update (target "
+                     f"<= {limit:g} ms: {verdict}); the t = 0 multi-start {first:.0f} ms, once, "
+                     "before the arm moves.")  # fmt: skip
     text = "\n".join(lines)
     print(text)
     if args.write:

@@ -70,7 +70,10 @@ def main() -> None:
         "two). A gap below zero is not a better optimum: the IBGKP grid is coarser "
         "(first-order scheme) and keeps the URDF limits, which the local methods are not held "
         "to; the campaign compares kinetic energy only. pmke_global predicts over the whole "
-        "remaining path (h = 20: dT = 0.05 s on the 1 s line, 0.1 s on the 2 s circle).",
+        "remaining path (h = 20: dT = 0.05 s on the 1 s line, 0.1 s on the 2 s circle); "
+        "pmke_global_h10 and pmke_global_h5 are the same with h = 10 and 5, for the update's "
+        "cost on the Panda (BENCHMARKS.md, bench_pmke). The median update column is from the "
+        "campaign's own run, with the other tasks on the second core.",
         "",
         *record_rows(out / "records.csv"),
         "",

@@ -45,6 +45,28 @@ THESIS_65 = {
     "circular": ((None, -11.80, -26.37, -22.78, 2.84), (40, 86.6, 46.67, 26.67, 40.00)),
 }
 ORDER = ("lsv", "lse", "lmke", "pmke", "pmci")
+LEVERS = (  # (lever, ablation row without it, row with it)
+    ("multi-start first prediction (h = 10, whole path)", "pmke_h10_hard", "global_h10_hard"),
+    ("multi-start first prediction (h = 20, whole path)", "pmke_h20", "pmke_global"),
+    (
+        "whole path instead of a 0.4 s window (with the multi-start)",
+        "global_h4_hard",
+        "global_h10_hard",
+    ),
+    (
+        "updates after t = 0 instead of following the first plan",
+        "global_h10_hard_frozen",
+        "global_h10_hard",
+    ),
+    ("h = 20, dT = 0.05 s instead of h = 10, dT = 0.1 s", "global_h10_hard", "global_h20_hard"),
+    ("no update in the last 0.1 s", "global_h20_hard", "global_h20_hard_min5"),
+    (
+        "no Gauss-Newton projection of the warm start",
+        "global_h20_hard_min5",
+        "global_h20_hard_min5_p0",
+    ),
+    ("soft instead of hard tracking", "global_h20_hard_min5_p0", "pmke_global"),
+)
 SENSITIVITY_PROBLEM = "problems/chapter6/c4_line_7_8pi_070.yaml"
 ABLATION = "configs/chapter6_ablation.yaml"
 ABLATION_NOTES = {  # what each ablation row changes (configs/chapter6_ablation.yaml)
@@ -58,6 +80,8 @@ ABLATION_NOTES = {  # what each ablation row changes (configs/chapter6_ablation.
     "global_h20_hard_min5_p0": "+ warm start without Gauss-Newton projection",
     "pmke_global": "+ soft tracking (Q = 1e4 J/m^2): **the chosen variant**",
     "global_h16": "pmke_global with h = 16 (dT = 62.5 ms)",
+    "global_h10": "pmke_global with h = 10 (dT = 0.1 s)",
+    "global_h5": "pmke_global with h = 5 (dT = 0.2 s)",
     "global_3_iterations": "pmke_global with 3 SQP iterations per update",
     "global_64_candidates": "pmke_global with 64 rollouts at t = 0",
     "global_1_solve": "pmke_global with 1 Ipopt solve at t = 0",
@@ -311,6 +335,24 @@ def main() -> None:
             f"{'-' if first is None else f'{first:.0f}'} |"
         )
     best = next(row for row in abl if row[0] == "pmke_global")
+    by_name = {row[0]: row for row in abl}
+
+    def effect(row):
+        return (f"lines {fmt(row[1], True)} ({row[2]} singular), circles {fmt(row[3], True)} "
+                f"({row[4]} singular), update {row[5]:.2f} ms")  # fmt: skip
+
+    lines += ["", "Each lever, the ablation row without it -> with it:", ""]
+    lines += [f"* {lever}: {effect(by_name[a])} -> {effect(by_name[b])}." for lever, a, b in LEVERS]
+    lines += [
+        "",
+        "The multi-start over the whole path is what closes the gap; the finer step and the end "
+        "rule (no update once the shrinking window's step would fall below 5 ms) are what keep "
+        "the circles under the power rule; the projection and the soft tracking only change the "
+        "update's cost. The choice is not robust to every lever: h = 16 or 3 SQP iterations per "
+        "update bring singular circles back (rows above). A negative gap (some methods on the "
+        "0.40 m circles) means IBGKP from that start missed a better optimum: its reference is "
+        "an upper bound of the global optimum, not the optimum itself.",
+    ]
     pooled = {row["shape"]: row for row in doc["pooled"]}
     rect = pooled.get("rectilinear", {})
     gaps = {row["method"]: row for row in (doc["gaps"] or [])}

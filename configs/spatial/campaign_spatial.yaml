@@ -11,6 +11,8 @@ methods:
   pmke: {method: pmke, feedback_gain: 50.0}
   pmci: {method: pmci, feedback_gain: 50.0}
   pmke_global: {method: pmke_global, feedback_gain: 50.0}  # h = 20 over the whole path
+  pmke_global_h10: {method: pmke_global, horizon: 10, feedback_gain: 50.0}   # the update's cost
+  pmke_global_h5: {method: pmke_global, horizon: 5, feedback_gain: 50.0}     # on the Panda
 global_optimum:                  # IBGKP settings of the global comparison
   levels: [7, 13, 25]            # intervals per level
   initial_configurations: 16
