@@ -31,8 +31,9 @@ from _report import ROOT, commit, machine, write_section
 
 from ikopt.config import load_run
 from ikopt.local import methods
+from ikopt.local.methods import random_spd
 from ikopt.model import cache
-from ikopt.planners.candidates import random_spd, start_configurations, weighted_trajectories
+from ikopt.planners.candidates import start_configurations, weighted_trajectories
 from ikopt.planners.ibgkp import IbgkpPlanner
 from ikopt.transcription.nlp import IpoptOptions, Transcription
 

@@ -36,7 +36,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import ROOT, commit, machine, write_section
 
 from ikopt.config import load_problem
-from ikopt.planners.candidates import random_spd, start_configurations, weighted_trajectories
+from ikopt.local.methods import random_spd
+from ikopt.planners.candidates import start_configurations, weighted_trajectories
 from ikopt.transcription.nlp import IpoptOptions, Transcription
 
 CASES = {

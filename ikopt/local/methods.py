@@ -142,3 +142,13 @@ class LSE(LocalMethod):
 
 
 METHODS: dict[str, type[LocalMethod]] = {"lsv": LSV, "lmke": LMKE, "lse": LSE}
+
+
+def random_spd(count: int, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``count`` symmetric positive definite (n, n) weights for :class:`WeightedPseudoinverse`,
+    eigenvalues uniform in (1e-3, 1) and random orientation (QR of a Gaussian matrix): IBGKP's
+    GKP candidates and pmke_global's first-prediction rollouts."""
+    lam = rng.uniform(1e-3, 1.0, size=(count, n))
+    A = rng.standard_normal((count, n, n))
+    R, _ = np.linalg.qr(A)
+    return R @ (lam[..., None] * np.swapaxes(R, 1, 2))

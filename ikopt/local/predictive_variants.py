@@ -17,8 +17,9 @@ end at T, dT = (T - t) / h):
    current configuration, sampled at the h prediction times, plus PMKE's own first guess;
 2. each scored by the prediction NLP's objective (its coarse kinetic-energy sum);
 3. the ``solves`` best solved by Ipopt on the same NLP (Ipopt, not the SQP of the updates:
-   from far-off guesses the un-convexified SQP diverges, measured in REPRODUCTION.md); the
-   lowest converged objective is the first prediction.
+   from far-off guesses the un-convexified SQP diverges; measured on c1_line_7_8pi_070 at
+   h = 10, hard tracking, from 32 rollouts: the SQP converged from 5 of them within 20
+   iterations, Ipopt from all 32); the lowest converged objective is the first prediction.
 
 The updates after it are PMKE's (warm-started SQP, ``max_iter`` iterations each).
 """
@@ -31,7 +32,7 @@ import casadi as ca
 import numpy as np
 
 from ikopt.local.engine import EngineSettings, run_batch
-from ikopt.local.methods import WeightedPseudoinverse
+from ikopt.local.methods import WeightedPseudoinverse, random_spd
 from ikopt.local.predictive import PredictionSettings, PredictiveSecondary
 from ikopt.model.robot import Robot
 from ikopt.settings import Settings, field, positive
@@ -57,14 +58,6 @@ class GlobalStartSettings(Settings):
     tol: float = field(1e-10, check=positive, reason="must be positive", doc="Ipopt tol")
     projection: int = field(0, check=lambda k: k >= 0, reason="cannot be negative",
                             doc="Gauss-Newton iterations of an update's warm start")  # fmt: skip
-
-
-def random_weights(count: int, n: int, rng: np.random.Generator) -> np.ndarray:
-    """``count`` SPD (n, n) weights, eigenvalues uniform in (1e-3, 1), random orientation
-    (IBGKP's GKP weights, :func:`ikopt.planners.candidates.random_spd`)."""
-    lam = rng.uniform(1e-3, 1.0, size=(count, n))
-    R, _ = np.linalg.qr(rng.standard_normal((count, n, n)))
-    return R @ (lam[..., None] * np.swapaxes(R, 1, 2))
 
 
 def rollouts(robot: Robot, task, q: np.ndarray, weights: np.ndarray, dT: float, h: int,
@@ -130,7 +123,7 @@ class GlobalPredictiveSecondary(PredictiveSecondary):
         pseudoinverse rollout onto the samples) and the weighted-pseudoinverse rollouts."""
         h, st = self.s.horizon, self.start
         rng = np.random.default_rng(st.seed)
-        W = random_weights(st.candidates, self.n, rng)
+        W = random_spd(st.candidates, self.n, rng)
         own = self._onto_path(q, np.repeat(q[None], h, axis=0), x_ref, 3)  # PMKE's first guess
         return np.concatenate([own[None], rollouts(self.robot, self.tasks[b], q, W, dT, h,
                                                    st.substeps)])  # fmt: skip

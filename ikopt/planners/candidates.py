@@ -89,15 +89,6 @@ def start_configurations(
     return picked
 
 
-def random_spd(count: int, n: int, rng: np.random.Generator) -> np.ndarray:
-    """``count`` symmetric positive definite (n, n) matrices with eigenvalues uniform in (0, 1)
-    and random orientation (QR of a Gaussian matrix)."""
-    lam = rng.uniform(1e-3, 1.0, size=(count, n))
-    A = rng.standard_normal((count, n, n))
-    R, _ = np.linalg.qr(A)
-    return R @ (lam[..., None] * np.swapaxes(R, 1, 2))
-
-
 def limit_penalty(Q: np.ndarray, lo: np.ndarray, hi: np.ndarray, k_jl: float) -> np.ndarray:
     """Eq. 4-17: k_JL sum_t (1/2n) sum_j ((q_jt - mid_j)/(hi_j - lo_j))^2 for candidates (C, nodes, n)."""
     mid, span = 0.5 * (lo + hi), hi - lo

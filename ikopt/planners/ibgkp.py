@@ -32,12 +32,12 @@ import numpy as np
 from ikopt.evaluation import JointTrajectory, evaluate
 from ikopt.execution import Executor, InProcessExecutor, ProcessExecutor
 from ikopt.execution.processes import can_fork
+from ikopt.local.methods import random_spd
 from ikopt.planners.base import Planner, Result, Status
 from ikopt.planners.candidates import (
     collision_penalty,
     joint_box,
     limit_penalty,
-    random_spd,
     select,
     start_configurations,
     weighted_trajectories,
