@@ -386,7 +386,9 @@ def main() -> None:
         + ", ".join(f"{m} {change(m)}" for m in ranking)
         + " (thesis: PMKE -21.89%, LMKE -9.19%, LSE +9.71%, PMCI +2.26%).",
         f"* Singular rectilinear lines: PMKE {singular_by_size('pmke')}; tuned PMKE "
-        f"{singular_by_size('pmke_tuned')}; LSV {singular_by_size('lsv')} (thesis: PMKE none).",
+        f"{singular_by_size('pmke_tuned')}; LSV {singular_by_size('lsv')} (thesis: PMKE none; why "
+        "PMKE's lines go singular, and PMCI with both KI coefficient sets: the next section, "
+        "scripts/reproduce_pmke_singular.py).",
         "* Mean gap to the global optimum on the rectilinear set (non-singular lines): "
         + ", ".join(f"{m} {fmt(row.get('all'), True)}" for m, row in gaps.items())
         + " (issue 7's aim for PMKE: under 15%).",
