@@ -315,6 +315,7 @@ def _fmt(x: float) -> str:
 
 def cmd_info(args) -> int:
     from ikopt.config.loader import load_robot_argument
+    from ikopt.local import prediction_solver
     from ikopt.model import active_backend_name, cache
 
     robot = load_robot_argument(args.robot, ee_frame=args.ee_frame, task_space=args.task_space)
@@ -326,6 +327,7 @@ def cmd_info(args) -> int:
     print(f"gravity [m/s^2]: {np.round(model.gravity.linear, 6).tolist()}")
     print(f"symbolic backend: {active_backend_name()}")
     print(cache.describe())
+    print(prediction_solver.describe())
     print()
     print(f"{'joint':<22}{'type':<14}{'lower[rad]':>12}{'upper[rad]':>12}{'vel[rad/s]':>12}"
           f"{'torque[Nm]':>12}{'friction':>10}{'actuated':>10}")  # fmt: skip

@@ -18,16 +18,22 @@ LEVELS = {"panda_line": [5, 10], "validation_line": [8, 16]}
 
 @pytest.fixture(scope="session", autouse=True)
 def session_cache(tmp_path_factory):
-    """IKOPT_CACHE_DIR in a session temporary folder (tests that need another set their own)."""
+    """IKOPT_CACHE_DIR in a session temporary folder (tests that need another set their own),
+    and PMKE's prediction solve interpreted (IKOPT_COMPILE_PREDICTION=0: compiling it takes
+    seconds per prediction NLP; tests/test_prediction_solver.py compiles it and checks that it
+    gives the interpreted solver's predictions)."""
     import os
 
-    old = os.environ.get("IKOPT_CACHE_DIR")
+    names = ("IKOPT_CACHE_DIR", "IKOPT_COMPILE_PREDICTION")
+    old = {name: os.environ.get(name) for name in names}
     os.environ["IKOPT_CACHE_DIR"] = str(tmp_path_factory.mktemp("ikopt-cache"))
+    os.environ["IKOPT_COMPILE_PREDICTION"] = "0"
     yield
-    if old is None:
-        os.environ.pop("IKOPT_CACHE_DIR", None)
-    else:
-        os.environ["IKOPT_CACHE_DIR"] = old
+    for name, value in old.items():
+        if value is None:
+            os.environ.pop(name, None)
+        else:
+            os.environ[name] = value
 
 
 def small_result(folder: Path, problem: str) -> Path:

@@ -178,6 +178,19 @@ def test_spline_meets_boundary_conditions(h, dT):
     np.testing.assert_allclose(d2 / dT**2, 0.0, atol=tol)
 
 
+@pytest.mark.parametrize("h", [1, 2, 4, 10])
+def test_spline_basis_equals_scipy_design_matrix(h):
+    """The spline's basis values (per-span cubics) equal scipy's B-spline design matrix on the
+    same knots at 2001 times over [0, h], the knots themselves, and clipped times outside
+    (1e-14)."""
+    from scipy.interpolate import BSpline
+
+    spline = HermiteSpline(h)
+    u = np.concatenate([np.linspace(-0.5, h + 0.5, 2001), np.arange(h + 1.0)])
+    expected = BSpline.design_matrix(np.clip(u, 0, h), spline.knots, spline.k).toarray()
+    np.testing.assert_allclose(spline.basis_at(u), expected, rtol=0, atol=1e-14)
+
+
 def test_spline_holds_last_prediction_after_horizon():
     """Past the window (u > h) the spline stays at the last predicted configuration (1e-12)."""
     rng = np.random.default_rng(3)

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ikopt.local.prediction_solver import CompiledSolve
 from ikopt.model.robot import Robot
 from ikopt.task.base import Task, common_task
 from ikopt.task.projection import gauss_newton
@@ -98,7 +99,7 @@ class PredictionNlp:
 
     def __init__(self, robot: Robot, task: Task, s: PredictionSettings, scene=None) -> None:
         n, m, h = robot.nv, task.dim, s.horizon
-        self.robot, self.s, self.n, self.h = robot, s, n, h
+        self.robot, self.task, self.s, self.n, self.h = robot, task, s, n, h
         Qv = ca.SX.sym("Q", n, h)
         q0 = ca.SX.sym("q0", n)
         X = ca.SX.sym("x_ref", task.value_size, h)
@@ -142,10 +143,11 @@ class PredictionNlp:
         self.ubx = np.tile(np.asarray(robot.limits.upper, dtype=float), h)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         self._vmax = vmax
-        self._limited = bool(
+        self.limited = bool(
             len(speed_rows) or np.isfinite(self.lbx).any() or np.isfinite(self.ubx).any()
         )
         self._clear = clearance
+        self.tolerance = 1e-9  # the SQP's tol_pr and tol_du
         opts = {
             "qpsol": "qrqp",
             "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
@@ -154,14 +156,17 @@ class PredictionNlp:
             "print_status": False,
             "print_time": False,
             "max_iter": s.max_iter,
-            "tol_pr": 1e-9,
-            "tol_du": 1e-9,
+            "tol_pr": self.tolerance,
+            "tol_du": self.tolerance,
             "hessian_approximation": "exact",
             "error_on_fail": False,
+            "calc_lam_p": False,  # not used (and not generated into the compiled solve)
         }
         self.solver = ca.nlpsol("prediction", "sqpmethod", nlp, opts)
         self.objective = ca.Function("prediction_cost", [nlp["x"], p], [f], ["Q", "p"], ["f"])
         self.ascents = 0  # solutions costlier than their guess, replaced by it
+        # the solve and its checks as one compiled function (None: no compiler, interpreted)
+        self.compiled = CompiledSolve.build(self)
 
     def _keeps_limits(self, q0: np.ndarray, Q: np.ndarray, dT: float) -> bool:
         """Whether predicted configurations Q (h, n) keep the position and speed limits and
@@ -170,7 +175,7 @@ class PredictionNlp:
             d = np.asarray(self._clear.map(self.h)(Q.reshape(self.h, self.n).T))
             if np.any(d < self.scene.margin):
                 return False
-        if not self._limited:
+        if not self.limited:
             return True
         z = Q.reshape(-1)
         if np.any(z < self.lbx) or np.any(z > self.ubx):
@@ -178,30 +183,58 @@ class PredictionNlp:
         qd = np.diff(np.vstack([q0, Q.reshape(self.h, self.n)]), axis=0) / dT
         return bool(np.all(np.abs(qd) <= self._vmax))
 
+    def keeps_limits_graph(self, q0, z, dT):
+        """:meth:`_keeps_limits` as a CasADi expression of q0 (n), the stacked configurations
+        z (n h) and dT [s]: 1 when all limits and the scene's margin hold, else 0."""
+        ok = []
+        if self._clear is not None:
+            d = self._clear.map(self.h)(ca.reshape(z, self.n, self.h))
+            ok.append(ca.vec(d) >= self.scene.margin)
+        if self.limited:
+            ok += [z >= self.lbx, z <= self.ubx]
+            Q = ca.horzcat(q0, ca.reshape(z, self.n, self.h))
+            qd = (Q[:, 1:] - Q[:, :-1]) / dT
+            rows = np.flatnonzero(np.isfinite(self._vmax)).tolist()
+            if rows:
+                ok.append(ca.vec(ca.fabs(qd[rows, :])) <= np.tile(self._vmax[rows], self.h))
+        return ca.mmin(ca.vertcat(*ok)) if ok else ca.MX(1)
+
+    def guards_ascent(self) -> bool:
+        """Whether a solution costlier than its guess is replaced by it: PMKE's penalty form
+        only. On PMCI's index cost the same guard was measured to make more chapter 6 lines
+        singular (22 % -> 33 % of the rectilinear set), so PMCI keeps the SQP's point."""
+        return not self.s.hard_tracking and self.s.cost == "kinetic"
+
+    def better(self, Q: np.ndarray, f: float, guess: np.ndarray, f_guess: float) -> np.ndarray:
+        """The solution Q, or the guess when it costs less (counted in ``ascents``)."""
+        if f > f_guess + 1e-9 * max(abs(f_guess), 1.0):
+            self.ascents += 1
+            return np.array(guess, dtype=float)  # the guess is the better prediction
+        return Q
+
     def solve(self, q0: np.ndarray, x_ref: np.ndarray, dT: float, guess: np.ndarray):
         """Predicted configurations (h, n) [rad], SQP iterations and success.
 
         In PMKE's penalty form a solution costlier than its guess is replaced by the guess
         (counted in ``ascents``): without convexification the SQP can stop at a saddle point of the
-        non-convex cost and report success (seen on 0.70 m lines, far off the path)."""
+        non-convex cost and report success (seen on 0.70 m lines, far off the path). Compiled
+        code (:mod:`ikopt.local.prediction_solver`) when available, else :meth:`solve_interpreted`:
+        the same prediction; only the iteration count is not reported (-1) by compiled code."""
+        if self.compiled is not None:
+            return self.compiled.solve(q0, x_ref, dT, guess)
+        return self.solve_interpreted(q0, x_ref, dT, guess)
+
+    def solve_interpreted(self, q0: np.ndarray, x_ref: np.ndarray, dT: float, guess: np.ndarray):
+        """:meth:`solve` by the interpreted CasADi solver (the fallback without a compiler)."""
         p = np.concatenate([q0, x_ref.reshape(-1), [dT]])  # x_ref (h, m): vec of (m, h)
-        bounds = {"lbx": self.lbx, "ubx": self.ubx} if self._limited else {}
+        bounds = {"lbx": self.lbx, "ubx": self.ubx} if self.limited else {}
         sol = self.solver(x0=guess.reshape(-1), p=p, lbg=self.lbg, ubg=self.ubg, **bounds)
         stats = self.solver.stats()
         Q = np.asarray(sol["x"]).reshape(self.h, self.n)
         ok = bool(stats.get("success", False))
-        # PMKE only: on PMCI's index cost the same guard was measured to make more chapter 6
-        # lines singular (22 % -> 33 % of the rectilinear set), so PMCI keeps the SQP's point
-        if (
-            ok
-            and not self.s.hard_tracking
-            and self.s.cost == "kinetic"
-            and self._keeps_limits(q0, guess, dT)
-        ):
+        if ok and self.guards_ascent() and self._keeps_limits(q0, guess, dT):
             f_guess = float(self.objective(guess.reshape(-1), p))
-            if float(sol["f"]) > f_guess + 1e-9 * max(abs(f_guess), 1.0):
-                self.ascents += 1
-                Q = np.array(guess, dtype=float)  # the guess is the better prediction
+            Q = self.better(Q, float(sol["f"]), guess, f_guess)
         return Q, int(stats.get("iter_count", -1)), ok
 
 
@@ -227,6 +260,21 @@ class HermiteSpline:
             for r, (u, d) in enumerate(zip(sites, order)):
                 A[r, j] = basis.derivative(d)(u) if d else basis(u)
         self.A_inv = np.linalg.inv(A)
+        self._pieces = self._polynomials(n)
+
+    def _polynomials(self, n: int) -> np.ndarray:
+        """Every basis function on every knot span as a cubic in (u - knot): (spans, k + 1,
+        n_coef), highest power first (evaluating them is a few numpy products, not a call into
+        scipy per time)."""
+        from scipy.interpolate import PPoly
+
+        pieces = []
+        for j in range(n):
+            c = np.zeros(n)
+            c[j] = 1.0
+            pieces.append(PPoly.from_spline(_bspline()(self.knots, c, self.k)).c)
+        # PPoly's breakpoints are the knots; c is (k + 1, spans) per basis function
+        return np.stack(pieces, axis=-1).transpose(1, 0, 2)
 
     def coefficients(self, q0, qd0, qdd0, Q, dT: float) -> np.ndarray:
         """Coefficients (n_coef, n_joints) from physical derivatives at t0 [rad/s, rad/s^2]."""
@@ -236,7 +284,14 @@ class HermiteSpline:
     def basis_at(self, u: np.ndarray) -> np.ndarray:
         """Basis values (len(u), n_coef) at normalised times u (clipped to [0, h])."""
         u = np.clip(np.asarray(u, dtype=float), 0.0, self.h)
-        return _bspline().design_matrix(u, self.knots, self.k).toarray()
+        last = len(self.knots) - self.k - 2  # the last span of positive length ends at h
+        span = np.minimum(np.searchsorted(self.knots, u, side="right") - 1, last)
+        du = u - self.knots[span]
+        c = self._pieces[span]  # (len(u), k + 1, n_coef)
+        out = c[:, 0]
+        for p in range(1, self.k + 1):
+            out = out * du[:, None] + c[:, p]
+        return out
 
 
 class PredictiveSecondary:

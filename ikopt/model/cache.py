@@ -13,7 +13,9 @@ later process.
 * Compiled code: ``$IKOPT_CC`` (default: ``gcc``, else ``cc``, when on the PATH) with
   ``$IKOPT_CFLAGS`` (default ``-O0``: measured in BENCHMARKS.md, higher levels compile much
   longer for a small gain); ``IKOPT_COMPILE=0`` keeps the interpreted functions. The interpreted
-  SX functions are the fallback whenever no compiler is found or compiling fails.
+  SX functions are the fallback whenever no compiler is found or compiling fails. PMKE's
+  prediction solve (:mod:`ikopt.local.prediction_solver`) is compiled through the same cache
+  (``IKOPT_COMPILE_PREDICTION=0`` keeps it interpreted).
 * Concurrency: every file is written under a temporary name in the cache folder and moved into
   place with ``os.replace``, so readers see a whole file or none; two processes filling one
   entry both write complete files, and the last one wins.
@@ -56,15 +58,21 @@ def cache_dir() -> Path | None:
     return (Path(xdg) if xdg else Path.home() / ".cache") / "ikopt"
 
 
-def compiler() -> list[str] | None:
-    """The C compiler command with its flags, or None (none found, or ``IKOPT_COMPILE=0``)."""
-    if os.environ.get("IKOPT_COMPILE", "1").strip().lower() in ("0", "off", "no", "false"):
+def switched_off(variable: str) -> bool:
+    """Whether the environment variable is set to 0, off, no or false."""
+    return os.environ.get(variable, "1").strip().lower() in ("0", "off", "no", "false")
+
+
+def compiler(default_flags: str = "-O0") -> list[str] | None:
+    """The C compiler command with its flags (``$IKOPT_CFLAGS``, else ``default_flags``), or
+    None (none found, or ``IKOPT_COMPILE=0``)."""
+    if switched_off("IKOPT_COMPILE"):
         return None
     cc = os.environ.get("IKOPT_CC", "").strip()
     cc = cc or shutil.which("gcc") or shutil.which("cc") or ""
     if not cc:
         return None
-    flags = shlex.split(os.environ.get("IKOPT_CFLAGS", "-O0"))
+    flags = shlex.split(os.environ.get("IKOPT_CFLAGS", default_flags))
     return [cc, *flags]
 
 
@@ -73,8 +81,7 @@ def describe() -> str:
     folder, cc = cache_dir(), compiler()
     if folder is None:
         return "NLP derivatives: interpreted CasADi SX (cache off: IKOPT_CACHE_DIR=off)"
-    off = os.environ.get("IKOPT_COMPILE", "1").strip().lower() in ("0", "off", "no", "false")
-    why = "IKOPT_COMPILE=0" if off else "no C compiler"
+    why = "IKOPT_COMPILE=0" if switched_off("IKOPT_COMPILE") else "no C compiler"
     how = f"compiled C ({' '.join(cc)})" if cc else f"interpreted CasADi SX ({why})"
     return f"NLP derivatives: {how}, cache {folder}"
 
@@ -177,11 +184,11 @@ def node_functions(
     return functions, native, how
 
 
-def compiled(fn: ca.Function) -> ca.Function:
+def compiled(fn: ca.Function, default_flags: str = "-O0") -> ca.Function:
     """``fn`` compiled to C through the cache (for evaluation only: the compiled function has
-    no derivatives), or ``fn`` itself when the cache is off, no compiler is found or compiling
-    fails."""
-    folder, cc = cache_dir(), compiler()
+    no derivatives; flags ``$IKOPT_CFLAGS``, else ``default_flags``), or ``fn`` itself when the
+    cache is off, no compiler is found or compiling fails."""
+    folder, cc = cache_dir(), compiler(default_flags)
     if folder is None or cc is None:
         return fn
     h = hashlib.sha256(f"ikopt-function {FORMAT} casadi {ca.__version__}\n".encode())
