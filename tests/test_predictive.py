@@ -180,15 +180,18 @@ def test_spline_meets_boundary_conditions(h, dT):
 
 @pytest.mark.parametrize("h", [1, 2, 4, 10])
 def test_spline_basis_equals_scipy_design_matrix(h):
-    """The spline's basis values (per-span cubics) equal scipy's B-spline design matrix on the
-    same knots at 2001 times over [0, h], the knots themselves, and clipped times outside
-    (1e-14)."""
+    """The spline's basis values equal scipy's B-spline design matrix on the same knots bit for
+    bit, at 2001 times over [0, h], the knots and their floating-point neighbours, and clipped
+    times outside."""
     from scipy.interpolate import BSpline
 
     spline = HermiteSpline(h)
-    u = np.concatenate([np.linspace(-0.5, h + 0.5, 2001), np.arange(h + 1.0)])
-    expected = BSpline.design_matrix(np.clip(u, 0, h), spline.knots, spline.k).toarray()
-    np.testing.assert_allclose(spline.basis_at(u), expected, rtol=0, atol=1e-14)
+    t = spline.knots
+    u = np.concatenate(
+        [np.linspace(-0.5, h + 0.5, 2001), t, np.nextafter(t, -1), np.nextafter(t, 9)]
+    )
+    expected = BSpline.design_matrix(np.clip(u, 0, h), t, spline.k).toarray()
+    np.testing.assert_array_equal(spline.basis_at(u), expected)
 
 
 def test_spline_holds_last_prediction_after_horizon():

@@ -24,6 +24,7 @@ steps 9-10 instead: no update once the remaining time is below h dT, the last sp
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import casadi as ca
@@ -260,21 +261,7 @@ class HermiteSpline:
             for r, (u, d) in enumerate(zip(sites, order)):
                 A[r, j] = basis.derivative(d)(u) if d else basis(u)
         self.A_inv = np.linalg.inv(A)
-        self._pieces = self._polynomials(n)
-
-    def _polynomials(self, n: int) -> np.ndarray:
-        """Every basis function on every knot span as a cubic in (u - knot): (spans, k + 1,
-        n_coef), highest power first (evaluating them is a few numpy products, not a call into
-        scipy per time)."""
-        from scipy.interpolate import PPoly
-
-        pieces = []
-        for j in range(n):
-            c = np.zeros(n)
-            c[j] = 1.0
-            pieces.append(PPoly.from_spline(_bspline()(self.knots, c, self.k)).c)
-        # PPoly's breakpoints are the knots; c is (k + 1, spans) per basis function
-        return np.stack(pieces, axis=-1).transpose(1, 0, 2)
+        self._knots = self.knots.tolist()  # for the scalar de Boor recursion
 
     def coefficients(self, q0, qd0, qdd0, Q, dT: float) -> np.ndarray:
         """Coefficients (n_coef, n_joints) from physical derivatives at t0 [rad/s, rad/s^2]."""
@@ -282,16 +269,35 @@ class HermiteSpline:
         return self.A_inv @ np.array(rows)
 
     def basis_at(self, u: np.ndarray) -> np.ndarray:
-        """Basis values (len(u), n_coef) at normalised times u (clipped to [0, h])."""
+        """Basis values (len(u), n_coef) at normalised times u (clipped to [0, h]): scipy's
+        ``BSpline.design_matrix`` (the same knot span and de Boor recursion, operation for
+        operation, so the same values bit for bit) without building a sparse matrix per call."""
         u = np.clip(np.asarray(u, dtype=float), 0.0, self.h)
-        last = len(self.knots) - self.k - 2  # the last span of positive length ends at h
-        span = np.minimum(np.searchsorted(self.knots, u, side="right") - 1, last)
-        du = u - self.knots[span]
-        c = self._pieces[span]  # (len(u), k + 1, n_coef)
-        out = c[:, 0]
-        for p in range(1, self.k + 1):
-            out = out * du[:, None] + c[:, p]
+        t, k = self._knots, self.k
+        last = len(t) - k - 2  # the last knot span, closed at u = h
+        out = np.zeros((len(u), self.n))
+        for r, x in enumerate(u.tolist()):
+            ell = min(bisect.bisect_right(t, x) - 1, last)  # t[ell] <= x < t[ell + 1]
+            out[r, ell - k : ell + 1] = _de_boor(t, x, k, ell)
         return out
+
+
+def _de_boor(t: list[float], x: float, k: int, ell: int) -> list[float]:
+    """The k + 1 non-zero B-spline basis values of degree k at x in knot span ell (the
+    recursion of scipy's ``_deBoor_D``, in its order of operations)."""
+    h = [1.0] + [0.0] * k
+    for j in range(1, k + 1):
+        hh = h[:j]
+        h[0] = 0.0
+        for n in range(1, j + 1):
+            xb, xa = t[ell + n], t[ell + n - j]
+            if xb == xa:
+                h[n] = 0.0
+                continue
+            w = hh[n - 1] / (xb - xa)
+            h[n - 1] += w * (xb - x)
+            h[n] = w * (x - xa)
+    return h
 
 
 class PredictiveSecondary:
