@@ -4,6 +4,13 @@ derivative cache (:mod:`ikopt.model.cache`) in a folder of the session's own, ne
 
 from __future__ import annotations
 
+import os
+
+# One BLAS thread (before numpy is imported; a value set by the caller wins): the matrices here
+# are small, and on the shared 2-core machine OpenBLAS's spinning threads made one 202 x 303
+# SVD (the variational planner's null space) take 36 ms to 2.2 s instead of 14 ms.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 from pathlib import Path
 
 import pytest
