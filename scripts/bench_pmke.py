@@ -41,8 +41,19 @@ MODES = ("compiled", "interpreted")
 
 
 def timed(sec: PredictiveSecondary, into: dict) -> None:
-    """Wrap the secondary's guess and solve calls with timers appending to ``into``."""
+    """Wrap the secondary's guess and solve calls with timers appending to ``into``, and each
+    update (its guess and solve, as ``update_times``) with the thread's CPU clock."""
     onto, solve = sec._onto_path, sec.nlp.solve
+    cpu = {}
+
+    def cpu_onto(*args):
+        cpu["start"] = time.thread_time()
+        return timed_onto(*args)
+
+    def cpu_solve(*args):
+        out = timed_solve(*args)
+        into["cpu"].append(time.thread_time() - cpu["start"])
+        return out
 
     def timed_onto(*args):
         t0 = time.perf_counter()
@@ -56,7 +67,7 @@ def timed(sec: PredictiveSecondary, into: dict) -> None:
         into["solve"].append(time.perf_counter() - t0)
         return out
 
-    sec._onto_path, sec.nlp.solve = timed_onto, timed_solve
+    sec._onto_path, sec.nlp.solve = cpu_onto, cpu_solve
 
 
 def main() -> None:
@@ -72,7 +83,10 @@ def main() -> None:
         line = Line(start, direction / np.linalg.norm(direction), SmoothProfile(length, 1.0))
         task = PositionTask(line, axes=axes)
         for label, kw in VARIANTS.items():
-            got = {mode: {"updates": [], "walls": [], "guess": [], "solve": []} for mode in MODES}
+            got = {
+                mode: {"updates": [], "walls": [], "guess": [], "solve": [], "cpu": []}
+                for mode in MODES
+            }
             lsv_walls = []
             for _ in range(args.repeats):
                 for mode in MODES:
@@ -100,7 +114,10 @@ def main() -> None:
                              np.median(lsv_walls), "completed" if fired is None
                              else f"{fired[0].value} rule at {fired[1]:.3f} s"))  # fmt: skip
                 g, sv = np.median(got[mode]["guess"]), np.median(got[mode]["solve"])
-                parts.append((robot_name, label, mode, 1e3 * g, 1e3 * sv, 1e3 * np.median(u)))
+                c = np.median(got[mode]["cpu"])
+                parts.append(
+                    (robot_name, label, mode, 1e3 * g, 1e3 * sv, 1e3 * np.median(u), 1e3 * c)
+                )
                 print(*rows[-1], sep=" | ", flush=True)
     lines = [
         "### PMKE / PMCI prediction latency (issue 7)",
@@ -127,13 +144,15 @@ def main() -> None:
         "",
         "Per part of an update, medians [ms] (guess: the Gauss-Newton steps onto the path with "
         "Pinocchio; solve: the SQP and its checks; the rest of the update is the seed from the "
-        "last spline and the bookkeeping):",
+        "last spline and the bookkeeping; CPU: the thread's CPU time from the guess to the end of "
+        "the solve, which leaves out the time the process waited for a core):",
         "",
-        "| robot | method | solve | guess [ms] | solve [ms] | whole update [ms] |",
-        "| --- | --- | --- | ---: | ---: | ---: |",
+        "| robot | method | solve | guess [ms] | solve [ms] | whole update [ms] | "
+        "guess + solve, CPU [ms] |",
+        "| --- | --- | --- | ---: | ---: | ---: | ---: |",
     ]
-    lines += [f"| {r} | {label} | {mode} | {g:.3f} | {sv:.3f} | {u:.3f} |"
-              for r, label, mode, g, sv, u in parts]  # fmt: skip
+    lines += [f"| {r} | {label} | {mode} | {g:.3f} | {sv:.3f} | {u:.3f} | {c:.3f} |"
+              for r, label, mode, g, sv, u, c in parts]  # fmt: skip
     text = "\n".join(lines)
     print(text)
     if args.write:
