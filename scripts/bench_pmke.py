@@ -16,7 +16,7 @@ import time
 import numpy as np
 from _report import ROOT, commit, machine, write_section
 
-from ikopt.local import LSV, EngineSettings, prediction_solver, run_batch
+from ikopt.local import LSV, EngineSettings, run_batch
 from ikopt.local.predictive import PredictionSettings, PredictiveSecondary
 from ikopt.model import load_builtin
 from ikopt.task import Line, PositionTask, SmoothProfile
@@ -75,6 +75,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--write", action="store_true")
     args = parser.parse_args()
+    from ikopt.local import prediction_solver  # here: CASES and VARIANTS import on older trees
+
     rows, parts = [], []
     for robot_name, (q0, direction, length) in CASES.items():
         robot = load_builtin(robot_name)
