@@ -9,7 +9,9 @@ with q_0 the current configuration, G_i = 1/2 qd_i^T M(q_i) qd_i for PMKE (eq. 6
 G_i = a w_d(q_i) + b k(q_i) for PMCI (eq. 5-15, configuration only); ``hard_tracking`` makes
 e_i = 0 a constraint instead. The NLP is built once per robot as a parametric CasADi problem
 (current configuration, references and dT are parameters) with exact derivatives and solved by
-``sqpmethod`` with the ``qrqp`` QP solver, warm-started from the previous update.
+``sqpmethod`` with the ``qrqp`` QP solver, warm-started from the previous update; for PMKE the
+solve and its checks run as one compiled function when a C compiler is found
+(:mod:`ikopt.local.prediction_solver`: the same predictions as the interpreted solver).
 
 A cubic spline (order 4, MATLAB's spapi with repeated sites, step 6) then runs from the current
 q, qd, qdd through the predicted configurations, with zero velocity and acceleration at the
