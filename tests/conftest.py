@@ -72,3 +72,17 @@ def panda_result(tmp_path_factory) -> Path:
 def planar_result(tmp_path_factory) -> Path:
     """The result folder of IBGKP on ``problems/validation_line.yaml`` with short grids."""
     return small_result(tmp_path_factory.mktemp("planar"), "validation_line")
+
+
+@pytest.fixture(scope="session")
+def variational_validation_run(tmp_path_factory) -> tuple[int, Path]:
+    """``ikopt run configs/variational_validation.yaml --out <tmp> --no-figures``, run once per
+    session (about 10 s): its exit code and result folder, read by tests/test_validation.py and
+    tests/test_variational.py."""
+    from ikopt.cli import main
+    from tests.helpers import CONFIGS
+
+    out = tmp_path_factory.mktemp("variational") / "result"
+    rc = main(["run", str(CONFIGS / "variational_validation.yaml"), "--out", str(out),
+               "--no-figures"])  # fmt: skip
+    return rc, out

@@ -12,7 +12,6 @@ import json
 import numpy as np
 import pytest
 
-from ikopt.cli import main
 from ikopt.config import load_run
 from ikopt.planners.ibgkp import IbgkpPlanner
 from ikopt.transcription.nlp import Transcription
@@ -26,11 +25,10 @@ RANGE_RTOL = 0.01  # margin of the minima's cost range when counting IBGKP's opt
 
 
 @pytest.fixture(scope="module")
-def cli_run(tmp_path_factory):
-    """`ikopt run configs/variational_validation.yaml --out <tmp> --no-figures` (run once)."""
-    out = tmp_path_factory.mktemp("variational") / "result"
-    rc = main(["run", str(VARIATIONAL), "--out", str(out), "--no-figures"])
-    return rc, out
+def cli_run(variational_validation_run):
+    """`ikopt run configs/variational_validation.yaml --out <tmp> --no-figures` (run once per
+    session, shared with tests/test_variational.py)."""
+    return variational_validation_run
 
 
 @pytest.fixture(scope="module")

@@ -8,6 +8,7 @@ manifold tracer; configs the method cannot take are refused."""
 from __future__ import annotations
 
 import dataclasses
+from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
@@ -21,10 +22,10 @@ from ikopt.evaluation import JointTrajectory
 from ikopt.planners.variational import (
     ManifoldProjector,
     Shooter,
-    VariationalPlanner,
     null_vector,
     trace_manifold,
 )
+from ikopt.results.folder import load_result_folder
 from ikopt.transcription.nlp import Transcription
 from tests.helpers import CONFIGS, PROBLEMS, null_torque_ratio
 
@@ -53,9 +54,19 @@ def cfg():
 
 
 @pytest.fixture(scope="module")
-def result(cfg):
-    """The planner's result on the validation line (computed once, ~10 s)."""
-    return VariationalPlanner(cfg.settings, seed=0).solve(cfg.problem)
+def result(variational_validation_run):
+    """The planner's result on the validation line, read back from the session's ``ikopt run``
+    of CONFIG (seed 0; computed once, ~10 s, shared with tests/test_validation.py): status,
+    message, details, the best trajectory and every solution's trajectory as written."""
+    rc, out = variational_validation_run
+    assert rc == 0
+    folder = load_result_folder(out, rebuild=False)
+    doc = folder.document
+    with np.load(out / "trajectory.npz") as z:
+        best = JointTrajectory(z["t"], z["q"], z["qd"], z["qdd"])
+    return SimpleNamespace(success=doc["success"], message=doc["message"],
+                           details=doc["details"], trajectory=best,
+                           optima=list(folder.trajectories))  # fmt: skip
 
 
 @pytest.fixture(scope="module")
