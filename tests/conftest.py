@@ -4,6 +4,13 @@ derivative cache (:mod:`ikopt.model.cache`) in a folder of the session's own, ne
 
 from __future__ import annotations
 
+import os
+
+# One BLAS thread (before numpy is imported; a value set by the caller wins): the matrices here
+# are small, and on the shared 2-core machine OpenBLAS's spinning threads made one 202 x 303
+# SVD (the variational planner's null space) take 36 ms to 2.2 s instead of 14 ms.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 from pathlib import Path
 
 import pytest
@@ -18,16 +25,22 @@ LEVELS = {"panda_line": [5, 10], "validation_line": [8, 16]}
 
 @pytest.fixture(scope="session", autouse=True)
 def session_cache(tmp_path_factory):
-    """IKOPT_CACHE_DIR in a session temporary folder (tests that need another set their own)."""
+    """IKOPT_CACHE_DIR in a session temporary folder (tests that need another set their own),
+    and PMKE's prediction solve interpreted (IKOPT_COMPILE_PREDICTION=0: compiling it takes
+    seconds per prediction NLP; tests/test_prediction_solver.py compiles it and checks that it
+    gives the interpreted solver's predictions)."""
     import os
 
-    old = os.environ.get("IKOPT_CACHE_DIR")
+    names = ("IKOPT_CACHE_DIR", "IKOPT_COMPILE_PREDICTION")
+    old = {name: os.environ.get(name) for name in names}
     os.environ["IKOPT_CACHE_DIR"] = str(tmp_path_factory.mktemp("ikopt-cache"))
+    os.environ["IKOPT_COMPILE_PREDICTION"] = "0"
     yield
-    if old is None:
-        os.environ.pop("IKOPT_CACHE_DIR", None)
-    else:
-        os.environ["IKOPT_CACHE_DIR"] = old
+    for name, value in old.items():
+        if value is None:
+            os.environ.pop(name, None)
+        else:
+            os.environ[name] = value
 
 
 def small_result(folder: Path, problem: str) -> Path:
@@ -59,3 +72,17 @@ def panda_result(tmp_path_factory) -> Path:
 def planar_result(tmp_path_factory) -> Path:
     """The result folder of IBGKP on ``problems/validation_line.yaml`` with short grids."""
     return small_result(tmp_path_factory.mktemp("planar"), "validation_line")
+
+
+@pytest.fixture(scope="session")
+def variational_validation_run(tmp_path_factory) -> tuple[int, Path]:
+    """``ikopt run configs/variational_validation.yaml --out <tmp> --no-figures``, run once per
+    session (about 10 s): its exit code and result folder, read by tests/test_validation.py and
+    tests/test_variational.py."""
+    from ikopt.cli import main
+    from tests.helpers import CONFIGS
+
+    out = tmp_path_factory.mktemp("variational") / "result"
+    rc = main(["run", str(CONFIGS / "variational_validation.yaml"), "--out", str(out),
+               "--no-figures"])  # fmt: skip
+    return rc, out

@@ -178,6 +178,22 @@ def test_spline_meets_boundary_conditions(h, dT):
     np.testing.assert_allclose(d2 / dT**2, 0.0, atol=tol)
 
 
+@pytest.mark.parametrize("h", [1, 2, 4, 10])
+def test_spline_basis_equals_scipy_design_matrix(h):
+    """The spline's basis values equal scipy's B-spline design matrix on the same knots bit for
+    bit, at 2001 times over [0, h], the knots and their floating-point neighbours, and clipped
+    times outside."""
+    from scipy.interpolate import BSpline
+
+    spline = HermiteSpline(h)
+    t = spline.knots
+    u = np.concatenate(
+        [np.linspace(-0.5, h + 0.5, 2001), t, np.nextafter(t, -1), np.nextafter(t, 9)]
+    )
+    expected = BSpline.design_matrix(np.clip(u, 0, h), t, spline.k).toarray()
+    np.testing.assert_array_equal(spline.basis_at(u), expected)
+
+
 def test_spline_holds_last_prediction_after_horizon():
     """Past the window (u > h) the spline stays at the last predicted configuration (1e-12)."""
     rng = np.random.default_rng(3)

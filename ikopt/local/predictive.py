@@ -9,7 +9,9 @@ with q_0 the current configuration, G_i = 1/2 qd_i^T M(q_i) qd_i for PMKE (eq. 6
 G_i = a w_d(q_i) + b k(q_i) for PMCI (eq. 5-15, configuration only); ``hard_tracking`` makes
 e_i = 0 a constraint instead. The NLP is built once per robot as a parametric CasADi problem
 (current configuration, references and dT are parameters) with exact derivatives and solved by
-``sqpmethod`` with the ``qrqp`` QP solver, warm-started from the previous update.
+``sqpmethod`` with the ``qrqp`` QP solver, warm-started from the previous update; for PMKE the
+solve and its checks run as one compiled function when a C compiler is found
+(:mod:`ikopt.local.prediction_solver`: the same predictions as the interpreted solver).
 
 A cubic spline (order 4, MATLAB's spapi with repeated sites, step 6) then runs from the current
 q, qd, qdd through the predicted configurations, with zero velocity and acceleration at the
@@ -24,11 +26,13 @@ steps 9-10 instead: no update once the remaining time is below h dT, the last sp
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+from ikopt.local.prediction_solver import CompiledSolve
 from ikopt.model.robot import Robot
 from ikopt.task.base import Task, common_task
 from ikopt.task.projection import gauss_newton
@@ -98,7 +102,7 @@ class PredictionNlp:
 
     def __init__(self, robot: Robot, task: Task, s: PredictionSettings, scene=None) -> None:
         n, m, h = robot.nv, task.dim, s.horizon
-        self.robot, self.s, self.n, self.h = robot, s, n, h
+        self.robot, self.task, self.s, self.n, self.h = robot, task, s, n, h
         Qv = ca.SX.sym("Q", n, h)
         q0 = ca.SX.sym("q0", n)
         X = ca.SX.sym("x_ref", task.value_size, h)
@@ -143,10 +147,11 @@ class PredictionNlp:
         self.ubx = np.tile(np.asarray(robot.limits.upper, dtype=float), h)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
         self._vmax = vmax
-        self._limited = bool(
+        self.limited = bool(
             len(speed_rows) or np.isfinite(self.lbx).any() or np.isfinite(self.ubx).any()
         )
         self._clear = clearance
+        self.tolerance = 1e-9  # the SQP's tol_pr and tol_du
         opts = {
             "qpsol": "qrqp",
             "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
@@ -155,14 +160,17 @@ class PredictionNlp:
             "print_status": False,
             "print_time": False,
             "max_iter": s.max_iter,
-            "tol_pr": 1e-9,
-            "tol_du": 1e-9,
+            "tol_pr": self.tolerance,
+            "tol_du": self.tolerance,
             "hessian_approximation": "exact",
             "error_on_fail": False,
+            "calc_lam_p": False,  # not used (and not generated into the compiled solve)
         }
         self.solver = ca.nlpsol("prediction", "sqpmethod", nlp, opts)
         self.objective = ca.Function("prediction_cost", [nlp["x"], p], [f], ["Q", "p"], ["f"])
         self.ascents = 0  # solutions costlier than their guess, replaced by it
+        # the solve and its checks as one compiled function (None: no compiler, interpreted)
+        self.compiled = CompiledSolve.build(self)
 
     def _keeps_limits(self, q0: np.ndarray, Q: np.ndarray, dT: float) -> bool:
         """Whether predicted configurations Q (h, n) keep the position and speed limits and
@@ -171,7 +179,7 @@ class PredictionNlp:
             d = np.asarray(self._clear.map(self.h)(Q.reshape(self.h, self.n).T))
             if np.any(d < self.scene.margin):
                 return False
-        if not self._limited:
+        if not self.limited:
             return True
         z = Q.reshape(-1)
         if np.any(z < self.lbx) or np.any(z > self.ubx):
@@ -179,30 +187,58 @@ class PredictionNlp:
         qd = np.diff(np.vstack([q0, Q.reshape(self.h, self.n)]), axis=0) / dT
         return bool(np.all(np.abs(qd) <= self._vmax))
 
+    def keeps_limits_graph(self, q0, z, dT):
+        """:meth:`_keeps_limits` as a CasADi expression of q0 (n), the stacked configurations
+        z (n h) and dT [s]: 1 when all limits and the scene's margin hold, else 0."""
+        ok = []
+        if self._clear is not None:
+            d = self._clear.map(self.h)(ca.reshape(z, self.n, self.h))
+            ok.append(ca.vec(d) >= self.scene.margin)
+        if self.limited:
+            ok += [z >= self.lbx, z <= self.ubx]
+            Q = ca.horzcat(q0, ca.reshape(z, self.n, self.h))
+            qd = (Q[:, 1:] - Q[:, :-1]) / dT
+            rows = np.flatnonzero(np.isfinite(self._vmax)).tolist()
+            if rows:
+                ok.append(ca.vec(ca.fabs(qd[rows, :])) <= np.tile(self._vmax[rows], self.h))
+        return ca.mmin(ca.vertcat(*ok)) if ok else ca.MX(1)
+
+    def guards_ascent(self) -> bool:
+        """Whether a solution costlier than its guess is replaced by it: PMKE's penalty form
+        only. On PMCI's index cost the same guard was measured to make more chapter 6 lines
+        singular (22 % -> 33 % of the rectilinear set), so PMCI keeps the SQP's point."""
+        return not self.s.hard_tracking and self.s.cost == "kinetic"
+
+    def better(self, Q: np.ndarray, f: float, guess: np.ndarray, f_guess: float) -> np.ndarray:
+        """The solution Q, or the guess when it costs less (counted in ``ascents``)."""
+        if f > f_guess + 1e-9 * max(abs(f_guess), 1.0):
+            self.ascents += 1
+            return np.array(guess, dtype=float)  # the guess is the better prediction
+        return Q
+
     def solve(self, q0: np.ndarray, x_ref: np.ndarray, dT: float, guess: np.ndarray):
         """Predicted configurations (h, n) [rad], SQP iterations and success.
 
         In PMKE's penalty form a solution costlier than its guess is replaced by the guess
         (counted in ``ascents``): without convexification the SQP can stop at a saddle point of the
-        non-convex cost and report success (seen on 0.70 m lines, far off the path)."""
+        non-convex cost and report success (seen on 0.70 m lines, far off the path). Compiled
+        code (:mod:`ikopt.local.prediction_solver`) when available, else :meth:`solve_interpreted`:
+        the same prediction; only the iteration count is not reported (-1) by compiled code."""
+        if self.compiled is not None:
+            return self.compiled.solve(q0, x_ref, dT, guess)
+        return self.solve_interpreted(q0, x_ref, dT, guess)
+
+    def solve_interpreted(self, q0: np.ndarray, x_ref: np.ndarray, dT: float, guess: np.ndarray):
+        """:meth:`solve` by the interpreted CasADi solver (the fallback without a compiler)."""
         p = np.concatenate([q0, x_ref.reshape(-1), [dT]])  # x_ref (h, m): vec of (m, h)
-        bounds = {"lbx": self.lbx, "ubx": self.ubx} if self._limited else {}
+        bounds = {"lbx": self.lbx, "ubx": self.ubx} if self.limited else {}
         sol = self.solver(x0=guess.reshape(-1), p=p, lbg=self.lbg, ubg=self.ubg, **bounds)
         stats = self.solver.stats()
         Q = np.asarray(sol["x"]).reshape(self.h, self.n)
         ok = bool(stats.get("success", False))
-        # PMKE only: on PMCI's index cost the same guard was measured to make more chapter 6
-        # lines singular (22 % -> 33 % of the rectilinear set), so PMCI keeps the SQP's point
-        if (
-            ok
-            and not self.s.hard_tracking
-            and self.s.cost == "kinetic"
-            and self._keeps_limits(q0, guess, dT)
-        ):
+        if ok and self.guards_ascent() and self._keeps_limits(q0, guess, dT):
             f_guess = float(self.objective(guess.reshape(-1), p))
-            if float(sol["f"]) > f_guess + 1e-9 * max(abs(f_guess), 1.0):
-                self.ascents += 1
-                Q = np.array(guess, dtype=float)  # the guess is the better prediction
+            Q = self.better(Q, float(sol["f"]), guess, f_guess)
         return Q, int(stats.get("iter_count", -1)), ok
 
 
@@ -228,6 +264,7 @@ class HermiteSpline:
             for r, (u, d) in enumerate(zip(sites, order)):
                 A[r, j] = basis.derivative(d)(u) if d else basis(u)
         self.A_inv = np.linalg.inv(A)
+        self._knots = self.knots.tolist()  # for the scalar de Boor recursion
 
     def coefficients(self, q0, qd0, qdd0, Q, dT: float) -> np.ndarray:
         """Coefficients (n_coef, n_joints) from physical derivatives at t0 [rad/s, rad/s^2]."""
@@ -235,9 +272,35 @@ class HermiteSpline:
         return self.A_inv @ np.array(rows)
 
     def basis_at(self, u: np.ndarray) -> np.ndarray:
-        """Basis values (len(u), n_coef) at normalised times u (clipped to [0, h])."""
+        """Basis values (len(u), n_coef) at normalised times u (clipped to [0, h]): scipy's
+        ``BSpline.design_matrix`` (the same knot span and de Boor recursion, operation for
+        operation, so the same values bit for bit) without building a sparse matrix per call."""
         u = np.clip(np.asarray(u, dtype=float), 0.0, self.h)
-        return _bspline().design_matrix(u, self.knots, self.k).toarray()
+        t, k = self._knots, self.k
+        last = len(t) - k - 2  # the last knot span, closed at u = h
+        out = np.zeros((len(u), self.n))
+        for r, x in enumerate(u.tolist()):
+            ell = min(bisect.bisect_right(t, x) - 1, last)  # t[ell] <= x < t[ell + 1]
+            out[r, ell - k : ell + 1] = _de_boor(t, x, k, ell)
+        return out
+
+
+def _de_boor(t: list[float], x: float, k: int, ell: int) -> list[float]:
+    """The k + 1 non-zero B-spline basis values of degree k at x in knot span ell (the
+    recursion of scipy's ``_deBoor_D``, in its order of operations)."""
+    h = [1.0] + [0.0] * k
+    for j in range(1, k + 1):
+        hh = h[:j]
+        h[0] = 0.0
+        for n in range(1, j + 1):
+            xb, xa = t[ell + n], t[ell + n - j]
+            if xb == xa:
+                h[n] = 0.0
+                continue
+            w = hh[n - 1] / (xb - xa)
+            h[n - 1] += w * (xb - x)
+            h[n] = w * (x - xa)
+    return h
 
 
 class PredictiveSecondary:
