@@ -218,36 +218,54 @@ def test_killed_worker_still_gives_the_serial_campaign(cluster, serial_campaign,
     assert_same_tables(out, serial["cam"], CAMPAIGN_TABLES)
 
 
-def test_interrupted_client_resumes_only_the_unfinished_tasks(
-    cluster, serial_workspace, tmp_path, capsys
-):
-    """SIGINT to a client process after its first records: it exits 130 leaving only whole
-    records (no temporary file, no tables); --resume computes exactly the missing tasks and
-    gives the serial tables."""
-    serial = serial_workspace
-    out = tmp_path / "ws"
+def interrupt_client(args: list[str], out: Path) -> tuple[int | None, bytes]:
+    """Start ``ikopt`` ARGS as a client process, SIGINT it once ``out`` holds a first finished
+    record; its exit status (None: it had already finished: the signal came too late) and
+    stderr."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "ikopt.cli", "workspace", str(serial["ws_config"]), "--out",
-         str(out), "--scheduler", cluster.address],
-        cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-    )  # fmt: skip
+    proc = subprocess.Popen([sys.executable, "-m", "ikopt.cli", *args], cwd=ROOT, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
     try:
-        wait_for(lambda: (out / "tasks").is_dir() and records(out) >= 2, "two records")
+        wait_for(lambda: (out / "tasks").is_dir() and records(out) >= 1, "a first record")
+        if proc.poll() is not None:
+            return None, proc.communicate()[1]
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=WAIT_S)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait(5)
-    assert proc.returncode == 130, err.decode()[-2000:]
+    return proc.returncode, err
+
+
+#: Attempts at interrupting a client mid-run (12 short tasks on two workers can all finish
+#: between the first record and the signal on a fast machine: that attempt is repeated).
+INTERRUPT_ATTEMPTS = 3
+
+
+def test_interrupted_client_resumes_only_the_unfinished_tasks(
+    cluster, serial_workspace, tmp_path, capsys
+):
+    """SIGINT to a client process after its first record: it exits 130 leaving only whole
+    records (no temporary file, no tables); --resume computes exactly the missing tasks and
+    gives the serial tables."""
+    serial = serial_workspace
+    for attempt in range(INTERRUPT_ATTEMPTS):
+        out = tmp_path / f"ws{attempt}"
+        args = ["workspace", str(serial["ws_config"]), "--out", str(out), "--scheduler",
+                cluster.address]  # fmt: skip
+        code, err = interrupt_client(args, out)
+        if code is not None and records(out) < 12:
+            break  # the signal landed mid-run
+    else:
+        pytest.fail(f"the client finished before the signal in {INTERRUPT_ATTEMPTS} attempts")
+    assert code == 130, err.decode()[-2000:]
     finished = records(out)
-    assert 2 <= finished < 12, finished
+    assert 1 <= finished < 12, finished
     assert not [p for p in (out / "tasks").iterdir() if p.name.startswith(".")]
     assert not (out / "lines.csv").exists()
     capsys.readouterr()
-    assert main(["workspace", str(serial["ws_config"]), "--out", str(out), "--scheduler",
-                 cluster.address, "--resume"]) == 0  # fmt: skip
+    assert main([*args, "--resume"]) == 0
     expected = f"tasks: 12 total, {finished} from an earlier run, {12 - finished} computed"
     assert expected in capsys.readouterr().out
     assert_same_tables(out, serial["ws"], WORKSPACE_TABLES)
