@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import tempfile
 from collections import defaultdict
 from pathlib import Path
@@ -248,6 +249,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--write", action="store_true")
     args = parser.parse_args()
+    # the interpreted prediction solve: the same predictions as the compiled one bit for bit
+    # (tests/test_prediction_solver.py), and it reports the SQP iterations the trace shows
+    os.environ["IKOPT_COMPILE_PREDICTION"] = "0"
     problems = [load_problem(f) for f in sorted((ROOT / "problems/chapter6").glob("*.yaml"))]
     lines = [
         "### Why PMKE at Table 6-2's parameters goes singular on some 0.70 m lines (issue 18)",
