@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import os
 import tempfile
 from collections import defaultdict
 from pathlib import Path
@@ -93,8 +92,14 @@ class RecordingSecondary(PredictiveSecondary):
     the prediction was used, whether the SQP's point was replaced by its guess) and every step's
     null-space demand (q_pred(t + dt) - q(t)) / dt [rad/s]."""
 
-    def __init__(self, *args, **kwargs) -> None:
+    def __init__(self, *args, guard: bool = True, **kwargs) -> None:
+        """``guard=False``: the SQP's point is always used (no replacement by its guess)."""
         super().__init__(*args, **kwargs)
+        # the interpreted solve: the same predictions as the compiled one bit for bit
+        # (tests/test_prediction_solver.py), and it reports the SQP iterations the trace shows
+        self.nlp.compiled = None
+        if not guard:
+            self.nlp.guards_ascent = lambda: False
         self.events: list[dict] = []
         self.demand: list[np.ndarray] = []
 
@@ -115,14 +120,22 @@ class RecordingSecondary(PredictiveSecondary):
         return out
 
 
+def recorded_run(problems, settings: PredictionSettings, rules=SINGULARITY_RULES, guard=True):
+    """LSV with the recording predictive secondary on a batch of fixed-start ``problems`` (one
+    robot) under the stop ``rules``. Returns the run and the secondary."""
+    robot, tasks = problems[0].robot, [p.task for p in problems]
+    q0 = np.array([p.initial.configuration for p in problems])
+    sec = RecordingSecondary(robot, tasks, settings, 0.001, guard=guard)
+    engine = EngineSettings(indices=False, rules=rules)
+    return run_batch(robot, LSV(), tasks, q0, engine, secondary=sec), sec
+
+
 def trace(path: Path) -> list[str]:
     """Update-by-update and step-by-step rows of one PMKE run (rules off, so the run goes on
     past the 100 W instant)."""
     problem = load_problem(path)
     robot, task = problem.robot, problem.task
-    sec = RecordingSecondary(robot, [task], PredictionSettings(), 0.001)
-    run = run_batch(robot, LSV(), [task], problem.initial.configuration[None],
-                    EngineSettings(indices=False, rules=()), secondary=sec)  # fmt: skip
+    run, sec = recorded_run([problem], PredictionSettings(), rules=())
     t, q, qd = run.t, run.q[0], run.qd[0]
     power = np.abs(run.tau[0] * qd).max(axis=1)
     first = int(np.argmax(power > POWER_LIMIT)) if (power > POWER_LIMIT).any() else None
@@ -184,9 +197,6 @@ def group_of(name: str) -> str:
 def variants(problems) -> list[str]:
     """PMKE on every chapter-6 problem under each variant: singular counts per group, failed
     and replaced predictions, the singular 0.70 m lines."""
-    robot = problems[0].robot
-    tasks = [p.task for p in problems]
-    q0 = np.array([p.initial.configuration for p in problems])
     groups = sorted({group_of(p.name) for p in problems}, key=lambda g: ("circle" in g, g))
     lines = [
         "| variant | "
@@ -197,10 +207,7 @@ def variants(problems) -> list[str]:
     for label, overrides in VARIANTS:
         overrides = dict(overrides)
         guard = overrides.pop("guard", True)
-        sec = RecordingSecondary(robot, tasks, PredictionSettings(**overrides), 0.001)
-        if not guard:  # the guard compares with the guess only where the guess keeps the limits
-            sec.nlp._keeps_limits = lambda q0, Q, dT: False
-        run = run_batch(robot, LSV(), tasks, q0, EngineSettings(indices=False), secondary=sec)
+        run, sec = recorded_run(problems, PredictionSettings(**overrides), guard=guard)
         count, total = defaultdict(int), defaultdict(int)
         for b, p in enumerate(problems):
             total[group_of(p.name)] += 1
@@ -219,14 +226,10 @@ def variants(problems) -> list[str]:
 
 def pmci_updates(problems) -> list[str]:
     """PMCI's prediction updates on the chapter-6 set with each KI coefficient set."""
-    robot, tasks = problems[0].robot, [p.task for p in problems]
-    q0 = np.array([p.initial.configuration for p in problems])
     lines = ["| KI coefficients (a, b) | failed updates | median update [ms] | singular |",
              "| --- | ---: | ---: | ---: |"]  # fmt: skip
     for label, ki in (("thesis", (31.0116, 0.1234)), ("ikopt", (105.1, 0.04797))):
-        s = PredictionSettings(horizon=1, cost="indices", ki=ki)
-        sec = RecordingSecondary(robot, tasks, s, 0.001)
-        run = run_batch(robot, LSV(), tasks, q0, EngineSettings(indices=False), secondary=sec)
+        run, sec = recorded_run(problems, PredictionSettings(horizon=1, cost="indices", ki=ki))
         failed = sum(e["failed"] for e in sec.events)
         lines.append(f"| {label} {ki} | {failed} of {len(sec.events)} | "
                      f"{1e3 * np.median(sec.update_times):.3f} | "
@@ -249,9 +252,6 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--write", action="store_true")
     args = parser.parse_args()
-    # the interpreted prediction solve: the same predictions as the compiled one bit for bit
-    # (tests/test_prediction_solver.py), and it reports the SQP iterations the trace shows
-    os.environ["IKOPT_COMPILE_PREDICTION"] = "0"
     problems = [load_problem(f) for f in sorted((ROOT / "problems/chapter6").glob("*.yaml"))]
     lines = [
         "### Why PMKE at Table 6-2's parameters goes singular on some 0.70 m lines (issue 18)",
