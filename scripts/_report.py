@@ -39,6 +39,16 @@ def commit() -> str:
         return "unknown"
 
 
+def run_ikopt(argv: list[str]) -> None:
+    """The ikopt command line ``argv`` run in this process; the script exits with its status
+    when it fails."""
+    from ikopt.cli import main
+
+    rc = main(argv)
+    if rc != 0:
+        raise SystemExit(rc)
+
+
 def write_section(path: Path, name: str, body: str) -> None:
     """Replace (or append) the block between ``<!-- name:start -->`` and ``<!-- name:end -->``."""
     start, end = f"<!-- {name}:start -->", f"<!-- {name}:end -->"

@@ -15,9 +15,7 @@ import json
 import tempfile
 from pathlib import Path
 
-from _report import ROOT, commit, machine, write_section
-
-from ikopt.cli import main as ikopt_main
+from _report import ROOT, commit, machine, run_ikopt, write_section
 
 CONFIG = "configs/spatial/campaign_spatial.yaml"
 
@@ -47,9 +45,7 @@ def main() -> None:
     parser.add_argument("--write", action="store_true")
     args = parser.parse_args()
     out = Path(tempfile.mkdtemp()) / "campaign"
-    rc = ikopt_main(["campaign", str(ROOT / CONFIG), "--out", str(out)])
-    if rc != 0:
-        raise SystemExit(rc)
+    run_ikopt(["campaign", str(ROOT / CONFIG), "--out", str(out)])
     doc = json.loads((out / "campaign.json").read_text())
     g = doc["global_settings"]
     lines = [

@@ -20,9 +20,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _report import ROOT, commit, machine, write_section
+from _report import ROOT, commit, machine, run_ikopt, write_section
 
-from ikopt.cli import main as ikopt_main
 from ikopt.config.loader import load_workspace
 from ikopt.local.floating import run_floating_batch
 from ikopt.model.floating import constrained_jacobian, floating_split
@@ -62,10 +61,8 @@ def main() -> None:
     if args.lines:
         cmd += ["--lines", str(args.lines)]
     t0 = time.perf_counter()
-    rc = ikopt_main(cmd)
+    run_ikopt(cmd)
     wall = time.perf_counter() - t0
-    if rc != 0:
-        raise SystemExit(rc)
     cfg = load_workspace(CONFIG, lines=args.lines)
     robot, q0 = cfg.robot, cfg.configurations["4"]
     timings = json.loads((out / "workspace.json").read_text()).get("timings_s", {})

@@ -21,9 +21,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-from _report import ROOT, commit, machine, write_section
+from _report import ROOT, commit, machine, run_ikopt, write_section
 
-from ikopt.cli import main as ikopt_main
 from ikopt.config import load_problem
 from ikopt.local import LSV, EngineSettings, run_batch
 from ikopt.local.predictive import PredictionNlp, PredictionSettings, PredictiveSecondary
@@ -183,9 +182,7 @@ def main() -> None:
     args = parser.parse_args()
     out = Path(tempfile.mkdtemp()) / "chapter6"
     start = time.perf_counter()
-    rc = ikopt_main(["campaign", str(ROOT / "configs/chapter6.yaml"), "--out", str(out)])
-    if rc != 0:
-        raise SystemExit(rc)
+    run_ikopt(["campaign", str(ROOT / "configs/chapter6.yaml"), "--out", str(out)])
     campaign_wall = time.perf_counter() - start
     doc = json.loads((out / "campaign.json").read_text())
     tables_md = (out / "tables.md").read_text()
@@ -308,9 +305,7 @@ def main() -> None:
     ]
     abl_out = Path(tempfile.mkdtemp()) / "ablation"
     start = time.perf_counter()
-    rc = ikopt_main(["campaign", str(ROOT / ABLATION), "--out", str(abl_out), "--no-figures"])
-    if rc != 0:
-        raise SystemExit(rc)
+    run_ikopt(["campaign", str(ROOT / ABLATION), "--out", str(abl_out), "--no-figures"])
     abl_wall = time.perf_counter() - start
     main_records = read_records(out / "records.csv")
     references = {r["problem"]: r for r in main_records if r["method"] == doc["baseline"]}

@@ -15,9 +15,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from _report import ROOT, commit, machine, write_section
-
-from ikopt.cli import main as ikopt_main
+from _report import ROOT, commit, machine, run_ikopt, write_section
 
 PLANAR = {
     "config": "configs/pareto_ke_torque.yaml",
@@ -49,9 +47,7 @@ def main() -> None:
     args.points = args.points or case["points"]
     out = Path(tempfile.mkdtemp()) / "pareto"
     config = case["config"]
-    rc = ikopt_main(["pareto", str(ROOT / config), "--out", str(out), "--points", str(args.points)])
-    if rc != 0:
-        raise SystemExit(rc)
+    run_ikopt(["pareto", str(ROOT / config), "--out", str(out), "--points", str(args.points)])
     doc = json.loads((out / "pareto.json").read_text())
     figure = ROOT / "docs" / "figures" / case["figure"]
     figure.parent.mkdir(parents=True, exist_ok=True)

@@ -14,9 +14,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from _report import ROOT, commit, machine, write_section
-
-from ikopt.cli import main as ikopt_main
+from _report import ROOT, commit, machine, run_ikopt, write_section
 
 CONFIG = "configs/pareto_electrical_ke.yaml"
 FIGURE = "docs/figures/pareto_electrical_ke.png"
@@ -27,9 +25,7 @@ def main() -> None:
     parser.add_argument("--write", action="store_true")
     args = parser.parse_args()
     out = Path(tempfile.mkdtemp()) / "pareto"
-    rc = ikopt_main(["pareto", str(ROOT / CONFIG), "--out", str(out)])
-    if rc != 0:
-        raise SystemExit(rc)
+    run_ikopt(["pareto", str(ROOT / CONFIG), "--out", str(out)])
     doc = json.loads((out / "pareto.json").read_text())
     figure = ROOT / FIGURE
     figure.parent.mkdir(parents=True, exist_ok=True)

@@ -17,9 +17,8 @@ from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
-from _report import ROOT, commit, machine, write_section
+from _report import ROOT, commit, machine, run_ikopt, write_section
 
-from ikopt.cli import main as ikopt_main
 from ikopt.config import load_problem
 from ikopt.local import LSV, EngineSettings, run_batch
 from ikopt.local.engine import SINGULARITY_RULES
@@ -239,9 +238,7 @@ def pmci_updates(problems) -> list[str]:
 
 def pmci_tables(out: Path) -> tuple[list[str], dict]:
     """`ikopt campaign configs/pmci_coefficients.yaml`: its tables and per-method counts."""
-    rc = ikopt_main(["campaign", str(ROOT / "configs/pmci_coefficients.yaml"), "--out", str(out)])
-    if rc != 0:
-        raise SystemExit(rc)
+    run_ikopt(["campaign", str(ROOT / "configs/pmci_coefficients.yaml"), "--out", str(out)])
     doc = json.loads((out / "campaign.json").read_text())
     with (out / "records.csv").open() as f:
         records = list(csv.DictReader(f))

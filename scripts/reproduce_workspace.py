@@ -17,9 +17,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from _report import ROOT, commit, machine, write_section
-
-from ikopt.cli import main as ikopt_main
+from _report import ROOT, commit, machine, run_ikopt, write_section
 
 CONFIG = "configs/workspace.yaml"
 INDICES = ("manipulability", "dynamic_manipulability", "condition_number", "spectral_radius",
@@ -216,10 +214,8 @@ def main() -> None:
     out = Path(tempfile.mkdtemp()) / "workspace"
     command = ["workspace", str(ROOT / CONFIG), "--out", str(out), "--lines", str(args.lines)]
     start = time.perf_counter()
-    rc = ikopt_main(command)
+    run_ikopt(command)
     wall = time.perf_counter() - start
-    if rc != 0:
-        raise SystemExit(rc)
     doc = json.loads((out / "workspace.json").read_text())
     n_ws = len(doc["workspaces"])
     n_lines = n_ws * args.lines
