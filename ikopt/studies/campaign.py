@@ -142,9 +142,17 @@ def run_campaign_task(job: CampaignJob, task: CampaignTask):
 def solve_global(problem, settings, seed: int) -> dict:
     """IBGKP on one problem: the best optimum's kinetic-energy integral [J s], status, largest
     constraint violation and time [s]."""
+    return _global_summary(_ibgkp(problem, settings, seed), seed)
+
+
+def _ibgkp(problem, settings, seed: int):
     from ikopt.planners.ibgkp import IbgkpPlanner
 
-    res = IbgkpPlanner(settings, seed=seed).solve(problem)
+    return IbgkpPlanner(settings, seed=seed).solve(problem)
+
+
+def _global_summary(res, seed: int) -> dict:
+    """The summary of an IBGKP result that :func:`solve_global` returns."""
     best = res.details["optima"][0]
     return {
         "objective": float(res.evaluation.kinetic_energy_integral),
@@ -170,19 +178,15 @@ def solve_feasibility(problem, settings, seed: int, limit: float) -> dict:
     optimum converged with every constraint kept (violation <= 1e-6, IBGKP's success), its
     kinetic-energy integral [J s], largest joint power [W] on its grid, status and time [s]."""
     from ikopt.planners.base import Status
-    from ikopt.planners.ibgkp import IbgkpPlanner
 
-    res = IbgkpPlanner(settings, seed=seed).solve(power_limited(problem, limit))
-    best = res.details["optima"][0]
+    res = _ibgkp(power_limited(problem, limit), settings, seed)
+    summary = _global_summary(res, seed)
     return {
         "feasible": res.status is Status.SUCCESS,
-        "objective": float(res.evaluation.kinetic_energy_integral),
+        "objective": summary.pop("objective"),
         "max_power_W": float(np.max(np.abs(res.evaluation.power))),
         "power_limit_W": float(limit),
-        "status": res.status.value,
-        "violation": float(best["max_constraint_violation"]),
-        "time_s": float(res.timings.get("total", 0.0)),
-        "seed": int(seed),
+        **summary,
     }
 
 
