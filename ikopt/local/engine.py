@@ -33,7 +33,7 @@ import numpy as np
 
 from ikopt.errors import ModelError
 from ikopt.local.indices import INDEX_NAMES, kinematic_indices
-from ikopt.local.methods import LSV, Level, LocalMethod
+from ikopt.local.methods import LSV, Level, LocalMethod, WeightedPseudoinverse
 from ikopt.local.terms import BatchTerms
 from ikopt.model.robot import Robot
 from ikopt.task.base import Task, common_task
@@ -460,3 +460,26 @@ def run_batch(
         series=series, integrals=integrals, fired=record.fired, singular=record.singular,
         nodes=record.nodes, dt=dt,
     )  # fmt: skip
+
+
+def weighted_rollouts(
+    robot: Robot,
+    tasks: list[Task],
+    starts: np.ndarray,
+    weights: np.ndarray,
+    dt: float,
+    substeps: int,
+    duration: float | None = None,
+    compiled: bool = False,
+) -> BatchRun:
+    """Weighted-pseudoinverse trajectories (eq. 3-8), one per weight (B, n, n) from the matching
+    row of ``starts`` (B, nq) [rad]: integrated at ``dt`` [s] with full error correction (gain
+    1 / dt), no stop rule, no dynamics, logged every ``substeps`` steps, over ``duration`` [s]
+    (default: the tasks'); ``compiled``: the per-configuration terms compiled to C. The
+    candidates of IBGKP and of pmke_global's first prediction."""
+    settings = EngineSettings(
+        dt=dt, feedback_gain=1.0 / dt, rules=(), indices=False, log_every=substeps,
+        dynamics=False, compiled=compiled,
+    )  # fmt: skip
+    return run_batch(robot, WeightedPseudoinverse(weights), tasks, starts, settings,
+                     duration=duration)  # fmt: skip

@@ -31,8 +31,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ikopt.local.engine import EngineSettings, run_batch
-from ikopt.local.methods import WeightedPseudoinverse, random_spd
+from ikopt.local.engine import weighted_rollouts
+from ikopt.local.methods import random_spd
 from ikopt.local.predictive import PredictionSettings, PredictiveSecondary
 from ikopt.model.robot import Robot
 from ikopt.settings import Settings, field, positive
@@ -65,12 +65,9 @@ def rollouts(robot: Robot, task, q: np.ndarray, weights: np.ndarray, dT: float, 
     """Weighted-pseudoinverse trajectories from q [rad] with each weight (C, n, n), Euler at
     dT / substeps [s] with full error correction, sampled at dT, ..., h dT: (C, h, n) [rad]
     (NaN where a rollout failed)."""
-    dt = dT / substeps
-    settings = EngineSettings(dt=dt, feedback_gain=1.0 / dt, rules=(), indices=False,
-                              log_every=substeps, dynamics=False)  # fmt: skip
     C = len(weights)
-    run = run_batch(robot, WeightedPseudoinverse(weights), [task] * C, np.repeat(q[None], C, 0),
-                    settings, duration=h * dT)  # fmt: skip
+    run = weighted_rollouts(robot, [task] * C, np.repeat(q[None], C, 0), weights, dT / substeps,
+                            substeps, duration=h * dT)  # fmt: skip
     Q = run.q[:, 1 : h + 1]
     Q[run.nodes < h * substeps + 1] = np.nan
     return Q

@@ -18,8 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ikopt.local.engine import EngineSettings, run_batch
-from ikopt.local.methods import WeightedPseudoinverse
+from ikopt.local.engine import weighted_rollouts
 from ikopt.problem.problem import Problem
 from ikopt.task.projection import BatchProjector
 
@@ -148,19 +147,9 @@ def weighted_trajectories(
 ) -> np.ndarray:
     """Weighted-pseudoinverse trajectories (eq. 3-8) from each start with each weight, integrated
     at T / (intervals * substeps) with full error correction, sampled at the ``intervals`` grid."""
-    robot = problem.robot
-    B = len(weights)
     dt = problem.task.duration / (intervals * substeps)
-    settings = EngineSettings(
-        dt=dt,
-        feedback_gain=1.0 / dt,
-        rules=(),
-        indices=False,
-        log_every=substeps,
-        dynamics=False,
-        compiled=True,
-    )
-    run = run_batch(robot, WeightedPseudoinverse(weights), [problem.task] * B, starts, settings)
+    run = weighted_rollouts(problem.robot, [problem.task] * len(weights), starts, weights, dt,
+                            substeps, compiled=True)  # fmt: skip
     Q = run.q
     # a trajectory that failed (non-finite state) keeps its last finite configuration
     for b in np.flatnonzero(run.nodes < intervals * substeps + 1):
