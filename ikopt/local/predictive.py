@@ -151,6 +151,9 @@ class PredictionNlp:
             len(speed_rows) or np.isfinite(self.lbx).any() or np.isfinite(self.ubx).any()
         )
         self._clear = clearance
+        q0s, zs, dTs = ca.MX.sym("q0", n), ca.MX.sym("z", n * h), ca.MX.sym("dT")
+        self._keeps = ca.Function("prediction_keeps_limits", [q0s, zs, dTs],
+                                  [self.keeps_limits_graph(q0s, zs, dTs)])  # fmt: skip
         self.tolerance = 1e-9  # the SQP's tol_pr and tol_du
         opts = {
             "qpsol": "qrqp",
@@ -174,22 +177,12 @@ class PredictionNlp:
 
     def _keeps_limits(self, q0: np.ndarray, Q: np.ndarray, dT: float) -> bool:
         """Whether predicted configurations Q (h, n) keep the position and speed limits and
-        the scene's margin [m]."""
-        if self._clear is not None:
-            d = np.asarray(self._clear.map(self.h)(Q.reshape(self.h, self.n).T))
-            if np.any(d < self.scene.margin):
-                return False
-        if not self.limited:
-            return True
-        z = Q.reshape(-1)
-        if np.any(z < self.lbx) or np.any(z > self.ubx):
-            return False
-        qd = np.diff(np.vstack([q0, Q.reshape(self.h, self.n)]), axis=0) / dT
-        return bool(np.all(np.abs(qd) <= self._vmax))
+        the scene's margin [m] (:meth:`keeps_limits_graph`, the compiled solve's check)."""
+        return bool(float(self._keeps(q0, Q.reshape(-1), dT)) > 0.5)
 
     def keeps_limits_graph(self, q0, z, dT):
-        """:meth:`_keeps_limits` as a CasADi expression of q0 (n), the stacked configurations
-        z (n h) and dT [s]: 1 when all limits and the scene's margin hold, else 0."""
+        """The limit check as a CasADi expression of q0 (n), the stacked configurations z (n h)
+        and dT [s]: 1 when all limits and the scene's margin hold, else 0."""
         ok = []
         if self._clear is not None:
             d = self._clear.map(self.h)(ca.reshape(z, self.n, self.h))
