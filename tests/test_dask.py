@@ -218,6 +218,55 @@ def test_killed_worker_still_gives_the_serial_campaign(cluster, serial_campaign,
     assert_same_tables(out, serial["cam"], CAMPAIGN_TABLES)
 
 
+def test_context_lost_with_its_only_worker_is_scattered_again(cluster, tmp_path, caplog):
+    """The context held by one worker only (as after a worker joined late) and that worker
+    SIGKILLed by its first task: the scheduler forgets the context and cancels every task;
+    the executor scatters it again and the study still returns every task's value, once."""
+    from ikopt.execution.dask_executor import DaskExecutor
+
+    marker = tmp_path / "killed"
+    victim_name = cluster.names[0]
+
+    def task(context, item):  # pickled by value: the workers cannot import the tests
+        import os as os_
+        import signal as signal_
+        from pathlib import Path as Path_
+
+        from distributed import get_worker
+
+        if get_worker().name == victim_name and not Path_(context["marker"]).exists():
+            Path_(context["marker"]).write_text("x")
+            os_.kill(os_.getpid(), signal_.SIGKILL)
+        return context["scale"] * item
+
+    class OneHolder(DaskExecutor):
+        """The first scatter on the victim only; later ones as usual."""
+
+        shares = 0
+
+        def _share(self, context):
+            self.shares += 1
+            if self.shares > 1:
+                return super()._share(context)
+            info = self.client.scheduler_info(n_workers=-1)["workers"]
+            victim = next(a for a, w in info.items() if w["name"] == victim_name)
+            return self.client.scatter([context], workers=[victim], hash=False)[0]
+
+    executor = OneHolder(cluster.address)
+    items = {f"t{k}": k for k in range(6)}
+    try:
+        with caplog.at_level("WARNING", logger="ikopt.execution.dask_executor"):
+            got = list(executor.run(task, {"marker": str(marker), "scale": 3}, items))
+    finally:
+        executor.close()
+        cluster.replace_dead_workers()
+    assert marker.exists(), "the victim never ran a task"
+    assert sorted(k for k, _ in got) == sorted(items)  # every task once
+    assert dict(got) == {k: 3 * v for k, v in items.items()}
+    assert executor.shares == 2
+    assert "scattered again" in caplog.text
+
+
 def interrupt_client(args: list[str], out: Path) -> tuple[int | None, bytes]:
     """Start ``ikopt`` ARGS as a client process, SIGINT it once ``out`` holds a first finished
     record; its exit status (None: it had already finished: the signal came too late) and

@@ -8,6 +8,13 @@ key is ``ikopt_<function>-<run id>-<task key>`` (the dashboard's task prefix is
 rescheduled on the others by the scheduler (up to ``distributed.scheduler.allowed-failures``
 times); an exception raised by a task is re-raised here. Leaving the iteration early cancels
 what has not finished.
+
+The scattered context is plain data: the scheduler cannot recompute it. When every worker that
+held a copy is lost (a worker that joined after the scatter has none, so on a cluster that grew
+or was replaced the only copy may sit on the worker that dies), the scheduler forgets it and
+cancels every task that depends on it. Those tasks are not failures of the study: the context
+is scattered again and the tasks still unfinished are submitted again, up to
+:data:`CONTEXT_LOSSES` times, with a warning each time.
 """
 
 from __future__ import annotations
@@ -26,6 +33,9 @@ from ikopt.execution.base import (
 )
 
 log = logging.getLogger(__name__)
+
+#: How many times a run scatters its context again after every copy of it was lost.
+CONTEXT_LOSSES = 3
 
 
 def _import_distributed():
@@ -77,20 +87,53 @@ class DaskExecutor(Executor):
         self, fn: TaskFunction, context: Any, items: Mapping[str, Any]
     ) -> Iterator[tuple[str, Any]]:
         distributed = _import_distributed()
-        if not items:
-            return
         # the dashboard groups tasks by the key's leading words: ikopt_<task function>
         prefix = f"ikopt_{fn.__name__.lstrip('_')}-{uuid.uuid4().hex[:8]}"
-        shared = self.client.scatter(context, broadcast=True, hash=False)
+        pending = dict(items)
+        for attempt in range(CONTEXT_LOSSES + 1):
+            if not pending:
+                return
+            if attempt:
+                log.warning(
+                    "dask: the study's context was lost with every worker that held it; "
+                    "scattered again, %d unfinished task(s) submitted again (%d of %d)",
+                    len(pending),
+                    attempt,
+                    CONTEXT_LOSSES,
+                )
+            round_prefix = f"{prefix}r{attempt}" if attempt else prefix  # keys stay unique
+            yield from self._run_round(distributed, fn, context, pending, round_prefix)
+        if pending:
+            raise ExecutionError(
+                f"dask: the study's context was lost {CONTEXT_LOSSES + 1} times with every "
+                f"worker that held it; {len(pending)} task(s) unfinished"
+            )
+
+    def _share(self, context: Any):
+        """The context as one future held by every worker (scattered, replicated; wrapped in
+        a list so that a dict or list context stays one object under a fresh key instead of
+        one future per element keyed by its own names)."""
+        return self.client.scatter([context], broadcast=True, hash=False)[0]
+
+    def _run_round(
+        self, distributed, fn: TaskFunction, context: Any, pending: dict, prefix: str
+    ) -> Iterator[tuple[str, Any]]:
+        """Submit every task of ``pending`` against a freshly scattered context; yield and
+        remove each finished one. Tasks the scheduler cancelled (their context forgotten)
+        stay in ``pending``; any other exception of a task is re-raised."""
+        shared = self._share(context)
         futures = {
             self.client.submit(fn, shared, item, key=f"{prefix}-{key}", pure=False): key
-            for key, item in items.items()
+            for key, item in pending.items()
         }
         try:
             for future in distributed.as_completed(list(futures), loop=self.client.loop):
                 key = futures.pop(future)
+                if future.cancelled():
+                    continue  # its context was forgotten: submitted again next round
                 value = future.result()
                 future.release()
+                del pending[key]
                 yield key, value
         finally:
             if futures:
