@@ -7,10 +7,7 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import platform
-import shutil
-import tempfile
 from collections.abc import Callable
 from enum import Enum
 from pathlib import Path
@@ -18,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ikopt.files import atomic_write
+from ikopt.files import atomic_write, staged_folder
 from ikopt.model.symbolic import active_backend_name
 from ikopt.problem.problem import Problem
 
@@ -108,29 +105,13 @@ def write_result_folder(
     """Write the result's data into ``out_dir`` atomically; ``extra(staging)`` may add files
     (figures, views) to the staging folder before it is swapped in."""
     out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
-    try:
+    with staged_folder(out_dir) as staging:
         write_trajectory(staging, result, problem)
         if extra is not None:
             extra(staging)
         doc = result_document(result, problem, inputs)
         (staging / "result.json").write_text(json.dumps(doc, indent=2), encoding="utf-8")
-        swap_in(staging, out_dir)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
     return out_dir
-
-
-def swap_in(staging: Path, target: Path) -> None:
-    old = None
-    if target.exists():
-        old = target.with_name(f".{target.name}.old-{os.getpid()}")
-        os.replace(target, old)
-    os.replace(staging, target)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
 
 
 def atomic_write_text(path: Path, text: str) -> None:

@@ -7,15 +7,14 @@ import csv
 import dataclasses
 import io
 import json
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from ikopt.execution import RecordStore
+from ikopt.files import staged_folder
 from ikopt.report.figures import save
-from ikopt.report.writer import jsonable, swap_in, versions
+from ikopt.report.writer import jsonable, versions
 from ikopt.studies.campaign import (
     CampaignResult,
     feasibility_table,
@@ -167,9 +166,7 @@ def write_campaign(
     """Write the campaign's files into ``out_dir`` (replaced in one rename; the task records
     of ``store`` are kept in it, under ``tasks/``)."""
     out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
-    try:
+    with staged_folder(out_dir) as staging:
         rows = [{**dataclasses.asdict(r), "gap": r.gap} for r in result.records]
         buf = io.StringIO()
         w = csv.DictWriter(buf, fieldnames=list(rows[0]))
@@ -216,8 +213,4 @@ def write_campaign(
             save(campaign_figure(result), staging / "campaign.png")
         if store is not None:
             store.link_into(staging)
-        swap_in(staging, out_dir)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
     return out_dir

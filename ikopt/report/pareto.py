@@ -7,13 +7,12 @@ import csv
 import dataclasses
 import io
 import json
-import shutil
-import tempfile
 from pathlib import Path
 
 from ikopt.execution import RecordStore
+from ikopt.files import staged_folder
 from ikopt.report.figures import save
-from ikopt.report.writer import jsonable, swap_in, versions
+from ikopt.report.writer import jsonable, versions
 from ikopt.studies.pareto import ParetoFront, front_figure
 
 UNITS = {"kinetic_energy": "J s", "torque": "N^2 m^2 s", "torque_friction": "N^2 m^2 s"}
@@ -31,13 +30,11 @@ def write_pareto(
     into ``out_dir``, written in a staging folder and swapped in whole; the point records of
     ``store`` are kept in it, under ``tasks/``."""
     out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
     names = tuple(o.name for o in config.objectives)
     # the integral's unit: the table's for the thesis's costs, else the cost's own ([J] for the
     # motor costs)
     units = tuple(UNITS.get(o.name, getattr(o, "unit", "")) for o in config.objectives)
-    try:
+    with staged_folder(out_dir) as staging:
         rows = [p.row() for p in front.points]
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
@@ -74,8 +71,4 @@ def write_pareto(
             save(fig, staging / "pareto.png")
         if store is not None:
             store.link_into(staging)
-        swap_in(staging, out_dir)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
     return out_dir

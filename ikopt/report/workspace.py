@@ -21,14 +21,13 @@ import csv
 import dataclasses
 import io
 import json
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from ikopt.execution import RecordStore
-from ikopt.report.writer import jsonable, swap_in, versions
+from ikopt.files import staged_folder
+from ikopt.report.writer import jsonable, versions
 from ikopt.studies.correlation import SUBSETS, WorkspaceStatistics, ki_formula
 from ikopt.studies.workspace import (
     WorkspaceResult,
@@ -274,9 +273,7 @@ def write_workspace(
     """Write every output of the study into ``out_dir`` (replaced in one rename; the task
     records of ``store`` are kept in it)."""
     out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
-    try:
+    with staged_folder(out_dir) as staging:
         lines = []
         for w in result.workspaces:
             for r in w.lines:
@@ -345,8 +342,4 @@ def write_workspace(
             write_figures(staging, result, cfg)
         if store is not None:
             store.link_into(staging)
-        swap_in(staging, out_dir)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
     return out_dir
