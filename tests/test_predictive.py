@@ -379,6 +379,94 @@ def test_hard_tracking_prediction_is_on_the_path():
     assert abs(f(Q.ravel()) - res.fun) <= 1e-8 * res.fun
 
 
+def whole_nlp_derivatives(nlp: PredictionNlp) -> ca.Function:
+    """CasADi's derivatives of the whole prediction NLP (one graph, as sqpmethod builds them by
+    default): (x, p, sigma, lam_g) -> (Hessian of sigma f + lam_g^T g, f, grad f, g, jac g)."""
+    P = nlp.problem
+    sigma, lam = ca.SX.sym("sigma"), ca.SX.sym("lam", P["g"].shape[0])
+    H = ca.hessian(sigma * P["f"] + ca.dot(lam, P["g"]), P["x"])[0]
+    outs = [H, P["f"], ca.gradient(P["f"], P["x"]), P["g"], ca.jacobian(P["g"], P["x"])]
+    return ca.Function("whole", [P["x"], P["p"], sigma, lam], outs)
+
+
+def derivative_cases():
+    """(robot, task, settings, scene) of the sample-derivative tests: planar3r and the Panda,
+    PMKE penalty and hard forms and PMCI's index cost, h = 4, and planar3r with the obstacle
+    problem's scene (clearance rows)."""
+    for name in ("planar3r", "panda"):
+        r = get_robot(name)
+        for hard, cost in ((False, "kinetic"), (True, "kinetic"), (False, "indices")):
+            s = PredictionSettings(horizon=4, hard_tracking=hard, cost=cost)
+            yield r, robot_task(r), s, None
+    p = load_problem(PROBLEMS / "planar_obstacle.yaml")
+    yield p.robot, p.task, PredictionSettings(horizon=4), p.constraint("clearance").scene
+
+
+@pytest.mark.parametrize("case", range(7))
+def test_sample_derivatives_equal_whole_nlp_derivatives(case):
+    """The per-sample Lagrangian Hessian (sqpmethod's ``hess_lag`` of ``hessian = "samples"``)
+    and the per-sample objective, gradient, constraints and Jacobian (its ``jac_fg``) equal
+    CasADi's derivatives of the whole NLP at random points, multipliers and dT: same
+    sparsity, 1e-13 relative to the largest entry."""
+    r, task, s, scene = list(derivative_cases())[case]
+    nlp = PredictionNlp(r, task, s, scene)
+    whole = whole_nlp_derivatives(nlp)
+    rng = np.random.default_rng(case)
+    x = rng.uniform(-1.0, 1.0, nlp.problem["x"].shape[0])
+    p = np.concatenate([rng.uniform(-1, 1, nlp.problem["p"].shape[0] - 1), [0.07]])
+    lam = rng.uniform(-1.0, 1.0, nlp.lbg.shape[0])
+    ref = whole(x, p, 1.7, lam)
+    got = [nlp.sample_hessian()(x, p, 1.7, lam), *nlp.sample_jacobian()(x, p)]
+    for a, b in zip(got, ref):
+        a, b = np.array(ca.densify(a)), np.array(ca.densify(b))
+        assert a.shape == b.shape
+        if b.size:
+            assert np.abs(a - b).max() <= 1e-13 * max(np.abs(b).max(), 1.0)
+    assert nlp.sample_hessian().sparsity_out(0) == whole.sparsity_out(0)
+    assert nlp.sample_jacobian().sparsity_out(3) == whole.sparsity_out(4)
+
+
+@pytest.mark.parametrize("name", ["planar3r", "panda"])
+def test_sample_hessian_solve_equals_graph_hessian_solve(name):
+    """Around the prediction NLP's minimum (Ipopt on the same problem, h = 6 over the first
+    0.6 s, penalty form), from 10 guesses 0.01 rad off: wherever the SQP converges with both
+    the per-sample and the whole-graph Hessian and Jacobian it returns the same prediction
+    (1e-7 rad: both stop at a KKT residual below 1e-9, measured 1.1e-9 rad apart on planar3r),
+    and each converges from at least 8 (interpreted solves). Not the same flag on
+    every guess: the un-convexified SQP amplifies round-off (measured on the Panda: one guess
+    converges in 10 iterations with one and stops at max_iter with the other)."""
+    p = problem(name)
+    r, task, q0 = p.robot, p.task, p.initial.configuration
+    nlps = [PredictionNlp(r, task, PredictionSettings(horizon=6, hessian=hs))
+            for hs in ("graph", "samples")]  # fmt: skip
+    x_ref = task.reference(0.1 * np.arange(1, 7)).value
+    sec = PredictiveSecondary(r, [task], PredictionSettings(horizon=6), DT)
+    guess = sec._onto_path(q0, np.repeat(q0[None], 6, axis=0), x_ref)
+    pv = np.concatenate([q0, x_ref.reshape(-1), [0.1]])
+    ipopt = ca.nlpsol("reference", "ipopt", nlps[0].problem,
+                      {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes"}})  # fmt: skip
+    sol = ipopt(x0=guess.reshape(-1), p=pv, lbx=nlps[0].lbx, ubx=nlps[0].ubx,
+                lbg=nlps[0].lbg, ubg=nlps[0].ubg)  # fmt: skip
+    assert ipopt.stats()["success"]
+    Q_star = np.asarray(sol["x"]).reshape(6, -1)
+    rng = np.random.default_rng(2)
+    oks = []
+    for _ in range(10):
+        g = Q_star + rng.uniform(-0.01, 0.01, Q_star.shape)
+        (Q_g, _, ok_g), (Q_s, _, ok_s) = (n.solve_interpreted(q0, x_ref, 0.1, g) for n in nlps)
+        if ok_g and ok_s:
+            np.testing.assert_allclose(Q_s, Q_g, rtol=0, atol=1e-7)
+        oks.append((ok_g, ok_s))
+    assert min(np.sum(oks, axis=0)) >= 8
+
+
+def test_unknown_hessian_is_refused():
+    """A prediction Hessian other than "graph" or "samples" is refused, naming the value."""
+    r = get_robot("planar3r")
+    with pytest.raises(ValueError, match="hessian = 'bfgs'"):
+        PredictionNlp(r, robot_task(r), PredictionSettings(hessian="bfgs"))
+
+
 # -- PMCI's index cost -----------------------------------------------------------------------------
 def random_configurations(robot, count: int, seed: int) -> np.ndarray:
     """Seeded random configurations inside finite joint limits (else in [-pi, pi]) [rad]."""

@@ -217,7 +217,8 @@ def test_start_settings_refuse_nonpositive_counts():
 def test_defaults_are_the_chosen_variant():
     """LocalSettings(method=pmke_global) gives the ablation's choice: h = 20 over the whole
     remaining path, soft tracking, 0.005 s smallest step, no warm-start projection, 1024
-    candidates and 8 solves; plain PMKE keeps Table 6-2's h = 2, dT = 0.1 s."""
+    candidates and 8 solves, the per-sample Hessian; plain PMKE keeps Table 6-2's h = 2,
+    dT = 0.1 s and CasADi's Hessian of the whole NLP."""
     s = LocalSettings(method=MethodKind.PMKE_GLOBAL)
     pred, start = s.prediction(), s.global_start()
     assert (pred.horizon, pred.step, pred.hard_tracking, pred.min_step) == (20, np.inf, False,
@@ -225,6 +226,7 @@ def test_defaults_are_the_chosen_variant():
     assert (start.projection, start.candidates, start.solves) == (0, 1024, 8)
     plain = LocalSettings(method=MethodKind.PMKE).prediction()
     assert (plain.horizon, plain.step, plain.min_step, plain.max_iter) == (2, 0.1, 0.002, 20)
+    assert (pred.hessian, plain.hessian) == ("samples", "graph")
     assert LocalSettings(method=MethodKind.PMKE).global_start() is None
 
 

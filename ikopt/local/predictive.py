@@ -12,6 +12,9 @@ e_i = 0 a constraint instead. The NLP is built once per robot as a parametric Ca
 ``sqpmethod`` with the ``qrqp`` QP solver, warm-started from the previous update; for PMKE the
 solve and its checks run as one compiled function when a C compiler is found
 (:mod:`ikopt.local.prediction_solver`: the same predictions as the interpreted solver).
+``pmke_global`` (``hessian = "samples"``) gives the SQP the same exact Hessian and Jacobian
+assembled from one mapped per-sample function instead of CasADi's derivatives of the whole
+NLP: 1.6x faster compiled solves on the Panda at h = 20 (BENCHMARKS.md).
 
 A cubic spline (order 4, MATLAB's spapi with repeated sites, step 6) then runs from the current
 q, qd, qdd through the predicted configurations, with zero velocity and acceleration at the
@@ -52,7 +55,10 @@ def _bspline():
 class PredictionSettings:
     """horizon h; step dT [s]; update interval I [s]; tracking weight Q [J/m^2] (penalty form);
     hard_tracking: tracking as a constraint; freeze: the thesis's end behaviour; cost: "kinetic"
-    (PMKE) or "indices" (PMCI, with ``ki`` = (a, b)); max_iter of the SQP per update."""
+    (PMKE) or "indices" (PMCI, with ``ki`` = (a, b)); max_iter of the SQP per update; hessian:
+    how the SQP's exact Lagrangian Hessian is evaluated, "graph" (CasADi's Hessian of the whole
+    NLP) or "samples" (the same Hessian summed from per-sample blocks,
+    :meth:`PredictionNlp.sample_hessian`)."""
 
     horizon: int = 2
     step: float = 0.1
@@ -64,6 +70,7 @@ class PredictionSettings:
     ki: tuple[float, float] = KI_COEFFICIENTS
     max_iter: int = 20
     min_step: float = 0.002
+    hessian: str = "graph"
 
 
 def index_cost(robot: Robot, task: Task, q, a: float, b: float):
@@ -101,44 +108,24 @@ class PredictionNlp:
     derivatives) are inequality rows d(q_i) >= margin."""
 
     def __init__(self, robot: Robot, task: Task, s: PredictionSettings, scene=None) -> None:
-        n, m, h = robot.nv, task.dim, s.horizon
+        n, h = robot.nv, s.horizon
         self.robot, self.task, self.s, self.n, self.h = robot, task, s, n, h
         Qv = ca.SX.sym("Q", n, h)
         q0 = ca.SX.sym("q0", n)
         X = ca.SX.sym("x_ref", task.value_size, h)
         dT = ca.SX.sym("dT")
-        S, T = robot.symbolic, task.functions(robot)
-        f, g, lbg, ubg = 0, [], [], []
-        vmax = np.asarray(robot.limits.velocity, dtype=float)
-        speed_rows = np.flatnonzero(np.isfinite(vmax))  # the robot's joint speed limits
-        clearance = None if scene is None else scene.function(robot)
+        self._vmax = np.asarray(robot.limits.velocity, dtype=float)
+        self._clear = None if scene is None else scene.function(robot)
         self.scene = scene
+        f, g, lbg, ubg = 0, [], [], []
         prev = q0
         for i in range(h):
-            qi = Qv[:, i]
-            qd = (qi - prev) / dT
-            e = T.error(qi, X[:, i])
-            if s.cost == "kinetic":
-                G = S.kinetic_energy(qi, qd)
-            else:
-                G = index_cost(robot, task, qi, *s.ki)
-            if s.hard_tracking:
-                g.append(e)
-                lbg += [0.0] * m
-                ubg += [0.0] * m
-                f += G * dT
-            else:
-                f += (s.tracking_weight * ca.dot(e, e) + G) * dT
-            if len(speed_rows):
-                g.append(qd[speed_rows.tolist()])
-                lbg += (-vmax[speed_rows]).tolist()
-                ubg += vmax[speed_rows].tolist()
-            if clearance is not None:
-                d = clearance(qi)
-                g.append(d)
-                lbg += [scene.margin] * d.shape[0]
-                ubg += [np.inf] * d.shape[0]
-            prev = qi
+            term, rows, lo, up = self._sample(prev, Qv[:, i], X[:, i], dT)
+            f += term
+            g += rows
+            lbg += lo
+            ubg += up
+            prev = Qv[:, i]
         p = ca.vertcat(q0, ca.vec(X), dT)
         nlp = {"x": ca.vec(Qv), "p": p, "f": f, "g": ca.vertcat(*g) if g else ca.SX(0, 1)}
         self.problem = nlp  # the NLP (x, p, f, g) itself, for other solvers of the same problem
@@ -146,11 +133,10 @@ class PredictionNlp:
         self.lbx = np.tile(np.asarray(robot.limits.lower, dtype=float), h)
         self.ubx = np.tile(np.asarray(robot.limits.upper, dtype=float), h)
         self.lbg, self.ubg = np.array(lbg), np.array(ubg)
-        self._vmax = vmax
         self.limited = bool(
-            len(speed_rows) or np.isfinite(self.lbx).any() or np.isfinite(self.ubx).any()
-        )
-        self._clear = clearance
+            np.isfinite(self._vmax).any() or np.isfinite(self.lbx).any()
+            or np.isfinite(self.ubx).any()
+        )  # fmt: skip
         q0s, zs, dTs = ca.MX.sym("q0", n), ca.MX.sym("z", n * h), ca.MX.sym("dT")
         self._keeps = ca.Function("prediction_keeps_limits", [q0s, zs, dTs],
                                   [self.keeps_limits_graph(q0s, zs, dTs)])  # fmt: skip
@@ -169,11 +155,135 @@ class PredictionNlp:
             "error_on_fail": False,
             "calc_lam_p": False,  # not used (and not generated into the compiled solve)
         }
+        if s.hessian == "samples":
+            opts["hess_lag"], opts["jac_fg"] = self.sample_hessian(), self.sample_jacobian()
+        elif s.hessian != "graph":
+            raise ValueError(f"hessian = {s.hessian!r}: not 'graph' or 'samples'")
         self.solver = ca.nlpsol("prediction", "sqpmethod", nlp, opts)
         self.objective = ca.Function("prediction_cost", [nlp["x"], p], [f], ["Q", "p"], ["f"])
         self.ascents = 0  # solutions costlier than their guess, replaced by it
         # the solve and its checks as one compiled function (None: no compiler, interpreted)
         self.compiled = CompiledSolve.build(self)
+
+    def _sample(self, prev, qi, x_i, dT):
+        """Sample i's objective term [J s] and constraint rows (with their bounds) of the
+        configurations prev (q_{i-1}) and qi (q_i) [rad], reference x_i and step dT [s]."""
+        s, S = self.s, self.robot.symbolic
+        e = self.task.functions(self.robot).error(qi, x_i)
+        qd = (qi - prev) / dT
+        G = S.kinetic_energy(qi, qd) if s.cost == "kinetic" else index_cost(
+            self.robot, self.task, qi, *s.ki)  # fmt: skip
+        g, lbg, ubg = [], [], []
+        if s.hard_tracking:
+            g.append(e)
+            lbg += [0.0] * self.task.dim
+            ubg += [0.0] * self.task.dim
+            term = G * dT
+        else:
+            term = (s.tracking_weight * ca.dot(e, e) + G) * dT
+        speed_rows = np.flatnonzero(np.isfinite(self._vmax))  # the robot's joint speed limits
+        if len(speed_rows):
+            g.append(qd[speed_rows.tolist()])
+            lbg += (-self._vmax[speed_rows]).tolist()
+            ubg += self._vmax[speed_rows].tolist()
+        if self._clear is not None:
+            d = self._clear(qi)
+            g.append(d)
+            lbg += [self.scene.margin] * d.shape[0]
+            ubg += [np.inf] * d.shape[0]
+        return term, g, lbg, ubg
+
+    def _sample_symbols(self):
+        """Sample symbols (q_{i-1}, q_i, x_i, dT) and the sample's objective term and
+        constraint rows (:meth:`_sample`) as SX."""
+        n, m = self.n, self.task.value_size
+        a, b = ca.SX.sym("a", n), ca.SX.sym("b", n)
+        x_i, dT = ca.SX.sym("x_i", m), ca.SX.sym("dT")
+        term, rows, _, _ = self._sample(a, b, x_i, dT)
+        return a, b, x_i, dT, term, ca.vertcat(*rows) if rows else ca.SX(0, 1)
+
+    def _mapped(self, sample: ca.Function, x, p, *per_sample):
+        """``sample`` (of q_{i-1}, q_i, x_i, dT and then ``per_sample`` columns) evaluated at
+        the h samples of x and p by one map: its outputs side by side, sample i in block i."""
+        n, h, m = self.n, self.h, self.task.value_size
+        Q = ca.reshape(x, n, h)
+        X = ca.reshape(p[n : n + m * h], m, h)
+        return sample.map(h)(ca.horzcat(p[:n], Q[:, :-1]), Q, X, ca.repmat(p[-1], 1, h),
+                             *per_sample)  # fmt: skip
+
+    def _scatter(self, blocks, sp: ca.Sparsity, shape, row_step, col_step):
+        """The sum of the h blocks of sparsity ``sp`` (side by side in ``blocks``) in a matrix
+        of ``shape``. A step of None: the block's rows (columns) are (q_{i-1}, q_i), placed at
+        (i - 1) n, and block 0's first n (those of q_0, a parameter) are dropped; an integer:
+        block i's are placed at i times it."""
+        n = self.n
+        r, c = (np.asarray(v) for v in sp.get_triplet())
+        rows, cols, src = [], [], []
+        for i in range(self.h):
+            keep = np.ones(len(r), dtype=bool)
+            at = []
+            for idx, step in ((r, row_step), (c, col_step)):
+                if step is None:
+                    keep &= idx >= (n if i == 0 else 0)
+                    at.append((i - 1) * n + idx)
+                else:
+                    at.append(i * step + idx)
+            rows += at[0][keep].tolist()
+            cols += at[1][keep].tolist()
+            src += (i * sp.nnz() + np.flatnonzero(keep)).tolist()
+        out = ca.Sparsity.triplet(*shape, rows, cols)
+        where = ca.DM(out, np.arange(out.nnz(), dtype=float))
+        dest = [int(where[i, j]) for i, j in zip(rows, cols)]
+        S = ca.DM.triplet(dest, src, np.ones(len(src)), out.nnz(), self.h * sp.nnz())
+        return ca.MX(out, ca.mtimes(S, blocks.nz[:]))  # each entry: the sum of its blocks'
+
+    def sample_hessian(self) -> ca.Function:
+        """The exact Hessian of the NLP's Lagrangian sigma f + lam_g^T g in x, (x, p, lam_f,
+        lam_g) -> H (n h x n h, symmetric, block tridiagonal), as sqpmethod's ``hess_lag``.
+
+        f and g are sums and stacks of per-sample terms of (q_{i-1}, q_i) (:meth:`_sample`), so
+        H is the sum of the per-sample Lagrangians' Hessians in (q_{i-1}, q_i), each 2n x 2n,
+        placed on the diagonal (sample 0's q_0 is a parameter: only its (q_1, q_1) block). One
+        SX function gives a sample's block and a map evaluates it h times (a loop over one
+        small function in generated code); CasADi's Hessian of the whole NLP is one straight
+        graph of h times the instructions (Panda, h = 20: 270,151), which compiled code runs
+        about 3x slower (BENCHMARKS.md). The same Hessian to round-off: the per-sample terms are
+        the NLP's own (tests/test_predictive.py)."""
+        n, h = self.n, self.h
+        a, b, x_i, dT, term, g = self._sample_symbols()
+        sigma, lam = ca.SX.sym("sigma"), ca.SX.sym("lam", g.shape[0])
+        lagrangian = sigma * term + (ca.dot(lam, g) if g.shape[0] else 0)
+        block = ca.hessian(lagrangian, ca.vertcat(a, b))[0]
+        sample = ca.Function("prediction_hessian_sample", [a, b, x_i, dT, sigma, lam], [block])
+        x, p = ca.MX.sym("x", n * h), ca.MX.sym("p", self.problem["p"].shape[0])
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", self.lbg.shape[0])
+        blocks = self._mapped(sample, x, p, ca.repmat(lam_f, 1, h),
+                              ca.reshape(lam_g, g.shape[0], h))  # fmt: skip
+        H = self._scatter(blocks, block.sparsity(), (n * h, n * h), None, None)
+        return ca.Function("prediction_hessian", [x, p, lam_f, lam_g], [H],
+                           ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])  # fmt: skip
+
+    def sample_jacobian(self) -> ca.Function:
+        """The objective, its gradient, the constraints and their Jacobian, (x, p) -> (f,
+        grad_f, g, jac_g), as sqpmethod's ``jac_fg``, from per-sample terms as
+        :meth:`sample_hessian` (one mapped SX function of (q_{i-1}, q_i); f summed in sample
+        order as the NLP's)."""
+        n, h = self.n, self.h
+        a, b, x_i, dT, term, g = self._sample_symbols()
+        ab = ca.vertcat(a, b)
+        grad, jac = ca.gradient(term, ab), ca.jacobian(g, ab)
+        sample = ca.Function("prediction_jacobian_sample", [a, b, x_i, dT],
+                             [term, grad, g, jac])  # fmt: skip
+        x, p = ca.MX.sym("x", n * h), ca.MX.sym("p", self.problem["p"].shape[0])
+        terms, grads, gs, jacs = self._mapped(sample, x, p)
+        f = terms[0]
+        for i in range(1, h):
+            f += terms[i]
+        grad_f = self._scatter(grads, grad.sparsity(), (n * h, 1), None, 0)
+        k = g.shape[0]
+        jac_g = self._scatter(jacs, jac.sparsity(), (k * h, n * h), k, None)
+        return ca.Function("prediction_jac_fg", [x, p], [f, ca.densify(grad_f), ca.vec(gs), jac_g],
+                           ["x", "p"], ["f", "grad_f_x", "g", "jac_g_x"])  # fmt: skip
 
     def _keeps_limits(self, q0: np.ndarray, Q: np.ndarray, dT: float) -> bool:
         """Whether predicted configurations Q (h, n) keep the position and speed limits and

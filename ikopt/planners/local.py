@@ -140,6 +140,7 @@ class LocalSettings(Settings):
             ki=self.ki_coefficients,
             max_iter=self.prediction_iterations or 20,
             min_step=self.min_prediction_step or (0.005 if glob else 0.002),
+            hessian="samples" if glob else "graph",
         )
 
     def global_start(self):
