@@ -20,9 +20,12 @@ multipliers, both from the solver's own ``nlp_jac_fg`` (sqpmethod returns the it
 that test passed; otherwise it stopped at max_iter or on a vanishing step, which it does not count
 as a success).
 
-Flags: ``$IKOPT_CFLAGS``, else ``-O1`` (not the node functions' ``-O0``: generated ``-O0`` code
+Flags: ``$IKOPT_CFLAGS``, else ``-O2`` (not the node functions' ``-O0``: generated ``-O0`` code
 of the SQP loop and qrqp was measured slower than CasADi's own compiled solver on the Panda's
-larger windows, BENCHMARKS.md). Only PMKE (the kinetic cost) is compiled: PMCI's index cost
+larger windows; ``-O2`` rather than ``-O1``: the same predictions to the bit (no fast-math, no
+FMA contraction on the baseline x86-64 target), the Panda's Table 6-2 solve 13 % faster in a
+trajectory, and since pmke_global's per-sample Hessian the largest generated solve compiles
+in seconds; BENCHMARKS.md). Only PMKE (the kinetic cost) is compiled: PMCI's index cost
 (symbolic eigenvalues) took about a minute to compile at ``-O1`` for a 1.35x faster update.
 Without a compiler (``IKOPT_COMPILE=0``, none on the PATH, the cache off) or with
 ``IKOPT_COMPILE_PREDICTION=0`` this module is not used: the update calls the interpreted solver,
@@ -37,7 +40,7 @@ import numpy as np
 from ikopt.model import cache
 
 #: Compiler flags of the prediction solve when ``$IKOPT_CFLAGS`` is unset.
-FLAGS = "-O1"
+FLAGS = "-O2"
 
 
 def unavailable(nlp=None) -> str | None:
