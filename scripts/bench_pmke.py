@@ -4,7 +4,7 @@ step (LSV's whole trajectory over its 1000 steps, measured in the same repeat), 
 first prediction (the multi-start at t = 0, before the arm moves), and the wall time of a whole
 1 s trajectory at dt = 0.001 s. Every repeat runs the trajectory with the compiled prediction
 solve (ikopt.local.prediction_solver, when available) and, interleaved, with the interpreted
-solver; the per-part medians (Gauss-Newton guess, solve) come from timers around those calls in
+solver, the variants in turn within each repeat; the per-part medians (Gauss-Newton guess, solve) come from timers around those calls in
 the same runs. For pmke_global on the Panda (h = 20), the solve's parts (Lagrangian Hessian,
 objective/constraint Jacobian, objective, QP) are each compiled alone with the same flags and
 timed through a function buffer, times their calls per update (the interpreted solver's
@@ -182,14 +182,14 @@ def main() -> None:
         start = robot.frame_placement(q0).translation[list(axes)]
         line = Line(start, direction / np.linalg.norm(direction), SmoothProfile(length, 1.0))
         task = PositionTask(line, axes=axes)
-        for label, kw in VARIANTS.items():
-            got = {
-                mode: {"updates": [], "walls": [], "guess": [], "solve": [], "cpu": [],
-                       "firsts": [], "inputs": []}
-                for mode in MODES
-            }  # fmt: skip
-            lsv_walls = []
-            for _ in range(args.repeats):
+        got = {
+            (label, mode): {"updates": [], "walls": [], "guess": [], "solve": [], "cpu": [],
+                            "firsts": [], "inputs": []}
+            for label in VARIANTS for mode in MODES
+        }  # fmt: skip
+        lsv_walls, fired = {label: [] for label in VARIANTS}, {}
+        for _ in range(args.repeats):  # the variants in turn within each repeat (paired)
+            for label, kw in VARIANTS.items():
                 for mode in MODES:
                     sec = secondary(robot, task, LocalSettings(**kw),
                                     "graph" if label == GRAPH else None)  # fmt: skip
@@ -197,30 +197,33 @@ def main() -> None:
                         sec.nlp.compiled = None
                     elif sec.nlp.compiled is None:
                         continue  # not compiled (PMCI, or no compiler)
-                    timed(sec, got[mode])
+                    g = got[(label, mode)]
+                    timed(sec, g)
                     t0 = time.perf_counter()
                     run = run_batch(robot, LSV(), [task], q0[None], EngineSettings(indices=False),
                                     secondary=sec)  # fmt: skip
-                    got[mode]["walls"].append(time.perf_counter() - t0)
-                    got[mode]["updates"] += sec.update_times
-                    got[mode]["firsts"] += getattr(sec, "first_times", [])
-                    fired = run.fired[0]
+                    g["walls"].append(time.perf_counter() - t0)
+                    g["updates"] += sec.update_times
+                    g["firsts"] += getattr(sec, "first_times", [])
+                    fired[label] = run.fired[0]
                     if robot_name == "panda" and label in (GLOBAL, GRAPH) and not inputs.get(label):
-                        inputs[label] = (sec.nlp, list(got[mode]["inputs"]))
+                        inputs[label] = (sec.nlp, list(g["inputs"]))
                 t0 = time.perf_counter()
                 run_batch(robot, LSV(), [task], q0[None], EngineSettings(indices=False))
-                lsv_walls.append(time.perf_counter() - t0)
-            steps = round(task.duration / 0.001)
-            lsv_step = np.median(lsv_walls) / steps  # [s] one LSV step of the same run
+                lsv_walls[label].append(time.perf_counter() - t0)
+        steps = round(task.duration / 0.001)
+        for label in VARIANTS:
+            lsv_step = np.median(lsv_walls[label]) / steps  # [s] one LSV step of the same run
+            end = fired[label]
             for mode in MODES:
-                g = got[mode]
+                g = got[(label, mode)]
                 u = np.array(g["updates"])
                 if not len(u):
                     continue
                 rows.append((robot_name, label, mode, len(u) // args.repeats, 1e3 * np.median(u),
                              1e3 * np.percentile(u, 99), np.median(g["walls"]),
-                             np.median(lsv_walls), "completed" if fired is None
-                             else f"{fired[0].value} rule at {fired[1]:.3f} s",
+                             np.median(lsv_walls[label]), "completed" if end is None
+                             else f"{end[0].value} rule at {end[1]:.3f} s",
                              np.median(u) / lsv_step,
                              1e3 * np.median(g["firsts"]) if g["firsts"] else None))  # fmt: skip
                 parts.append((robot_name, label, mode, 1e3 * np.median(g["guess"]),
@@ -235,7 +238,8 @@ def main() -> None:
         "`qrqp`, exact Hessian) + spline fit; planar3r on the 0.40 m line from configuration 4, "
         "the Panda on a 0.1 m line; 1 s trajectories at dt = 0.001 s, medians over repeats. "
         f"Solve: {prediction_solver.describe()}; 'interpreted' is CasADi's sqpmethod object "
-        "called from Python (the path without a compiler), interleaved in the same run.",
+        "called from Python (the path without a compiler), interleaved in the same run (every "
+        "repeat runs each variant in turn, compiled then interpreted).",
         "",
         "| robot | method | solve | updates per trajectory | median update [ms] | "
         "p99 update [ms] | median update / LSV step | first prediction [ms] | "
