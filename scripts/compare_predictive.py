@@ -1,5 +1,5 @@
-"""PMKE/PMCI trajectories of this tree against another source tree (issue 13, point 3: the
-compiled prediction solve must not change a result): the four variants of bench_pmke.py on its
+"""PMKE/PMCI/pmke_global trajectories of this tree against another source tree (issue 13, point
+3: the compiled prediction solve must not change a result): the variants of bench_pmke.py on its
 planar3r and Panda lines and on the Panda pose line (problems/spatial/panda_pose_line.yaml, its
 free start solved by inverse kinematics from the Panda line's start), run in two fresh processes,
 one per tree; prints the largest |dq| [rad] per run and whether failures, guess replacements and
@@ -25,12 +25,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def dump(out: str) -> None:
     """Run every case in this process (whichever ikopt PYTHONPATH resolves) into ``out``."""
-    from bench_pmke import CASES, VARIANTS
+    from bench_pmke import CASES, GRAPH, VARIANTS, secondary
 
     from ikopt.config.loader import load_problem
     from ikopt.local import LSV, EngineSettings, run_batch
-    from ikopt.local.predictive import PredictionSettings, PredictiveSecondary
     from ikopt.model import load_builtin
+    from ikopt.planners.local import LocalSettings
     from ikopt.task import Line, PositionTask, SmoothProfile
     from ikopt.task.projection import solve_ik
 
@@ -48,7 +48,9 @@ def dump(out: str) -> None:
     arrays = {}
     for name, robot, task, q0 in jobs:
         for label, kw in VARIANTS.items():
-            sec = PredictiveSecondary(robot, [task], PredictionSettings(**kw), 0.001)
+            if label == GRAPH:
+                continue  # a setting of this tree only (the baseline's pmke_global, before)
+            sec = secondary(robot, task, LocalSettings(**kw))
             run = run_batch(robot, LSV(), [task], np.asarray(q0)[None],
                             EngineSettings(indices=False), secondary=sec)  # fmt: skip
             arrays[f"{name} | {label} | q"] = np.asarray(run.q)
