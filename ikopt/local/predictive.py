@@ -14,7 +14,8 @@ solve and its checks run as one compiled function when a C compiler is found
 (:mod:`ikopt.local.prediction_solver`: the same predictions as the interpreted solver).
 ``pmke_global`` (``hessian = "samples"``) gives the SQP the same exact Hessian and Jacobian
 assembled from one mapped per-sample function instead of CasADi's derivatives of the whole
-NLP: 1.6x faster compiled solves on the Panda at h = 20 (BENCHMARKS.md).
+NLP: the Panda's update at h = 20 1.9x faster compiled (BENCHMARKS.md), the same predictions to
+round-off (not to the bit).
 
 A cubic spline (order 4, MATLAB's spapi with repeated sites, step 6) then runs from the current
 q, qd, qdd through the predicted configurations, with zero velocity and acceleration at the
@@ -246,8 +247,8 @@ class PredictionNlp:
         placed on the diagonal (sample 0's q_0 is a parameter: only its (q_1, q_1) block). One
         SX function gives a sample's block and a map evaluates it h times (a loop over one
         small function in generated code); CasADi's Hessian of the whole NLP is one straight
-        graph of h times the instructions (Panda, h = 20: 270,151), which compiled code runs
-        about 3x slower (BENCHMARKS.md). The same Hessian to round-off: the per-sample terms are
+        graph of h times the instructions (Panda, h = 20: 270,151), 3.3x slower per call compiled
+        (BENCHMARKS.md). The same Hessian to round-off: the per-sample terms are
         the NLP's own (tests/test_predictive.py)."""
         n, h = self.n, self.h
         a, b, x_i, dT, term, g = self._sample_symbols()
