@@ -438,3 +438,58 @@ def test_secondary_task_moves_joints_not_end_effector():
     moved = run_batch(r, LSV(), [task], Q4[None], settings, secondary=secondary)
     assert np.max(np.abs(moved.q[0] - plain.q[0])) > 0.1
     assert independent_tracking_error(r, moved, task).max() < 1e-3
+
+
+def _weighted_batch(count: int = 6):
+    """planar3r: ``count`` random SPD weights, all from Q4 on the validation line."""
+    from ikopt.local.methods import random_spd
+
+    rng = np.random.default_rng(3)
+    return robot("planar3r"), planar_line(), random_spd(count, 3, rng), np.tile(Q4, (count, 1))
+
+
+def test_weighted_rollouts_equal_the_engine():
+    """weighted_rollouts (one fused CasADi step per Euler step) gives the engine's weighted
+    pseudoinverse run with the same settings (run_batch, numpy): q, qd, qdd within 1e-9 and the
+    same completed nodes (dt = 1/200 s, gain 1/dt, logged every 4 steps)."""
+    from ikopt.local.engine import weighted_rollouts
+    from ikopt.local.methods import WeightedPseudoinverse
+
+    r, task, W, q0 = _weighted_batch()
+    dt = 1.0 / 200
+    fused = weighted_rollouts(r, [task] * len(W), q0, W, dt, 4)
+    settings = EngineSettings(dt=dt, feedback_gain=1 / dt, rules=(), indices=False, log_every=4,
+                              dynamics=False)  # fmt: skip
+    engine = run_batch(r, WeightedPseudoinverse(W), [task] * len(W), q0, settings)
+    np.testing.assert_array_equal(fused.nodes, engine.nodes)
+    np.testing.assert_allclose(fused.t, engine.t, rtol=0, atol=1e-15)
+    for name in ("q", "qd", "qdd"):
+        a, b = getattr(fused, name), getattr(engine, name)
+        scale = max(1.0, np.abs(b).max())
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-9 * scale, err_msg=name)
+
+
+def test_weighted_rollouts_compiled_equal_interpreted():
+    """The compiled fused step gives the interpreted one's rollouts (1e-12)."""
+    from ikopt.local.engine import weighted_rollouts
+
+    r, task, W, q0 = _weighted_batch()
+    runs = [weighted_rollouts(r, [task] * len(W), q0, W, 0.005, 4, compiled=c)
+            for c in (False, True)]  # fmt: skip
+    np.testing.assert_allclose(runs[1].q, runs[0].q, rtol=0, atol=1e-12)
+
+
+def test_weighted_rollout_from_a_singular_start_stops():
+    """From the stretched configuration (J W^-1 J^T singular) a rollout completes no node past
+    the start (the solver rule), and the regular batch element is unaffected (1e-12)."""
+    from ikopt.local.engine import weighted_rollouts
+
+    r = robot("planar3r")
+    task = planar(Line(np.array([REACH, 0.0]), np.array([-1.0, 0.0]), SmoothProfile(0.05, 0.2)))
+    W = np.stack([np.eye(3), np.eye(3)])
+    q0 = np.array([np.zeros(3), np.zeros(3)])
+    q0[1] = [0.1, 0.1, 0.1]
+    run = weighted_rollouts(r, [task, task], q0, W, 0.01, 1)
+    alone = weighted_rollouts(r, [task], q0[1:], W[1:], 0.01, 1)
+    assert run.nodes[0] <= 1 and run.nodes[1] == 21
+    np.testing.assert_allclose(run.q[1], alone.q[0], rtol=0, atol=1e-12)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ikopt.model.batch import BatchFunction
 from ikopt.model.robot import Robot
 from ikopt.task.base import Task
 
@@ -28,8 +29,8 @@ class Terms:
 class BatchTerms:
     """Evaluates :class:`Terms` for B configurations at once (``threads`` worker threads).
     With ``dynamics=False`` only x and J are computed (M is the identity, n and Jdqd zero).
-    ``compiled``: the per-configuration function compiled to C through
-    :func:`ikopt.model.cache.compiled` (interpreted when that is not possible)."""
+    ``compiled``: the per-configuration function compiled to C through the cache
+    (:class:`ikopt.model.batch.BatchFunction`)."""
 
     def __init__(
         self,
@@ -43,7 +44,7 @@ class BatchTerms:
         S, T = robot.symbolic, task.functions(robot)
         q = ca.SX.sym("q", robot.nq)
         qd = ca.SX.sym("qd", robot.nv)
-        n, m, p = robot.nv, task.dim, task.value_size
+        n, m = robot.nv, task.dim
         outs = [T.value(q), ca.vec(T.jacobian(q))]
         if dynamics:
             outs += [T.drift(q, qd), ca.vec(S.mass_matrix(q)), S.nonlinear(q, qd)]
@@ -56,36 +57,13 @@ class BatchTerms:
         self.robot, self.task = robot, task
         self.batch = batch
         self.single = single
-        if compiled:
-            from ikopt.model import cache
-
-            single = cache.compiled(single)
-        if batch == 1:
-            self.fn = single
-        elif threads > 1:
-            self.fn = single.map(batch, "thread", threads)
-        else:
-            self.fn = single.map(batch, "serial")
-
-        self._sizes = (p, m * n, m, n * n, n)
-        self._buffer, self._eval = self.fn.buffer()
+        self._fn = BatchFunction(single, batch, threads, compiled)
 
     def __call__(self, q: np.ndarray, qd: np.ndarray) -> Terms:
-        """Terms at configurations ``q`` (B, nq) [rad] and velocities ``qd`` (B, nv) [rad/s].
-
-        Evaluated through a CasADi function buffer straight into numpy arrays: a C-ordered
-        (B, k) array is the column-major (k, B) matrix the mapped function reads and writes.
-        """
+        """Terms at configurations ``q`` (B, nq) [rad] and velocities ``qd`` (B, nv) [rad/s],
+        in one mapped call (:class:`ikopt.model.batch.BatchFunction`)."""
         B, m, n = q.shape[0], self.task.dim, self.robot.nv
-        q = np.ascontiguousarray(q, dtype=float)
-        qd = np.ascontiguousarray(qd, dtype=float)
-        outs = [np.empty((B, size)) for size in self._sizes]
-        self._buffer.set_arg(0, memoryview(q))
-        self._buffer.set_arg(1, memoryview(qd))
-        for i, out in enumerate(outs):
-            self._buffer.set_res(i, memoryview(out))
-        self._eval()
-        x, J, Jdqd, M, nle = outs
+        x, J, Jdqd, M, nle = self._fn(q, qd)
         # contiguous copies: numpy's matmul kernels depend on memory layout, and identical
         # layouts for every batch size keep batched and one-by-one runs bit-for-bit equal
         c = np.ascontiguousarray

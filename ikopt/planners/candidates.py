@@ -72,7 +72,7 @@ def start_configurations(
     x0 = problem.task.start_value
     lo, hi = joint_box(problem)
     B = count * oversample
-    projector = BatchProjector(robot, problem.task, B)
+    projector = BatchProjector(robot, problem.task, B, compiled=True)
     slo, shi = canonical_box(robot, lo, hi)
     Q = rng.uniform(slo, shi, size=(B, robot.nq))
     Q, err = projector(Q, x0, iterations=30, regularization=1e-9, max_step=0.5)

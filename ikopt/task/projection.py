@@ -10,6 +10,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
+from ikopt.model.batch import BatchFunction
 from ikopt.model.robot import Robot
 from ikopt.task.base import Task
 
@@ -25,16 +26,19 @@ def minimum_norm_step(J: np.ndarray, e: np.ndarray, regularization: float = 0.0)
 
 
 class BatchProjector:
-    """Task errors and Jacobians of B configurations in one CasADi call, and the projection."""
+    """Task errors and Jacobians of B configurations in one CasADi call, and the projection;
+    ``compiled``: the per-configuration terms compiled to C through the cache
+    (:class:`ikopt.model.batch.BatchFunction`)."""
 
-    def __init__(self, robot: Robot, task: Task, batch: int) -> None:
+    def __init__(self, robot: Robot, task: Task, batch: int, compiled: bool = False) -> None:
         fns = task.functions(robot)
         q, ref = ca.SX.sym("q", robot.nq), ca.SX.sym("ref", task.value_size)
         f = ca.Function(
-            "projection_terms", [q, ref], [fns.error(q, ref), ca.vec(fns.jacobian(q))],
+            "projection_terms", [q, ref],
+            [ca.densify(fns.error(q, ref)), ca.densify(ca.vec(fns.jacobian(q)))],
             ["q", "ref"], ["e", "J"],
         )  # fmt: skip
-        self.fn = f.map(batch) if batch > 1 else f
+        self.fn = BatchFunction(f, batch, compiled=compiled)
         self.robot, self.task, self.batch = robot, task, batch
 
     def terms(self, Q: np.ndarray, ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -42,8 +46,8 @@ class BatchProjector:
         (B, value_size)."""
         B, m, n = Q.shape[0], self.task.dim, self.robot.nv
         R = np.broadcast_to(np.asarray(ref, dtype=float), (B, self.task.value_size))
-        e, J = self.fn(Q.T, R.T)
-        return np.asarray(e).T.reshape(B, m), np.asarray(J).T.reshape(B, n, m).transpose(0, 2, 1)
+        e, J = self.fn(Q, R)
+        return e, J.reshape(B, n, m).transpose(0, 2, 1)
 
     def __call__(
         self,
