@@ -449,28 +449,26 @@ def _weighted_batch(count: int = 6):
 
 
 def test_weighted_rollouts_equal_the_engine():
-    """weighted_rollouts (one fused CasADi step per Euler step) gives the engine's weighted
-    pseudoinverse run with the same settings (run_batch, numpy): q, qd, qdd within 1e-9 and the
-    same completed nodes (dt = 1/200 s, gain 1/dt, logged every 4 steps)."""
+    """weighted_rollouts (the engine's scheme without its per-node bookkeeping) gives the
+    engine's weighted pseudoinverse run with the same settings (run_batch) bit for bit: q, qd,
+    qdd and the completed nodes (dt = 1/200 s, gain 1/dt, logged every 4 steps)."""
     from ikopt.local.engine import weighted_rollouts
     from ikopt.local.methods import WeightedPseudoinverse
 
     r, task, W, q0 = _weighted_batch()
     dt = 1.0 / 200
-    fused = weighted_rollouts(r, [task] * len(W), q0, W, dt, 4)
+    lean = weighted_rollouts(r, [task] * len(W), q0, W, dt, 4)
     settings = EngineSettings(dt=dt, feedback_gain=1 / dt, rules=(), indices=False, log_every=4,
                               dynamics=False)  # fmt: skip
     engine = run_batch(r, WeightedPseudoinverse(W), [task] * len(W), q0, settings)
-    np.testing.assert_array_equal(fused.nodes, engine.nodes)
-    np.testing.assert_allclose(fused.t, engine.t, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(lean.nodes, engine.nodes)
+    np.testing.assert_array_equal(lean.t, engine.t)
     for name in ("q", "qd", "qdd"):
-        a, b = getattr(fused, name), getattr(engine, name)
-        scale = max(1.0, np.abs(b).max())
-        np.testing.assert_allclose(a, b, rtol=0, atol=1e-9 * scale, err_msg=name)
+        np.testing.assert_array_equal(getattr(lean, name), getattr(engine, name), err_msg=name)
 
 
 def test_weighted_rollouts_compiled_equal_interpreted():
-    """The compiled fused step gives the interpreted one's rollouts (1e-12)."""
+    """Rollouts with the compiled terms equal those with the interpreted ones (1e-12)."""
     from ikopt.local.engine import weighted_rollouts
 
     r, task, W, q0 = _weighted_batch()

@@ -29,14 +29,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import Enum
 
-import casadi as ca
 import numpy as np
 
 from ikopt.errors import ModelError
 from ikopt.local.indices import INDEX_NAMES, kinematic_indices
 from ikopt.local.methods import LSV, Level, LocalMethod, WeightedPseudoinverse
 from ikopt.local.terms import BatchTerms
-from ikopt.model.batch import BatchFunction
 from ikopt.model.robot import Robot
 from ikopt.task.base import Task, common_task
 
@@ -464,26 +462,6 @@ def run_batch(
     )  # fmt: skip
 
 
-def weighted_step(robot: Robot, task: Task) -> ca.Function:
-    """One Euler step of the weighted pseudoinverse (eq. 3-8) with error feedback, per
-    configuration, as one CasADi function: (q [rad], v_ff, x_ref, W^-1 (column-major n x n),
-    h = (dt [s], K [1/s])) -> (q + dt qd [rad], qd [rad/s]), qd = W^-1 J^T (J W^-1 J^T)^-1 v
-    with v = v_ff + K (x_ref (-) x(q)): the velocity step of :class:`_Scheme` (with
-    v_ff = (x_ref(t_k+1) (-) x_ref(t_k)) / dt) fused with the task terms it needs."""
-    fns = task.functions(robot)
-    n = robot.nv
-    q = ca.SX.sym("q", robot.nq)
-    v_ff, x_ref = ca.SX.sym("v_ff", task.dim), ca.SX.sym("x_ref", task.value_size)
-    w_inv, h = ca.SX.sym("W_inv", n * n), ca.SX.sym("h", 2)
-    e = task.symbolic_difference(fns.value(q), x_ref)
-    v = v_ff + h[1] * e
-    qd = WeightedPseudoinverse.symbolic_velocity(fns.jacobian(q), ca.reshape(w_inv, n, n), v)
-    return ca.Function(
-        "weighted_step", [q, v_ff, x_ref, w_inv, h], [q + h[0] * qd, qd],
-        ["q", "v_ff", "x_ref", "W_inv", "h"], ["q_next", "qd"], {"cse": True},
-    )  # fmt: skip
-
-
 def weighted_rollouts(
     robot: Robot,
     tasks: list[Task],
@@ -500,42 +478,34 @@ def weighted_rollouts(
     logged every ``substeps`` steps, over ``duration`` [s] (default: the tasks'); ``compiled``:
     the step compiled to C. The candidates of IBGKP and of pmke_global's first prediction.
 
-    The engine's velocity-level scheme (:func:`run_batch` with these settings) without its
-    per-step bookkeeping: each step is one mapped call of :func:`weighted_step` for the whole
-    batch. Logged: q, qd, qdd (backward differences, qdd_0 = qdd_1); torques and the series
-    NaN, the integrals NaN but ``time`` (no dynamics)."""
+    The engine's scheme (:class:`_Scheme`: the same terms, step and numbers as
+    :func:`run_batch` with these settings) without its per-node metrics, rules, integrals
+    and series. Logged: q, qd, qdd; torques and the series NaN, the integrals NaN but ``time``
+    (no dynamics)."""
     settings = EngineSettings(dt=dt, feedback_gain=1.0 / dt, rules=(), indices=False,
-                              log_every=substeps, dynamics=False)  # fmt: skip
-    q0, T, N = _checked_start(robot, WeightedPseudoinverse(np.eye(robot.nv)), tasks, starts,
-                              settings, duration, None)  # fmt: skip
+                              log_every=substeps, dynamics=False, compiled=compiled)  # fmt: skip
+    method = WeightedPseudoinverse(weights)
+    q0, T, N = _checked_start(robot, method, tasks, starts, settings, duration, None)
     if N < 1:
         raise ValueError(f"duration {T} s is shorter than one step of {dt} s")
     B, n = q0.shape
-    space = common_task(tasks)
-    W_inv = np.linalg.inv(np.broadcast_to(np.asarray(weights, dtype=float), (B, n, n)))
-    W_inv = W_inv.transpose(0, 2, 1).reshape(B, n * n)  # column-major per row
-    step = BatchFunction(weighted_step(robot, space), B, compiled=compiled)
+    scheme = _Scheme(robot, method, tasks, settings, None, n)
     t_all = np.arange(N + 1) * dt
-    x_ref, xd_ref, _ = reference_samples(tasks, t_all)
-    # the reference chords (N, B, m), of each distinct row once when one task is broadcast
-    one = x_ref.strides[1] == 0
-    x = x_ref[:, :1] if one else x_ref
-    v_ff = space.difference(x[:-1], x[1:]) / dt
-    v_ff = np.broadcast_to(v_ff, (N, B, space.dim)) if one else v_ff
-    h = np.tile([dt, settings.feedback_gain], (B, 1))
+    x_ref, xd_ref, xdd_ref = reference_samples(tasks, t_all)
     logged = np.arange(0, N + 1, substeps)
     (q_log, qd_log, qdd_log, tau_log), series, integrals = empty_logs(B, len(logged), n, n, False)
     record = StopRecord.start(B, N)
     ends = np.array([round(task.duration / dt) for task in tasks])
     live, rows = np.ones(B, dtype=bool), np.arange(B)
     q, qd, qdd_cur = q0.copy(), np.zeros((B, n)), np.zeros((B, n))
-    if np.any(xd_ref[0]):  # the task's initial velocity (zero on rest-to-rest tasks)
-        h0 = np.tile([dt, 0.0], (B, 1))
-        qd = step(q, xd_ref[0], x_ref[0], W_inv, h0)[1]
     for k in range(N + 1):
+        terms = scheme.terms(q, qd)
+        if k == 0 and np.any(xd_ref[0]):  # zero on rest-to-rest tasks
+            qd = scheme.initial_velocity(terms, xd_ref[0])
+            terms = scheme.terms(q, qd)
         if k < N:
-            q_next, qd_next = step(q, v_ff[k], x_ref[k], W_inv, h)
-            qdd_next = (qd_next - qd) / dt
+            q_next, qd_next, qdd_next = scheme.step(k, t_all[k], q, qd, terms, x_ref[k],
+                                                    x_ref[k + 1], xd_ref[k], xdd_ref[k])  # fmt: skip
         finite = np.isfinite(q).all(axis=1) & np.isfinite(qd).all(axis=1)
         record.apply_rules((), {}, finite, live, rows, k, float(t_all[k]))
         if k % substeps == 0:

@@ -102,19 +102,6 @@ class WeightedPseudoinverse(VelocityMethod):
         Winv_JT = self.W_inv @ np.swapaxes(J, 1, 2)
         return _gram_solve(J, Winv_JT, v, self.damping)
 
-    @staticmethod
-    def symbolic_velocity(J, W_inv, v, damping: float = 0.0):
-        """The same qd = W^-1 J^T (J W^-1 J^T + damping^2 I)^-1 v of one configuration in
-        CasADi (J (m, n), W_inv (n, n), v (m)): the fused rollout step of
-        :func:`ikopt.local.engine.weighted_rollouts`."""
-        import casadi as ca
-
-        Winv_JT = ca.mtimes(W_inv, J.T)
-        G = ca.mtimes(J, Winv_JT)
-        if damping:
-            G = G + damping**2 * ca.SX.eye(J.shape[0])
-        return ca.mtimes(Winv_JT, ca.solve(G, v))
-
 
 class LMKE(VelocityMethod):
     """Local minimisation of kinetic energy: qd = M^-1 J^T (J M^-1 J^T)^-1 v (eq. 5-1)."""

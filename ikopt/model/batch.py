@@ -22,14 +22,14 @@ class BatchFunction:
             outs = [ca.densify(o) for o in fn.call(args)]
             fn = ca.Function(fn.name(), args, outs, fn.name_in(), fn.name_out())
         self.single = fn
-        if compiled:
-            fn = cache.compiled(fn)
         if batch == 1:
             self.fn = fn
         elif threads > 1:
             self.fn = fn.map(batch, "thread", threads)
         else:
             self.fn = fn.map(batch, "serial")
+        if compiled:  # the map itself: a C loop (a map of compiled calls costs 2.4x as much)
+            self.fn = cache.compiled(self.fn)
         self.batch = batch
         self.sizes_out = tuple(self.single.numel_out(i) for i in range(self.single.n_out()))
         self._buffer, self._eval = self.fn.buffer()

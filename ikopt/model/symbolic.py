@@ -214,23 +214,39 @@ def active_backend_name() -> str:
         return "ikopt"
 
 
-def make_backend(model: pin.Model):
-    """The active symbolic backend over ``model`` (see :func:`active_backend_name`)."""
-    if active_backend_name() == "pinocchio.casadi":
+def make_backend(model: pin.Model, name: str | None = None):
+    """The symbolic backend ``name`` (default: the active one, :func:`active_backend_name`)
+    over ``model``."""
+    if (name or active_backend_name()) == "pinocchio.casadi":
         return PinocchioCasadiBackend(model)
     return IkoptBackend(model)
 
 
-@dataclass(frozen=True)
 class SymbolicFunctions:
-    """The named CasADi dynamics functions of one robot; see the module docstring."""
+    """The named CasADi dynamics functions of one robot; see the module docstring. Each is
+    built on first use (a cost or a method needs one or two of them: building all five took
+    0.10 s of IBGKP's 0.35 s on planar3r, where the kinetic-energy cost needs one)."""
 
-    backend: str
-    mass_matrix: ca.Function
-    nonlinear: ca.Function
-    gravity: ca.Function
-    inverse_dynamics: ca.Function
-    kinetic_energy: ca.Function
+    _NAMES = ("mass_matrix", "nonlinear", "gravity", "inverse_dynamics", "kinetic_energy")
+
+    def __init__(self, model: pin.Model) -> None:
+        self._model = model
+        self._built: dict[str, ca.Function] = {}
+        self.backend = active_backend_name()
+
+    def __getattr__(self, name: str) -> ca.Function:
+        if name not in SymbolicFunctions._NAMES:
+            raise AttributeError(name)
+        built = self.__dict__.setdefault("_built", {})
+        if name not in built:
+            built[name] = _build_function(make_backend(self._model, self.backend), name)
+        return built[name]
+
+    def __getstate__(self) -> dict:
+        return {"_model": self._model, "_built": dict(self._built), "backend": self.backend}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
 
 
 @dataclass(frozen=True)
@@ -248,28 +264,33 @@ _OPTS = {"cse": True}
 
 
 def build_functions(model: pin.Model) -> SymbolicFunctions:
-    """Build the symbolic dynamics functions of ``model``."""
-    backend = make_backend(model)
+    """The symbolic dynamics functions of ``model`` (each built on first use)."""
+    return SymbolicFunctions(model)
+
+
+def _build_function(backend, name: str) -> ca.Function:
+    """One of :class:`SymbolicFunctions`'s functions, from ``backend``."""
+    model = backend.model
     q = ca.SX.sym("q", model.nq)
     qd = ca.SX.sym("qd", model.nv)
     qdd = ca.SX.sym("qdd", model.nv)
     zero = ca.SX.zeros(model.nv)
-    tau = backend.rnea(q, qd, qdd, True)
-    M = ca.jacobian(backend.rnea(q, zero, qdd, False), qdd)
-    M = 0.5 * (M + M.T)
-    n = backend.rnea(q, qd, zero, True)
-    g = backend.rnea(q, zero, zero, True)
-    E = backend.kinetic_energy(q, qd)
-    return SymbolicFunctions(
-        backend=backend.name,
-        mass_matrix=ca.Function("mass_matrix", [q], [M], ["q"], ["M"], _OPTS),
-        nonlinear=ca.Function("nonlinear", [q, qd], [n], ["q", "qd"], ["n"], _OPTS),
-        gravity=ca.Function("gravity", [q], [g], ["q"], ["g"], _OPTS),
-        inverse_dynamics=ca.Function(
+    if name == "mass_matrix":
+        M = ca.jacobian(backend.rnea(q, zero, qdd, False), qdd)
+        return ca.Function("mass_matrix", [q], [0.5 * (M + M.T)], ["q"], ["M"], _OPTS)
+    if name == "nonlinear":
+        n = backend.rnea(q, qd, zero, True)
+        return ca.Function("nonlinear", [q, qd], [n], ["q", "qd"], ["n"], _OPTS)
+    if name == "gravity":
+        g = backend.rnea(q, zero, zero, True)
+        return ca.Function("gravity", [q], [g], ["q"], ["g"], _OPTS)
+    if name == "inverse_dynamics":
+        tau = backend.rnea(q, qd, qdd, True)
+        return ca.Function(
             "inverse_dynamics", [q, qd, qdd], [tau], ["q", "qd", "qdd"], ["tau"], _OPTS
-        ),
-        kinetic_energy=ca.Function("kinetic_energy", [q, qd], [E], ["q", "qd"], ["E"], _OPTS),
-    )
+        )
+    E = backend.kinetic_energy(q, qd)
+    return ca.Function("kinetic_energy", [q, qd], [E], ["q", "qd"], ["E"], _OPTS)
 
 
 def build_frame_functions(model: pin.Model, frame_id: int) -> FrameFunctions:
