@@ -87,6 +87,44 @@ def test_kinetic_objective_is_the_rectangle_sum(intervals):
     assert tr.objective(Q) == pytest.approx(expected, rel=OBJ_RTOL)
 
 
+@pytest.mark.parametrize("compiled", (False, None))
+def test_batched_objectives_are_the_rectangle_sums(compiled):
+    """Case 1a, 13 intervals: objectives() of 5 trajectories (one mapped call of the
+    integrands, compiled or interpreted) equals the Pinocchio rectangle sum of each (1e-12 rel);
+    a non-finite trajectory gives a non-finite value without disturbing the others."""
+    from ikopt.transcription.nlp import IpoptOptions
+
+    tr = Transcription(problem("case_1a"), 13, options=IpoptOptions(compiled=compiled))
+    robot = problem("case_1a").robot
+    Qs = np.stack([arbitrary_positions(14, seed=s) for s in range(5)])
+    Qs[3, 4, 1] = np.nan
+    obj, extra = tr.objectives(Qs)
+    assert extra.shape == (5, 0)
+    assert not np.isfinite(obj[3])
+    for b in (0, 1, 2, 4):
+        expected = independent_kinetic_integral(robot, Qs[b], 1.0 / 13)
+        assert obj[b] == pytest.approx(expected, rel=OBJ_RTOL)
+
+
+@pytest.mark.parametrize("name", ("global/case_1a", "global/case_1e", "electrical/panda_line"))
+def test_node_map_is_the_derivative_of_the_node_variables(name):
+    """The node map A built from the difference schemes' coefficients equals CasADi's SX
+    Jacobian of the stacked node variables z(x) (exactly: values and pattern), at rest, cyclic
+    and with the lifted clips' slacks."""
+    import casadi as ca
+
+    tr = Transcription(load_problem(PROBLEMS / f"{name}.yaml"), 13)
+    xs = ca.SX.sym("x", tr.n_variables)
+    Z = ca.vec(ca.vertcat(*tr._node_inputs(xs)))
+    ref = ca.Function("node_map", [xs], [ca.jacobian(Z, xs)])(np.zeros(tr.n_variables))
+    ref = ref.sparse().tocsr()
+    A = tr._node_map()
+    A.sort_indices(), ref.sort_indices()
+    np.testing.assert_array_equal(A.toarray(), ref.toarray())
+    np.testing.assert_array_equal(A.indices, ref.indices)
+    np.testing.assert_array_equal(A.indptr, ref.indptr)
+
+
 @pytest.mark.parametrize("intervals", (13, 100))
 def test_torque_objective_uses_the_acceleration_scheme(intervals):
     """Case 2a: objective = sum ||rnea(q, qd, qdd)||^2 dt, qdd_0 = (qd_1 - qd_0)/dt (1e-12 rel)."""

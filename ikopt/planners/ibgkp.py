@@ -403,7 +403,8 @@ class IbgkpPlanner(Planner):
         count = len(Qc)
         finite = np.all(np.isfinite(Qc), axis=(1, 2))
         scores = np.full(count, np.inf)
-        obj, extra_vals = first.objectives(Qc[finite])
+        # every candidate in one call (one compiled loop per candidate count), the finite kept
+        obj, extra_vals = (v[finite] for v in first.objectives(Qc))
         scores[finite] = obj
         if self.extra_upper is not None and len(obj):
             # rank candidates that break an integral bound behind those that keep it
