@@ -65,7 +65,7 @@ def nlp_paths(problem, intervals: int, rounds: int):
     for _ in range(rounds):  # interleaved
         for name, (trans, _) in built.items():
             o = trans.solve(Q0)
-            st = trans.solver.stats()
+            st = trans.last_stats
             cb = {k[7:]: v for k, v in st.items() if k.startswith("t_wall_") and v > 0}
             solves[name].append((o.time, o, cb))
     rows = []

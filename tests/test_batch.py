@@ -36,3 +36,14 @@ def test_wrong_batch_size_is_refused():
         fn(np.zeros((3, 3)), np.zeros((3, 2)))
     with pytest.raises(ValueError, match="batch of 4"):
         fn(np.zeros((4, 2)), np.zeros((4, 2)))
+
+
+def test_pickled_batch_function_evaluates_the_same():
+    """A BatchFunction survives pickling (its buffer rebuilt): the same outputs (exactly)."""
+    import pickle
+
+    fn = BatchFunction(_fn(), 3)
+    rng = np.random.default_rng(2)
+    Q, R = rng.standard_normal((3, 3)), rng.standard_normal((3, 2))
+    for a, b in zip(fn(Q, R), pickle.loads(pickle.dumps(fn))(Q, R), strict=True):
+        np.testing.assert_array_equal(a, b)

@@ -125,6 +125,23 @@ def test_node_map_is_the_derivative_of_the_node_variables(name):
     np.testing.assert_array_equal(A.indptr, ref.indptr)
 
 
+def test_pickled_transcription_solves_the_same():
+    """A transcription pickled after a solve and a batched objective (its solver buffers and
+    batch functions dropped or rebuilt) solves to the same point and objective (exactly), and
+    the unpickled one's buffered solve equals the original's."""
+    import pickle
+
+    tr = Transcription(problem("case_1a"), 13)
+    Q0 = lsv_guess(problem("case_1a"), planar_start(0.3, 1), 13)
+    first = tr.solve(Q0)
+    tr.objectives(Q0[None])
+    other = pickle.loads(pickle.dumps(tr))
+    again = other.solve(Q0)
+    np.testing.assert_array_equal(again.Q, first.Q)
+    assert again.objective == first.objective and again.status == first.status
+    np.testing.assert_array_equal(other.objectives(Q0[None])[0], tr.objectives(Q0[None])[0])
+
+
 @pytest.mark.parametrize("intervals", (13, 100))
 def test_torque_objective_uses_the_acceleration_scheme(intervals):
     """Case 2a: objective = sum ||rnea(q, qd, qdd)||^2 dt, qdd_0 = (qd_1 - qd_0)/dt (1e-12 rel)."""

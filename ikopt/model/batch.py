@@ -11,9 +11,9 @@ from ikopt.model import cache
 
 
 class BatchFunction:
-    """``fn`` (column inputs and outputs; sparse outputs are densified) mapped over ``batch`` configurations
-    (``threads`` worker threads), ``compiled``: compiled to C through the cache (interpreted
-    when that is not possible). Arrays are C-ordered (B, size): the column-major (size, B)
+    """``fn`` (column inputs and outputs; sparse outputs are densified) mapped over ``batch``
+    configurations (``threads`` worker threads), ``compiled``: compiled to C through the cache
+    (:func:`ikopt.model.cache.compiled`; interpreted when that is not possible). Arrays are C-ordered (B, size): the column-major (size, B)
     matrices the mapped function reads and writes."""
 
     def __init__(self, fn: ca.Function, batch: int, threads: int = 1, compiled: bool = False):
@@ -23,13 +23,13 @@ class BatchFunction:
             fn = ca.Function(fn.name(), args, outs, fn.name_in(), fn.name_out())
         self.single = fn
         if batch == 1:
-            self.fn = fn
+            self.fn = cache.compiled(fn) if compiled else fn
         elif threads > 1:
-            self.fn = fn.map(batch, "thread", threads)
+            self.fn = (cache.compiled(fn) if compiled else fn).map(batch, "thread", threads)
+        elif compiled:  # the map itself as a C loop: a map of compiled calls costs 2.4x as much
+            self.fn = cache.compiled(fn, batch=batch)
         else:
             self.fn = fn.map(batch, "serial")
-        if compiled:  # the map itself: a C loop (a map of compiled calls costs 2.4x as much)
-            self.fn = cache.compiled(self.fn)
         self.batch = batch
         self.sizes_out = tuple(self.single.numel_out(i) for i in range(self.single.n_out()))
         self._buffer, self._eval = self.fn.buffer()
@@ -49,3 +49,11 @@ class BatchFunction:
             self._buffer.set_res(i, memoryview(out))
         self._eval()
         return outs
+
+    def __getstate__(self) -> dict:
+        """Pickled without the function buffer (rebuilt on unpickling)."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("_buffer", "_eval")}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._buffer, self._eval = self.fn.buffer()

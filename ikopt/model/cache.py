@@ -184,27 +184,33 @@ def node_functions(
     return functions, native, how
 
 
-def compiled(fn: ca.Function, default_flags: str = "-O0") -> ca.Function:
+def compiled(fn: ca.Function, default_flags: str = "-O0", batch: int | None = None) -> ca.Function:
     """``fn`` compiled to C through the cache (for evaluation only: the compiled function has
     no derivatives; flags ``$IKOPT_CFLAGS``, else ``default_flags``), or ``fn`` itself when the
-    cache is off, no compiler is found or compiling fails."""
+    cache is off, no compiler is found or compiling fails. With ``batch``: ``fn`` mapped over
+    ``batch`` columns (serial) and that loop compiled, keyed by ``fn``'s serialisation and the
+    batch size (a map's own serialisation grows with the batch: 8.6 ms against 0.36 ms for
+    IBGKP's 1,521 planar candidates)."""
+    target = fn if batch is None else fn.map(batch, "serial")
     folder, cc = cache_dir(), compiler(default_flags)
     if folder is None or cc is None:
-        return fn
+        return target
     h = hashlib.sha256(f"ikopt-function {FORMAT} casadi {ca.__version__}\n".encode())
     h.update(fn.serialize().encode())
+    if batch is not None:
+        h.update(f"\nmap serial {batch}".encode())
     memo = _compiled_key(h.hexdigest()[:32], cc)
     if memo in _MEMO:
         return _MEMO[memo][1][0]
     folder.mkdir(parents=True, exist_ok=True)
-    loaded = _load_compiled(folder / f"{memo}.so", [fn.name()])
+    loaded = _load_compiled(folder / f"{memo}.so", [target.name()])
     if loaded is None:
         try:
-            loaded = _load_compiled(_compile(folder, memo, [fn], cc), [fn.name()])
+            loaded = _load_compiled(_compile(folder, memo, [target], cc), [target.name()])
         except (OSError, subprocess.CalledProcessError) as exc:
-            log.warning("compiling %s failed (%s); interpreted", fn.name(), exc)
-    out = loaded[0] if loaded else fn
-    _MEMO[memo] = ([fn], [out], "compiled")
+            log.warning("compiling %s failed (%s); interpreted", target.name(), exc)
+    out = loaded[0] if loaded else target
+    _MEMO[memo] = ([target], [out], "compiled")
     return out
 
 

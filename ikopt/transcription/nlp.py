@@ -30,6 +30,7 @@ vector; guesses start them at max(-p, 0) dt.
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -510,25 +511,59 @@ class Transcription:
             ubg[len(ubg) - self.n_extra :] = extra_upper
         x0 = np.clip(self.variables(Q0), self.lbx, self.ubx)
         p = self.x_ref.reshape(-1, order="F")
-        sol = self.solver(x0=x0, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=ubg)
-        stats = self.solver.stats()
-        x = np.asarray(sol["x"]).ravel()
-        g = np.asarray(sol["g"]).ravel()
+        sol, stats = self._call_solver(x0=x0, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg,
+                                       ubg=ubg)  # fmt: skip
+        x, g = sol["x"], sol["g"]
         saved, self.ubg = self.ubg, ubg
         viol, track = self.violation(x, g)
         self.ubg = saved
         extra = tuple(float(v) for v in g[len(g) - self.n_extra :]) if self.n_extra else ()
         return SolveOutcome(
             Q=self.full_grid(x),
-            objective=float(sol["f"]),
+            objective=float(sol["f"][0]),
             status=str(stats.get("return_status", "unknown")),
             iterations=int(stats.get("iter_count", -1)),
             violation=viol,
             tracking_error=track,
             time=time.perf_counter() - start,
             extra_values=extra,
-            lam_g=np.asarray(sol["lam_g"]).ravel(),
+            lam_g=sol["lam_g"],
         )
+
+    def _call_solver(self, **inputs: np.ndarray) -> tuple[dict[str, np.ndarray], dict]:
+        """One Ipopt call through a function buffer of the solver (one per thread): numpy in,
+        numpy out, no DM conversions (0.3 of 1.8 ms per solve on case 1a's first level).
+        Returns copies of the outputs by name and the solve's statistics (also kept as
+        ``last_stats``). Inputs not given are zero (the solver's defaults)."""
+        local = self.__dict__.get("_buffers")
+        if local is None:
+            local = self._buffers = threading.local()
+        S = self.solver
+        if not hasattr(local, "buffer"):
+            local.buffer, local.eval = S.buffer()
+            local.out = [np.empty(S.numel_out(i)) for i in range(S.n_out())]
+            for i, out in enumerate(local.out):
+                local.buffer.set_res(i, memoryview(out))
+        args = [np.ascontiguousarray(inputs.get(name, np.zeros(S.numel_in(i))), dtype=float)
+                for i, name in enumerate(S.name_in())]  # fmt: skip
+        for i, a in enumerate(args):
+            local.buffer.set_arg(i, memoryview(a))
+        local.eval()
+        local.stats = local.buffer.stats()
+        return {name: out.copy() for name, out in zip(S.name_out(), local.out, strict=True)}, (
+            local.stats
+        )
+
+    @property
+    def last_stats(self) -> dict:
+        """Ipopt's statistics of this thread's last :meth:`solve` (timings per callback)."""
+        return self._buffers.stats
+
+    def __getstate__(self) -> dict:
+        """Pickled without the solver's per-thread buffers (rebuilt on the next solve)."""
+        state = dict(self.__dict__)
+        state.pop("_buffers", None)
+        return state
 
     def reduced_hessian_eigenvalues(
         self, Q: np.ndarray, lam_g: np.ndarray | None = None, active_tol: float = 1e-7
