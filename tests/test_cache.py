@@ -138,3 +138,113 @@ def test_without_compiler_the_interpreted_path_is_used(folder, monkeypatch):
     trans, out = _solve(compiled=None)
     assert not trans.compiled
     assert out.converged
+
+
+# -- compiled batch functions (cache.compiled with a batch: the candidates' terms, projection
+# and scoring) -----------------------------------------------------------------------------
+BATCH = 16
+
+
+def _projector(robot=None):
+    """The planar3r projection terms compiled as one loop over BATCH configurations."""
+    from ikopt.task.projection import BatchProjector
+
+    prob = _problem()
+    return BatchProjector(robot or prob.robot, prob.task, BATCH, compiled=True), prob.task
+
+
+def _terms(projector, task):
+    Q = np.random.default_rng(4).uniform(-2.0, 2.0, (BATCH, 3))
+    return projector.terms(Q, task.start_value)
+
+
+def _fill_batch(folder: str) -> list[float]:
+    import os
+
+    os.environ["IKOPT_CACHE_DIR"] = folder
+    cache.clear_memory()
+    e, J = _terms(*_projector())
+    return [*e.ravel().tolist(), *J.ravel().tolist()]
+
+
+needs_cc = pytest.mark.skipif(cache.compiler() is None, reason="no C compiler")
+
+
+@needs_cc
+def test_compiled_batch_is_a_cache_hit_with_the_same_values(folder):
+    """A second process-like load (memory cleared) of a compiled batch function reuses its .so
+    file and gives the same values (exactly); the interpreted map gives them too (1e-14)."""
+    from ikopt.task.projection import BatchProjector
+
+    first = _terms(*_projector())
+    files = sorted(folder.glob("*.so"))
+    cache.clear_memory()
+    again = _terms(*_projector())
+    assert sorted(folder.glob("*.so")) == files
+    for a, b in zip(first, again, strict=True):
+        np.testing.assert_array_equal(a, b)
+    prob = _problem()
+    plain = _terms(BatchProjector(prob.robot, prob.task, BATCH), prob.task)
+    for a, b in zip(first, plain, strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-14)
+
+
+@needs_cc
+def test_compiled_batch_misses_after_a_model_change(folder):
+    """A longer first link (another model) or another batch size compiles a new file, and the
+    changed model's values are its own (the end effector moves by the added length)."""
+    from ikopt.model import load_builtin
+    from ikopt.task.projection import BatchProjector
+
+    _terms(*_projector())
+    assert len(list(folder.glob("*.so"))) == 1
+    robot = load_builtin("planar3r")
+    robot.model.jointPlacements[2].translation[0] += 0.1
+    e_long, _ = _terms(*_projector(robot))
+    assert len(list(folder.glob("*.so"))) == 2
+    e_ref, _ = _terms(*_projector())
+    assert np.max(np.abs(e_long - e_ref)) > 1e-3
+    prob = _problem()
+    BatchProjector(prob.robot, prob.task, BATCH + 1, compiled=True)
+    assert len(list(folder.glob("*.so"))) == 3
+
+
+@needs_cc
+def test_corrupt_compiled_batch_file_warns_and_is_rebuilt(folder, caplog):
+    """A compiled batch file that does not load logs a warning and is compiled again, with the
+    same values as before (exactly)."""
+    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+    with mp.get_context(method).Pool(1) as pool:  # compiled elsewhere: not loaded here
+        (before,) = pool.map(_fill_batch, [str(folder)])
+    (so,) = folder.glob("*.so")
+    so.write_bytes(b"not a shared object")
+    cache.clear_memory()
+    with caplog.at_level(logging.WARNING, logger="ikopt.model.cache"):
+        after = _terms(*_projector())
+    assert any("does not load" in r.getMessage() for r in caplog.records)
+    assert [*after[0].ravel().tolist(), *after[1].ravel().tolist()] == before
+
+
+@needs_cc
+def test_two_processes_fill_one_compiled_batch(folder):
+    """Two processes compiling one batch function at once: one complete .so, no temporary
+    files left, the same values in both (exactly)."""
+    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+    with mp.get_context(method).Pool(2) as pool:
+        a, b = pool.map(_fill_batch, [str(folder)] * 2)
+    assert a == b
+    assert len(list(folder.glob("*.so"))) == 1
+    assert not [p for p in folder.iterdir() if ".build." in p.name or p.suffix == ".tmp"]
+
+
+@needs_cc
+def test_evaluation_flags_give_the_numbers_of_O0(folder, monkeypatch):
+    """The batch functions' optimisation flags (EVALUATION_FLAGS, no fused multiply-add) give
+    the numbers of -O0 bit for bit."""
+    optimised = _terms(*_projector())
+    monkeypatch.setenv("IKOPT_CFLAGS", "-O0")
+    cache.clear_memory()
+    plain = _terms(*_projector())
+    assert len(list(folder.glob("*.so"))) == 2
+    for a, b in zip(optimised, plain, strict=True):
+        np.testing.assert_array_equal(a, b)

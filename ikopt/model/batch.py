@@ -13,7 +13,8 @@ from ikopt.model import cache
 class BatchFunction:
     """``fn`` (column inputs and outputs; sparse outputs are densified) mapped over ``batch``
     configurations (``threads`` worker threads), ``compiled``: compiled to C through the cache
-    (:func:`ikopt.model.cache.compiled`; interpreted when that is not possible). Arrays are C-ordered (B, size): the column-major (size, B)
+    (:func:`ikopt.model.cache.compiled` with :data:`ikopt.model.cache.EVALUATION_FLAGS`;
+    interpreted when that is not possible). Arrays are C-ordered (B, size): the column-major (size, B)
     matrices the mapped function reads and writes."""
 
     def __init__(self, fn: ca.Function, batch: int, threads: int = 1, compiled: bool = False):
@@ -22,12 +23,13 @@ class BatchFunction:
             outs = [ca.densify(o) for o in fn.call(args)]
             fn = ca.Function(fn.name(), args, outs, fn.name_in(), fn.name_out())
         self.single = fn
+        flags = cache.EVALUATION_FLAGS
         if batch == 1:
-            self.fn = cache.compiled(fn) if compiled else fn
+            self.fn = cache.compiled(fn, flags) if compiled else fn
         elif threads > 1:
-            self.fn = (cache.compiled(fn) if compiled else fn).map(batch, "thread", threads)
+            self.fn = (cache.compiled(fn, flags) if compiled else fn).map(batch, "thread", threads)
         elif compiled:  # the map itself as a C loop: a map of compiled calls costs 2.4x as much
-            self.fn = cache.compiled(fn, batch=batch)
+            self.fn = cache.compiled(fn, flags, batch=batch)
         else:
             self.fn = fn.map(batch, "serial")
         self.batch = batch

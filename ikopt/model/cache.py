@@ -11,8 +11,9 @@ later process.
 * Location: ``$IKOPT_CACHE_DIR``, else ``$XDG_CACHE_HOME/ikopt``, else ``~/.cache/ikopt``;
   ``IKOPT_CACHE_DIR=off`` disables the cache (everything is built in memory, nothing compiled).
 * Compiled code: ``$IKOPT_CC`` (default: ``gcc``, else ``cc``, when on the PATH) with
-  ``$IKOPT_CFLAGS`` (default ``-O0``: measured in BENCHMARKS.md, higher levels compile much
-  longer for a small gain); ``IKOPT_COMPILE=0`` keeps the interpreted functions. The interpreted
+  ``$IKOPT_CFLAGS`` (default ``-O0`` for the NLP's node derivatives: measured in BENCHMARKS.md,
+  higher levels compile much longer for a small gain; :data:`EVALUATION_FLAGS` for the small
+  evaluation-only batch functions); ``IKOPT_COMPILE=0`` keeps the interpreted functions. The interpreted
   SX functions are the fallback whenever no compiler is found or compiling fails. PMKE's
   prediction solve (:mod:`ikopt.local.prediction_solver`) is compiled through the same cache
   (``IKOPT_COMPILE_PREDICTION=0`` keeps it interpreted).
@@ -43,6 +44,13 @@ log = logging.getLogger(__name__)
 
 #: Bump when the cached functions' meaning changes.
 FORMAT = 1
+
+#: Flags of the evaluation-only batch functions (:class:`ikopt.model.batch.BatchFunction`: the
+#: candidates' rollout terms, projection and scoring, a few hundred to a thousand instructions):
+#: measured on the Panda pose line, -O2 evaluates the rollout terms 4.1x, the scoring 3.3x and
+#: the projection 3.6x faster than -O0 for 0.1-0.3 s more compile time each, bit for bit the
+#: same numbers (no fused multiply-add: ``-ffp-contract=off``); ``$IKOPT_CFLAGS`` overrides.
+EVALUATION_FLAGS = "-O2 -ffp-contract=off"
 
 _MEMO: dict[str, tuple[list[ca.Function], list[ca.Function] | None, str]] = {}
 
