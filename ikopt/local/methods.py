@@ -99,7 +99,7 @@ class WeightedPseudoinverse(VelocityMethod):
 
     def joint_velocity(self, terms, v, secondary=None):
         J = terms.J
-        Winv_JT = self.W_inv @ np.swapaxes(J, 1, 2)
+        Winv_JT = self.W_inv @ terms.transposed_jacobian()
         return _gram_solve(J, Winv_JT, v, self.damping)
 
 
