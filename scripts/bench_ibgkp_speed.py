@@ -3,10 +3,14 @@ the Panda position line and pose line against case 1a, each with an empty cache 
 the cache filled by that first run, interleaved in one run of this script; optionally the same
 configs run by another source tree (``--baseline-src``, e.g. ``git archive`` of an older commit)
 in the same run. Whole-process wall times from ``/usr/bin/time`` (``time.perf_counter`` around
-the process when it is missing); ratios are against case 1a in the same cache state.
+the process when it is missing); ratios are against case 1a in the same cache state. With a
+baseline, ``--pairs N`` more fresh case 1a processes of each code run in turn (this commit with
+the cache its first run filled, then the baseline), and the planner times' medians and the
+ratio of each pair are reported: on a shared machine one process of each is not enough to
+compare two planner times of a few tenths of a second.
 
     python scripts/bench_ibgkp_speed.py --write
-    python scripts/bench_ibgkp_speed.py --baseline-src /tmp/ikopt-48d4d58 --write
+    python scripts/bench_ibgkp_speed.py --baseline-src /tmp/ikopt-48d4d58 --pairs 7 --write
 """
 
 from __future__ import annotations
@@ -20,6 +24,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _report import ROOT, commit, machine, write_section
@@ -59,6 +65,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline-src", type=Path, default=None,
                     help="another ikopt source tree run in the same session (empty cache only)")  # fmt: skip
+    ap.add_argument("--pairs", type=int, default=7,
+                    help="interleaved case 1a pairs (this commit, baseline) with a baseline")  # fmt: skip
     ap.add_argument("--write", action="store_true", help="write the table into BENCHMARKS.md")
     args = ap.parse_args()
     rows = []
@@ -74,6 +82,16 @@ def main() -> None:
                 r = run(config, tmp / f"out-{len(rows)}", dict(os.environ), args.baseline_src)
                 rows.append({"case": label, "code": "baseline", "cache": "-", **r})
                 print(f"{label:22s} baseline {r['wall']:7.2f} s  best {r['best']:.9g}")
+        pairs = []
+        if args.baseline_src is not None:
+            env = dict(os.environ, IKOPT_CACHE_DIR=str(tmp / "cache-0"))  # case 1a's filled cache
+            config = CONFIGS["case 1a (planar)"]
+            for k in range(args.pairs):
+                ours = run(config, tmp / f"pair-{k}-this", env)["timings"]["total"]
+                base = run(config, tmp / f"pair-{k}-base", dict(os.environ),
+                           args.baseline_src)["timings"]["total"]  # fmt: skip
+                pairs.append((ours, base))
+                print(f"case 1a pair {k + 1}: planner {ours:.3f} s vs baseline {base:.3f} s")
     ref = {(r["code"], r["cache"]): r["wall"] for r in rows if r["case"] == "case 1a (planar)"}
     lines = [
         "| case | code | cache | wall [s] | ratio to case 1a (same code and cache) | planner [s] "
@@ -89,7 +107,23 @@ def main() -> None:
             f"| {t.get('candidates', float('nan')):.2f} | {t.get('level_0', float('nan')):.2f} "
             f"| {t.get(final, float('nan')) if final else float('nan'):.2f} | {r['best']:.9g} |"
         )
-    base = f" --baseline-src {args.baseline_src}" if args.baseline_src else ""
+    base = f" --baseline-src {args.baseline_src} --pairs {args.pairs}" if args.baseline_src else ""
+    paired = ""
+    if pairs:
+        ours, theirs = (np.array(v) for v in zip(*pairs, strict=True))
+        ratio = ours / theirs
+        paired = (
+            f"\nCase 1a planner time (result.json `timings_s.total`), {len(pairs)} more fresh "
+            "processes of each code in turn (this commit with the cache filled above, then the "
+            "baseline):\n\n"
+            "| code | planner median [s] | min [s] | max [s] |\n| --- | ---: | ---: | ---: |\n"
+            f"| this commit (cache filled) | {np.median(ours):.3f} | {ours.min():.3f} "
+            f"| {ours.max():.3f} |\n"
+            f"| baseline | {np.median(theirs):.3f} | {theirs.min():.3f} | {theirs.max():.3f} |\n\n"
+            f"Ratio this commit / baseline, pair by pair: median {np.median(ratio):.2f} "
+            f"(min {ratio.min():.2f}, max {ratio.max():.2f}); ratio of the medians "
+            f"{np.median(ours) / np.median(theirs):.2f}.\n"
+        )
     body = (
         "### IBGKP end to end on the Panda (issue 13)\n\n"
         f"Command: `python scripts/bench_ibgkp_speed.py{base} --write` — commit {commit()}, "
@@ -97,7 +131,7 @@ def main() -> None:
         "`/usr/bin/time`, in this order per case: empty cache, then the cache that run filled"
         + (", then the baseline source tree (its own code, no cache)" if base else "")
         + ". Ratios are measured in this one run, against case 1a in the same code and cache "
-        "state.\n\n" + "\n".join(lines) + "\n"
+        "state.\n\n" + "\n".join(lines) + "\n" + paired
     )
     print(body)
     if args.write:
