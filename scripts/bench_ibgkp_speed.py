@@ -4,13 +4,14 @@ the cache filled by that first run, interleaved in one run of this script; optio
 configs run by another source tree (``--baseline-src``, e.g. ``git archive`` of an older commit)
 in the same run. Whole-process wall times from ``/usr/bin/time`` (``time.perf_counter`` around
 the process when it is missing); ratios are against case 1a in the same cache state. With a
-baseline, ``--pairs N`` more fresh case 1a processes of each code run in turn (this commit with
-the cache its first run filled, then the baseline), and the planner times' medians and the
-ratio of each pair are reported: on a shared machine one process of each is not enough to
-compare two planner times of a few tenths of a second.
+baseline, ``--pairs N`` more rounds follow, each a fresh process of case 1a with this commit
+(the cache its first run filled) and with the baseline and of the two Panda lines with this
+commit (cache filled): medians over the rounds and the ratios round by round (case 1a this
+commit / baseline; Panda / case 1a) are reported, since on a shared machine one process of each
+is not enough to compare planner times of a few tenths of a second.
 
     python scripts/bench_ibgkp_speed.py --write
-    python scripts/bench_ibgkp_speed.py --baseline-src /tmp/ikopt-48d4d58 --pairs 7 --write
+    python scripts/bench_ibgkp_speed.py --baseline-src /tmp/ikopt-48d4d58 --pairs 5 --write
 """
 
 from __future__ import annotations
@@ -65,15 +66,16 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline-src", type=Path, default=None,
                     help="another ikopt source tree run in the same session (empty cache only)")  # fmt: skip
-    ap.add_argument("--pairs", type=int, default=7,
-                    help="interleaved case 1a pairs (this commit, baseline) with a baseline")  # fmt: skip
+    ap.add_argument("--pairs", type=int, default=5,
+                    help="rounds of case 1a (this commit, baseline) and the Panda lines (filled)")  # fmt: skip
     ap.add_argument("--write", action="store_true", help="write the table into BENCHMARKS.md")
     args = ap.parse_args()
-    rows = []
+    rows, caches = [], {}
     with tempfile.TemporaryDirectory(prefix="ikopt-bench-speed-") as tmp:
         tmp = Path(tmp)
         for label, config in CONFIGS.items():
-            env = dict(os.environ, IKOPT_CACHE_DIR=str(tmp / f"cache-{len(rows)}"))
+            caches[label] = tmp / f"cache-{len(caches)}"
+            env = dict(os.environ, IKOPT_CACHE_DIR=str(caches[label]))
             for state in ("empty", "filled"):
                 r = run(config, tmp / f"out-{len(rows)}", env)
                 rows.append({"case": label, "code": "this commit", "cache": state, **r})
@@ -82,16 +84,19 @@ def main() -> None:
                 r = run(config, tmp / f"out-{len(rows)}", dict(os.environ), args.baseline_src)
                 rows.append({"case": label, "code": "baseline", "cache": "-", **r})
                 print(f"{label:22s} baseline {r['wall']:7.2f} s  best {r['best']:.9g}")
-        pairs = []
-        if args.baseline_src is not None:
-            env = dict(os.environ, IKOPT_CACHE_DIR=str(tmp / "cache-0"))  # case 1a's filled cache
-            config = CONFIGS["case 1a (planar)"]
-            for k in range(args.pairs):
-                ours = run(config, tmp / f"pair-{k}-this", env)["timings"]["total"]
-                base = run(config, tmp / f"pair-{k}-base", dict(os.environ),
-                           args.baseline_src)["timings"]["total"]  # fmt: skip
-                pairs.append((ours, base))
-                print(f"case 1a pair {k + 1}: planner {ours:.3f} s vs baseline {base:.3f} s")
+        rounds = []  # per round: (label, code) -> (wall [s], planner [s])
+        for k in range(args.pairs if args.baseline_src is not None else 0):
+            runs = {}
+            for label, config in CONFIGS.items():
+                env = dict(os.environ, IKOPT_CACHE_DIR=str(caches[label]))
+                r = run(config, tmp / f"round-{k}-{len(runs)}", env)
+                runs[label, "this commit"] = (r["wall"], r["timings"]["total"])
+                if label == "case 1a (planar)":
+                    r = run(config, tmp / f"round-{k}-base", dict(os.environ), args.baseline_src)
+                    runs[label, "baseline"] = (r["wall"], r["timings"]["total"])
+            rounds.append(runs)
+            print(f"round {k + 1}: " + ", ".join(f"{a} {b}: {w:.2f} s (planner {p:.3f} s)"
+                                                  for (a, b), (w, p) in runs.items()))  # fmt: skip
     ref = {(r["code"], r["cache"]): r["wall"] for r in rows if r["case"] == "case 1a (planar)"}
     lines = [
         "| case | code | cache | wall [s] | ratio to case 1a (same code and cache) | planner [s] "
@@ -109,20 +114,35 @@ def main() -> None:
         )
     base = f" --baseline-src {args.baseline_src} --pairs {args.pairs}" if args.baseline_src else ""
     paired = ""
-    if pairs:
-        ours, theirs = (np.array(v) for v in zip(*pairs, strict=True))
-        ratio = ours / theirs
+    if rounds:
+        keys = list(rounds[0])
+        wall = {key: np.array([r[key][0] for r in rounds]) for key in keys}
+        plan = {key: np.array([r[key][1] for r in rounds]) for key in keys}
+        one = ("case 1a (planar)", "this commit")
+        table = ["| case | code | wall median [s] | planner median [s] | planner min [s] "
+                 "| planner max [s] |", "| --- | --- | ---: | ---: | ---: | ---: |"]  # fmt: skip
+        for key in keys:
+            p = plan[key]
+            table.append(f"| {key[0]} | {key[1]} | {np.median(wall[key]):.2f} "
+                         f"| {np.median(p):.3f} | {p.min():.3f} | {p.max():.3f} |")  # fmt: skip
+
+        def spread(x):
+            return f"median {np.median(x):.2f} (min {x.min():.2f}, max {x.max():.2f})"
+
+        ratios = [f"case 1a planner time, this commit / baseline: "
+                  f"{spread(plan[one] / plan['case 1a (planar)', 'baseline'])}"]  # fmt: skip
+        ratios += [f"{label} wall / case 1a wall (this commit, cache filled): "
+                   f"{spread(wall[label, 'this commit'] / wall[one])}"
+                   for label in CONFIGS if label != one[0]]  # fmt: skip
         paired = (
-            f"\nCase 1a planner time (result.json `timings_s.total`), {len(pairs)} more fresh "
-            "processes of each code in turn (this commit with the cache filled above, then the "
-            "baseline):\n\n"
-            "| code | planner median [s] | min [s] | max [s] |\n| --- | ---: | ---: | ---: |\n"
-            f"| this commit (cache filled) | {np.median(ours):.3f} | {ours.min():.3f} "
-            f"| {ours.max():.3f} |\n"
-            f"| baseline | {np.median(theirs):.3f} | {theirs.min():.3f} | {theirs.max():.3f} |\n\n"
-            f"Ratio this commit / baseline, pair by pair: median {np.median(ratio):.2f} "
-            f"(min {ratio.min():.2f}, max {ratio.max():.2f}); ratio of the medians "
-            f"{np.median(ours) / np.median(theirs):.2f}.\n"
+            f"\n{len(rounds)} more rounds, each a fresh process of: case 1a with this commit "
+            "(the cache filled above) and with the baseline, the Panda position and pose lines "
+            "with this commit (their caches filled above); medians over the rounds, ratios "
+            "round by round:\n\n"
+            + "\n".join(table)
+            + "\n\n"
+            + "\n".join(f"* {r}" for r in ratios)
+            + "\n"
         )
     body = (
         "### IBGKP end to end on the Panda (issue 13)\n\n"
