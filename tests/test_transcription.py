@@ -142,6 +142,20 @@ def test_pickled_transcription_solves_the_same():
     np.testing.assert_array_equal(other.objectives(Q0[None])[0], tr.objectives(Q0[None])[0])
 
 
+def test_last_stats_are_one_solves():
+    """Ipopt's statistics after a solve count that solve alone (the solver's buffer accumulates
+    over solves): the same call counts for the same solve repeated, one Hessian per iteration."""
+    tr = Transcription(problem("case_1a"), 13)
+    Q0 = lsv_guess(problem("case_1a"), planar_start(0.3, 1), 13)
+    counts = []
+    for _ in range(2):
+        out = tr.solve(Q0)
+        st = tr.last_stats
+        counts.append({k: v for k, v in st.items() if k.startswith("n_call_")})
+        assert st["iter_count"] == out.iterations == st["n_call_nlp_hess_l"]
+    assert counts[0] == counts[1]
+
+
 @pytest.mark.parametrize("intervals", (13, 100))
 def test_torque_objective_uses_the_acceleration_scheme(intervals):
     """Case 2a: objective = sum ||rnea(q, qd, qdd)||^2 dt, qdd_0 = (qd_1 - qd_0)/dt (1e-12 rel)."""

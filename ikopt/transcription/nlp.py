@@ -47,6 +47,10 @@ from ikopt.model.batch import BatchFunction
 from ikopt.problem.problem import InitialKind, Problem
 from ikopt.transcription import differences, structured
 
+#: Solver statistics that count over a function buffer's solves (:meth:`Transcription.last_stats`
+#: reports one solve's share).
+_COUNTERS = ("n_call_", "t_wall_", "t_proc_")
+
 #: Ipopt return statuses counted as converged.
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
@@ -549,7 +553,11 @@ class Transcription:
         for i, a in enumerate(args):
             local.buffer.set_arg(i, memoryview(a))
         local.eval()
-        local.stats = local.buffer.stats()
+        # the buffer's memory counts calls and times over all its solves: this solve's share
+        totals, before = local.buffer.stats(), getattr(local, "totals", {})
+        local.stats = {k: v - before.get(k, 0) if k.startswith(_COUNTERS) else v
+                       for k, v in totals.items()}  # fmt: skip
+        local.totals = totals
         return {name: out.copy() for name, out in zip(S.name_out(), local.out, strict=True)}, (
             local.stats
         )
