@@ -474,12 +474,56 @@ def weighted_rollouts(
 ) -> BatchRun:
     """Weighted-pseudoinverse trajectories (eq. 3-8), one per weight (B, n, n) from the matching
     row of ``starts`` (B, nq) [rad]: integrated at ``dt`` [s] with full error correction (gain
-    1 / dt), no stop rule, no dynamics, logged every ``substeps`` steps, over ``duration`` [s]
-    (default: the tasks'); ``compiled``: the per-configuration terms compiled to C. The
-    candidates of IBGKP and of pmke_global's first prediction."""
-    settings = EngineSettings(
-        dt=dt, feedback_gain=1.0 / dt, rules=(), indices=False, log_every=substeps,
-        dynamics=False, compiled=compiled,
+    1 / dt), no stop rule but the solver's (a non-finite state ends a trajectory), no dynamics,
+    logged every ``substeps`` steps, over ``duration`` [s] (default: the tasks'); ``compiled``:
+    the step compiled to C. The candidates of IBGKP and of pmke_global's first prediction.
+
+    The engine's scheme (:class:`_Scheme`: the same terms, step and numbers as
+    :func:`run_batch` with these settings) without its per-node metrics, rules, integrals
+    and series. Logged: q, qd, qdd; torques and the series NaN, the integrals NaN but ``time``
+    (no dynamics)."""
+    settings = EngineSettings(dt=dt, feedback_gain=1.0 / dt, rules=(), indices=False,
+                              log_every=substeps, dynamics=False, compiled=compiled)  # fmt: skip
+    method = WeightedPseudoinverse(weights)
+    q0, T, N = _checked_start(robot, method, tasks, starts, settings, duration, None)
+    if N < 1:
+        raise ValueError(f"duration {T} s is shorter than one step of {dt} s")
+    B, n = q0.shape
+    scheme = _Scheme(robot, method, tasks, settings, None, n)
+    t_all = np.arange(N + 1) * dt
+    x_ref, xd_ref, xdd_ref = reference_samples(tasks, t_all)
+    logged = np.arange(0, N + 1, substeps)
+    (q_log, qd_log, qdd_log, tau_log), series, integrals = empty_logs(B, len(logged), n, n, False)
+    record = StopRecord.start(B, N)
+    ends = np.array([round(task.duration / dt) for task in tasks])
+    live, rows = np.ones(B, dtype=bool), np.arange(B)
+    q, qd, qdd_cur = q0.copy(), np.zeros((B, n)), np.zeros((B, n))
+    for k in range(N + 1):
+        terms = scheme.terms(q, qd)
+        if k == 0 and np.any(xd_ref[0]):  # zero on rest-to-rest tasks
+            qd = scheme.initial_velocity(terms, xd_ref[0])
+            terms = scheme.terms(q, qd)
+        if k < N:
+            q_next, qd_next, qdd_next = scheme.step(k, t_all[k], q, qd, terms, x_ref[k],
+                                                    x_ref[k + 1], xd_ref[k], xdd_ref[k])  # fmt: skip
+        finite = np.isfinite(q).all(axis=1) & np.isfinite(qd).all(axis=1)
+        record.apply_rules((), {}, finite, live, rows, k, float(t_all[k]))
+        if k % substeps == 0:
+            j = k // substeps
+            q_log[live, j], qd_log[live, j] = q[live], qd[live]
+            qdd_log[live, j] = (qdd_next if k == 0 else qdd_cur)[live]
+        record.end_tasks(live, rows, ends, k)
+        if not live.any():
+            break
+        if k < N:
+            keep = live[:, None]
+            q = np.where(keep, q_next, q)
+            qd = np.where(keep, qd_next, qd)
+            qdd_cur = np.where(keep, qdd_next, 0.0)
+    for name in integrals:
+        integrals[name] = record.nodes * dt if name == "time" else np.full(B, np.nan)
+    return BatchRun(
+        t=t_all[logged], q=q_log, qd=qd_log, qdd=qdd_log, tau=tau_log, series=series,
+        integrals=integrals, fired=record.fired, singular=record.singular, nodes=record.nodes,
+        dt=dt,
     )  # fmt: skip
-    return run_batch(robot, WeightedPseudoinverse(weights), tasks, starts, settings,
-                     duration=duration)  # fmt: skip

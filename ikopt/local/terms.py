@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ikopt.model.batch import BatchFunction
 from ikopt.model.robot import Robot
 from ikopt.task.base import Task
 
@@ -16,20 +17,27 @@ from ikopt.task.base import Task
 class Terms:
     """Per batch element b: x (B, value_size) task values, J (B, m, n) task Jacobians,
     Jdqd (B, m) drifts (for position tasks [m], [m/rad], [m/s^2]),
-    M (B, n, n) [kg m^2], n (B, n) [N m] (Coriolis, centrifugal and gravity)."""
+    M (B, n, n) [kg m^2], n (B, n) [N m] (Coriolis, centrifugal and gravity); ``JT`` the
+    transposed Jacobians (B, n, m) in contiguous storage when at hand (None: transpose J)."""
 
     x: np.ndarray
     J: np.ndarray
     Jdqd: np.ndarray
     M: np.ndarray
     n: np.ndarray
+    JT: np.ndarray | None = None
+
+    def transposed_jacobian(self) -> np.ndarray:
+        """J^T (B, n, m): ``JT`` when given (a matmul with contiguous storage gives the same
+        numbers as with the transposed view, 2.3-2.7x faster), else a view of J."""
+        return self.JT if self.JT is not None else np.swapaxes(self.J, 1, 2)
 
 
 class BatchTerms:
     """Evaluates :class:`Terms` for B configurations at once (``threads`` worker threads).
     With ``dynamics=False`` only x and J are computed (M is the identity, n and Jdqd zero).
-    ``compiled``: the per-configuration function compiled to C through
-    :func:`ikopt.model.cache.compiled` (interpreted when that is not possible)."""
+    ``compiled``: the per-configuration function compiled to C through the cache
+    (:class:`ikopt.model.batch.BatchFunction`)."""
 
     def __init__(
         self,
@@ -43,7 +51,7 @@ class BatchTerms:
         S, T = robot.symbolic, task.functions(robot)
         q = ca.SX.sym("q", robot.nq)
         qd = ca.SX.sym("qd", robot.nv)
-        n, m, p = robot.nv, task.dim, task.value_size
+        n, m = robot.nv, task.dim
         outs = [T.value(q), ca.vec(T.jacobian(q))]
         if dynamics:
             outs += [T.drift(q, qd), ca.vec(S.mass_matrix(q)), S.nonlinear(q, qd)]
@@ -56,43 +64,22 @@ class BatchTerms:
         self.robot, self.task = robot, task
         self.batch = batch
         self.single = single
-        if compiled:
-            from ikopt.model import cache
-
-            single = cache.compiled(single)
-        if batch == 1:
-            self.fn = single
-        elif threads > 1:
-            self.fn = single.map(batch, "thread", threads)
-        else:
-            self.fn = single.map(batch, "serial")
-
-        self._sizes = (p, m * n, m, n * n, n)
-        self._buffer, self._eval = self.fn.buffer()
+        self._fn = BatchFunction(single, batch, threads, compiled)
 
     def __call__(self, q: np.ndarray, qd: np.ndarray) -> Terms:
-        """Terms at configurations ``q`` (B, nq) [rad] and velocities ``qd`` (B, nv) [rad/s].
-
-        Evaluated through a CasADi function buffer straight into numpy arrays: a C-ordered
-        (B, k) array is the column-major (k, B) matrix the mapped function reads and writes.
-        """
+        """Terms at configurations ``q`` (B, nq) [rad] and velocities ``qd`` (B, nv) [rad/s],
+        in one mapped call (:class:`ikopt.model.batch.BatchFunction`)."""
         B, m, n = q.shape[0], self.task.dim, self.robot.nv
-        q = np.ascontiguousarray(q, dtype=float)
-        qd = np.ascontiguousarray(qd, dtype=float)
-        outs = [np.empty((B, size)) for size in self._sizes]
-        self._buffer.set_arg(0, memoryview(q))
-        self._buffer.set_arg(1, memoryview(qd))
-        for i, out in enumerate(outs):
-            self._buffer.set_res(i, memoryview(out))
-        self._eval()
-        x, J, Jdqd, M, nle = outs
+        x, J, Jdqd, M, nle = self._fn(q, qd)
         # contiguous copies: numpy's matmul kernels depend on memory layout, and identical
         # layouts for every batch size keep batched and one-by-one runs bit-for-bit equal
         c = np.ascontiguousarray
+        JT = J.reshape(B, n, m)  # the column-major Jacobians are the transposes, contiguous
         return Terms(
             x=x,
-            J=c(J.reshape(B, n, m).transpose(0, 2, 1)),
+            J=c(JT.transpose(0, 2, 1)),
             Jdqd=Jdqd,
             M=c(M.reshape(B, n, n).transpose(0, 2, 1)),
             n=nle,
+            JT=JT,
         )

@@ -11,8 +11,9 @@ later process.
 * Location: ``$IKOPT_CACHE_DIR``, else ``$XDG_CACHE_HOME/ikopt``, else ``~/.cache/ikopt``;
   ``IKOPT_CACHE_DIR=off`` disables the cache (everything is built in memory, nothing compiled).
 * Compiled code: ``$IKOPT_CC`` (default: ``gcc``, else ``cc``, when on the PATH) with
-  ``$IKOPT_CFLAGS`` (default ``-O0``: measured in BENCHMARKS.md, higher levels compile much
-  longer for a small gain); ``IKOPT_COMPILE=0`` keeps the interpreted functions. The interpreted
+  ``$IKOPT_CFLAGS`` (default ``-O0`` for the NLP's node derivatives: measured in BENCHMARKS.md,
+  higher levels compile much longer for a small gain; :data:`EVALUATION_FLAGS` for the small
+  evaluation-only batch functions); ``IKOPT_COMPILE=0`` keeps the interpreted functions. The interpreted
   SX functions are the fallback whenever no compiler is found or compiling fails. PMKE's
   prediction solve (:mod:`ikopt.local.prediction_solver`) is compiled through the same cache
   (``IKOPT_COMPILE_PREDICTION=0`` keeps it interpreted).
@@ -43,6 +44,13 @@ log = logging.getLogger(__name__)
 
 #: Bump when the cached functions' meaning changes.
 FORMAT = 1
+
+#: Flags of the evaluation-only batch functions (:class:`ikopt.model.batch.BatchFunction`: the
+#: candidates' rollout terms, projection and scoring, a few hundred to a thousand instructions):
+#: measured on the Panda pose line, -O2 evaluates the rollout terms 4.1x, the scoring 3.3x and
+#: the projection 3.6x faster than -O0 for 0.1-0.3 s more compile time each, bit for bit the
+#: same numbers (no fused multiply-add: ``-ffp-contract=off``); ``$IKOPT_CFLAGS`` overrides.
+EVALUATION_FLAGS = "-O2 -ffp-contract=off"
 
 _MEMO: dict[str, tuple[list[ca.Function], list[ca.Function] | None, str]] = {}
 
@@ -184,27 +192,33 @@ def node_functions(
     return functions, native, how
 
 
-def compiled(fn: ca.Function, default_flags: str = "-O0") -> ca.Function:
+def compiled(fn: ca.Function, default_flags: str = "-O0", batch: int | None = None) -> ca.Function:
     """``fn`` compiled to C through the cache (for evaluation only: the compiled function has
     no derivatives; flags ``$IKOPT_CFLAGS``, else ``default_flags``), or ``fn`` itself when the
-    cache is off, no compiler is found or compiling fails."""
+    cache is off, no compiler is found or compiling fails. With ``batch``: ``fn`` mapped over
+    ``batch`` columns (serial) and that loop compiled, keyed by ``fn``'s serialisation and the
+    batch size (a map's own serialisation grows with the batch: 8.6 ms against 0.36 ms for
+    IBGKP's 1,521 planar candidates)."""
+    target = fn if batch is None else fn.map(batch, "serial")
     folder, cc = cache_dir(), compiler(default_flags)
     if folder is None or cc is None:
-        return fn
+        return target
     h = hashlib.sha256(f"ikopt-function {FORMAT} casadi {ca.__version__}\n".encode())
     h.update(fn.serialize().encode())
+    if batch is not None:
+        h.update(f"\nmap serial {batch}".encode())
     memo = _compiled_key(h.hexdigest()[:32], cc)
     if memo in _MEMO:
         return _MEMO[memo][1][0]
     folder.mkdir(parents=True, exist_ok=True)
-    loaded = _load_compiled(folder / f"{memo}.so", [fn.name()])
+    loaded = _load_compiled(folder / f"{memo}.so", [target.name()])
     if loaded is None:
         try:
-            loaded = _load_compiled(_compile(folder, memo, [fn], cc), [fn.name()])
+            loaded = _load_compiled(_compile(folder, memo, [target], cc), [target.name()])
         except (OSError, subprocess.CalledProcessError) as exc:
-            log.warning("compiling %s failed (%s); interpreted", fn.name(), exc)
-    out = loaded[0] if loaded else fn
-    _MEMO[memo] = ([fn], [out], "compiled")
+            log.warning("compiling %s failed (%s); interpreted", target.name(), exc)
+    out = loaded[0] if loaded else target
+    _MEMO[memo] = ([target], [out], "compiled")
     return out
 
 

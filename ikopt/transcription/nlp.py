@@ -30,6 +30,7 @@ vector; guesses start them at max(-p, 0) dt.
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -42,8 +43,13 @@ from ikopt.constraints import Constraint
 from ikopt.costs import Cost, Lifted, WeightedSum
 from ikopt.errors import ModelError
 from ikopt.model import cache
+from ikopt.model.batch import BatchFunction
 from ikopt.problem.problem import InitialKind, Problem
 from ikopt.transcription import differences, structured
+
+#: Solver statistics that count over a function buffer's solves (:meth:`Transcription.last_stats`
+#: reports one solve's share).
+_COUNTERS = ("n_call_", "t_wall_", "t_proc_")
 
 #: Ipopt return statuses counted as converged.
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -274,11 +280,30 @@ class Transcription:
     def _node_map(self) -> sp.csr_matrix:
         """A ((nq + 4 nv + n_slack) nodes x n_variables): the node variables z_k = (q_k, qd_k,
         qdd_k, qd_central_k, qdd_central_k, s_k), stacked node after node, as a linear map of
-        the decision vector."""
-        xs = ca.SX.sym("x", self.n_variables)
-        Z = ca.vec(ca.vertcat(*self._node_inputs(xs)))
-        A = ca.Function("node_map", [xs], [ca.jacobian(Z, xs)])
-        return sp.csr_matrix(A(np.zeros(self.n_variables)).sparse())
+        the decision vector. The difference schemes act on each joint alike, so their
+        coefficients are those of :meth:`_differences` applied to unit impulses at the free
+        nodes (numeric, the same arithmetic as the SX graph's derivative; 7x faster to build)."""
+        nq, N, F = self.problem.robot.nq, self.nodes, self.free_nodes
+        blocks = [np.asarray(D, dtype=float) for D in self._differences(ca.DM.eye(F))]
+        blocks[0] = blocks[0].T  # Qfull (F x N) -> (N x F) like the others
+        nz = 5 * nq + self.n_slack
+        rows, cols, vals = [], [], []
+        joint = np.arange(nq)
+        for b, D in enumerate(blocks):  # D[k, j]: the coefficient of free node j at node k
+            k, j = np.nonzero(D)
+            rows.append((k[:, None] * nz + b * nq + joint).ravel())
+            cols.append((j[:, None] * nq + joint).ravel())
+            vals.append(np.repeat(D[k, j], nq))
+        if self.n_slack:
+            k, slot = np.divmod(np.arange(N * self.n_slack), self.n_slack)
+            rows.append(k * nz + 5 * nq + slot)
+            cols.append(self.n_positions + np.arange(N * self.n_slack))
+            vals.append(np.ones(N * self.n_slack))
+        A = sp.coo_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(nz * N, self.n_variables),
+        )
+        return A.tocsr()
 
     def _combination(self, R: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
         """K_f (1 x R nodes) and K_g (n_g x R nodes): the objective and the constraints as
@@ -434,15 +459,19 @@ class Transcription:
     def objectives(self, Qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The objective (C,) and the integral-constraint values (C, n_extra) of many
         trajectories Qs (C, nodes, nq), in one mapped call of the integrands alone (no
-        tracking or path constraints)."""
+        tracking or path constraints; compiled as one C loop over the trajectories unless
+        ``options.compiled`` is False, :class:`ikopt.model.batch.BatchFunction`)."""
         C = Qs.shape[0]
-        X = Qs[:, : self.free_nodes].reshape(C, -1).T
-        p = self.x_ref.reshape(-1, order="F")
-        out = np.asarray(self._integrals_fn().map(C)(X, np.tile(p[:, None], (1, C))))
-        return out[0], out[1:].T
+        X = np.ascontiguousarray(Qs[:, : self.free_nodes]).reshape(C, -1)
+        fn = self._integrals_fn()
+        if C not in self._integrals_batch:
+            compiled = self.options.compiled is not False
+            self._integrals_batch[C] = BatchFunction(fn, C, compiled=compiled)
+        out = self._integrals_batch[C](X)[0]
+        return out[:, 0], out[:, 1:]
 
     def _integrals_fn(self) -> ca.Function:
-        """(x, p) -> [f; extra integrals], from the integrands alone (built on first use)."""
+        """x -> [f; extra integrals], from the integrands alone (built on first use)."""
         if not hasattr(self, "_integrals"):
             robot = self.problem.robot
             q, qd = ca.SX.sym("q", robot.nq), ca.SX.sym("qd", robot.nv)
@@ -458,14 +487,10 @@ class Transcription:
             )  # fmt: skip
             X = ca.MX.sym("Q", robot.nq, self.free_nodes)
             Qfull, QD, QDD, QDC, QDDC = self._differences(X)
-            if self.options.compiled is not False:
-                node = cache.compiled(node)  # evaluated only: never differentiated
             Gb, Gc = node.map(self.nodes)(Qfull, QD.T, QDD.T, QDC.T, QDDC.T)
             values = ca.mtimes(Gb, ca.DM(self.weights)) + ca.mtimes(Gc, ca.DM(self.trapezoid))
-            P = ca.MX.sym("p", self.x_ref.size)  # unused: the integrands do not see the task
-            self._integrals = ca.Function(
-                "integrals", [ca.vec(X), P], [values], ["x", "p"], ["values"]
-            )
+            self._integrals = ca.Function("integrals", [ca.vec(X)], [values], ["x"], ["values"])
+            self._integrals_batch: dict[int, BatchFunction] = {}
         return self._integrals
 
     def violation(self, x: np.ndarray, g: np.ndarray) -> tuple[float, float]:
@@ -490,25 +515,63 @@ class Transcription:
             ubg[len(ubg) - self.n_extra :] = extra_upper
         x0 = np.clip(self.variables(Q0), self.lbx, self.ubx)
         p = self.x_ref.reshape(-1, order="F")
-        sol = self.solver(x0=x0, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=ubg)
-        stats = self.solver.stats()
-        x = np.asarray(sol["x"]).ravel()
-        g = np.asarray(sol["g"]).ravel()
+        sol, stats = self._call_solver(x0=x0, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg,
+                                       ubg=ubg)  # fmt: skip
+        x, g = sol["x"], sol["g"]
         saved, self.ubg = self.ubg, ubg
         viol, track = self.violation(x, g)
         self.ubg = saved
         extra = tuple(float(v) for v in g[len(g) - self.n_extra :]) if self.n_extra else ()
         return SolveOutcome(
             Q=self.full_grid(x),
-            objective=float(sol["f"]),
+            objective=float(sol["f"][0]),
             status=str(stats.get("return_status", "unknown")),
             iterations=int(stats.get("iter_count", -1)),
             violation=viol,
             tracking_error=track,
             time=time.perf_counter() - start,
             extra_values=extra,
-            lam_g=np.asarray(sol["lam_g"]).ravel(),
+            lam_g=sol["lam_g"],
         )
+
+    def _call_solver(self, **inputs: np.ndarray) -> tuple[dict[str, np.ndarray], dict]:
+        """One Ipopt call through a function buffer of the solver (one per thread): numpy in,
+        numpy out, no DM conversions (0.3 of 1.8 ms per solve on case 1a's first level).
+        Returns copies of the outputs by name and the solve's statistics (also kept as
+        ``last_stats``). Inputs not given are zero (the solver's defaults)."""
+        local = self.__dict__.get("_buffers")
+        if local is None:
+            local = self._buffers = threading.local()
+        S = self.solver
+        if not hasattr(local, "buffer"):
+            local.buffer, local.eval = S.buffer()
+            local.out = [np.empty(S.numel_out(i)) for i in range(S.n_out())]
+            for i, out in enumerate(local.out):
+                local.buffer.set_res(i, memoryview(out))
+        args = [np.ascontiguousarray(inputs.get(name, np.zeros(S.numel_in(i))), dtype=float)
+                for i, name in enumerate(S.name_in())]  # fmt: skip
+        for i, a in enumerate(args):
+            local.buffer.set_arg(i, memoryview(a))
+        local.eval()
+        # the buffer's memory counts calls and times over all its solves: this solve's share
+        totals, before = local.buffer.stats(), getattr(local, "totals", {})
+        local.stats = {k: v - before.get(k, 0) if k.startswith(_COUNTERS) else v
+                       for k, v in totals.items()}  # fmt: skip
+        local.totals = totals
+        return {name: out.copy() for name, out in zip(S.name_out(), local.out, strict=True)}, (
+            local.stats
+        )
+
+    @property
+    def last_stats(self) -> dict:
+        """Ipopt's statistics of this thread's last :meth:`solve` (timings per callback)."""
+        return self._buffers.stats
+
+    def __getstate__(self) -> dict:
+        """Pickled without the solver's per-thread buffers (rebuilt on the next solve)."""
+        state = dict(self.__dict__)
+        state.pop("_buffers", None)
+        return state
 
     def reduced_hessian_eigenvalues(
         self, Q: np.ndarray, lam_g: np.ndarray | None = None, active_tol: float = 1e-7
