@@ -267,28 +267,33 @@ def test_context_lost_with_its_only_worker_is_scattered_again(cluster, tmp_path,
     assert "scattered again" in caplog.text
 
 
-def interrupt_client(args: list[str], out: Path) -> tuple[int | None, bytes]:
+def interrupt_client(args: list[str], out: Path, workers) -> tuple[int | None, bytes]:
     """Start ``ikopt`` ARGS as a client process, SIGINT it once ``out`` holds a first finished
     record; its exit status (None: it had already finished: the signal came too late) and
-    stderr."""
+    stderr. The worker processes are frozen (SIGSTOP) from the first record until the client
+    has exited, so no further task can finish between the record and the signal."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen([sys.executable, "-m", "ikopt.cli", *args], cwd=ROOT, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
     try:
         wait_for(lambda: (out / "tasks").is_dir() and records(out) >= 1, "a first record")
+        for w in workers:
+            w.send_signal(signal.SIGSTOP)
         if proc.poll() is not None:
             return None, proc.communicate()[1]
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=WAIT_S)
     finally:
+        for w in workers:
+            w.send_signal(signal.SIGCONT)
         if proc.poll() is None:
             proc.kill()
             proc.wait(5)
     return proc.returncode, err
 
 
-#: Attempts at interrupting a client mid-run (12 short tasks on two workers can all finish
-#: between the first record and the signal on a fast machine: that attempt is repeated).
+#: Attempts at interrupting a client mid-run (the workers are frozen at the first record, but
+#: the client may still hold every result already: that attempt is repeated).
 INTERRUPT_ATTEMPTS = 3
 
 
@@ -303,7 +308,7 @@ def test_interrupted_client_resumes_only_the_unfinished_tasks(
         out = tmp_path / f"ws{attempt}"
         args = ["workspace", str(serial["ws_config"]), "--out", str(out), "--scheduler",
                 cluster.address]  # fmt: skip
-        code, err = interrupt_client(args, out)
+        code, err = interrupt_client(args, out, cluster.workers)
         if code is not None and records(out) < 12:
             break  # the signal landed mid-run
     else:
