@@ -15,6 +15,7 @@ from ikopt.task import (
     PlanarTask,
     PoseTask,
     PositionAxisTask,
+    PositionTask,
     SlerpOrientation,
     SmoothProfile,
 )
@@ -50,7 +51,9 @@ def _cases():
     )
     planar = get_robot("planar3r")
     planar_task = PlanarTask(_line([0.3, 0.1], 2), 0.2, 1.0)
-    return {"pose": (panda, pose), "position_axis": (ur5, axis), "planar": (planar, planar_task)}
+    position = PositionTask(_line(M.translation))
+    return {"pose": (panda, pose), "position_axis": (ur5, axis), "planar": (planar, planar_task),
+            "position": (panda, position)}  # fmt: skip
 
 
 CASES = _cases()
@@ -69,6 +72,21 @@ def test_symbolic_task_functions_equal_numeric(name):
         assert_close(np.asarray(fns.jacobian(qi)), task.jacobian(robot, qi), 1e-12, "jacobian")
         assert_close(np.asarray(fns.drift(qi, qdi)).ravel(), task.drift(robot, qi, qdi), 1e-11,
                      "drift")  # fmt: skip
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_error_and_jacobian_equal_the_two_calls_bit_for_bit(name):
+    """The one-pass error and Jacobian (the predictive guesses' Gauss-Newton steps) are the
+    numbers of error() and jacobian() exactly, also right after the robot's data held another
+    configuration."""
+    robot, task = CASES[name]
+    q, _, _ = random_states(robot, 8, seed=5)
+    ref = task.reference(0.4).value[0]
+    for qi, other in zip(q, q[::-1]):
+        robot.frame_placement(other, task.frame)  # leave another configuration in the data
+        e, J = task.error_and_jacobian(robot, qi, ref)
+        assert np.array_equal(e, task.error(robot, qi, ref))
+        assert np.array_equal(J, task.jacobian(robot, qi))
 
 
 @pytest.mark.parametrize("name", list(CASES))

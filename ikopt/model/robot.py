@@ -227,6 +227,17 @@ class Robot:
             self.model, self.data, q, self.frame_id(frame), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         ).copy()
 
+    def frame_placement_and_jacobian(
+        self, q: np.ndarray, frame: str | None = None
+    ) -> tuple[pin.SE3, np.ndarray]:
+        """:meth:`frame_placement` and :meth:`frame_jacobian` from one Pinocchio pass (the
+        Jacobian pass places the frame as the forward kinematics does: the same numbers)."""
+        fid = self.frame_id(frame)
+        J = pin.computeFrameJacobian(
+            self.model, self.data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        ).copy()
+        return self.data.oMf[fid].copy(), J
+
     def frame_drift(self, q: np.ndarray, qd: np.ndarray, frame: str | None = None) -> np.ndarray:
         """Classical acceleration of ``frame`` at zero joint acceleration (6): dJ/dt qd,
         [m/s^2] over [rad/s^2], world-aligned."""

@@ -177,6 +177,27 @@ class Task(ABC):
         """Task Jacobian J (m x nv)."""
         return self.select(robot.frame_jacobian(q, self.frame))
 
+    #: True when the task value is :meth:`placement_value` of the frame's world placement and
+    #: the Jacobian :meth:`select`'s rows of the frame Jacobian (position, pose, planar).
+    value_from_placement = False
+
+    def placement_value(self, M) -> np.ndarray:
+        """The task value of the frame's world placement ``M`` (a ``pinocchio.SE3``), for tasks
+        with :attr:`value_from_placement`."""
+        raise NotImplementedError(f"{type(self).__name__}: the value is not the placement's")
+
+    def error_and_jacobian(
+        self, robot: Robot, q: np.ndarray, ref: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`error` and :meth:`jacobian` at one configuration; with
+        :attr:`value_from_placement` both from one Pinocchio pass (the Jacobian pass places the
+        frame with the same products as the forward kinematics: the same numbers, bit for bit,
+        as the two calls, for the Gauss-Newton steps of the predictive methods' guesses)."""
+        if not self.value_from_placement:
+            return self.error(robot, q, ref), self.jacobian(robot, q)
+        M, J = robot.frame_placement_and_jacobian(q, self.frame)
+        return self.difference(ref, self.placement_value(M)), self.select(J)
+
     def drift(self, robot: Robot, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """dJ/dt qd (m)."""
         return self.select(robot.frame_drift(q, qd, self.frame))

@@ -102,10 +102,14 @@ class PlanarTask(Task):
             return frame_rows[list(_ROWS)]
         return frame_rows[list(_ROWS), :]
 
-    def value(self, robot: Robot, q: np.ndarray) -> np.ndarray:
-        M = robot.frame_placement(q, self.frame)
+    value_from_placement = True
+
+    def placement_value(self, M) -> np.ndarray:
         R = M.rotation
         return np.array([M.translation[0], M.translation[1], np.arctan2(R[1, 0], R[0, 0])])
+
+    def value(self, robot: Robot, q: np.ndarray) -> np.ndarray:
+        return self.placement_value(robot.frame_placement(q, self.frame))
 
     def reference_points(self, t, anchor=None) -> np.ndarray:
         x = self.trajectory.sample(t).x

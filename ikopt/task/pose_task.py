@@ -120,9 +120,13 @@ class PoseTask(Task):
     def select(self, frame_rows):
         return frame_rows
 
-    def value(self, robot: Robot, q: np.ndarray) -> np.ndarray:
-        M = robot.frame_placement(q, self.frame)
+    value_from_placement = True
+
+    def placement_value(self, M) -> np.ndarray:
         return pose_values(M.translation, M.rotation)
+
+    def value(self, robot: Robot, q: np.ndarray) -> np.ndarray:
+        return self.placement_value(robot.frame_placement(q, self.frame))
 
     def reference_points(self, t, anchor=None) -> np.ndarray:
         return self.trajectory.sample(t).x

@@ -75,8 +75,13 @@ class PositionTask(Task):
             return frame_rows[rows]
         return frame_rows[rows, :]  # CasADi: rows of a matrix, or entries of a column
 
+    value_from_placement = True
+
+    def placement_value(self, M) -> np.ndarray:
+        return M.translation[list(self.axes)].copy()
+
     def value(self, robot: Robot, q: np.ndarray) -> np.ndarray:
-        return robot.frame_placement(q, self.frame).translation[list(self.axes)].copy()
+        return self.placement_value(robot.frame_placement(q, self.frame))
 
     def reference_points(self, t, anchor=None) -> np.ndarray:
         x = self.trajectory.sample(t).x

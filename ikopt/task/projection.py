@@ -4,6 +4,7 @@ kinematics built on it."""
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import casadi as ca
@@ -15,13 +16,21 @@ from ikopt.model.robot import Robot
 from ikopt.task.base import Task
 
 
+@functools.cache
+def _identity(m: int) -> np.ndarray:
+    """The m x m identity, made once (read-only: shared between calls)."""
+    eye = np.eye(m)
+    eye.flags.writeable = False
+    return eye
+
+
 def minimum_norm_step(J: np.ndarray, e: np.ndarray, regularization: float = 0.0) -> np.ndarray:
     """The minimum-norm dq with J dq = -e, batched over leading axes: J (..., m, n), e (..., m);
     ``regularization`` adds ``r I`` to J J^T (0 for the exact pseudoinverse)."""
     Jt = np.swapaxes(J, -1, -2)
     JJt = J @ Jt
     if regularization:
-        JJt = JJt + regularization * np.eye(J.shape[-2])
+        JJt = JJt + regularization * _identity(J.shape[-2])
     return -(Jt @ np.linalg.solve(JJt, e[..., None]))[..., 0]
 
 
@@ -97,10 +106,10 @@ def gauss_newton(
     methods' guesses and the variational manifold tracing take)."""
     q = np.array(q, dtype=float)
     for _ in range(iterations):
-        e = task.error(robot, q, ref)
+        e, J = task.error_and_jacobian(robot, q, ref)
         if tol > 0 and np.linalg.norm(e) < tol:
             break
-        step = minimum_norm_step(task.jacobian(robot, q), e, regularization)
+        step = minimum_norm_step(J, e, regularization)
         q = integrate(robot, q[None], step[None])[0]
     return q
 
