@@ -416,10 +416,7 @@ def _march(scheme: _Scheme, q0, N: int, logs, series, integrals, record: StopRec
         if not active.any():
             break
         if k < N:
-            keep = active[:, None]
-            q = np.where(keep, q_next, q)
-            qd = np.where(keep, qd_next, qd)
-            qdd_cur = np.where(keep, qdd_next, 0.0)
+            q, qd, qdd_cur = _advance(active, q, qd, q_next, qd_next, qdd_next)
         if progress is not None and (k % chunk == 0 or k == N):
             progress(k, N)
 
@@ -460,6 +457,13 @@ def run_batch(
         series=series, integrals=integrals, fired=record.fired, singular=record.singular,
         nodes=record.nodes, dt=dt,
     )  # fmt: skip
+
+
+def _advance(live, q, qd, q_next, qd_next, qdd_next):
+    """The next step's (q, qd, qdd) where ``live`` (B,), the current (q, qd) and zero
+    acceleration where a trajectory has ended."""
+    keep = live[:, None]
+    return np.where(keep, q_next, q), np.where(keep, qd_next, qd), np.where(keep, qdd_next, 0.0)
 
 
 def weighted_rollouts(
@@ -516,10 +520,7 @@ def weighted_rollouts(
         if not live.any():
             break
         if k < N:
-            keep = live[:, None]
-            q = np.where(keep, q_next, q)
-            qd = np.where(keep, qd_next, qd)
-            qdd_cur = np.where(keep, qdd_next, 0.0)
+            q, qd, qdd_cur = _advance(live, q, qd, q_next, qd_next, qdd_next)
     for name in integrals:
         integrals[name] = record.nodes * dt if name == "time" else np.full(B, np.nan)
     return BatchRun(

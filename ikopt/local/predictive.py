@@ -490,8 +490,14 @@ class PredictiveSecondary:
         Q, iters, ok = self.nlp.solve(q, x_ref, dT, guess)
         self.update_times.append(self._clock() - start)
         self.iterations.append(iters)
-        if not ok or not np.all(np.isfinite(Q)):
-            self.failures += 1  # keep the previous spline: a failed prediction is not used
+        self._adopt(b, t, q, qd, qdd, Q if ok and np.all(np.isfinite(Q)) else None, dT)
+
+    def _adopt(self, b, t, q, qd, qdd, Q, dT) -> None:
+        """Trajectory b's new prediction Q (h, n) [rad] made at t [s] with step dT [s]: its
+        spline from the current q, qd, qdd; None, a failed prediction: counted, and the
+        previous spline is kept."""
+        if Q is None:
+            self.failures += 1
             return
         self.guess[b] = Q
         self.coef[b] = self.spline.coefficients(q, qd, qdd, Q, dT)

@@ -101,12 +101,7 @@ class GlobalPredictiveSecondary(PredictiveSecondary):
         elapsed = self._clock() - start
         self.update_times.append(elapsed)
         self.first_times.append(elapsed)
-        if Q is None:
-            self.failures += 1
-            return
-        self.guess[b] = Q
-        self.coef[b] = self.spline.coefficients(q, qd, qdd, Q, dT)
-        self.t0[b], self.dT[b] = t, dT
+        self._adopt(b, t, q, qd, qdd, Q, dT)
 
     def _onto_path(self, q, seed, x_ref, iterations: int | None = None) -> np.ndarray:
         """PMKE's warm-start projection (:meth:`PredictiveSecondary._onto_path`) with

@@ -33,6 +33,7 @@ class BatchFunction:
         else:
             self.fn = fn.map(batch, "serial")
         self.batch = batch
+        self.sizes_in = tuple(self.single.numel_in(i) for i in range(self.single.n_in()))
         self.sizes_out = tuple(self.single.numel_out(i) for i in range(self.single.n_out()))
         self._buffer, self._eval = self.fn.buffer()
 
@@ -40,8 +41,7 @@ class BatchFunction:
         """The outputs (B, size_out) at the inputs (B, size_in) (each a numpy array)."""
         inputs = [np.ascontiguousarray(a, dtype=float) for a in args]
         B = inputs[0].shape[0]
-        sizes = [self.single.numel_in(i) for i in range(len(inputs))]
-        if self.batch != B or any(a.shape != (B, k) for a, k in zip(inputs, sizes, strict=True)):
+        if self.batch != B or any(a.shape != (B, k) for a, k in zip(inputs, self.sizes_in)):
             shapes = [a.shape for a in inputs]
             raise ValueError(f"{self.single.name()}: inputs {shapes} for a batch of {self.batch}")
         outs = [np.empty((B, size)) for size in self.sizes_out]

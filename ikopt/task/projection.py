@@ -44,7 +44,7 @@ class BatchProjector:
         q, ref = ca.SX.sym("q", robot.nq), ca.SX.sym("ref", task.value_size)
         f = ca.Function(
             "projection_terms", [q, ref],
-            [ca.densify(fns.error(q, ref)), ca.densify(ca.vec(fns.jacobian(q)))],
+            [fns.error(q, ref), ca.vec(fns.jacobian(q))],  # densified by BatchFunction
             ["q", "ref"], ["e", "J"],
         )  # fmt: skip
         self.fn = BatchFunction(f, batch, compiled=compiled)
