@@ -138,7 +138,7 @@ class LocalSettings(Settings):
             freeze=self.freeze,
             cost="indices" if pmci else "kinetic",
             ki=self.ki_coefficients,
-            max_iter=self.prediction_iterations or 20,
+            max_iter=self.prediction_iterations or PredictionSettings.max_iter,
             min_step=self.min_prediction_step or (0.005 if glob else 0.002),
             hessian="samples" if glob else "graph",
         )
@@ -149,10 +149,9 @@ class LocalSettings(Settings):
 
         if self.method is not MethodKind.PMKE_GLOBAL:
             return None
-        projection = self.warm_start_projection
-        return GlobalStartSettings(candidates=self.start_candidates or 1024,
-                                   solves=self.start_solves or 8,
-                                   projection=0 if projection is None else projection)  # fmt: skip
+        given = {"candidates": self.start_candidates, "solves": self.start_solves,
+                 "projection": self.warm_start_projection}  # fmt: skip
+        return GlobalStartSettings(**{k: v for k, v in given.items() if v is not None})
 
     def validate(self) -> None:
         for key in ("start_candidates", "start_solves", "warm_start_projection"):
