@@ -135,11 +135,12 @@ class Evaluation:
 def electrical_summary(series: NodeSeries, weights: np.ndarray) -> dict:
     """The motors' energies [J] (exact, non-smooth evaluation; with the actuators' own
     regeneration, and with none and full recovery; central scheme, trapezoid rule), peak current
-    [A] and voltage [V] per joint (at the nodes of the backward scheme, where the current and
+    [A] and voltage [V] per joint (at the central scheme's nodes too, where the current and
     voltage limits hold)."""
     from ikopt.costs import CopperLosses, ElectricalEnergy, PositiveWork
+    from ikopt.costs.motor import on_scheme
 
-    motor = series.motor
+    motor = on_scheme(series, weights)[0].motor
     out = {"electrical_energy_J": ElectricalEnergy().integral(series, weights)}
     for label, r in (("no_regeneration", 0.0), ("full_regeneration", 1.0)):
         out[f"electrical_energy_{label}_J"] = ElectricalEnergy(regeneration=r).integral(

@@ -379,8 +379,8 @@ def header() -> list[str]:
         "NLP on the Panda used that (a jump to full speed in one step, -46 % against the fine "
         "integration). 'Potential-energy change' is V(q_N) - V(q_0) (Pinocchio): energy the "
         "plan stores (> 0) or takes out of the arm's height (< 0). Peak current and voltage "
-        "are at the nodes of the backward scheme, where the current and voltage limits are "
-        "imposed. The actuator numbers are illustrative (problems/electrical/*.yaml say so per "
+        "are at the central scheme's nodes, where the energy integrates and the current and "
+        "voltage limits hold. The actuator numbers are illustrative (problems/electrical/*.yaml say so per "
         "value). The Panda line is the 6-D pose line (problems/spatial/panda_pose_line.yaml "
         "with the actuators of problems/electrical/panda_line.yaml) from the fixed start "
         "configuration (problems/electrical/panda_pose_line_fixed.yaml; why fixed: below).",

@@ -308,14 +308,33 @@ def test_panda_electrical_optimum_agrees_and_saves_energy(regeneration, panda_ke
     assert grid < cost.integral(ke.series, ke.weights)
 
 
+def central_by_hand(q: np.ndarray, dt: float):
+    """Velocities and accelerations of the central scheme at a rest start, written out: interior
+    (q_{k+1} - q_{k-1}) / (2 dt), (q_{k+1} - 2 q_k + q_{k-1}) / dt^2; each end node the mean
+    and the difference over its half cell of the face velocities (rest v_0 = 0; the one-sided
+    second-order v_N at the end)."""
+    qd, qdd = np.empty_like(q), np.empty_like(q)
+    for k in range(1, len(q) - 1):
+        qd[k] = (q[k + 1] - q[k - 1]) / (2 * dt)
+        qdd[k] = (q[k + 1] - 2 * q[k] + q[k - 1]) / dt**2
+    v_half = (q[1] - q[0]) / dt
+    qd[0], qdd[0] = v_half / 2, v_half / (dt / 2)
+    v_last, v_end = (q[-1] - q[-2]) / dt, (3 * q[-1] - 4 * q[-2] + q[-3]) / (2 * dt)
+    qd[-1], qdd[-1] = (v_last + v_end) / 2, (v_end - v_last) / (dt / 2)
+    return qd, qdd
+
+
 def test_summary_reports_the_electrical_metrics():
     """Evaluation.summary has the electrical block when the robot has actuators, and its peak
-    current is the largest |i| of the motor equations written out here (1e-10)."""
+    current and voltage are the largest |i|, |V| of the motor equations written out here on
+    the central scheme's velocities and accelerations, the nodes the energy integrates on and
+    the limits hold at (1e-10)."""
     problem = load_problem(ELECTRICAL / "validation_line.yaml")
     traj = quickstart_trajectory(problem)
     out = evaluate(problem, traj).summary()["electrical"]
     act = problem.robot.actuators.actuators[0]
-    _, i, V, _ = motor_by_hand(problem.robot, traj.q, traj.qd, traj.qdd, act)
+    qd, qdd = central_by_hand(traj.q, traj.dt)
+    _, i, V, _ = motor_by_hand(problem.robot, traj.q, qd, qdd, act)
     assert_close(out["peak_current_A"], np.abs(i).max(), TOL)
     assert_close(out["peak_voltage_V"], np.abs(V).max(), TOL)
     assert out["electrical_energy_full_regeneration_J"] <= out["electrical_energy_J"]
@@ -326,16 +345,19 @@ def test_summary_reports_the_electrical_metrics():
 @pytest.mark.parametrize("cls", (MotorCurrentLimit, MotorVoltageLimit), ids=lambda c: c.name)
 def test_motor_limit_is_active_and_kept(cls):
     """With the limit at 80 % of the unconstrained optimum's peak, IBGKP's optimum keeps it to
-    1e-6 (exact evaluation) and touches it (within 1e-4 of the limit)."""
+    1e-6 (exact evaluation on the central scheme's nodes, written out independently in
+    test_summary_reports_the_electrical_metrics) and touches it (within 1e-4 of the limit).
+    With the NLP's limit on the backward scheme's nodes instead, both cases fail here."""
     problem = load_problem(ELECTRICAL / "validation_line.yaml")
     problem = dataclasses.replace(problem, costs=((1.0, KineticEnergy()),))
     free = solve_coarse(problem).evaluation
-    peak = np.abs(cls(np.full(3, 1.0)).values(free.series)).max(axis=0)
+    con = cls(np.full(3, 1.0))
+    peak = np.abs(con.values(con.on_scheme(free.series))).max(axis=0)
     limit = 0.8 * peak.max()
     limited = dataclasses.replace(problem, constraints=(cls(np.full(3, limit)),))
     res = solve_coarse(limited)
     assert res.success
-    values = np.abs(cls(np.full(3, limit)).values(res.evaluation.series))
+    values = np.abs(con.values(con.on_scheme(res.evaluation.series)))
     assert res.evaluation.violations[cls.name] <= 1e-6
     assert values.max() >= limit - 1e-4
 

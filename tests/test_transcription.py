@@ -11,6 +11,7 @@ than 1e-9 relative.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 
 import numpy as np
@@ -427,19 +428,24 @@ def _derivatives(trans: Transcription, x, p, lam_f, lam_g):
 
 
 @pytest.mark.parametrize(
-    "name, with_extra",
-    [("case_1a", False), ("case_3a", False), ("case_2e", False), ("case_1a", True),
-     ("electrical/validation_line", False), ("electrical/validation_line", True)],
+    "name, with_extra, with_limit",
+    [("case_1a", False, False), ("case_3a", False, False), ("case_2e", False, False),
+     ("case_1a", True, False), ("electrical/validation_line", False, False),
+     ("electrical/validation_line", True, False), ("electrical/validation_line", False, True)],
 )  # fmt: skip
-def test_structured_derivatives_equal_casadi_ones(name, with_extra):
+def test_structured_derivatives_equal_casadi_ones(name, with_extra, with_limit):
     """The per-node assembled gradient, Jacobian and Hessian of the Lagrangian equal CasADi's
     derivatives of the whole mapped graph at a random point, to 1e-9 relative (free, cyclic,
     torque cost with friction, an integral constraint, the electrical cost on the central
-    scheme with the trapezoid rule)."""
+    scheme with the trapezoid rule, motor current and voltage limits on the central scheme)."""
+    from ikopt.constraints import MotorCurrentLimit, MotorVoltageLimit
     from ikopt.costs.squared_torque import SquaredTorque
     from ikopt.transcription.nlp import IpoptOptions
 
     prob = problem(name)
+    if with_limit:
+        limits = (MotorCurrentLimit(np.full(3, 0.3)), MotorVoltageLimit(np.full(3, 5.0)))
+        prob = dataclasses.replace(prob, constraints=(*prob.constraints, *limits))
     extra = [SquaredTorque()] if with_extra else []
     mine = Transcription(prob, 6, extra=extra)
     ref = Transcription(

@@ -26,6 +26,9 @@ class Constraint(ABC):
     friction: bool = False
     #: whether the constraint needs the robot's actuator model (``robot.actuators``)
     requires_actuators: bool = False
+    #: the difference scheme its velocities and accelerations come from: "backward" (eq. 3-20)
+    #: or "central" (q, qd, qdd at the same instant; :mod:`ikopt.transcription.differences`)
+    scheme: str = "backward"
 
     @abstractmethod
     def expression(self, robot: Robot, q, qd, qdd):
@@ -37,7 +40,15 @@ class Constraint(ABC):
 
     @abstractmethod
     def values(self, series: NodeSeries) -> np.ndarray:
-        """The constrained quantity at every node (N, rows), numerically."""
+        """The constrained quantity at every node (N, rows), numerically, from the series'
+        own velocities and accelerations (:meth:`on_scheme` picks the series of ``scheme``)."""
+
+    def on_scheme(self, series: NodeSeries) -> NodeSeries:
+        """The series of this constraint's difference scheme: ``series`` itself (backward), or
+        its central-scheme twin when the constraint is central and the series knows its grid."""
+        if self.scheme == "central" and series.central is not None:
+            return series.central[0]
+        return series
 
     def position_bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
         """(lower, upper) [rad] when the constraint is a box on q alone, else None."""
@@ -45,7 +56,7 @@ class Constraint(ABC):
 
     def violation(self, series: NodeSeries) -> float:
         """The largest violation of the bounds along a trajectory (0 when kept)."""
-        v = self.values(series)
+        v = self.values(self.on_scheme(series))
         lo, hi = self.bounds()
         return float(max(np.max(lo - v, initial=0.0), np.max(v - hi, initial=0.0)))
 

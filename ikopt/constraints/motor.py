@@ -13,9 +13,13 @@ from ikopt.model.motor import actuated_indices, symbolic_motor_state
 class MotorBound(JointBound):
     """|h_i| <= limit_i for a motor quantity h per velocity coordinate (``limit`` has nv entries,
     inf where no motor is limited). The NLPs see the smoothed Coulomb friction (``smoothing``),
-    the evaluation the exact one."""
+    the evaluation the exact one. Like the motor costs, the limit holds on the central
+    difference scheme (q, qd, qdd at the same instant: the current's inertial part at t_k, not
+    the backward scheme's acceleration centred at t_{k-1}), at the nodes the energy integrates
+    on and where the results report the peaks."""
 
     requires_actuators = True
+    scheme = "central"
 
     def __init__(self, limit, smoothing: Smoothing | None = None) -> None:
         super().__init__(limit)
@@ -42,4 +46,5 @@ class MotorBound(JointBound):
         out = super().describe()
         out.pop("friction", None)
         out["smoothing_velocity_rad_s"] = self.smoothing.velocity
+        out["scheme"] = self.scheme
         return out

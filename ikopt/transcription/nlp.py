@@ -180,7 +180,8 @@ class Transcription:
             start += part.size
         clipped = ca.vertcat(ca.SX(0, 1), *(part.clipped for part in pieces))
         outs = [task.functions(robot).error(q, xr), *integrands]
-        path = [c.expression(robot, q, qd, qdd) for c in self.constraints]
+        path = [c.expression(robot, q, *((qdc, qddc) if c.scheme == "central" else (qd, qdd)))
+                for c in self.constraints]  # fmt: skip
         if self.n_slack:
             path.append(s + self.dt * clipped)  # the lifted clips: s >= -p dt [J]
         outs.append(ca.vertcat(*path) if path else ca.SX(0, 1))
