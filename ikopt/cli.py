@@ -162,6 +162,12 @@ def cmd_run(args) -> int:
     )
     print(f"  max tracking error {s['max_tracking_error_m']:.3g} m  "
           f"max limit violation {s['max_limit_violation']:.3g}")  # fmt: skip
+    if "electrical" in s:
+        e = s["electrical"]
+        print(f"  electrical energy {e['electrical_energy_J']:.6g} J (no regeneration "
+              f"{e['electrical_energy_no_regeneration_J']:.6g} J, full "
+              f"{e['electrical_energy_full_regeneration_J']:.6g} J)  peak current "
+              f"{e['peak_current_A']:.3g} A  peak voltage {e['peak_voltage_V']:.3g} V")  # fmt: skip
     print(f"  written to {out}/ in {result.timings['total']:.2f} s")
     return EXIT_SUCCESS if result.success else EXIT_NOT_SOLVED
 

@@ -50,12 +50,16 @@ def read_result(folder: Path) -> dict:
 
 
 def replay_config(
-    tmp_path: Path, trajectory: Path = REPLAY_CSV, name: str = "replay", figures: bool = False
+    tmp_path: Path,
+    trajectory: Path = REPLAY_CSV,
+    name: str = "replay",
+    figures: bool = False,
+    problem: str = "validation_line.yaml",
 ) -> Path:
     """A run config replaying ``trajectory`` on the validation line (cheap: no optimisation)."""
     path = tmp_path / f"{name}.yaml"
     doc = {
-        "problem": str(PROBLEMS / "validation_line.yaml"),
+        "problem": str(PROBLEMS / problem),
         "planner": {"kind": "replay", "trajectory": str(trajectory)},
         "output": {"figures": figures},
     }
@@ -105,6 +109,17 @@ def test_run_quickstart_trajectory_files_agree(quickstart):
     csv = np.loadtxt(quickstart / "trajectory.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(csv, stacked, rtol=0, atol=1e-15)
     assert csv.shape == (len(stacked), 10)
+
+
+def test_run_with_actuators_writes_the_motor_figure_and_prints_the_joules(tmp_path, capsys):
+    """A robot with actuators gets motors.png (a PNG) beside the other figures, and the run's
+    summary line gives the electrical energy of result.json (6 significant digits)."""
+    config = replay_config(tmp_path, figures=True, problem="electrical/validation_line.yaml")
+    out = tmp_path / "out"
+    assert main(["run", str(config), "--out", str(out)]) == 0
+    assert (out / "motors.png").read_bytes().startswith(PNG_MAGIC)
+    energy = read_result(out)["metrics"]["electrical"]["electrical_energy_J"]
+    assert f"electrical energy {energy:.6g} J" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("name", ["trajectory.csv", "trajectory.npz"])

@@ -20,7 +20,7 @@ def test_every_example_has_a_test():
     tested = {
         "planar_ibgkp", "planar_local", "planar_pmke", "planar_variational", "planar_replay",
         "planar_pareto", "planar_campaign", "planar_workspace", "panda_ibgkp", "panda_local",
-        "custom_cost", "ur5_torch",
+        "custom_cost", "ur5_torch", "planar_electrical",
     }  # fmt: skip
     assert {p.stem for p in EXAMPLES.glob("*.py")} == tested
 
@@ -114,3 +114,16 @@ def test_ur5_torch_tracks_position_and_axis():
     s = result.evaluation.summary()
     assert result.success
     assert s["max_tracking_error_m"] < 1e-3 and s["max_tracking_error_orientation_rad"] < 1e-3
+
+
+def test_planar_electrical_plan_draws_fewer_joules_within_the_current_limit(tmp_path):
+    """The min-E plan draws less electrical energy than the min-KE plan (the exact evaluation),
+    both keep the 0.35 A current limit to 1e-6, and each result is saved."""
+    plans = run("planar_electrical", str(tmp_path))
+    energy = {k: r.evaluation.summary()["electrical"]["electrical_energy_J"]
+              for k, r in plans.items()}  # fmt: skip
+    assert energy["electrical_energy"] < 0.9 * energy["kinetic_energy"]
+    for name, result in plans.items():
+        assert result.success
+        assert result.evaluation.violations["motor_current"] <= 1e-6
+        assert (tmp_path / name / "result.json").is_file()

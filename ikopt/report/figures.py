@@ -4,7 +4,10 @@
   [N^2 m^2 s] and running kinetic-energy integral [J s] over time;
 * joint figure: stroboscopic plot of the arm over the path (projected on the task plane for
   spatial arms), then joint positions, velocities, torques and powers per joint
-  (joint 1 blue, 2 red, 3 yellow, further joints from the tab10 cycle).
+  (joint 1 blue, 2 red, 3 yellow, further joints from the tab10 cycle);
+* motor figure (robots with actuators): per motor the current [A] and voltage [V] with the
+  problem's limits, the power drawn from the supply [W], and the running electrical energy [J],
+  all on the central scheme the motor costs integrate on.
 """
 
 from __future__ import annotations
@@ -144,3 +147,37 @@ def obstacle_figure(problem: Problem, runs: dict, strobes: int = 12, title: str 
 def save(fig, path) -> None:
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def motor_figure(problem: Problem, ev: Evaluation, title: str = ""):
+    """Per motor current [A] and voltage [V] (dashed: the problem's limits), power drawn from
+    the supply [W] (the actuators' own regeneration), and the running electrical energy [J]
+    (trapezoid rule), on the central difference scheme (:mod:`ikopt.costs.motor`)."""
+    from ikopt.costs import ElectricalEnergy
+    from ikopt.model.motor import actuators_of
+
+    series, weights = ev.series.central or (ev.series, ev.weights)
+    motor, actuators = series.motor, actuators_of(series.robot)
+    supply = ElectricalEnergy().node_power(actuators, motor)
+    t = ev.trajectory.t
+    fig, axes = plt.subplots(4, 1, figsize=(7, 9), sharex=True)
+    panels = ((motor.current, "current [A]", "motor_current"),
+              (motor.voltage, "voltage [V]", "motor_voltage"),
+              (supply, "supply power [W]", None))  # fmt: skip
+    for ax, (y, label, limit) in zip(axes, panels):
+        for j in range(y.shape[1]):
+            ax.plot(t, y[:, j], color=joint_colour(j), lw=1.0, label=f"motor {j + 1}")
+        con = problem.constraint(limit) if limit else None
+        for bound in () if con is None else np.unique(con.bounds()[1]):
+            ax.axhline(bound, color="k", ls="--", lw=0.8)
+            ax.axhline(-bound, color="k", ls="--", lw=0.8)
+        ax.set_ylabel(label, fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=min(4, motor.current.shape[1]))
+    axes[3].plot(t, np.cumsum(weights * supply.sum(axis=1)), color="k", lw=1.2)
+    axes[3].set_ylabel("electrical energy [J]", fontsize=8)
+    axes[3].grid(alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(title or "motors")
+    fig.tight_layout()
+    return fig

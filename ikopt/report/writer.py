@@ -53,5 +53,9 @@ def write_result(
             figures.save(
                 figures.joint_figure(problem, result.evaluation, title), staging / "joints.png"
             )
+            if problem.robot.actuators is not None:
+                figures.save(
+                    figures.motor_figure(problem, result.evaluation, title), staging / "motors.png"
+                )
 
     return write_result_folder(out_dir, result, problem, inputs, add_figures)
