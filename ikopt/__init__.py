@@ -62,6 +62,7 @@ _EXPORTS = {
     # the problem
     "Problem": "ikopt.problem",
     "InitialCondition": "ikopt.problem",
+    "FinalCondition": "ikopt.problem",
     "InitialKind": "ikopt.problem",
     # planners, results, evaluation
     "plan": "ikopt.planners",

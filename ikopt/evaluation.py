@@ -220,7 +220,8 @@ def clearance_report(problem: Problem, traj: JointTrajectory) -> dict | None:
 
 
 def boundary_violations(problem: Problem, traj: JointTrajectory) -> dict[str, float]:
-    """Violations of the boundary conditions: rest start, cyclic closure, fixed start."""
+    """Violations of the boundary conditions: rest start, cyclic closure, fixed start and fixed
+    end (max |q_0 - q0|, max |q_N - q_T| [rad])."""
     cyclic = problem.initial.kind is InitialKind.CYCLIC
     viol = {}
     if problem.initial.zero_velocity and not cyclic:
@@ -231,4 +232,6 @@ def boundary_violations(problem: Problem, traj: JointTrajectory) -> dict[str, fl
         viol["initial_configuration"] = float(
             np.abs(traj.q[0] - problem.initial.configuration).max()
         )
+    if problem.fixed_end:
+        viol["final_configuration"] = float(np.abs(traj.q[-1] - problem.final.configuration).max())
     return viol

@@ -77,6 +77,18 @@ BAD_PROBLEMS = {
         "robot.urdf", "'nope.urdf'", "no such file",
     ),
     "unknown_cost": (VALID, _set(("cost",), "energy"), "cost", "'energy'", "unknown cost"),
+    "final_off_the_path_end": (
+        VALID, _set(("final",), {"configuration": [0.0, 0.0, 0.0]}),
+        "final.configuration", "[0.0, 0.0, 0.0]", "off the path's end",
+    ),
+    "final_wrong_length": (
+        VALID, _set(("final",), {"configuration": [0.0, 0.0]}),
+        "final.configuration", "[0.0, 0.0]", "expected 3 values",
+    ),
+    "final_unknown_key": (
+        VALID, _set(("final",), {"configuration": [0.0, 0.0, 0.0], "velocity": 0.0}),
+        "final.velocity", "0.0", "unknown key",
+    ),
 }  # fmt: skip
 
 # name: (file text, key, value as shown, reason)

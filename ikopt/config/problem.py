@@ -30,6 +30,7 @@ from ikopt.model.robot import Robot, TaskSpace
 from ikopt.model.urdf import load_urdf
 from ikopt.problem.problem import (
     START_TOLERANCE,
+    FinalCondition,
     InitialCondition,
     InitialKind,
     Problem,
@@ -105,6 +106,7 @@ def build_problem(spec: schema.ProblemYaml, reader: Reader, base_dir: Path) -> P
         costs=costs,
         constraints=constraints,
         initial=initial,
+        final=_final(spec.final),
         source=reader.source,
         check_reach=spec.task.check_reach,
         description=spec.description,
@@ -367,6 +369,13 @@ def _initial(spec: schema.InitialYaml, robot: Robot, reader: Reader) -> InitialC
     if spec.kind is InitialKind.FIXED and q0 is None:
         reader.fail("initial.configuration", None, "a fixed initial condition needs it")
     return InitialCondition(kind=spec.kind, configuration=q0, zero_velocity=spec.zero_velocity)
+
+
+def _final(spec: schema.FinalYaml) -> FinalCondition:
+    """The end condition as given (the problem checks it against the robot, the start, the
+    path's end and the joint box, its errors naming ``final.configuration`` in this file)."""
+    q = spec.configuration
+    return FinalCondition(None if q is None else np.array(q, dtype=float))
 
 
 def _task(spec: schema.TaskYaml, robot: Robot, reader: Reader, initial, base_dir: Path) -> Task:

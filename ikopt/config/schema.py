@@ -279,6 +279,15 @@ class InitialYaml:
 
 
 @dataclass(frozen=True)
+class FinalYaml:
+    configuration: Vector | None = field(
+        None, unit="[rad]",
+        doc="q(T), a fixed end configuration (its task value must be the path's end); "
+        "absent: a free end",
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
 class ProblemYaml:
     name: str = field(doc="problem label")
     robot: str | RobotYaml = field(doc="built-in name or a robot mapping")
@@ -288,6 +297,7 @@ class ProblemYaml:
     )
     constraints: ConstraintsYaml = field(ConstraintsYaml())
     initial: InitialYaml = field(InitialYaml())
+    final: FinalYaml = field(FinalYaml())
     scene: SceneYaml | None = field(None, doc="obstacles and the robot's collision primitives")
     description: str = field("")
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from ikopt.local.engine import weighted_rollouts
 from ikopt.problem.problem import Problem
-from ikopt.task.projection import BatchProjector
+from ikopt.task.projection import BatchProjector, integrate
 
 
 def joint_box(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
@@ -156,3 +156,49 @@ def weighted_trajectories(
         last = max(0, (int(run.nodes[b]) - 1) // substeps)
         Q[b, last + 1 :] = Q[b, last]
     return Q
+
+
+def smoothstep(x: np.ndarray) -> np.ndarray:
+    """3 x^2 - 2 x^3: 0 at x = 0 and 1 at x = 1, with zero slope at both."""
+    return x * x * (3.0 - 2.0 * x)
+
+
+def blend_to_end(problem: Problem, Q: np.ndarray) -> np.ndarray:
+    """Candidates Q (C, nodes, nq) [rad] bent onto the problem's fixed end configuration q_T:
+    node k moves by w_k (q_T (-) q_N), w_k = smoothstep(k / N), so the first node (and a rest
+    start's zero velocity) stays and the last one is q_T exactly. The bent nodes leave the path
+    by up to the task Jacobian times the offset: :func:`project_onto_path` puts them back."""
+    robot, q_end = problem.robot, problem.final.configuration
+    C, nodes, nq = Q.shape
+    w = smoothstep(np.linspace(0.0, 1.0, nodes))
+    if robot.nq == robot.nv:
+        return Q + w[None, :, None] * (q_end - Q[:, -1])[:, None, :]
+    import pinocchio as pin
+
+    d = np.array([pin.difference(robot.model, q, q_end) for q in Q[:, -1]])  # (C, nv)
+    steps = (w[None, :, None] * d[:, None, :]).reshape(C * nodes, -1)
+    out = integrate(robot, Q.reshape(C * nodes, nq), steps).reshape(C, nodes, nq)
+    out[:, -1] = q_end
+    return out
+
+
+def project_onto_path(problem: Problem, Q: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Trajectories Q (C, nodes, nq) [rad] on the grid ``t`` [s] with their inner nodes
+    projected onto the path's reference at their times (one batch of Gauss-Newton steps, at
+    most 30, each capped at 0.5 rad); a node whose error the projection did not reduce keeps
+    its configuration. The first and last nodes are left as they are (the boundary
+    conditions)."""
+    C, nodes, nq = Q.shape
+    if nodes <= 2 or C == 0:
+        return Q
+    task = problem.task
+    inner = Q[:, 1:-1].reshape(-1, nq)
+    ref = np.tile(task.reference(t[1:-1]).value, (C, 1))
+    projector = BatchProjector(problem.robot, task, len(inner))
+    before = np.linalg.norm(projector.terms(inner, ref)[0], axis=1)
+    moved, after = projector(inner, ref, iterations=30, regularization=1e-9, max_step=0.5,
+                             tol=1e-12)  # fmt: skip
+    keep = np.where((after < before)[:, None], moved, inner)
+    out = Q.copy()
+    out[:, 1:-1] = keep.reshape(C, nodes - 2, nq)
+    return out

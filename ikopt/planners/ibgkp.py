@@ -2,7 +2,9 @@
 
 1. GKP candidates (:mod:`ikopt.planners.candidates`): start configurations over the whole
    self-motion manifold, random SPD weights, weighted-pseudoinverse trajectories, ranking by the
-   first level's objective plus the joint-limit penalty (eq. 4-17).
+   first level's objective plus the joint-limit penalty (eq. 4-17). With a fixed end
+   configuration (:class:`~ikopt.problem.FinalCondition`) every level holds the last node at
+   it (a variable bound) and the candidates are bent onto it (``end_guess``).
 2. Multi-start: the best ``n_runs`` candidates are solved on the first (coarse) grid with Ipopt
    and exact derivatives, in parallel processes or on any :mod:`ikopt.execution` executor (a
    Dask cluster). The candidates are drawn here from the planner's seed; each solve is a
@@ -25,6 +27,7 @@ import os
 import time
 from dataclasses import dataclass
 from dataclasses import field as dc_field
+from enum import Enum
 from typing import Any
 
 import numpy as np
@@ -35,9 +38,11 @@ from ikopt.execution.processes import can_fork
 from ikopt.local.methods import random_spd
 from ikopt.planners.base import Planner, Result, Status
 from ikopt.planners.candidates import (
+    blend_to_end,
     collision_penalty,
     joint_box,
     limit_penalty,
+    project_onto_path,
     select,
     start_configurations,
     weighted_trajectories,
@@ -53,6 +58,16 @@ from ikopt.problem.problem import InitialKind, Problem
 from ikopt.settings import Settings, field, non_negative, positive
 from ikopt.transcription.nlp import IpoptOptions, SolveOutcome, Transcription
 from ikopt.transcription.spline import cubic_spline
+
+
+class EndGuess(Enum):
+    """How the first level's guesses reach a fixed end configuration: ``blend`` bends every
+    candidate onto it and projects the picked ones back onto the path
+    (:func:`~ikopt.planners.candidates.blend_to_end`); ``clip`` leaves the rollouts as they are,
+    their last node set to it by the variable bounds (Ipopt pulls the rest)."""
+
+    BLEND = "blend"
+    CLIP = "clip"
 
 
 @dataclass(frozen=True)
@@ -96,6 +111,10 @@ class IbgkpSettings(Settings):
     )
     cluster_cost_rtol: float = field(1e-3, check=positive, reason="must be positive")
     cluster_joint_tol: float = field(0.02, unit="[rad]", check=positive, reason="must be positive")
+    end_guess: EndGuess = field(
+        EndGuess.BLEND, doc="with a fixed end configuration: blend the candidates onto it, or "
+        "clip their last node to it (EndGuess)",
+    )  # fmt: skip
     tol: float = field(1e-10, check=positive, reason="must be positive", doc="Ipopt tol")
     max_iter: int = field(500, check=positive, reason="must be positive", doc="Ipopt max_iter")
 
@@ -381,7 +400,11 @@ class IbgkpPlanner(Planner):
     def _candidates(self, problem: Problem, first: Transcription, intervals: int, rng):
         """Step 1, GKP candidates: start configurations (the fixed one, or spread over the
         self-motion manifold), random SPD weights, weighted-pseudoinverse trajectories on the
-        first grid (``intervals`` steps) [rad], scored and the multi-start's picked."""
+        first grid (``intervals`` steps) [rad], scored and the multi-start's picked. With a
+        fixed end configuration and ``end_guess`` blend, every candidate is bent onto it before
+        it is scored, and the picked ones are projected back onto the path (projecting every
+        candidate would cost a Gauss-Newton solve per candidate and node; the score needs no
+        tracking)."""
         s: IbgkpSettings = self.settings
         if problem.initial.kind is InitialKind.FIXED:
             starts = problem.initial.configuration[None]
@@ -391,8 +414,13 @@ class IbgkpPlanner(Planner):
         weights = random_spd(count, problem.robot.nv, rng)
         order = rng.permutation(count) % len(starts)
         Qc = weighted_trajectories(problem, starts[order], weights, intervals, s.candidate_substeps)
+        blend = problem.fixed_end and s.end_guess is EndGuess.BLEND
+        if blend:
+            Qc = blend_to_end(problem, Qc)
         scores = self._scores(problem, first, Qc)
         best = select(scores, order, s.n_runs, s.stratified)
+        if blend:
+            Qc[best] = project_onto_path(problem, Qc[best], first.t)
         return _Candidates(starts=starts, count=count, Q=Qc, best=best)
 
     def _scores(self, problem: Problem, first: Transcription, Qc: np.ndarray) -> np.ndarray:

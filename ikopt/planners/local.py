@@ -224,6 +224,12 @@ class LocalPlanner(Planner):
         if s.avoidance_gain and problem.constraint("clearance") is None:
             s.fail("avoidance_gain", s.avoidance_gain,
                    "obstacle avoidance needs a scene in the problem")  # fmt: skip
+        if problem.fixed_end:  # a rollout's end follows from its start and its method
+            problem.fail(
+                "final.configuration", problem.final.configuration.tolist(),
+                f"the local method {s.method.value} cannot hold a fixed end configuration; "
+                "use ibgkp",
+            )  # fmt: skip
         if problem.robot.floating_base:
             problem.fail(
                 "robot", problem.robot.name,

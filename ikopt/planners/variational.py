@@ -168,6 +168,10 @@ class VariationalPlanner(Planner):
         if problem.initial.kind is not InitialKind.FREE or not problem.initial.zero_velocity:
             problem.fail("initial.kind", problem.initial.kind.value,
                          "the variational method needs a free start at rest")  # fmt: skip
+        if problem.fixed_end:  # the shooting ends free on the end's self-motion manifold
+            problem.fail("final.configuration", problem.final.configuration.tolist(),
+                         "the variational method cannot hold a fixed end configuration; "
+                         "use ibgkp")  # fmt: skip
         if problem.constraints:
             problem.fail("constraints", [c.name for c in problem.constraints],
                          "the variational method cannot take inequality constraints")  # fmt: skip

@@ -1,5 +1,5 @@
 """The :class:`Problem` and its boundary conditions."""
 
-from ikopt.problem.problem import InitialCondition, InitialKind, Problem
+from ikopt.problem.problem import FinalCondition, InitialCondition, InitialKind, Problem
 
-__all__ = ["InitialCondition", "InitialKind", "Problem"]
+__all__ = ["FinalCondition", "InitialCondition", "InitialKind", "Problem"]

@@ -106,6 +106,16 @@ class InitialCondition:
     zero_velocity: bool = True
 
 
+@dataclass(frozen=True)
+class FinalCondition:
+    """Boundary condition at t = T: ``configuration`` q(T) [rad], a fixed end configuration
+    (its task value must be the path's end; a pick-and-place motion between two given
+    configurations), or None for a free end (any configuration on the end's self-motion
+    manifold, the default)."""
+
+    configuration: np.ndarray | None = None
+
+
 @dataclass(frozen=True, eq=False)
 class Problem:
     """What a planner solves: track ``task`` exactly with ``robot`` minimising the weighted sum of
@@ -118,6 +128,7 @@ class Problem:
         costs: ``(weight, Cost)`` pairs (a bare :class:`Cost` is weight 1).
         constraints: path constraints (:mod:`ikopt.constraints`).
         initial: boundary conditions at t = 0.
+        final: the boundary condition at t = T (a free end by default).
         source: the file the problem came from ("" when built in Python); errors name it.
         seed_configuration: a configuration on the task's start [rad], used as a seed (found by
             inverse kinematics when not given).
@@ -131,6 +142,7 @@ class Problem:
     costs: tuple[tuple[float, Cost], ...]
     constraints: tuple[Constraint, ...] = ()
     initial: InitialCondition = InitialCondition()
+    final: FinalCondition = FinalCondition()
     source: str = ""
     description: str = ""
     seed_configuration: np.ndarray | None = field(default=None, compare=False)
@@ -156,6 +168,7 @@ class Problem:
         self._check_actuators()
         if self.initial.kind is InitialKind.FIXED and self.initial.configuration is None:
             self.fail("initial.configuration", None, "a fixed start needs its configuration")
+        self._check_final()
         start = self.seed_configuration
         if start is None:
             start = self.initial.configuration
@@ -182,6 +195,47 @@ class Problem:
         for k, c in enumerate(self.constraints):
             if c.requires_actuators:
                 self.fail(f"constraints[{k}]", c.name, reason)
+
+    def _check_final(self) -> None:
+        """A fixed end configuration: robot.nq finite values [rad], not with a cyclic start
+        (q(T) = q(0) already), on the path's end (its task error within START_TOLERANCE, the
+        task's tracking norm) and within the joint position box when there is one. Stored as a
+        float array."""
+        q = self.final.configuration
+        if q is None:
+            return
+        key, nq = "final.configuration", self.robot.nq
+        try:
+            q = np.array(q, dtype=float)
+        except (TypeError, ValueError):
+            self.fail(key, q, f"expected {nq} numbers [rad]")
+        shown = q.tolist()
+        if q.shape != (nq,):
+            self.fail(key, shown, f"expected {nq} values (one per coordinate of {self.robot.name})")
+        if not np.all(np.isfinite(q)):
+            self.fail(key, shown, "expected finite numbers")
+        if self.initial.kind is InitialKind.CYCLIC:
+            self.fail(key, shown, "a cyclic problem ends where it starts (q(T) = q(0)); "
+                      "a fixed end configuration cannot be given with it")  # fmt: skip
+        task = self.task
+        off = float(task.tracking_norm(task.error(self.robot, q, task.end_value)))
+        if off > START_TOLERANCE:
+            unit = "(the larger of m and rad)" if task.orientation_rows else "m"
+            self.fail(key, shown, f"its task value is {off:.4g} {unit} off the path's end "
+                      f"(t = {task.duration:g} s)")  # fmt: skip
+        box = self.position_bounds()
+        if box is not None:
+            outside = np.flatnonzero((q < box[0]) | (q > box[1]))
+            if outside.size:
+                j = int(outside[0])
+                self.fail(key, shown, f"joint {j + 1} = {q[j]:.6g} rad is outside the joint "
+                          f"position box [{box[0][j]:.6g}, {box[1][j]:.6g}]")  # fmt: skip
+        object.__setattr__(self, "final", FinalCondition(q))
+
+    @property
+    def fixed_end(self) -> bool:
+        """Whether the end configuration q(T) is given (:class:`FinalCondition`)."""
+        return self.final.configuration is not None
 
     # -- errors --------------------------------------------------------------------------------
     @property
@@ -250,4 +304,11 @@ class Problem:
                 else self.initial.configuration.tolist(),
                 "zero_velocity": self.initial.zero_velocity,
             },
+            # only when given: a free end describes every problem as before (result folders
+            # compare a rebuilt problem's description with the one they recorded)
+            **(
+                {"final": {"configuration": self.final.configuration.tolist()}}
+                if self.fixed_end
+                else {}
+            ),
         }

@@ -111,6 +111,11 @@ class Task(ABC):
         """The reference value at t = 0."""
         return self.reference(0.0).value[0]
 
+    @property
+    def end_value(self) -> np.ndarray:
+        """The reference value at t = T."""
+        return self.reference(self.duration).value[0]
+
     # -- the task space --------------------------------------------------------------------------
     @abstractmethod
     def difference(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:

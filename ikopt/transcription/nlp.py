@@ -397,6 +397,10 @@ class Transcription:
         return ca.mtimes(KF, c_sx), ca.mtimes(KG, c_sx), opts
 
     def _bounds(self) -> None:
+        """Variable and constraint bounds: the joint position box at every node; a fixed start
+        (end) configuration [rad] bounds the first (last) node's positions to it; the slacks
+        >= 0; tracking rows = 0; path rows within their limits; integral rows free (their
+        bounds come per solve)."""
         problem = self.problem
         nq = problem.robot.nq
         box = problem.position_bounds()
@@ -406,6 +410,10 @@ class Transcription:
         self.ubx = np.concatenate([np.tile(upper, self.free_nodes), np.full(slack, np.inf)])
         if problem.initial.kind is InitialKind.FIXED:
             self.lbx[:nq] = self.ubx[:nq] = problem.initial.configuration
+        if problem.fixed_end:  # the last node (never a cyclic one: the problem refuses that)
+            last = self.n_positions - nq
+            self.lbx[last : self.n_positions] = problem.final.configuration
+            self.ubx[last : self.n_positions] = problem.final.configuration
         self.lbg = np.concatenate(
             [
                 np.zeros(self.n_track),
