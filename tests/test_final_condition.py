@@ -32,6 +32,7 @@ from ikopt.planners import (
     VariationalPlanner,
 )
 from ikopt.planners.candidates import blend_to_end, project_onto_path
+from ikopt.planners.ibgkp import EndGuess
 from ikopt.problem import FinalCondition, InitialKind
 from ikopt.studies.pareto import IbgkpBiObjective
 from ikopt.task.projection import BatchProjector
@@ -235,14 +236,15 @@ def test_derivative_modes_agree_on_the_fixed_end_optimum():
 
 # -- IBGKP -------------------------------------------------------------------------------------
 @functools.cache
-def both_fixed():
+def both_fixed(guess: EndGuess = EndGuess.CLIP):
     """IBGKP on the fixed-start line with its end fixed away from the free optimum's end."""
     p = with_end(problem(FIXED_START), other_end(FIXED_START))
-    return p, IbgkpPlanner(SMALL, seed=0).solve(p)
+    return p, IbgkpPlanner(dataclasses.replace(SMALL, end_guess=guess), seed=0).solve(p)
 
 
-def test_ibgkp_holds_both_ends():
-    p, res = both_fixed()
+@pytest.mark.parametrize("guess", list(EndGuess))
+def test_ibgkp_holds_both_ends(guess):
+    p, res = both_fixed(guess)
     q = res.trajectory.q
     assert res.success, res.message
     assert np.max(np.abs(q[0] - p.initial.configuration)) <= END_TOL

@@ -10,6 +10,12 @@ selection. (Pairing each start with many random weights gives the candidates the
 where the thesis's walk moved each start a little along the manifold.) Revolute joints whose
 range spans more than 2 pi are sampled and kept in one turn: their 2 pi copies are the same
 configurations, and spreading the starts over copies would thin out the physical manifold.
+
+With a fixed end configuration q_T (:class:`~ikopt.problem.FinalCondition`) the rollouts end
+anywhere on the end's self-motion manifold: :func:`blend_to_end` bends them onto q_T, adding
+the offset to q_T in a smoothstep over the whole motion (the start and its rest kept), and
+:func:`project_onto_path` puts the bent nodes back on the path (IBGKP's ``end_guess``: half
+its runs from such guesses, half from rollouts as they are; BENCHMARKS.md compares them).
 """
 
 from __future__ import annotations

@@ -4,7 +4,8 @@
    self-motion manifold, random SPD weights, weighted-pseudoinverse trajectories, ranking by the
    first level's objective plus the joint-limit penalty (eq. 4-17). With a fixed end
    configuration (:class:`~ikopt.problem.FinalCondition`) every level holds the last node at
-   it (a variable bound) and the candidates are bent onto it (``end_guess``).
+   it (a variable bound), and the multi-start's guesses are bent onto it or have their last
+   node set to it (``end_guess``).
 2. Multi-start: the best ``n_runs`` candidates are solved on the first (coarse) grid with Ipopt
    and exact derivatives, in parallel processes or on any :mod:`ikopt.execution` executor (a
    Dask cluster). The candidates are drawn here from the planner's seed; each solve is a
@@ -64,10 +65,18 @@ class EndGuess(Enum):
     """How the first level's guesses reach a fixed end configuration: ``blend`` bends every
     candidate onto it and projects the picked ones back onto the path
     (:func:`~ikopt.planners.candidates.blend_to_end`); ``clip`` leaves the rollouts as they are,
-    their last node set to it by the variable bounds (Ipopt pulls the rest)."""
+    their last node set to it by the variable bounds (Ipopt pulls the rest); ``both`` (the
+    default) gives half the multi-start's runs to each. Measured on two planar lines with 8 end
+    configurations spread over the end's manifold, at 48 and at 6 runs (BENCHMARKS.md,
+    scripts/bench_end_guess.py): blend needs the fewest Ipopt iterations and finds the lowest
+    optimum where the end is near the rollouts' ends, but on the far ones (across the manifold,
+    a turn away) it ends 1.2 to 19 times higher; clip found the lowest on 6 to 8 of the 8 ends
+    but, at 6 runs, 4 to 78 times higher on two ends of each line; both found the lowest on 7
+    of 8 in all four series, its misses within a factor 1.7."""
 
     BLEND = "blend"
     CLIP = "clip"
+    BOTH = "both"
 
 
 @dataclass(frozen=True)
@@ -112,8 +121,8 @@ class IbgkpSettings(Settings):
     cluster_cost_rtol: float = field(1e-3, check=positive, reason="must be positive")
     cluster_joint_tol: float = field(0.02, unit="[rad]", check=positive, reason="must be positive")
     end_guess: EndGuess = field(
-        EndGuess.BLEND, doc="with a fixed end configuration: blend the candidates onto it, or "
-        "clip their last node to it (EndGuess)",
+        EndGuess.BOTH, doc="with a fixed end configuration: blend the candidates onto it, clip "
+        "their last node to it, or half the runs each (both; EndGuess)",
     )  # fmt: skip
     tol: float = field(1e-10, check=positive, reason="must be positive", doc="Ipopt tol")
     max_iter: int = field(500, check=positive, reason="must be positive", doc="Ipopt max_iter")
@@ -366,6 +375,7 @@ class IbgkpPlanner(Planner):
             "candidates": int(candidates.count),
             "multi_start_runs": len(candidates.best),
             "multi_start_converged": int(sum(o.converged for o in outcomes)),
+            "multi_start_iterations": [int(o.iterations) for o in outcomes],
             "first_level_distinct_optima": len(distinct),
             "first_level_objectives": sorted(float(o.objective) for o in outcomes if o.converged),
             "processes": processes,
@@ -401,10 +411,10 @@ class IbgkpPlanner(Planner):
         """Step 1, GKP candidates: start configurations (the fixed one, or spread over the
         self-motion manifold), random SPD weights, weighted-pseudoinverse trajectories on the
         first grid (``intervals`` steps) [rad], scored and the multi-start's picked. With a
-        fixed end configuration and ``end_guess`` blend, every candidate is bent onto it before
-        it is scored, and the picked ones are projected back onto the path (projecting every
-        candidate would cost a Gauss-Newton solve per candidate and node; the score needs no
-        tracking)."""
+        fixed end configuration, per :meth:`_end_guesses`: blended, every candidate is bent onto
+        it before it is scored and the picked ones are projected back onto the path (projecting
+        every candidate would cost a Gauss-Newton solve per candidate and node; the score needs
+        no tracking); clipped, they are scored and picked as they are."""
         s: IbgkpSettings = self.settings
         if problem.initial.kind is InitialKind.FIXED:
             starts = problem.initial.configuration[None]
@@ -414,14 +424,28 @@ class IbgkpPlanner(Planner):
         weights = random_spd(count, problem.robot.nv, rng)
         order = rng.permutation(count) % len(starts)
         Qc = weighted_trajectories(problem, starts[order], weights, intervals, s.candidate_substeps)
-        blend = problem.fixed_end and s.end_guess is EndGuess.BLEND
-        if blend:
-            Qc = blend_to_end(problem, Qc)
-        scores = self._scores(problem, first, Qc)
-        best = select(scores, order, s.n_runs, s.stratified)
-        if blend:
-            Qc[best] = project_onto_path(problem, Qc[best], first.t)
-        return _Candidates(starts=starts, count=count, Q=Qc, best=best)
+        Qs, picks = [], []
+        for guess, runs in self._end_guesses(problem):
+            Q = blend_to_end(problem, Qc) if guess is EndGuess.BLEND else Qc
+            best = select(self._scores(problem, first, Q), order, runs, s.stratified)
+            if guess is EndGuess.BLEND:
+                Q[best] = project_onto_path(problem, Q[best], first.t)
+            picks.append(best + count * len(Qs))
+            Qs.append(Q)
+        Q, best = (Qs[0], picks[0]) if len(Qs) == 1 else (np.concatenate(Qs), np.concatenate(picks))
+        return _Candidates(starts=starts, count=count, Q=Q, best=best)
+
+    def _end_guesses(self, problem: Problem) -> list[tuple[EndGuess, int]]:
+        """(how the guesses reach the end, how many multi-start runs) pairs: all ``n_runs``
+        candidates as they are for a free end; with a fixed end per ``end_guess``, ``both``
+        giving the blended ones ceil(n_runs / 2) runs and the clipped ones the rest."""
+        s: IbgkpSettings = self.settings
+        if not problem.fixed_end or s.end_guess is EndGuess.CLIP:
+            return [(EndGuess.CLIP, s.n_runs)]
+        if s.end_guess is EndGuess.BLEND:
+            return [(EndGuess.BLEND, s.n_runs)]
+        half = (s.n_runs + 1) // 2
+        return [(EndGuess.BLEND, half), (EndGuess.CLIP, s.n_runs - half)]
 
     def _scores(self, problem: Problem, first: Transcription, Qc: np.ndarray) -> np.ndarray:
         """Candidate scores: the first level's objective, plus 10 median |objective| per unit of
