@@ -103,6 +103,8 @@ def main() -> None:
             tally.append(f"{label}, {search}: the lowest optimum of the three (within "
                          f"{SAME_RTOL:g} relative) found by {found} of the {args.ends} ends.")  # fmt: skip
     body = "\n".join([
+        "### IBGKP's first-level guesses for a fixed end configuration (issue 16)",
+        "",
         f"Command: `python scripts/bench_end_guess.py --ends {args.ends} --write` — commit "
         f"{commit()}, {machine()}.",
         "",

@@ -68,11 +68,12 @@ class EndGuess(Enum):
     their last node set to it by the variable bounds (Ipopt pulls the rest); ``both`` (the
     default) gives half the multi-start's runs to each. Measured on two planar lines with 8 end
     configurations spread over the end's manifold, at 48 and at 6 runs (BENCHMARKS.md,
-    scripts/bench_end_guess.py): blend needs the fewest Ipopt iterations and finds the lowest
-    optimum where the end is near the rollouts' ends, but on the far ones (across the manifold,
-    a turn away) it ends 1.2 to 19 times higher; clip found the lowest on 6 to 8 of the 8 ends
-    but, at 6 runs, 4 to 78 times higher on two ends of each line; both found the lowest on 7
-    of 8 in all four series, its misses within a factor 1.7."""
+    scripts/bench_end_guess.py): blend needs the fewest Ipopt iterations (11-12 per first-level
+    solve, clip 25-27, both 17-18) and finds the lowest optimum on the ends near the rollouts'
+    ends, but on 3 to 5 of the 8 ends per series it ends 1.08 to 19 times higher; clip found
+    the lowest on 6 to 8 of the 8, but at 6 runs 26 times higher on one end of the free-start
+    line and 4.2 and 78 times higher on two of the fixed-start line; both found the lowest on 7
+    of the 8 in all four series, its one miss per series 1.12 to 1.78 times higher."""
 
     BLEND = "blend"
     CLIP = "clip"
