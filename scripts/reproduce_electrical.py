@@ -9,11 +9,13 @@ difference scheme study ("scheme"): on the validation line at dt = 0.01, 0.005, 
 to the fine integration of the backward scheme (eq. 3-20) and of the central one the motor costs
 use, with the spurious inertial work (1/2) sum dqd^T M dqd of the backward differences; and the
 formulation study ("formulation"): the Panda's electrical NLP per transcription of the braking
-clip (smoothed with a width, lifted as it stands, lifted after its linear part).
+clip (smoothed with a width, lifted as it stands, lifted after its linear part); and the fair
+full-regeneration comparison ("panda_ends"): the three plans on the Panda line with the end
+fixed too, at the min-KE plan's end (problems/electrical/panda_pose_line_fixed_ends.yaml).
 Prints Markdown sections; --write puts them into REPRODUCTION.md.
 
 Usage: python scripts/reproduce_electrical.py [--write]
-    [--parts validation panda scheme formulation] (--panda is --parts panda)
+    [--parts validation panda panda_ends scheme formulation] (--panda is --parts panda)
 """
 
 from __future__ import annotations
@@ -33,7 +35,8 @@ from ikopt.config import load_problem
 from ikopt.costs import ElectricalEnergy, KineticEnergy
 from ikopt.evaluation import JointTrajectory, electrical_summary, evaluate
 from ikopt.planners import IbgkpPlanner, IbgkpSettings
-from ikopt.planners.ibgkp import interpolate
+from ikopt.planners.ibgkp import EndGuess, interpolate
+from ikopt.problem import FinalCondition
 from ikopt.transcription.nlp import IpoptOptions, Transcription
 from tests.electrical_reference import fine_electrical_energy
 
@@ -99,7 +102,11 @@ def measure(problem, result, cost) -> dict:
 
 def run_line(name: str, progress) -> tuple[str, list[str], str]:
     path, settings = LINES[name]
-    base = load_problem(ROOT / path)
+    return run_plans(load_problem(ROOT / path), path, settings, name, progress)
+
+
+def run_plans(base, path: str, settings, name: str, progress) -> tuple[str, list[str], str]:
+    """IBGKP on ``base`` (from ``path``) once per plan: the table's rows and the note under it."""
     ((_, own),) = base.costs
     lines, ms = [], []
     for label, cost in plans(base, own.smoothing).items():
@@ -147,11 +154,88 @@ def run_line(name: str, progress) -> tuple[str, list[str], str]:
 
 
 def start(problem, settings) -> str:
-    """How the plans start: the fixed configuration, or the count of initial configurations."""
+    """How the plans start (the fixed configuration, or the count of initial configurations)
+    and, when it is fixed, end."""
     if problem.initial.configuration is not None and problem.initial.kind.value == "fixed":
         q0 = ", ".join(f"{v:g}" for v in problem.initial.configuration)
-        return f"fixed start q0 = ({q0}) rad"
-    return f"{settings.initial_configurations} initial configurations"
+        out = f"fixed start q0 = ({q0}) rad"
+    else:
+        out = f"{settings.initial_configurations} initial configurations"
+    if problem.fixed_end:
+        q_end = ", ".join(f"{v:.6f}" for v in problem.final.configuration)
+        out += f", fixed end q(T) = ({q_end}) rad"
+    return out
+
+
+#: the Panda line with both ends fixed (its end: the min-KE plan's, recomputed by the part)
+PANDA_ENDS = "problems/electrical/panda_pose_line_fixed_ends.yaml"
+
+
+def min_ke_end(progress) -> np.ndarray:
+    """The end configuration q_N [rad] of IBGKP's min-KE plan on the Panda line from its fixed
+    start, free end (the Panda part's problem and settings)."""
+    path, settings = LINES["panda"]
+    base = load_problem(ROOT / path)
+    res = IbgkpPlanner(settings, seed=0).solve(
+        dataclasses.replace(base, costs=((1.0, KineticEnergy()),))
+    )
+    progress(f"panda_ends: the min-KE plan's end ({res.status.value})")
+    return res.trajectory.q[-1]
+
+
+def run_panda_ends(progress) -> tuple[str, list[str], str]:
+    """The fair full-regeneration comparison: the three plans on the Panda line with the start
+    and the end fixed, the end at the min-KE plan's end (computed here; the YAML's copy is
+    reported against it)."""
+    _, settings = LINES["panda"]
+    q_end = min_ke_end(progress)
+    given = load_problem(ROOT / PANDA_ENDS)
+    base = dataclasses.replace(given, final=FinalCondition(q_end))
+    copy = float(np.max(np.abs(given.final.configuration - q_end)))
+    head, lines, note = run_plans(base, PANDA_ENDS, settings, "panda_ends", progress)
+    note += "\n\n" + guess_study(base, settings, progress)
+    head += (
+        " The end is the min-KE plan's end from the same start, free end (IBGKP, the settings "
+        f"above), computed by this run; the YAML's copy is {copy:.1e} rad from it. "
+        f"First-level guesses: end_guess {settings.end_guess.value}."
+    )
+    return head, lines, note
+
+
+def guess_study(base, settings, progress) -> str:
+    """Each plan's IBGKP run per ``end_guess`` (how the first level's guesses reach the fixed
+    end): best objective, multi-start convergence, mean Ipopt iterations per first-level solve,
+    distinct first-level optima, wall time."""
+    ((_, own),) = base.costs
+    rows = []
+    for label, cost in plans(base, own.smoothing).items():
+        problem = dataclasses.replace(base, costs=((1.0, cost),))
+        for guess in EndGuess:
+            t0 = time.perf_counter()
+            res = IbgkpPlanner(dataclasses.replace(settings, end_guess=guess), seed=0).solve(
+                problem
+            )
+            wall = time.perf_counter() - t0
+            d = res.details
+            rows.append(
+                f"| {label} | {guess.value} | {res.details['optima'][0]['objective']:.6f} | "
+                f"{res.status.value} | {d['multi_start_converged']}/{d['multi_start_runs']} | "
+                f"{np.mean(d['multi_start_iterations']):.1f} | "
+                f"{d['first_level_distinct_optima']} | {wall:.0f} |"
+            )
+            progress(f"panda_ends: {label}, end_guess {guess.value} done in {wall:.0f} s")
+    return "\n".join([
+        "First-level guesses (IBGKP's `end_guess`; the table above used "
+        f"{settings.end_guess.value}): each plan with the guesses bent onto the end (blend), "
+        "left as they are with the last node at the end (clip), and half each (both); "
+        "objective: the NLP's on the final grid [J s] or [J]; iterations: mean Ipopt "
+        "iterations per first-level solve.",
+        "",
+        "| plan (IBGKP minimises) | end_guess | objective | status | converged | iterations | "
+        "distinct first-level optima | wall time [s] |",
+        "| --- | --- | ---: | --- | ---: | ---: | ---: | ---: |",
+        *rows,
+    ])  # fmt: skip
 
 
 HEADER = (
@@ -317,7 +401,7 @@ def formulation_study(progress) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--write", action="store_true", help="write into REPRODUCTION.md")
-    parts_all = [*LINES, "scheme", "formulation"]
+    parts_all = [*LINES, "panda_ends", "scheme", "formulation"]
     parser.add_argument("--parts", nargs="+", default=parts_all, choices=parts_all)
     parser.add_argument("--panda", action="store_true", help="the Panda pose line only")
     args = parser.parse_args()
@@ -338,8 +422,12 @@ def main() -> None:
         elif name == "formulation":
             body = stamp + "\n\n" + formulation_study(progress)
         else:
-            head, rows, note = run_line(name, progress)
-            title = "Validation line" if name == "validation" else "Panda pose line"
+            head, rows, note = (
+                run_panda_ends(progress) if name == "panda_ends" else run_line(name, progress)
+            )
+            title = {"validation": "Validation line", "panda": "Panda pose line"}.get(
+                name, "Panda pose line, both ends fixed"
+            )
             body = "\n".join([stamp, "", f"{title}: {head}", "", HEADER, *rows, "", note])
         print(body)
         if args.write:

@@ -1,0 +1,61 @@
+# The Panda pose line of problems/electrical/panda_pose_line_fixed.yaml (the same illustrative
+# actuators: Franka publishes no motor data, every actuator number is ILLUSTRATIVE) with BOTH ends
+# fixed: the start configuration q0 and the end configuration q(T) (issue 16). With a free end
+# the full-regeneration plan ended 16.6 J lower in potential energy and recovered it through the
+# drives (REPRODUCTION.md); with the end fixed every plan changes the potential energy alike,
+# and the plans compare on the motion alone. q(T) is the end of IBGKP's min-KE plan from the
+# same start (the settings of scripts/reproduce_electrical.py's Panda part), rounded to 15
+# digits; scripts/reproduce_electrical.py --parts panda_ends recomputes it, uses the computed one
+# and reports how far this copy is from it.
+name: panda_pose_line_fixed_ends_electrical
+description: "Panda pose line between fixed start and end configurations, illustrative actuators: electrical_energy"
+robot:
+  builtin: panda                  # example-robot-data Panda, fingers locked; ee = panda_hand_tcp
+  actuators:
+    - &big                        # joints 1-4
+      gear_ratio: 100.0           # [-] illustrative (harmonic drive)
+      torque_constant: 0.1        # [N m/A] illustrative
+      resistance: 0.5             # [ohm] illustrative
+      rotor_inertia: 1.0e-5       # [kg m^2] illustrative; reflected 0.1 kg m^2
+      viscous_friction: 0.1       # [N m s/rad] illustrative, joint side
+      coulomb_friction: 0.5       # [N m] illustrative, joint side
+      efficiency: 0.8             # [-] illustrative
+      regeneration: 0.0           # [-] braking energy not recovered
+      max_current: 10.0           # [A] illustrative
+      max_voltage: 48.0           # [V] illustrative supply
+      source: "illustrative (issue 16), not a Franka datasheet"
+    - *big
+    - *big
+    - *big
+    - &small                      # joints 5-7
+      gear_ratio: 100.0           # [-] illustrative
+      torque_constant: 0.05       # [N m/A] illustrative
+      resistance: 1.0             # [ohm] illustrative
+      rotor_inertia: 2.0e-6       # [kg m^2] illustrative; reflected 0.02 kg m^2
+      viscous_friction: 0.05      # [N m s/rad] illustrative
+      coulomb_friction: 0.2       # [N m] illustrative
+      efficiency: 0.8             # [-] illustrative
+      regeneration: 0.0           # [-]
+      max_current: 3.0            # [A] illustrative
+      max_voltage: 48.0           # [V] illustrative
+      source: "illustrative (issue 16), not a Franka datasheet"
+    - *small
+    - *small
+task:
+  kind: line
+  space: pose                     # position [m] + orientation [rad]
+  start_configuration: [-0.3, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785]   # [rad] start pose = fk(this)
+  direction: [0.0, 1.0, 0.0]      # [-] unit vector in the world frame
+  length: 0.3                     # [m]
+  duration: 1.0                   # [s]
+cost: electrical_energy
+constraints:
+  joint_position: true            # [rad] the URDF's limits
+  joint_velocity: robot           # [rad/s]
+  joint_torque: robot             # [N m]
+initial:
+  kind: fixed
+  configuration: [-0.3, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785]   # [rad]
+  zero_velocity: true
+final:
+  configuration: [0.144430491354773, -0.279615656113186, 0.188103137933904, -2.174645181905225, 0.054550188680653, 1.899260113485522, 1.392776571219165]   # [rad] q(T)
