@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import json
 
 import numpy as np
 import pytest
@@ -205,6 +206,24 @@ def test_yaml_error_names_file_and_key_and_exits_2(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert rc == 2 and len(err.splitlines()) == 1, err
     assert f"{path}: final.configuration = [0.0, 0.0, 0.0]: its task value is" in err
+
+
+def test_run_writes_the_end_into_result_json(tmp_path):
+    """``ikopt run`` on a fixed-end YAML: result.json describes the end and reports its
+    violation (max |q_N - q_T| <= END_TOL)."""
+    data = yaml.safe_load(FIXED_START.read_text(encoding="utf-8"))
+    q = [float(v) for v in other_end(FIXED_START)]
+    data["final"] = {"configuration": q}
+    path = tmp_path / "ends.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    planner = {"kind": "ibgkp", "first_dt": 0.1, "final_dt": 0.05, "n_runs": 4, "candidates": 60}
+    run = tmp_path / "run.yaml"
+    doc = {"problem": str(path), "planner": planner, "output": {"figures": False}}
+    run.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    assert main(["run", str(run), "--out", str(tmp_path / "out")]) == 0
+    result = json.loads((tmp_path / "out" / "result.json").read_text(encoding="utf-8"))
+    assert result["problem"]["final"] == {"configuration": q}
+    assert result["metrics"]["limit_violations"]["final_configuration"] <= END_TOL
 
 
 # -- transcription -----------------------------------------------------------------------------
