@@ -16,6 +16,7 @@ import functools
 import json
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import yaml
 
@@ -45,6 +46,7 @@ FIXED_START = PROBLEMS / "chapter6" / "c1_line_7_8pi_040.yaml"
 LIMITED = PROBLEMS / "global" / "case_1b.yaml"  # joint box +-90, +-120, +-120 deg
 CYCLIC = PROBLEMS / "global" / "case_1e.yaml"
 PANDA_POSE = PROBLEMS / "spatial" / "panda_pose_line.yaml"
+PANDA_ENDS = PROBLEMS / "electrical" / "panda_pose_line_fixed_ends.yaml"
 #: a small IBGKP search (one process): 11 then 41 nodes, 6 runs
 SMALL = IbgkpSettings(first_dt=0.1, final_dt=0.025, initial_configurations=8, n_runs=6,
                       candidates=100, processes=1)  # fmt: skip
@@ -291,6 +293,27 @@ def test_end_at_the_free_optimum_finds_that_optimum():
     assert abs(res.evaluation.objective - free.evaluation.objective) <= COST_RTOL * abs(
         free.evaluation.objective
     )
+
+
+def test_ibgkp_holds_a_pose_tasks_end():
+    """The Panda's pose line with both ends fixed (problems/electrical/
+    panda_pose_line_fixed_ends.yaml, minimising kinetic energy on one 13-interval level): both
+    ends held and the pose tracked at every node, position [m] and orientation [rad] by
+    Pinocchio's frame placements."""
+    p = load_problem(PANDA_ENDS)
+    p = dataclasses.replace(p, costs=((1.0, KineticEnergy()),))
+    settings = IbgkpSettings(levels=(13,), initial_configurations=1, n_runs=4, processes=1)
+    res = IbgkpPlanner(settings, seed=0).solve(p)
+    q = res.trajectory.q
+    assert res.success, res.message
+    assert np.max(np.abs(q[-1] - p.final.configuration)) <= END_TOL
+    assert np.max(np.abs(q[0] - p.initial.configuration)) <= END_TOL
+    reference = p.task.reference(res.trajectory.t).value  # position (3), R row by row (9)
+    for k, qk in enumerate(q):
+        M = p.robot.frame_placement(qk, p.task.frame)
+        assert np.linalg.norm(M.translation - reference[k, :3]) <= TRACK_TOL
+        R_ref = reference[k, 3:].reshape(3, 3)
+        assert np.linalg.norm(pin.log3(R_ref.T @ M.rotation)) <= TRACK_TOL
 
 
 def test_evaluation_reports_the_end_violation():
