@@ -2,7 +2,10 @@
 
 1. GKP candidates (:mod:`ikopt.planners.candidates`): start configurations over the whole
    self-motion manifold, random SPD weights, weighted-pseudoinverse trajectories, ranking by the
-   first level's objective plus the joint-limit penalty (eq. 4-17).
+   first level's objective plus the joint-limit penalty (eq. 4-17). With a fixed end
+   configuration (:class:`~ikopt.problem.FinalCondition`) every level holds the last node at
+   it (a variable bound), and the multi-start's guesses are bent onto it or have their last
+   node set to it (``end_guess``).
 2. Multi-start: the best ``n_runs`` candidates are solved on the first (coarse) grid with Ipopt
    and exact derivatives, in parallel processes or on any :mod:`ikopt.execution` executor (a
    Dask cluster). The candidates are drawn here from the planner's seed; each solve is a
@@ -25,6 +28,7 @@ import os
 import time
 from dataclasses import dataclass
 from dataclasses import field as dc_field
+from enum import Enum
 from typing import Any
 
 import numpy as np
@@ -35,9 +39,11 @@ from ikopt.execution.processes import can_fork
 from ikopt.local.methods import random_spd
 from ikopt.planners.base import Planner, Result, Status
 from ikopt.planners.candidates import (
+    blend_to_end,
     collision_penalty,
     joint_box,
     limit_penalty,
+    project_onto_path,
     select,
     start_configurations,
     weighted_trajectories,
@@ -53,6 +59,25 @@ from ikopt.problem.problem import InitialKind, Problem
 from ikopt.settings import Settings, field, non_negative, positive
 from ikopt.transcription.nlp import IpoptOptions, SolveOutcome, Transcription
 from ikopt.transcription.spline import cubic_spline
+
+
+class EndGuess(Enum):
+    """How the first level's guesses reach a fixed end configuration: ``blend`` bends every
+    candidate onto it and projects the picked ones back onto the path
+    (:func:`~ikopt.planners.candidates.blend_to_end`); ``clip`` leaves the rollouts as they are,
+    their last node set to it by the variable bounds (Ipopt pulls the rest); ``both`` (the
+    default) gives half the multi-start's runs to each. Measured on two planar lines with 8 end
+    configurations spread over the end's manifold, at 48 and at 6 runs (BENCHMARKS.md,
+    scripts/bench_end_guess.py): blend needs the fewest Ipopt iterations (11-12 per first-level
+    solve, clip 25-27, both 17-18) and finds the lowest optimum on the ends near the rollouts'
+    ends, but on 3 to 5 of the 8 ends per series it ends 1.08 to 19 times higher; clip found
+    the lowest on 6 to 8 of the 8, but at 6 runs 26 times higher on one end of the free-start
+    line and 4.2 and 78 times higher on two of the fixed-start line; both found the lowest on 7
+    of the 8 in all four series, its one miss per series 1.12 to 1.78 times higher."""
+
+    BLEND = "blend"
+    CLIP = "clip"
+    BOTH = "both"
 
 
 @dataclass(frozen=True)
@@ -96,6 +121,10 @@ class IbgkpSettings(Settings):
     )
     cluster_cost_rtol: float = field(1e-3, check=positive, reason="must be positive")
     cluster_joint_tol: float = field(0.02, unit="[rad]", check=positive, reason="must be positive")
+    end_guess: EndGuess = field(
+        EndGuess.BOTH, doc="with a fixed end configuration: blend the candidates onto it, clip "
+        "their last node to it, or half the runs each (both; EndGuess)",
+    )  # fmt: skip
     tol: float = field(1e-10, check=positive, reason="must be positive", doc="Ipopt tol")
     max_iter: int = field(500, check=positive, reason="must be positive", doc="Ipopt max_iter")
 
@@ -347,6 +376,7 @@ class IbgkpPlanner(Planner):
             "candidates": int(candidates.count),
             "multi_start_runs": len(candidates.best),
             "multi_start_converged": int(sum(o.converged for o in outcomes)),
+            "multi_start_iterations": [int(o.iterations) for o in outcomes],
             "first_level_distinct_optima": len(distinct),
             "first_level_objectives": sorted(float(o.objective) for o in outcomes if o.converged),
             "processes": processes,
@@ -381,7 +411,11 @@ class IbgkpPlanner(Planner):
     def _candidates(self, problem: Problem, first: Transcription, intervals: int, rng):
         """Step 1, GKP candidates: start configurations (the fixed one, or spread over the
         self-motion manifold), random SPD weights, weighted-pseudoinverse trajectories on the
-        first grid (``intervals`` steps) [rad], scored and the multi-start's picked."""
+        first grid (``intervals`` steps) [rad], scored and the multi-start's picked. With a
+        fixed end configuration, per :meth:`_end_guesses`: blended, every candidate is bent onto
+        it before it is scored and the picked ones are projected back onto the path (projecting
+        every candidate would cost a Gauss-Newton solve per candidate and node; the score needs
+        no tracking); clipped, they are scored and picked as they are."""
         s: IbgkpSettings = self.settings
         if problem.initial.kind is InitialKind.FIXED:
             starts = problem.initial.configuration[None]
@@ -391,9 +425,28 @@ class IbgkpPlanner(Planner):
         weights = random_spd(count, problem.robot.nv, rng)
         order = rng.permutation(count) % len(starts)
         Qc = weighted_trajectories(problem, starts[order], weights, intervals, s.candidate_substeps)
-        scores = self._scores(problem, first, Qc)
-        best = select(scores, order, s.n_runs, s.stratified)
-        return _Candidates(starts=starts, count=count, Q=Qc, best=best)
+        Qs, picks = [], []
+        for guess, runs in self._end_guesses(problem):
+            Q = blend_to_end(problem, Qc) if guess is EndGuess.BLEND else Qc
+            best = select(self._scores(problem, first, Q), order, runs, s.stratified)
+            if guess is EndGuess.BLEND:
+                Q[best] = project_onto_path(problem, Q[best], first.t)
+            picks.append(best + count * len(Qs))
+            Qs.append(Q)
+        Q, best = (Qs[0], picks[0]) if len(Qs) == 1 else (np.concatenate(Qs), np.concatenate(picks))
+        return _Candidates(starts=starts, count=count, Q=Q, best=best)
+
+    def _end_guesses(self, problem: Problem) -> list[tuple[EndGuess, int]]:
+        """(how the guesses reach the end, how many multi-start runs) pairs: all ``n_runs``
+        candidates as they are for a free end; with a fixed end per ``end_guess``, ``both``
+        giving the blended ones ceil(n_runs / 2) runs and the clipped ones the rest."""
+        s: IbgkpSettings = self.settings
+        if not problem.fixed_end or s.end_guess is EndGuess.CLIP:
+            return [(EndGuess.CLIP, s.n_runs)]
+        if s.end_guess is EndGuess.BLEND:
+            return [(EndGuess.BLEND, s.n_runs)]
+        half = (s.n_runs + 1) // 2
+        return [(EndGuess.BLEND, half), (EndGuess.CLIP, s.n_runs - half)]
 
     def _scores(self, problem: Problem, first: Transcription, Qc: np.ndarray) -> np.ndarray:
         """Candidate scores: the first level's objective, plus 10 median |objective| per unit of
