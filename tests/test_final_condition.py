@@ -244,6 +244,29 @@ def test_transcription_holds_the_end(derivatives):
     assert node_tracking(p, traj) <= TRACK_TOL
 
 
+def test_end_off_the_path_within_the_check_solves_cleanly():
+    """An end configuration 5e-7 m off the path's end (inside the problem's 1e-6 check) is held
+    exactly and the NLP converges to Solve_Succeeded: the fixed last node carries no tracking
+    row (with one, Ipopt had to meet the given configuration's own error and ran to its
+    iteration limit at 1.6e-7 m). The other nodes track to 1e-8 (Pinocchio)."""
+    base = problem(VALID)
+    q_end = np.array(other_end(VALID))
+    q_off = q_end + 5e-7 * np.array([1.0, 0.0, 0.0]) / 0.4  # ~5e-7 m at the tip (~0.4 m arm)
+    off = float(np.linalg.norm(ee_positions(base.robot, q_off[None])[0] - base.task.end_value))
+    assert 1e-7 < off < 1e-6, off
+    p = with_end(base, q_off)
+    free = free_optimum(VALID).trajectory
+    trans = Transcription(p, 20)
+    guess = np.array([np.interp(trans.t, free.t, free.q[:, j]) for j in range(3)]).T
+    out = trans.solve(guess)
+    assert out.status == "Solve_Succeeded", out.status
+    assert np.max(np.abs(out.Q[-1] - q_off)) <= END_TOL
+    traj = JointTrajectory.from_positions(trans.t, out.Q)
+    ref = p.task.reference(traj.t).value
+    inner = np.linalg.norm(ee_positions(p.robot, traj.q) - ref, axis=1)[:-1]
+    assert np.max(inner) <= TRACK_TOL
+
+
 def test_derivative_modes_agree_on_the_fixed_end_optimum():
     p = with_end(problem(VALID), other_end(VALID))
     free = free_optimum(VALID).trajectory
