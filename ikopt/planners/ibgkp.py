@@ -68,12 +68,12 @@ class EndGuess(Enum):
     their last node set to it by the variable bounds (Ipopt pulls the rest); ``both`` (the
     default) gives half the multi-start's runs to each. Measured on two planar lines with 8 end
     configurations spread over the end's manifold, at 48 and at 6 runs (BENCHMARKS.md,
-    scripts/bench_end_guess.py): blend needs the fewest Ipopt iterations (11-12 per first-level
-    solve, clip 25-27, both 17-18) and finds the lowest optimum on the ends near the rollouts'
-    ends, but on 3 to 5 of the 8 ends per series it ends 1.08 to 19 times higher; clip found
-    the lowest on 6 to 8 of the 8, but at 6 runs 26 times higher on one end of the free-start
-    line and 4.2 and 78 times higher on two of the fixed-start line; both found the lowest on 7
-    of the 8 in all four series, its one miss per series 1.12 to 1.78 times higher."""
+    scripts/bench_end_guess.py): blend needs the fewest Ipopt iterations (9.6-11.2 per
+    first-level solve, clip 13.4-29.1, both 11.8-16.7) and finds the lowest optimum on the ends
+    near the rollouts' ends, but on 3 to 5 of the 8 ends per series it ends 1.08 to 34 times
+    higher; clip found the lowest most often (6 to 8 of the 8) but missed by up to 78 times
+    (6 runs, fixed start); both found the lowest on 5 to 7 of the 8, its misses within 1.12 to
+    1.80 times: the default for that bounded worst case."""
 
     BLEND = "blend"
     CLIP = "clip"
