@@ -26,7 +26,7 @@ Modes: ``--quick`` (a dozen run configs, the smallest studies; about 2.5 min on 
 contain the smaller mode's, so a snapshot of a larger mode is a baseline for every smaller one.
 
 Not recorded: timings (``timings_s``, ``time_s``, ``cpu_s``, ``median_s``, ``p99_s``,
-``update_median_s``), library versions, the machine's process count and the free-text
+``update_median_s``, ``first_prediction_median_s``), library versions, the machine's process count and the free-text
 ``message`` (it restates the objective and round-off-level residuals as text). Solver iteration
 counts are recorded but compared for information only.
 
@@ -97,6 +97,7 @@ DROPPED_KEYS = {
     "median_s": "timing",
     "p99_s": "timing",
     "update_median_s": "timing",
+    "first_prediction_median_s": "timing",
     "versions": "library versions",
     "processes": "process count of the machine",
     "message": "restates the numbers in text, with round-off-level residuals",
