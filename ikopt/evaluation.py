@@ -138,9 +138,8 @@ def electrical_summary(series: NodeSeries, weights: np.ndarray) -> dict:
     [A] and voltage [V] per joint (at the central scheme's nodes too, where the current and
     voltage limits hold)."""
     from ikopt.costs import CopperLosses, ElectricalEnergy, PositiveWork
-    from ikopt.costs.motor import on_scheme
 
-    motor = on_scheme(series, weights)[0].motor
+    motor = series.on_scheme("central")[0].motor
     out = {"electrical_energy_J": ElectricalEnergy().integral(series, weights)}
     for label, r in (("no_regeneration", 0.0), ("full_regeneration", 1.0)):
         out[f"electrical_energy_{label}_J"] = ElectricalEnergy(regeneration=r).integral(

@@ -46,9 +46,7 @@ class Constraint(ABC):
     def on_scheme(self, series: NodeSeries) -> NodeSeries:
         """The series of this constraint's difference scheme: ``series`` itself (backward), or
         its central-scheme twin when the constraint is central and the series knows its grid."""
-        if self.scheme == "central" and series.central is not None:
-            return series.central[0]
-        return series
+        return series.on_scheme(self.scheme)[0]
 
     def position_bounds(self) -> tuple[np.ndarray, np.ndarray] | None:
         """(lower, upper) [rad] when the constraint is a box on q alone, else None."""

@@ -23,13 +23,6 @@ def joint_sum(x):
     return casadi.sum1(x)
 
 
-def on_scheme(series: NodeSeries, weights: np.ndarray) -> tuple[NodeSeries, np.ndarray]:
-    """The central scheme's series and trapezoid weights [s] of a grid's series, or the given
-    ones when the series knows no grid."""
-    central = series.central
-    return (series, weights) if central is None else central
-
-
 class MotorCost(Cost):
     """A cost whose integrand is a sum over the actuated joints of motor quantities [W], each a
     linear part plus w max(p, 0) (w >= 0 per joint; :meth:`clip_parts`).
@@ -108,17 +101,14 @@ class MotorCost(Cost):
         out.scheme = scheme
         return out
 
-    def _on_scheme(self, series: NodeSeries, weights: np.ndarray):
-        return on_scheme(series, weights) if self.scheme == "central" else (series, weights)
-
     def integral(self, series: NodeSeries, weights: np.ndarray) -> float:
         """The exact integral [J] (central scheme, trapezoid rule, when ``series`` has a grid)."""
-        series, weights = self._on_scheme(series, weights)
+        series, weights = series.on_scheme(self.scheme, weights)
         return float(weights @ self.values(series))
 
     def smoothed_integral(self, series: NodeSeries, weights: np.ndarray) -> float:
         """The integral the NLPs minimise [J], numerically (same scheme as :meth:`integral`)."""
-        series, weights = self._on_scheme(series, weights)
+        series, weights = series.on_scheme(self.scheme, weights)
         return float(weights @ self.smoothed_values(series))
 
     def smoothed_values(self, series: NodeSeries) -> np.ndarray:
@@ -128,7 +118,7 @@ class MotorCost(Cost):
 
     def smoothing_bound(self, series: NodeSeries, weights: np.ndarray) -> float:
         """An upper bound of |smoothed integral - exact integral| [J] along the trajectory."""
-        series, weights = self._on_scheme(series, weights)
+        series, weights = series.on_scheme(self.scheme, weights)
         act = np.asarray(series.robot.actuated, dtype=bool)
         bound = self.node_bound(actuators_of(series.robot), series.motor, series.qd[:, act])
         return float(weights @ joint_sum(bound))

@@ -56,6 +56,13 @@ class NodeSeries:
         weights = central.trapezoid_weights(len(self.q), dt, cyclic)
         return NodeSeries(self.robot, self.q, qd, qdd), weights
 
+    def on_scheme(self, scheme: str, weights: np.ndarray | None = None):
+        """(series, weights [s]) of the difference scheme ``scheme``: :attr:`central` for
+        "central" when the series knows its grid, else this series and the given weights (the
+        backward scheme, or nodes without a grid)."""
+        central = self.central if scheme == "central" else None
+        return (self, weights) if central is None else central
+
     @functools.cached_property
     def kinetic_energy(self) -> np.ndarray:
         r = self.robot

@@ -156,7 +156,7 @@ def motor_figure(problem: Problem, ev: Evaluation, title: str = ""):
     from ikopt.costs import ElectricalEnergy
     from ikopt.model.motor import actuators_of
 
-    series, weights = ev.series.central or (ev.series, ev.weights)
+    series, weights = ev.series.on_scheme("central", ev.weights)
     motor, actuators = series.motor, actuators_of(series.robot)
     supply = ElectricalEnergy().node_power(actuators, motor)
     t = ev.trajectory.t
