@@ -202,12 +202,12 @@ class Transcription:
 
         X = ca.MX.sym("x", self.n_variables)
         P = ca.MX.sym("X_ref", p, self.nodes)
-        # the nodes whose tracking error is a constraint: every free node but a fixed end's,
-        # whose configuration is given (on the path's end within the problem's check; a row
-        # there would ask Ipopt to meet the given configuration's own error of up to 1e-6,
-        # and overconstrain the NLP when the redundancy is low)
-        self.tracked = np.arange(self.free_nodes - 1 if problem.fixed_end else self.free_nodes)
-        self.n_track = m * len(self.tracked)
+        # how many nodes (the first ones) have their tracking error as a constraint: every free
+        # node but a fixed end's, whose configuration is given (on the path's end within the
+        # problem's check; a row there would ask Ipopt to meet the given configuration's own
+        # error of up to 1e-6, and overconstrain the NLP when the redundancy is low)
+        self.tracked_nodes = self.free_nodes - 1 if problem.fixed_end else self.free_nodes
+        self.n_track = m * self.tracked_nodes
         self.n_path = len(self.path_lo) * self.nodes
         self.n_extra = len(self.extra)
         if options.derivatives == "structured":
@@ -277,7 +277,7 @@ class Transcription:
         f = integral(res[1], res[2])
         extras = [integral(res[3 + 2 * i], res[4 + 2 * i]) for i in range(len(self.extra))]
         # cyclic: the last node is the first, and so is its tracking constraint (not repeated)
-        g_parts = [ca.vec(res[0][:, : len(self.tracked)])]
+        g_parts = [ca.vec(res[0][:, : self.tracked_nodes])]
         if len(self.path_lo):
             g_parts.append(ca.vec(res[-1]))
         g_parts += extras
@@ -325,8 +325,8 @@ class Transcription:
             shape=(1, R * N),
         )  # fmt: skip
         rows, cols, vals = [], [], []
-        kt = np.repeat(self.tracked, m)
-        it = np.tile(np.arange(m), len(self.tracked))
+        kt = np.repeat(np.arange(self.tracked_nodes), m)
+        it = np.tile(np.arange(m), self.tracked_nodes)
         rows.append(kt * m + it), cols.append(kt * R + it), vals.append(np.ones(kt.size))
         kp, jp = np.repeat(k, npath), np.tile(np.arange(npath), N)
         rows.append(self.n_track + kp * npath + jp)
@@ -517,7 +517,7 @@ class Transcription:
             np.max(self.lbg - g, initial=0.0),
             np.max(g - self.ubg, initial=0.0),
         )
-        track = g[: self.n_track].reshape(len(self.tracked), -1)
+        track = g[: self.n_track].reshape(self.tracked_nodes, -1)
         return float(v), float(np.max(self.problem.task.tracking_norm(track)))
 
     def solve(self, Q0: np.ndarray, extra_upper: Sequence[float] | None = None) -> SolveOutcome:
