@@ -102,18 +102,25 @@ def measure(problem, result, cost) -> dict:
 
 def run_line(name: str, progress) -> tuple[str, list[str], str]:
     path, settings = LINES[name]
-    return run_plans(load_problem(ROOT / path), path, settings, name, progress)
+    head, lines, note, _ = run_plans(load_problem(ROOT / path), path, settings, name, progress)
+    return head, lines, note
 
 
-def run_plans(base, path: str, settings, name: str, progress) -> tuple[str, list[str], str]:
-    """IBGKP on ``base`` (from ``path``) once per plan: the table's rows and the note under it."""
+def solve_timed(settings, problem):
+    """IBGKP's result on ``problem`` (seed 0) and its wall time [s]."""
+    t0 = time.perf_counter()
+    res = IbgkpPlanner(settings, seed=0).solve(problem)
+    return res, time.perf_counter() - t0
+
+
+def run_plans(base, path: str, settings, name: str, progress):
+    """IBGKP on ``base`` (from ``path``) once per plan: the table's rows, the note under it and
+    each plan's (result, wall time [s]) by label."""
     ((_, own),) = base.costs
-    lines, ms = [], []
+    lines, ms, runs = [], [], {}
     for label, cost in plans(base, own.smoothing).items():
         problem = dataclasses.replace(base, costs=((1.0, cost),))
-        t0 = time.perf_counter()
-        res = IbgkpPlanner(settings, seed=0).solve(problem)
-        wall = time.perf_counter() - t0
+        res, wall = runs[label] = solve_timed(settings, problem)
         m = measure(problem, res, cost)
         smooth = (
             f"{m['smooth_err']:.2e} / {m['bound']:.2e}" if "bound" in m else "-"
@@ -150,7 +157,7 @@ def run_plans(base, path: str, settings, name: str, progress) -> tuple[str, list
         f"{start(base, s)}, {s.n_runs} runs, seed 0; Coulomb smoothing width "
         f"{own.smoothing.velocity} rad/s."
     )
-    return head, lines, note
+    return head, lines, note, runs
 
 
 def start(problem, settings) -> str:
@@ -192,8 +199,8 @@ def run_panda_ends(progress) -> tuple[str, list[str], str]:
     given = load_problem(ROOT / PANDA_ENDS)
     base = dataclasses.replace(given, final=FinalCondition(q_end))
     copy = float(np.max(np.abs(given.final.configuration - q_end)))
-    head, lines, note = run_plans(base, PANDA_ENDS, settings, "panda_ends", progress)
-    note += "\n\n" + guess_study(base, settings, progress)
+    head, lines, note, runs = run_plans(base, PANDA_ENDS, settings, "panda_ends", progress)
+    note += "\n\n" + guess_study(base, settings, runs, progress)
     head += (
         " The end is the min-KE plan's end from the same start, free end (IBGKP, the settings "
         f"above), computed by this run; the YAML's copy is {copy:.1e} rad from it. "
@@ -202,23 +209,23 @@ def run_panda_ends(progress) -> tuple[str, list[str], str]:
     return head, lines, note
 
 
-def guess_study(base, settings, progress) -> str:
+def guess_study(base, settings, runs: dict, progress) -> str:
     """Each plan's IBGKP run per ``end_guess`` (how the first level's guesses reach the fixed
     end): best objective, multi-start convergence, mean Ipopt iterations per first-level solve,
-    distinct first-level optima, wall time."""
+    distinct first-level optima, wall time; the table's own runs (``runs``, by label) stand for
+    ``settings.end_guess``."""
     ((_, own),) = base.costs
     rows = []
     for label, cost in plans(base, own.smoothing).items():
         problem = dataclasses.replace(base, costs=((1.0, cost),))
         for guess in EndGuess:
-            t0 = time.perf_counter()
-            res = IbgkpPlanner(dataclasses.replace(settings, end_guess=guess), seed=0).solve(
-                problem
-            )
-            wall = time.perf_counter() - t0
+            res, wall = (
+                runs[label] if guess is settings.end_guess
+                else solve_timed(dataclasses.replace(settings, end_guess=guess), problem)
+            )  # fmt: skip
             d = res.details
             rows.append(
-                f"| {label} | {guess.value} | {res.details['optima'][0]['objective']:.6f} | "
+                f"| {label} | {guess.value} | {d['optima'][0]['objective']:.6f} | "
                 f"{res.status.value} | {d['multi_start_converged']}/{d['multi_start_runs']} | "
                 f"{np.mean(d['multi_start_iterations']):.1f} | "
                 f"{d['first_level_distinct_optima']} | {wall:.0f} |"
@@ -280,9 +287,7 @@ def scheme_study(progress) -> str:
                             ("min E (backward scheme)", backward),
                             ("min E (central scheme)", central)):  # fmt: skip
             problem = dataclasses.replace(base, costs=((1.0, cost),))
-            t0 = time.perf_counter()
-            res = IbgkpPlanner(settings, seed=0).solve(problem)
-            wall = time.perf_counter() - t0
+            res, wall = solve_timed(settings, problem)
             ev = res.evaluation
             tr = ev.trajectory
             fine = fine_electrical_energy(problem.robot, tr.t, tr.q, 10, 1.0)
