@@ -1,4 +1,4 @@
-"""How IBGKP's first level reaches a fixed end configuration (issue 16): the candidates bent onto
+"""How IBGKP's first level reaches a fixed end configuration: the candidates bent onto
 it and projected back onto the path (``end_guess: blend``), the rollouts as they are, their
 last node set to it by the variable bounds so that Ipopt pulls the rest (``clip``), and half
 the multi-start's runs each way (``both``). On
@@ -103,7 +103,7 @@ def main() -> None:
             tally.append(f"{label}, {search}: the lowest optimum of the three (within "
                          f"{SAME_RTOL:g} relative) found by {found} of the {args.ends} ends.")  # fmt: skip
     body = "\n".join([
-        "### IBGKP's first-level guesses for a fixed end configuration (issue 16)",
+        "### IBGKP's first-level guesses for a fixed end configuration",
         "",
         f"Command: `python scripts/bench_end_guess.py --ends {args.ends} --write` — commit "
         f"{commit()}, {machine()}.",

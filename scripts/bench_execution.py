@@ -205,7 +205,7 @@ def main() -> None:
     parser.add_argument("--write", action="store_true")
     args = parser.parse_args()
     rows, over = run_all(args)
-    body = "### Executors: local processes and Dask (issue 17)\n\n" + table(rows, over, args)
+    body = "### Executors: local processes and Dask\n\n" + table(rows, over, args)
     print(body)
     if args.write:
         write_section(ROOT / "BENCHMARKS.md", "bench_execution", body)

@@ -87,7 +87,7 @@ def main() -> None:
     med2, med1 = statistics.median(runs[2][0]), statistics.median(runs[1][0])
     timings = runs[2][1].timings
     lines = [
-        "### Global planner IBGKP (issue 4)",
+        "### Global planner IBGKP",
         "",
         f"Command: `python scripts/bench_global.py --repeats {args.repeats} --slsqp-starts "
         f"{args.slsqp_starts} --write` — commit {commit()}, {machine()}.",

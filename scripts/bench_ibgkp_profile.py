@@ -1,4 +1,4 @@
-"""Where IBGKP's time goes on the Panda, and each speed choice of issue 13 as a ratio measured in
+"""Where IBGKP's time goes on the Panda, and each speed choice as a ratio measured in
 one process (A and B interleaved):
 
 1. the final-level NLP (100 intervals) built and solved from one GKP start by four derivative
@@ -10,7 +10,7 @@ one process (A and B interleaved):
    with W inverted once against a solve per step;
 4. the final level re-solving from the first level every optimum or only those whose chain
    drifted (full plans; same optima?);
-5. case 1a (the planar validation line, thesis settings): each choice of issue 13's last point
+5. case 1a (the planar validation line, thesis settings): each speed choice
    (the planner time halved) against what it replaced, A and B interleaved, with whether the
    numbers are the same.
 
@@ -483,7 +483,7 @@ def main() -> None:
                             for k, c, e in flags))  # fmt: skip
             print(text[-1])
     text.append(
-        f"\nCase 1a (thesis settings): each choice of issue 13's last point against "
+        f"\nCase 1a (thesis settings): each speed choice against "
         f"what it replaced, best of {max(args.rounds, 3)} interleaved rounds:\n"
     )
     text.append("| choice | A (kept) | B (replaced) | A [ms] | B [ms] | B / A | numbers |")
@@ -505,7 +505,7 @@ def main() -> None:
             f"| {'bit for bit' if same else 'DIFFERENT'} |"
         )
     body = (
-        "### Where IBGKP's time goes on the Panda, and each choice's ratio (issue 13)\n\n"
+        "### Where IBGKP's time goes on the Panda, and each choice's ratio\n\n"
         f"Command: `python scripts/bench_ibgkp_profile.py --write` — commit {commit()}, "
         f"{machine()}. One process; A and B interleaved; {cache.describe()}.\n"
         + "\n".join(text)

@@ -1,4 +1,4 @@
-"""End-to-end IBGKP timings of fresh ``ikopt run --no-figures --no-view`` processes (issue 13):
+"""End-to-end IBGKP timings of fresh ``ikopt run --no-figures --no-view`` processes:
 the Panda position line and pose line against case 1a, each with an empty cache and then with
 the cache filled by that first run, interleaved in one run of this script; optionally the same
 configs run by another source tree (``--baseline-src``, e.g. ``git archive`` of an older commit)
@@ -145,7 +145,7 @@ def main() -> None:
             + "\n"
         )
     body = (
-        "### IBGKP end to end on the Panda (issue 13)\n\n"
+        "### IBGKP end to end on the Panda\n\n"
         f"Command: `python scripts/bench_ibgkp_speed.py{base} --write` — commit {commit()}, "
         f"{machine()}. Fresh `ikopt run CONFIG --no-figures --no-view` processes timed by "
         "`/usr/bin/time`, in this order per case: empty cache, then the cache that run filled"

@@ -69,7 +69,7 @@ def main() -> None:
         print(f"{method.name}: {wall:.1f} s, {node_steps} node steps, "
               f"{1e6 * wall / node_steps:.2f} us/step batched vs {1e6 * single:.1f} us/step alone")  # fmt: skip
     body = [
-        "### Batched local engine (issue 3)",
+        "### Batched local engine",
         "",
         f"Command: `python scripts/bench_local.py --lines {args.lines} --duration {args.duration:g} --write`"
         f" — commit {commit()}, {machine()}.",

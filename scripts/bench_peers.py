@@ -1,5 +1,5 @@
 """The same transcribed NLP solved by ikopt and by Drake's MathematicalProgram (IPOPT, SNOPT)
-from the same starts (issue 13, point 4). Needs the optional ``bench`` extra
+from the same starts. Needs the optional ``bench`` extra
 (``pip install -e .[bench]``: pydrake).
 
 The NLP (both sides): decision variables the joint positions q_0..q_N on a uniform grid of N
@@ -290,7 +290,7 @@ def main() -> None:
     lines += [f"| {a} | {b} | {c:.3g} | {d}/{e} | {f:.6g} |" for a, b, c, d, e, f, _ in rows]
     checks = {a: g for a, *_, g in rows}
     body = (
-        "### The same NLP solved by peers (issue 13)\n\n"
+        "### The same NLP solved by peers\n\n"
         f"Command: `python scripts/bench_peers.py --starts {args.starts} --panda-starts "
         f"{args.panda_starts} --time-limit {args.time_limit:g} --write` — commit {commit()}, "
         f"{machine()}. {args.intervals} intervals, free start, kinetic-energy cost; the same "

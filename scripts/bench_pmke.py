@@ -55,11 +55,11 @@ VARIANTS = {  # label: the local planner's settings (the planner builds the same
 
 
 def target_of(robot_name: str, label: str) -> str:
-    """The latency target of a row (issues 7, 13 and 18)."""
+    """The latency target of a row (the thesis's or the project's)."""
     if label.startswith("pmke_global"):
-        return "<= 1 ms (issue 18)" if robot_name == "planar3r" else "<= 2 ms (issue 18)"
+        return "<= 1 ms" if robot_name == "planar3r" else "<= 2 ms"
     if label.startswith("PMKE (Table"):
-        return "<= 1 ms (thesis 44.9 ms)" if robot_name == "planar3r" else "<= 0.5 ms (issue 13)"
+        return "<= 1 ms (thesis 44.9 ms)" if robot_name == "planar3r" else "<= 0.5 ms"
     return "-"
 
 
@@ -231,7 +231,7 @@ def main() -> None:
                               1e3 * np.median(g["cpu"])))  # fmt: skip
                 print(*rows[-1], sep=" | ", flush=True)
     lines = [
-        "### PMKE / PMCI / pmke_global prediction latency (issues 7, 18)",
+        "### PMKE / PMCI / pmke_global prediction latency",
         "",
         f"Command: `python scripts/bench_pmke.py --repeats {args.repeats} --write` — commit "
         f"{commit()}, {machine()}. Time per update = warm-start guess + SQP (CasADi `sqpmethod`, "
@@ -284,7 +284,7 @@ def main() -> None:
                          f"{per_call * calls:.3f} |")  # fmt: skip
         lines.append(f"| {kind} | sum of the parts (measured compiled solve, median: "
                      f"{solve_ms[('panda', label)]:.3f}) | | | {total:.3f} |")  # fmt: skip
-    lines += ["", "Issue 18's latency targets for pmke_global (median update, this run; its p99 is "
+    lines += ["", "The latency targets for pmke_global (median update, this run; its p99 is "
               "the t = 0 multi-start, counted as an update; the machine is shared, so the ratio "
               "to the same run's LSV step and to Table 6-2's PMKE update is the stable "
               "measure):", ""]  # fmt: skip

@@ -58,7 +58,7 @@ def main() -> None:
         return f"{min(values):.3f} | {statistics.median(values):.3f}"
 
     lines = [
-        "### Start-up overhead of `ikopt run --no-figures` (issue 13)",
+        "### Start-up overhead of `ikopt run --no-figures`",
         "",
         f"Command: `python scripts/bench_startup.py --repeats {args.repeats} --write` — commit "
         f"{commit()}, {machine()}; load average (1 min) {load:.1f} at the end (on a shared "

@@ -1,5 +1,5 @@
-"""PMKE/PMCI/pmke_global trajectories of this tree against another source tree (issue 13, point
-3: the compiled prediction solve must not change a result): the variants of bench_pmke.py on its
+"""PMKE/PMCI/pmke_global trajectories of this tree against another source tree (the
+compiled prediction solve must not change a result): the variants of bench_pmke.py on its
 planar3r and Panda lines and on the Panda pose line (problems/spatial/panda_pose_line.yaml, its
 free start solved by inverse kinematics from the Panda line's start), run in two fresh processes,
 one per tree; prints the largest |dq| [rad] per run and whether failures, guess replacements and

@@ -1,4 +1,4 @@
-"""Dense multi-start references for the global cases 1a-1d beside IBGKP's best (issue 4).
+"""Dense multi-start references for the global cases 1a-1d beside IBGKP's best.
 
 For each case: IBGKP with the case's config, then the dense reference of tests/dense_reference.py
 (256 starts at equal arc length round the whole self-motion manifold of the start point, both
@@ -6,8 +6,8 @@ elbow branches, analytic inverse kinematics; per start an LSV guess and, where i
 limits, a fixed-last-link-angle guess; each solved on its own coarse-then-final, and for 1a also
 directly on the final grid). Prints a Markdown table; --write puts it into REPRODUCTION.md.
 
-With --cases planar_obstacle, the same reference on the validation line past a post (issue 15,
-configs/planar_obstacle_ibgkp.yaml; every guess solved with the obstacle constraint).
+With --cases planar_obstacle, the same reference on the validation line past a post
+(configs/planar_obstacle_ibgkp.yaml; every guess solved with the obstacle constraint).
 
 Usage: python scripts/reference_dense.py [--write] [--processes 2] [--cases 1a 1b ... | planar_obstacle]
 """
@@ -27,7 +27,7 @@ from ikopt.planners import make_planner
 from tests.dense_reference import STARTS, dense_reference
 
 CASES = ("1a", "1b", "1c", "1d")
-#: Other planar problems with a dense reference (issue 15: the validation line past a post); each
+#: Other planar problems with a dense reference (the validation line past a post); each
 #: writes its own REPRODUCTION.md section.
 OTHER = {"planar_obstacle": "configs/planar_obstacle_ibgkp.yaml"}
 

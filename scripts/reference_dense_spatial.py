@@ -1,5 +1,5 @@
 """Dense multi-start references for the spatial problems with one degree of redundancy beside
-IBGKP's best over 5 seeds (issue 12).
+IBGKP's best over 5 seeds.
 
 For each config: IBGKP with seeds 0-4, then the dense reference of scripts/dense_spatial.py
 (>= 256 starts at equal arc length over every curve of the start value's self-motion manifold,
@@ -59,7 +59,7 @@ def reference(name: str, processes: int) -> str:
         + f" | {max(gaps):+.2e} | {sum(walls) / len(walls):.1f} | {ref.time:.1f} |"
     )
     lines = [
-        f"### Dense reference for {name} (issue 12)",
+        f"### Dense reference for {name}",
         "",
         f"Command: `python scripts/reference_dense_spatial.py --write --configs {name}` — "
         f"commit {commit()}, "

@@ -1,6 +1,6 @@
 """Screenshot of a result's 3-D view (view.html) in headless Chromium, for the docs.
 
-By default it shows the Panda on its 0.3 m line (`configs/global/panda_line.yaml`, issue 14):
+By default it shows the Panda on its 0.3 m line (`configs/global/panda_line.yaml`):
 the result folder `results/global/panda_line/` is used if it exists, else the run is made first
 (about a minute; `--quick` runs short grids instead, a few seconds). The page is paused at
 `--time` with its panels shown and written to `docs/figures/view_panda.png`; the script checks

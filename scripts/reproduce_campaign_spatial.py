@@ -49,8 +49,7 @@ def main() -> None:
     doc = json.loads((out / "campaign.json").read_text())
     g = doc["global_settings"]
     lines = [
-        "### Local methods on spatial arms: the campaign on the Panda pose line and circle "
-        "(issues 12, 18)",
+        "### Local methods on spatial arms: the campaign on the Panda pose line and circle",
         "",
         f"Command: `python scripts/reproduce_campaign_spatial.py --write` (runs `ikopt campaign "
         f"{CONFIG}`) — commit {commit()}, {machine()}; {doc['timings_s']['total']:.0f} s "

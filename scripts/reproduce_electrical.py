@@ -1,4 +1,4 @@
-"""Electrical energy of IBGKP's plans (issue 16): on the validation line and the Panda pose line
+"""Electrical energy of IBGKP's plans: on the validation line and the Panda pose line
 from a fixed start (with the illustrative actuators of problems/electrical/), IBGKP minimising
 the kinetic-energy integral, the electrical energy without regeneration (braking power clipped
 at zero) and with full regeneration; every plan measured by all three (exact, non-smooth
@@ -442,7 +442,7 @@ def main() -> None:
 def header() -> list[str]:
     """The section's title, command and explanation."""
     return [
-        "### Electrical energy of the optima: actuator models (issue 16)",
+        "### Electrical energy of the optima: actuator models",
         "",
         f"Command: `python scripts/reproduce_electrical.py --write` — commit {commit()}, "
         f"{machine()}.",

@@ -1,4 +1,4 @@
-"""Chapter 5, free-floating arm (§5.5, issue 8): the straight-path workspace of planar3r_floating
+"""Chapter 5, free-floating arm (§5.5): the straight-path workspace of planar3r_floating
 from configuration 4 with the base attitude held (`ikopt workspace
 configs/workspace_floating.yaml`: LSE and LSV on eq. 5-16, LMKE with the reaction wheel on eq.
 5-17), manipulability contours (Figures 5-10 to 5-12), the reach of the three methods, and a
@@ -131,7 +131,7 @@ def main() -> None:
 
     body = [
         "### Free-floating arm: generalised Jacobian and reaction wheel (§5.5, Figures 5-10 to "
-        "5-15, issue 8)",
+        "5-15)",
         "",
         f"Command: `python scripts/reproduce_floating.py --write` (runs `ikopt workspace "
         f"configs/workspace_floating.yaml`) — commit {commit()}, {machine()}; workspace study "

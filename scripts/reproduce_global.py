@@ -70,7 +70,7 @@ def main() -> None:
         details[case] = res
         print(f"{case}: {res.status.value} {res.message} in {wall:.2f} s")
     lines = [
-        "### Global planner: Table 4-1's 15 cases (issue 4)",
+        "### Global planner: Table 4-1's 15 cases",
         "",
         f"Command: `python scripts/reproduce_global.py --seed {args.seed} --write` — commit "
         f"{commit()}, {machine()}. IBGKP with the thesis's settings (66 start configurations, "

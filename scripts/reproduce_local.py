@@ -1,7 +1,7 @@
 """Chapter 6: Tables 6-3 to 6-5 from `ikopt campaign configs/chapter6.yaml` (every local method on
 the 60 problems, with each method's gap to IBGKP from the same start and the feasibility of every
 task under the singularity rule), the sensitivity studies of Tables 6-6 (update interval) and 6-7
-(horizon) on one 0.70 m line, thesis beside ikopt, and issue 18's near-global predictive method:
+(horizon) on one 0.70 m line, thesis beside ikopt, and the near-global predictive method:
 why the horizon alone does not close the gap (the prediction against the global optimum on the
 sensitivity line) and the ablation of its levers (`ikopt campaign
 configs/chapter6_ablation.yaml`, gaps against the main campaign's references), into
@@ -188,7 +188,7 @@ def main() -> None:
     tables_md = (out / "tables.md").read_text()
     methods = list(doc["methods"])
     lines = [
-        "### Local methods: the chapter 6 campaign (Tables 6-3 to 6-5, issue 7)",
+        "### Local methods: the chapter 6 campaign (Tables 6-3 to 6-5)",
         "",
         f"Command: `python scripts/reproduce_local.py --write` (runs `ikopt campaign "
         f"configs/chapter6.yaml`) — commit {commit()}, {machine()}; "
@@ -209,7 +209,7 @@ def main() -> None:
             lines.append("| % singular | " + " | ".join(f"{s:g}%" for s in sing) + " |")
         lines.append("")
     lines += ["ikopt (`pmke` and `pmci` at Table 6-2's parameters; `pmke_tuned`: h = 4, "
-              "hard tracking; `pmke_global`: issue 18's near-global variant, below). The global "
+              "hard tracking; `pmke_global`: the near-global variant, below). The global "
               "reference of a task is the lower of its two IBGKP solutions from the same start "
               "(unconstrained, and under the power rule when that one is feasible: a trajectory "
               "that keeps the rule is one of the unconstrained problem too). A task is feasible "
@@ -266,11 +266,11 @@ def main() -> None:
     lines += [
         f"| {a} | {b:.4f} | {fmt(c, True)} | {d:.3f} | {e or '-'} |" for a, b, c, d, e in t_beyond
     ]
-    # -- issue 18: why the horizon alone is not it, and the ablation of pmke_global -----------
+    # -- near-global PMKE: why the horizon alone is not it, and the ablation of pmke_global -----------
     diag = prediction_diagnosis(problem, glob)
     lines += [
         "",
-        "#### Near-global predictive minimisation (issue 18)",
+        "#### Near-global predictive minimisation",
         "",
         f"Why the horizon alone is not it, on `{SENSITIVITY_PROBLEM}`: PMKE's prediction at t = 0 "
         "over the whole path (h = 10, dT = 0.1 s, hard tracking, from PMKE's own first guess, "
@@ -386,7 +386,7 @@ def main() -> None:
         "scripts/reproduce_pmke_singular.py).",
         "* Mean gap to the global optimum on the rectilinear set (non-singular lines): "
         + ", ".join(f"{m} {fmt(row.get('all'), True)}" for m, row in gaps.items())
-        + " (issue 7's aim for PMKE: under 15%).",
+        + " (the aim for PMKE: under 15%).",
         f"* pmke_global (ablation run): mean gap {fmt(best[1], True)} over the lines "
         f"(target <= 3%), {fmt(best[3], True)} over the circles (target <= 5%), singular on "
         f"{best[2]} feasible lines and {best[4]} feasible circles (target: none); its t = 0 "

@@ -1,4 +1,4 @@
-"""Obstacle avoidance (issue 15) on both obstacle cases, the planar 3R arm past a post
+"""Obstacle avoidance on both obstacle cases, the planar 3R arm past a post
 (problems/planar_obstacle.yaml) and the Panda pose line past a box (problems/spatial/
 panda_box.yaml), with every planner: IBGKP with and without the obstacle, LSV, LMKE and PMKE
 without it and with their avoidance (LSV/LMKE: the null-space push of ikopt.local.avoidance;
@@ -143,7 +143,7 @@ def section(name, problem, scene, settings, runs) -> str:
     source = Path(problem.source).resolve().relative_to(ROOT)
     geometry = next(iter(runs.values()))["geometry"]
     lines = [
-        f"### Obstacles: {problem.name} with every planner (issue 15)",
+        f"### Obstacles: {problem.name} with every planner",
         "",
         f"Command: `python scripts/reproduce_obstacles.py --write --cases {name}` — commit "
         f"{commit()}, {machine()}. `{source}`: margin {scene.margin} m. IBGKP: "

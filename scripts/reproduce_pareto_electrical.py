@@ -1,4 +1,4 @@
-"""Issue 16: the epsilon-constraint front of the electrical energy drawn by the motors [J]
+"""The epsilon-constraint front of the electrical energy drawn by the motors [J]
 against the kinetic-energy integral [J s] on the validation line with the illustrative actuators
 of problems/electrical/, from `ikopt pareto configs/pareto_electrical_ke.yaml`; the figure goes to
 docs/figures/ and the table into REPRODUCTION.md.
@@ -33,7 +33,7 @@ def main() -> None:
     pts = doc["points"]
     a1, a2 = doc["anchors"]
     lines = [
-        "### Pareto front: electrical energy against kinetic energy (issue 16)",
+        "### Pareto front: electrical energy against kinetic energy",
         "",
         f"Command: `python scripts/reproduce_pareto_electrical.py --write` (runs "
         f"`ikopt pareto {CONFIG}`) — commit {commit()}, {machine()}; "

@@ -1,4 +1,4 @@
-"""Chapter 6, issue 18 items 1-2: why PMKE at Table 6-2's parameters goes singular on some 0.70 m
+"""Chapter 6: why PMKE at Table 6-2's parameters goes singular on some 0.70 m
 lines (one line traced update by update and step by step, then the whole chapter-6 set under
 small changes of the method's details), and PMCI with the thesis's KI coefficients beside the
 ones ikopt's workspace study derives (`ikopt campaign configs/pmci_coefficients.yaml`), into
@@ -251,7 +251,7 @@ def main() -> None:
     args = parser.parse_args()
     problems = [load_problem(f) for f in sorted((ROOT / "problems/chapter6").glob("*.yaml"))]
     lines = [
-        "### Why PMKE at Table 6-2's parameters goes singular on some 0.70 m lines (issue 18)",
+        "### Why PMKE at Table 6-2's parameters goes singular on some 0.70 m lines",
         "",
         f"Command: `python scripts/reproduce_pmke_singular.py --write` — commit {commit()}, "
         f"{machine()}.",
@@ -270,7 +270,7 @@ def main() -> None:
     pmci_md, pmci = pmci_tables(tmp / "pmci")
     lines += [
         "",
-        "### PMCI with the thesis's and ikopt's KI coefficients (issue 18, beside Table 6-5)",
+        "### PMCI with the thesis's and ikopt's KI coefficients (beside Table 6-5)",
         "",
         "`ikopt campaign configs/pmci_coefficients.yaml` (same command): PMCI at Table 6-2's "
         "parameters (h = 1, dT = 0.1 s, I = 0.05 s) with KI = 31.0116 w_d + 0.1234 k (the "

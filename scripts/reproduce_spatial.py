@@ -89,7 +89,7 @@ def reproduce(name: str) -> str:
         rows.append(row(label, res, best, same_best, time.perf_counter() - start))
         print(rows[-1], flush=True)
     lines = [
-        f"### Spatial problem {name}: every planner (issue 12)",
+        f"### Spatial problem {name}: every planner",
         "",
         f"Command: `python scripts/reproduce_spatial.py --write --problems {name}` — commit "
         f"{commit()}, {machine()}. IBGKP: configs/spatial/{name}.yaml (first_dt 0.08 s, "

@@ -24,7 +24,7 @@ PLANAR = {
     "variational": "configs/variational_validation.yaml",
     "ibgkp": "configs/validation_ibgkp.yaml",
     "section": "reproduce_validation",
-    "title": "### Validation: variational method against IBGKP (Table 4-4, issue 5)",
+    "title": "### Validation: variational method against IBGKP (Table 4-4)",
     "flag": "",
     "thesis": THESIS,
 }
@@ -33,7 +33,7 @@ SPATIAL = {
     "ibgkp": "configs/spatial/panda_pose_line_free.yaml",
     "section": "reproduce_validation_spatial",
     "title": "### Validation on a spatial arm: variational method against IBGKP on the Panda pose "
-    "line (issue 12)",
+    "line",
     "flag": " --spatial",
     "thesis": (),
 }

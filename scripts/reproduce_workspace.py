@@ -245,8 +245,7 @@ def main() -> None:
             f"![{title}: {quantity.replace('_', ' ')}, {ws}](docs/figures/workspace/{name})"
         )
     body = [
-        "### Workspace analysis, fixed base (chapter 5, Tables 5-2 to 5-8, Figures 5-2 to 5-9; "
-        "issue 8)",
+        "### Workspace analysis, fixed base (chapter 5, Tables 5-2 to 5-8, Figures 5-2 to 5-9)",
         "",
         f"Command: `python scripts/reproduce_workspace.py{'' if args.lines == 512 else f' --lines {args.lines}'} "
         f"--write` (runs `{cli}`) — commit {commit()}, {machine()}; {wall:.0f} s for {n_ws} "
@@ -265,7 +264,7 @@ def main() -> None:
         "",
     ]
     bench = [
-        "### Workspace study, fixed base (issue 8)",
+        "### Workspace study, fixed base",
         "",
         f"Command: `{cli}` (via `python scripts/reproduce_workspace.py"
         f"{'' if args.lines == 512 else f' --lines {args.lines}'} --write`) — commit {commit()}, "
