@@ -68,7 +68,7 @@ def main() -> None:
             if rel > 1e-3:
                 above.append(f"{case} ({mode}, {rel:+.1%})")
     lines = [
-        f"### Dense reference for {', '.join(args.cases)} (issue {15 if other else 4})",
+        f"### Dense reference for {', '.join(args.cases)}",
         "",
         f"Command: `python scripts/reference_dense.py --write{cases}` — commit {commit()}, "
         f"{machine()}. "

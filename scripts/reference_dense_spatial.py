@@ -68,8 +68,8 @@ def reference(name: str, processes: int) -> str:
         f"from 200 random projections (every curve found), {STARTS} starts at equal joint-space arc "
         "length over all curves within the joint limits, each solved on its own at IBGKP's final "
         "grid from an LSV guess (Ipopt, tol 1e-10). IBGKP: the config as shipped, seeds 0-4. "
-        "Worst gap = max over seeds of (IBGKP best - dense best) / dense best; the issue asks "
-        "for at most +0.5 %. Objectives: kinetic-energy integral [J s].",
+        "Worst gap = max over seeds of (IBGKP best - dense best) / dense best; the target is "
+        "at most +0.5 %. Objectives: kinetic-energy integral [J s].",
         "",
         "| config | curves | starts | solves | converged | dense best | IBGKP best, seeds 0-4 "
         "| worst gap | IBGKP mean time [s] | dense time [s] |",

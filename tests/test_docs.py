@@ -76,7 +76,12 @@ def _markers(text: str) -> list[str]:
 def test_each_generated_section_is_one_well_formed_block(report, tmp_path):
     from importlib.util import module_from_spec, spec_from_file_location
 
-    spec = spec_from_file_location("_report", ROOT / "scripts" / "_report.py")
+    # the scripts' helper module, wherever under scripts/ it lives
+    helper = next(
+        p for p in sorted((ROOT / "scripts").rglob("*.py"))
+        if "def write_section(" in p.read_text(encoding="utf-8")
+    )  # fmt: skip
+    spec = spec_from_file_location("_report", helper)
     module = module_from_spec(spec)
     spec.loader.exec_module(module)
     text = (ROOT / report).read_text(encoding="utf-8")

@@ -10,6 +10,7 @@ local preview only, never in CI.
 from __future__ import annotations
 
 import ast
+import re
 import json
 import os
 import subprocess
@@ -39,8 +40,9 @@ def _docstring(path: Path) -> str:
 
 
 def _title(path: Path) -> str:
-    first = _docstring(path).split("\n\n")[0]
-    return " ".join(first.split()).split(": ")[0].rstrip(".")
+    """The docstring's first sentence (up to its first colon, full stop or blank line)."""
+    first = " ".join(_docstring(path).split("\n\n")[0].split())
+    return re.split(r"(?<=[A-Za-z0-9)])[.:] ", first + " ", maxsplit=1)[0].strip().rstrip(".:")
 
 
 def _run(path: Path, out_dir: Path) -> dict:
@@ -60,7 +62,7 @@ def _run(path: Path, out_dir: Path) -> dict:
 
 def on_config(config):
     """List every example's page under the gallery's index in the nav."""
-    pages = [INDEX, *(f"gallery/{p.stem}.md" for p in _examples())]
+    pages = [INDEX, *({p.stem: f"gallery/{p.stem}.md"} for p in _examples())]
     for k, item in enumerate(config.nav or []):
         if isinstance(item, dict) and item.get(NAV_TITLE) == INDEX:
             config.nav[k] = {NAV_TITLE: pages}

@@ -55,8 +55,11 @@ def _figures(value) -> list:
     if kind == "ParetoFront":
         from ikopt.studies.pareto import front_figure
 
-        names = ("f1, the first objective", "f2, the second objective")
-        return [(front_figure(value, names, ("", "")), "the Pareto front")]
+        fig = front_figure(value, ("f1", "f2"), ("", ""))
+        # the front does not know its costs' names: label the axes by the example's order
+        fig.axes[0].set_xlabel("f1, the example's first objective")
+        fig.axes[0].set_ylabel("f2, the example's second objective")
+        return [(fig, "the Pareto front")]
     if kind == "CampaignResult":
         from ikopt.report.campaign import campaign_figure
 
