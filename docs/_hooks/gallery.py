@@ -10,9 +10,9 @@ local preview only, never in CI.
 from __future__ import annotations
 
 import ast
-import re
 import json
 import os
+import re
 import subprocess
 import sys
 import tempfile
