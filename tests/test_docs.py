@@ -133,3 +133,81 @@ def test_no_user_page_cites_an_internal_work_item():
         if pattern.search(line)
     ]
     assert hits == []
+
+
+def _hook(name: str):
+    """A module of docs/_hooks (the site's build hooks), imported from its file."""
+    from importlib.util import module_from_spec, spec_from_file_location
+
+    spec = spec_from_file_location(f"docs_hook_{name}", DOCS / "_hooks" / f"{name}.py")
+    module = module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_cli_reference_shows_every_command_and_option():
+    import argparse
+
+    from ikopt import cli
+
+    text = _hook("cli_reference").render()
+    parser = cli._parser()
+    subparsers = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for name, sub in subparsers.choices.items():
+        assert f"## `ikopt {name}`" in text, name
+        for action in sub._actions:
+            for option in action.option_strings:
+                if option not in ("-h", "--help"):
+                    assert f"`{option}`" in text, (name, option)
+
+
+def _records_in(tp) -> list:
+    """The dataclasses inside the annotation ``tp`` (unions, tuples, mappings)."""
+    import dataclasses
+    import typing
+
+    if dataclasses.is_dataclass(tp) and isinstance(tp, type):
+        return [tp]
+    return [r for arg in typing.get_args(tp) for r in _records_in(arg)]
+
+
+def test_the_yaml_reference_shows_every_key_with_its_unit():
+    import dataclasses
+    import typing
+
+    from ikopt.config import schema
+    from ikopt.planners import PLANNERS
+
+    text = _hook("yaml_reference").render()
+    records = [schema.ProblemYaml, schema.RunYaml, schema.ParetoYaml, schema.CampaignYaml,
+               schema.WorkspaceYaml, *(cls.settings_class for cls in PLANNERS.values())]  # fmt: skip
+    seen = set()
+    while records:
+        cls = records.pop()
+        if cls in seen:
+            continue
+        seen.add(cls)
+        section = text.split(f"### {cls.__name__} {{#")[1].split("\n### ")[0]
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            row = next(r for r in section.splitlines() if r.startswith(f"| `{f.name}` |"))
+            assert f.metadata.get("unit", "") in row, (cls.__name__, f.name)
+            records += _records_in(hints[f.name])
+    assert len(seen) > 20
+
+
+def test_the_gallery_draws_an_examples_figures_by_running_it(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    out = tmp_path / "planar_replay"
+    subprocess.run(
+        [sys.executable, str(DOCS / "_hooks" / "run_example.py"),
+         str(ROOT / "examples" / "planar_replay.py"), str(out)],
+        check=True, cwd=ROOT,
+    )  # fmt: skip
+    meta = json.loads((out / "meta.json").read_text(encoding="utf-8"))
+    assert [f["file"] for f in meta["figures"]] == ["figure_1.png", "figure_2.png"]
+    assert all((out / f["file"]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for f in meta["figures"])
+    assert "replay: success" in (out / "output.txt").read_text(encoding="utf-8")
