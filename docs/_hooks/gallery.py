@@ -87,11 +87,15 @@ def _page(path: Path) -> str:
     if run is None:
         lines += ["!!! note", "    Not run in this build (`IKOPT_DOCS_GALLERY=0`).", ""]
     else:
+        if run["figures"]:
+            lines += ["## Figures", ""]
         for fig in run["figures"]:
             lines += [f"![{fig['caption']}]({path.stem}/{fig['file']})", ""]
             if fig["caption"]:
                 lines += [f"*{fig['caption']}*", ""]
         lines += [
+            "## Output",
+            "",
             f"What `python examples/{path.name}` printed when this page was built "
             f"({run['seconds']:.1f} s):",
             "",
