@@ -1,5 +1,5 @@
 """The ``ikopt`` command: ``run``, ``pareto``, ``campaign``, ``workspace``, ``validate``,
-``info``, ``view`` and ``export``.
+``info``, ``view``, ``export``, ``configs`` and ``examples``.
 
 Exit statuses: 0 success; 2 bad input (one line on stderr naming the file or argument, the key
 and the value; nothing written); 3 the planner returned a non-success status (infeasible,
@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import logging
+import os
 import sys
 import time
 from pathlib import Path
@@ -28,14 +29,41 @@ EXIT_NOT_SOLVED = 3
 EXIT_INTERRUPTED = 130
 
 
+DESCRIPTION = (
+    "Energy-optimal motion planning for redundant robot arms: solve a problem (run), trace a "
+    "Pareto front (pareto), run the local methods over a problem set (campaign) or a workspace "
+    "study (workspace), check a config (validate), describe a robot (info), open or export a "
+    "result (view, export), list the shipped configs (configs) and examples (examples)."
+)
+EPILOG = """\
+CONFIG arguments take a file or the name of a shipped config or problem (ikopt configs lists
+them, e.g. ikopt run quickstart).
+
+exit statuses:
+  0    success
+  1    internal error (a bug: the traceback is printed; please report it), or with
+       export --strict a violated check
+  2    bad input: one line on stderr naming the file or argument, the key and the value;
+       nothing written
+  3    run: the planner returned a non-success status (infeasible, singular, failed,
+       iteration limit); the result folder is written all the same
+  130  interrupted (Ctrl-C)
+"""
+
+
 class ProgressBar:
-    """A one-line text progress bar on stderr (shown only on a terminal or with --progress)."""
+    """Progress on stderr: a one-line bar redrawn in place on a terminal (or with
+    ``--progress``), otherwise one line per tenth of the work done (for logs and CI)."""
 
     def __init__(self, label: str, enabled: bool) -> None:
-        self.label, self.enabled, self.start = label, enabled, time.perf_counter()
+        self.label, self.bar, self.start = label, enabled, time.perf_counter()
+        self.tenths = -1
 
     def __call__(self, done: int, total: int) -> None:
-        if not self.enabled or total <= 0:
+        if total <= 0:
+            return
+        if not self.bar:
+            self._line(done, total)
             return
         width = 30
         filled = int(width * done / total)
@@ -47,60 +75,128 @@ class ProgressBar:
             sys.stderr.write("\n")
         sys.stderr.flush()
 
+    def _line(self, done: int, total: int) -> None:
+        tenths = min(10, 10 * done // total)
+        if tenths <= self.tenths:
+            return
+        self.tenths = tenths
+        elapsed = time.perf_counter() - self.start
+        sys.stderr.write(f"{self.label}: {done}/{total} done ({100 * done // total}%) "
+                         f"in {elapsed:.1f} s\n")  # fmt: skip
+        sys.stderr.flush()
+
+
+CONFIG_HELP = "a config file, or a shipped config's name (ikopt configs lists them)"
+PROGRESS_HELP = ("draw the progress bar even when stderr is not a terminal (there, by default, "
+                 "one progress line per tenth of the work)")  # fmt: skip
+
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="ikopt", description=__doc__.splitlines()[0])
+    from ikopt import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="ikopt", description=DESCRIPTION, epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )  # fmt: skip
+    parser.add_argument("--version", action="version", version=f"ikopt {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress details")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     run = sub.add_parser("run", help="solve a run config and write its result folder")
-    run.add_argument("config", type=Path)
+    run.add_argument("config", type=Path, metavar="CONFIG", help=CONFIG_HELP)
     run.add_argument("--out", type=Path, default=None, help="result folder (overrides the config)")
     run.add_argument("--seed", type=int, default=None, help="random seed (overrides the config)")
     run.add_argument("--no-figures", action="store_true", help="skip the figures")
     run.add_argument("--no-view", action="store_true", help="skip the 3-D view (view.html)")
-    run.add_argument("--progress", action="store_true", help="show progress even when not a tty")
+    run.add_argument("--progress", action="store_true", help=PROGRESS_HELP)
     run.add_argument(
         "--scheduler", default=None, metavar="ADDRESS",
         help="run IBGKP's multi-start on the Dask scheduler at ADDRESS (tcp://HOST:PORT)",
     )  # fmt: skip
     par = sub.add_parser("pareto", help="trace a bi-objective Pareto front (epsilon-constraint)")
-    par.add_argument("config", type=Path)
-    par.add_argument("--out", type=Path, default=None, help="result folder")
-    par.add_argument("--seed", type=int, default=None)
-    par.add_argument("--points", type=int, default=None, help="levels per direction (k)")
-    par.add_argument("--no-figures", action="store_true")
-    par.add_argument("--progress", action="store_true", help="show progress even when not a tty")
+    par.add_argument("config", type=Path, metavar="CONFIG", help=CONFIG_HELP)
+    par.add_argument("--out", type=Path, default=None, help="result folder (overrides the config)")
+    par.add_argument("--seed", type=int, default=None, help="random seed (overrides the config)")
+    par.add_argument("--points", type=int, default=None,
+                     help="levels per direction k (overrides the config)")  # fmt: skip
+    par.add_argument("--no-figures", action="store_true", help="skip the figures")
+    par.add_argument("--progress", action="store_true", help=PROGRESS_HELP)
     _execution_arguments(par)
     cam = sub.add_parser("campaign", help="run local methods over a problem set (chapter 6)")
-    cam.add_argument("config", type=Path)
-    cam.add_argument("--out", type=Path, default=None, help="result folder")
-    cam.add_argument("--no-figures", action="store_true")
-    cam.add_argument("--progress", action="store_true", help="show progress even when not a tty")
+    cam.add_argument("config", type=Path, metavar="CONFIG", help=CONFIG_HELP)
+    cam.add_argument("--out", type=Path, default=None, help="result folder (overrides the config)")
+    cam.add_argument("--no-figures", action="store_true", help="skip the figures")
+    cam.add_argument("--progress", action="store_true", help=PROGRESS_HELP)
     _execution_arguments(cam)
     ws = sub.add_parser(
         "workspace", help="straight-path workspace study and index statistics (chapter 5)"
     )
-    ws.add_argument("config", type=Path)
-    ws.add_argument("--out", type=Path, default=None, help="result folder")
-    ws.add_argument("--no-figures", action="store_true")
+    ws.add_argument("config", type=Path, metavar="CONFIG", help=CONFIG_HELP)
+    ws.add_argument("--out", type=Path, default=None, help="result folder (overrides the config)")
+    ws.add_argument("--no-figures", action="store_true", help="skip the figures")
     ws.add_argument(
         "--lines", type=int, default=None, help="number of directions D (overrides the config)"
     )
-    ws.add_argument("--progress", action="store_true", help="show progress even when not a tty")
+    ws.add_argument("--progress", action="store_true", help=PROGRESS_HELP)
     _execution_arguments(ws)
     val = sub.add_parser("validate", help="check a problem or run config without solving")
-    val.add_argument("config", type=Path)
+    val.add_argument("config", type=Path, metavar="CONFIG",
+                     help="a problem or config file, or a shipped one's name")  # fmt: skip
     info = sub.add_parser("info", help="describe a robot: joints, limits, masses, backend")
     info.add_argument(
         "robot",
-        help="what a problem's robot: takes: a built-in or example-robot-data name (planar3r, "
-        "panda, ...), a URDF file (with --ee-frame), a robot or chain YAML, or a problem/run YAML",
+        help="the robot, as a problem's robot key takes it: a built-in or example-robot-data "
+        "name (planar3r, panda, ...), a URDF file (with --ee-frame), a robot or chain YAML, or a "
+        "problem or config YAML (its robot)",
     )
     info.add_argument("--ee-frame", default=None, help="end-effector frame of a URDF robot")
     info.add_argument("--task-space", default="xyz", choices=("xy", "xyz"),
                       help="default task space of a URDF robot")  # fmt: skip
     result_commands.add_parsers(sub)
+    _shipped_parsers(sub)
+    for action in sub._choices_actions:  # each command's --help opens with its one-line summary
+        command = sub.choices[action.dest]
+        command.description = command.description or action.help[0].upper() + action.help[1:] + "."
     return parser
+
+
+def _shipped_parsers(sub) -> None:
+    """``ikopt configs`` and ``ikopt examples`` (the files shipped in the package)."""
+    sub.add_parser("configs", help="list the shipped configs and problems, by the name that "
+                   "CONFIG arguments take")  # fmt: skip
+    ex = sub.add_parser("examples", help="list the shipped example scripts, or copy one out")
+    ex_sub = ex.add_subparsers(dest="action", metavar="ACTION")
+    ex_sub.add_parser("list", help="list the examples (the default)")
+    copy = ex_sub.add_parser("copy", help="copy an example into a folder (never replacing a file)")
+    copy.add_argument("name", metavar="NAME", help="the example's name (ikopt examples lists them)")
+    copy.add_argument("dir", metavar="DIR", nargs="?", type=Path, default=Path("."),
+                      help="the folder to copy it into, made when missing (default: the current "
+                      "folder)")  # fmt: skip
+
+
+def cmd_configs(args) -> int:
+    from ikopt import shipped
+
+    for kind, label in (("configs", "run and study configs"), ("problems", "problems")):
+        print(f"{label} (ikopt run/pareto/campaign/workspace/validate NAME):"
+              if kind == "configs" else f"{label} (ikopt validate NAME; problem: NAME in a config):")  # fmt: skip
+        for name in shipped.names(kind):
+            print(f"  {name}")
+    return EXIT_SUCCESS
+
+
+def cmd_examples(args) -> int:
+    from ikopt import shipped
+
+    if args.action == "copy":
+        target = shipped.copy_example(args.name, args.dir)
+        print(f"copied to {target}; run it with: python {target}")
+        return EXIT_SUCCESS
+    names = shipped.example_names()
+    width = max(len(n) for n in names)
+    for name in names:
+        print(f"{name:<{width}}  {shipped.example_summary(name)}")
+    print("copy one with: ikopt examples copy NAME [DIR]")
+    return EXIT_SUCCESS
 
 
 def _execution_arguments(parser: argparse.ArgumentParser) -> None:
@@ -364,6 +460,8 @@ COMMANDS = {
     "validate": cmd_validate,
     "info": cmd_info,
     **result_commands.COMMANDS,
+    "configs": cmd_configs,
+    "examples": cmd_examples,
 }
 
 
@@ -378,6 +476,9 @@ def main(argv: list[str] | None = None) -> int:
     except IkoptError as exc:
         print(f"ikopt: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BrokenPipeError:  # the output's reader has gone (ikopt configs | head)
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 (no flush error at exit)
+        return EXIT_SUCCESS
     except KeyboardInterrupt:
         print("ikopt: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -1,4 +1,5 @@
-"""Every script in examples/ runs and gives a sane answer (each one behaviour of the API)."""
+"""Every script in examples/ runs and gives a sane answer (each one behaviour of the API), from
+a folder that is not the clone (an installed package's user copies one out and runs it there)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,14 @@ import numpy as np
 import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@pytest.fixture(autouse=True)
+def elsewhere(tmp_path, monkeypatch):
+    """Every example runs from an empty folder outside the clone."""
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    monkeypatch.chdir(work)
 
 
 def run(name: str, *args):
@@ -23,6 +32,14 @@ def test_every_example_has_a_test():
         "custom_cost", "ur5_torch", "planar_electrical",
     }  # fmt: skip
     assert {p.stem for p in EXAMPLES.glob("*.py")} == tested
+
+
+def test_no_example_reads_files_beside_the_clone():
+    """The examples name the shipped problems and configs (built-in names), never a path of
+    the clone: a copy run in any folder finds them."""
+    for path in EXAMPLES.glob("*.py"):
+        text = path.read_text(encoding="utf-8")
+        assert "__file__" not in text and "../" not in text and "parents[" not in text, path.name
 
 
 def test_planar_ibgkp_finds_and_saves_the_validation_optima(tmp_path):

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ikopt import shipped
 from ikopt.config import schema
 from ikopt.config.execution import read_executor
 from ikopt.config.parse import Reader, read_yaml
@@ -45,7 +46,7 @@ def load_campaign(
 ) -> CampaignConfig:
     """Read and check a campaign config (every problem and every method's settings);
     ``scheduler`` (a Dask scheduler address) overrides its executor."""
-    path = Path(path)
+    path = shipped.resolve(path)
     reader = Reader(str(path))
     spec = reader.dataclass(schema.CampaignYaml, read_yaml(path), "")
     files: list[Path] = []

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ikopt import shipped
 from ikopt.config import schema
 from ikopt.config.campaign import CampaignConfig, load_campaign
 from ikopt.config.pareto import ParetoConfig, load_pareto
@@ -18,8 +19,9 @@ from ikopt.model.robot import Robot, TaskSpace
 
 
 def load_any(path: str | Path):
-    """Load ``path`` as a run config if it names a ``problem``, else as a problem."""
-    path = Path(path)
+    """Load ``path`` (a file or a built-in name) as a run config if it names a ``problem``,
+    else as a problem."""
+    path = shipped.resolve(path)
     data = read_yaml(path)
     if "problems" in data and "methods" in data:
         return load_campaign(path)

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ikopt import shipped
 from ikopt.config import schema
 from ikopt.config.execution import read_executor
 from ikopt.config.parse import Reader, read_yaml
@@ -51,7 +52,7 @@ def load_pareto(
 ) -> ParetoConfig:
     """Read and check a Pareto study config; ``scheduler`` (a Dask scheduler address)
     overrides its executor."""
-    path = Path(path)
+    path = shipped.resolve(path)
     reader = Reader(str(path))
     spec = reader.dataclass(schema.ParetoYaml, read_yaml(path), "")
     problem = load_named_problem(spec.problem, path, reader)

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ikopt import shipped
 from ikopt.config import schema
 from ikopt.config.parse import Reader, read_yaml
 from ikopt.config.registry import make_cost
@@ -58,8 +59,9 @@ from ikopt.task.projection import BatchProjector
 
 
 def load_problem(path: str | Path) -> Problem:
-    """Read, check and build the problem in ``path``."""
-    path = Path(path)
+    """Read, check and build the problem in ``path`` (a file, or a built-in problem's name:
+    :mod:`ikopt.shipped`)."""
+    path = shipped.resolve(path, ("problems", "configs"))
     reader = Reader(str(path))
     spec = reader.dataclass(schema.ProblemYaml, read_yaml(path), "")
     return build_problem(spec, reader, path.parent)
@@ -67,8 +69,11 @@ def load_problem(path: str | Path) -> Problem:
 
 def load_named_problem(name: Path, config: Path, reader: Reader) -> Problem:
     """The problem a run or study config names (``name`` relative to the config's folder); a
-    missing file fails naming the config's ``problem`` key."""
+    missing file fails naming the config's ``problem`` key; a name that is no file there may be
+    a built-in problem's (``problem: validation_line``)."""
     path = name if name.is_absolute() else config.parent / name
+    if not path.is_file():
+        path = shipped.builtin_path(name.as_posix(), ("problems",)) or path
     if not path.is_file():
         reader.fail("problem", str(name), f"no such file ({path})")
     return load_problem(path)

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from ikopt import shipped
 from ikopt.config import schema
 from ikopt.config.execution import read_executor
 from ikopt.config.parse import Reader, read_yaml
@@ -52,7 +53,7 @@ def load_run(
 ) -> RunConfig:
     """Read, check and build the run config in ``path`` (and the problem it names);
     ``scheduler`` (a Dask scheduler address, ``--scheduler``) runs IBGKP's multi-start there."""
-    path = Path(path)
+    path = shipped.resolve(path)
     reader = Reader(str(path))
     spec = reader.dataclass(schema.RunYaml, read_yaml(path), "")
     problem = load_named_problem(spec.problem, path, reader)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ikopt import shipped
 from ikopt.config import schema
 from ikopt.config.execution import read_executor
 from ikopt.config.parse import Reader, read_yaml
@@ -59,7 +60,7 @@ def load_workspace(
     from ikopt.local.methods import METHODS
     from ikopt.studies.workspace import FLOATING_METHODS
 
-    path = Path(path)
+    path = shipped.resolve(path)
     reader = Reader(str(path))
     spec = reader.dataclass(schema.WorkspaceYaml, read_yaml(path), "")
     if lines is not None and lines < 1:

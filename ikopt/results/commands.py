@@ -24,7 +24,8 @@ def add_parsers(sub) -> None:
         help="URDF meshes to draw when (re)building (default: visual)",
     )  # fmt: skip
     exp = sub.add_parser(
-        "export", help="resample an optimum at a controller's rate, with q, qd, qdd and tau"
+        "export", help="resample an optimum at a controller's rate, with q, qd, qdd and the "
+        "rigid-body and friction torques"
     )
     exp.add_argument("result", type=Path, help="a result folder written by ikopt run")
     exp.add_argument("--rate", type=_number, required=True, help="samples per second [Hz]")
@@ -33,14 +34,16 @@ def add_parsers(sub) -> None:
                      help="output folder (default: inside the result folder)")  # fmt: skip
     exp.add_argument(
         "--limit-tolerance", type=_number, default=None,
-        help="a limit counts as violated when exceeded by more than this (its unit; 1e-6)",
+        help="a limit counts as violated when exceeded by more than this, in the limit's unit "
+        "(default 1e-6)",
     )  # fmt: skip
     exp.add_argument(
         "--tracking-tolerance", type=_number, default=None,
-        help="the tracking counts as violated above this error [m] (1e-4)",
+        help="the tracking counts as violated when its position error [m] or orientation "
+        "error [rad] exceeds this (default 1e-4)",
     )  # fmt: skip
     exp.add_argument(
-        "--strict", action="store_true", help="exit with status 1 when a check is violated"
+        "--strict", action="store_true", help="exit with status 1 when a check is violated (default: 0, the violations reported)"
     )
 
 

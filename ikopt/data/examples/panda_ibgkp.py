@@ -1,6 +1,6 @@
 """IBGKP on the Franka Panda (example-robot-data): a 0.1 m position line, coarse grid.
 
-Run: python examples/panda_ibgkp.py
+Run: python panda_ibgkp.py  (a copy: ikopt examples copy panda_ibgkp)
 """
 
 import numpy as np

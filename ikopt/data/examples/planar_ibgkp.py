@@ -1,6 +1,6 @@
 """IBGKP, the global planner, on the thesis's validation line (case 1a), built in Python.
 
-Run: python examples/planar_ibgkp.py [OUT_DIR]
+Run: python planar_ibgkp.py [OUT_DIR]  (a copy: ikopt examples copy planar_ibgkp)
 """
 
 import sys

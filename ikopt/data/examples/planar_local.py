@@ -2,14 +2,12 @@
 Each minimises its own instantaneous quantity; on this line from the loader's start
 configuration their kinetic-energy integrals are within 1.2 % of each other.
 
-Run: python examples/planar_local.py
+Run: python planar_local.py  (a copy: ikopt examples copy planar_local)
 """
-
-from pathlib import Path
 
 import ikopt
 
-PROBLEM = Path(__file__).resolve().parents[1] / "problems" / "validation_line.yaml"
+PROBLEM = "validation_line"  # a shipped problem, by name (ikopt configs lists them)
 
 
 def main() -> dict[str, float]:

@@ -1,11 +1,10 @@
 """A reduced straight-path workspace study (thesis chapter 5): LSV and LMKE from one start
 configuration along 8 directions, with the correlation of energy and kinematic indices.
 
-Run: python examples/planar_workspace.py
+Run: python planar_workspace.py  (a copy: ikopt examples copy planar_workspace)
 """
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 
@@ -13,7 +12,7 @@ import ikopt
 from ikopt.studies.correlation import workspace_statistics
 from ikopt.studies.workspace import run_workspaces
 
-CONFIG = Path(__file__).resolve().parents[1] / "configs" / "workspace.yaml"
+CONFIG = "workspace"  # the shipped workspace config, by name (ikopt configs lists them)
 
 
 def main(lines: int = 8):

@@ -2,14 +2,12 @@
 LMKE minimises the instantaneous kinetic energy and knows no joint limits: a result that
 leaves the Panda's joint range says so (status infeasible, the limit named in its message).
 
-Run: python examples/panda_local.py
+Run: python panda_local.py  (a copy: ikopt examples copy panda_local)
 """
-
-from pathlib import Path
 
 import ikopt
 
-PROBLEM = Path(__file__).resolve().parents[1] / "problems" / "panda_line.yaml"
+PROBLEM = "panda_line"  # a shipped problem, by name (ikopt configs lists them)
 
 
 def main() -> dict[str, ikopt.Result]:

@@ -1,14 +1,12 @@
 """A Pareto front of kinetic energy against squared torque (epsilon-constraint over IBGKP).
 
-Run: python examples/planar_pareto.py
+Run: python planar_pareto.py  (a copy: ikopt examples copy planar_pareto)
 """
-
-from pathlib import Path
 
 import ikopt
 from ikopt.studies.pareto import IbgkpBiObjective, ParetoMethod, pareto_front
 
-PROBLEM = Path(__file__).resolve().parents[1] / "problems" / "validation_line.yaml"
+PROBLEM = "validation_line"  # a shipped problem, by name (ikopt configs lists them)
 
 
 def main(points: int = 2):

@@ -1,13 +1,11 @@
 """PMKE, predictive minimisation of kinetic energy (thesis chapter 6), against LSV.
 
-Run: python examples/planar_pmke.py
+Run: python planar_pmke.py  (a copy: ikopt examples copy planar_pmke)
 """
-
-from pathlib import Path
 
 import ikopt
 
-PROBLEM = Path(__file__).resolve().parents[1] / "problems" / "validation_line.yaml"
+PROBLEM = "validation_line"  # a shipped problem, by name (ikopt configs lists them)
 
 
 def main() -> dict[str, float]:

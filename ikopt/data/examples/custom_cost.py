@@ -4,17 +4,15 @@ The cost is the squared joint-acceleration norm [rad^2/s^4] (integral [rad^2/s^3
 constraint bounds the end effector's speed [m/s]. IBGKP minimises kinetic energy plus a little
 of the cost under the constraint; the evaluation reports both.
 
-Run: python examples/custom_cost.py
+Run: python custom_cost.py  (a copy: ikopt examples copy custom_cost)
 """
-
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 import ikopt
 
-PROBLEM = Path(__file__).resolve().parents[1] / "problems" / "validation_line.yaml"
+PROBLEM = "validation_line"  # a shipped problem, by name (ikopt configs lists them)
 
 
 class SquaredAcceleration(ikopt.Cost):

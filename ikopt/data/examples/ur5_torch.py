@@ -3,7 +3,7 @@ with its tip 0.15 m out, and a 5-D task (tip position and torch axis; the spin a
 is free) along a 0.2 m line. LMKE with error feedback tracks it; the evaluation reports the
 position [m] and axis [rad] errors.
 
-Run: python examples/ur5_torch.py
+Run: python ur5_torch.py  (a copy: ikopt examples copy ur5_torch)
 """
 
 import numpy as np

@@ -1,6 +1,6 @@
 """Replay: evaluate a joint trajectory file against a problem (here one LMKE just wrote).
 
-Run: python examples/planar_replay.py [WORK_DIR]
+Run: python planar_replay.py [WORK_DIR]  (a copy: ikopt examples copy planar_replay)
 """
 
 import sys
@@ -9,7 +9,7 @@ from pathlib import Path
 
 import ikopt
 
-PROBLEM = Path(__file__).resolve().parents[1] / "problems" / "validation_line.yaml"
+PROBLEM = "validation_line"  # a shipped problem, by name (ikopt configs lists them)
 
 
 def main(work: str | None = None) -> ikopt.Result:

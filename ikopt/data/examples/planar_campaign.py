@@ -1,19 +1,17 @@
 """A small chapter 6 campaign: LSV and PMKE on three lines, with the IBGKP global optimum.
 
-Run: python examples/planar_campaign.py
+Run: python planar_campaign.py  (a copy: ikopt examples copy planar_campaign)
 """
 
-from pathlib import Path
-
 import ikopt
+from ikopt import shipped
 from ikopt.studies.campaign import CampaignResult, run_method, solve_global
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def main(count: int = 3) -> CampaignResult:
-    files = sorted((ROOT / "problems" / "chapter6").glob("*line*.yaml"))[:count]
-    problems = [ikopt.load_problem(f) for f in files]
+    # the shipped chapter 6 problems, by name (ikopt configs lists them)
+    names = [n for n in shipped.names("problems") if n.startswith("chapter6/") and "line" in n]
+    problems = [ikopt.load_problem(name) for name in names[:count]]
     records = []
     for label, method in (("lsv", "lsv"), ("pmke", "pmke")):
         records += run_method(problems, label, ikopt.LocalSettings(method=method))

@@ -1,14 +1,12 @@
 """The variational method (Nedungadi): every solution of the Euler-Lagrange boundary value
 problem on the validation line, each classified minimum or not.
 
-Run: python examples/planar_variational.py
+Run: python planar_variational.py  (a copy: ikopt examples copy planar_variational)
 """
-
-from pathlib import Path
 
 import ikopt
 
-PROBLEM = Path(__file__).resolve().parents[1] / "problems" / "validation_line.yaml"
+PROBLEM = "validation_line"  # a shipped problem, by name (ikopt configs lists them)
 
 
 def main() -> ikopt.Result:

@@ -3,7 +3,7 @@ electrical energy of the motors, on the validation line with a motor and gearhea
 (ILLUSTRATIVE numbers, as problems/electrical/validation_line.yaml), built in Python, the current
 limited to the motors' rating.
 
-Run: python examples/planar_electrical.py [OUT_DIR]
+Run: python planar_electrical.py [OUT_DIR]  (a copy: ikopt examples copy planar_electrical)
 """
 
 import sys
