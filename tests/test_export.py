@@ -1,8 +1,9 @@
 """``ikopt export``: an optimum of the Panda resampled at 1 kHz passes through its nodes, its
-velocities and accelerations are the derivatives of its positions, its effort is RNEA plus
-friction, every limit and the tracking are re-checked (a tightened limit is reported with its
-time and joint), the JSON has the layout of a ROS JointTrajectory, and bad input exits 2 with
-one line. The problem is rebuilt from the result folder's copy, or from result.json's source."""
+velocities and accelerations are the derivatives of its positions, the rigid-body torque
+(RNEA) and the friction torque are separate columns with units, a rest-to-rest plan ends at
+rest, every limit and the tracking (position and orientation apart) are re-checked (a tightened
+limit is reported with its time and joint), the JSON has the layout of a ROS JointTrajectory
+(effort: the rigid-body torque), and bad input exits 2 with one line. The problem is rebuilt from the result folder's copy, or from result.json's source."""
 
 from __future__ import annotations
 
@@ -74,8 +75,24 @@ def test_positions_pass_through_the_nodes(exported, loaded):
 def test_start_is_at_rest(exported, loaded):
     """The problem imposes zero initial velocity: the spline is clamped there."""
     assert loaded.problem.initial.zero_velocity
-    assert (exported.start, exported.end) == ("clamped", "not-a-knot")
+    assert exported.start == "clamped"
     assert np.abs(exported.qd[0]).max() <= 1e-12
+
+
+def test_a_rest_to_rest_plan_ends_at_rest(exported, loaded):
+    """The Panda line starts at rest and its smooth profile stops at t = T: the last exported
+    sample (t = T) has |qd| <= 1e-9 rad/s and |qdd| <= 1e-9 rad/s^2, and the samples before it
+    come to rest continuously (the C2 spline's qd and qdd, not a jump at the end)."""
+    ref = loaded.problem.task.reference(np.array([exported.t[-1]]))
+    assert np.abs(ref.velocity).max() <= 1e-12 and np.abs(ref.acceleration).max() <= 1e-12
+    assert exported.end == "rest" and exported.ends_at_rest and exported.end_note == ""
+    assert exported.t[-1] == pytest.approx(float(loaded.trajectories[0].t[-1]), abs=1e-12)
+    assert np.abs(exported.qd[-1]).max() <= 1e-9
+    assert np.abs(exported.qdd[-1]).max() <= 1e-9
+    h = 1 / RATE  # one step before the end: qd = O(h^2 jerk), qdd = O(h jerk)
+    jerk = np.abs(np.diff(exported.qdd, axis=0)).max() / h
+    assert np.abs(exported.qd[-2]).max() <= jerk * h**2
+    assert np.abs(exported.qdd[-2]).max() <= 1.01 * jerk * h
 
 
 def test_velocities_and_accelerations_are_the_derivatives(exported):
@@ -93,15 +110,27 @@ def test_velocities_and_accelerations_are_the_derivatives(exported):
     assert np.abs(q_again - q).max() <= 1e-5
 
 
-def test_effort_is_rnea_plus_friction(exported, loaded):
-    """tau = rnea(q, qd, qdd) + friction * qd at every 50th sample."""
+def test_rigid_body_torque_is_pinocchio_rnea(exported, loaded):
+    """tau_rigid_body = pinocchio.rnea(q, qd, qdd) at every exported sample, to 1e-9 N m."""
     robot = loaded.problem.robot
     data = robot.model.createData()
-    for k in range(0, len(exported.t), 50):
+    for k in range(len(exported.t)):
         q, qd, qdd = exported.q[k], exported.qd[k], exported.qdd[k]
-        tau = pin.rnea(robot.model, data, q, qd, qdd) + robot.friction * qd
-        np.testing.assert_allclose(exported.tau[k], tau, atol=1e-10)
-    assert np.any(robot.friction > 0)  # the Panda's URDF damping is in it
+        rnea = pin.rnea(robot.model, data, q, qd, qdd)
+        assert np.abs(exported.tau_rigid_body[k] - rnea).max() <= 1e-9, k
+
+
+def test_friction_torque_is_the_robots_friction_model(exported, loaded):
+    """tau_friction = the URDF's viscous damping (each joint's <dynamics damping>, read here
+    from Pinocchio's model) times qd at every sample, to 1e-12 N m; the checked torque is the
+    sum of both columns."""
+    robot = loaded.problem.robot
+    damping = np.asarray(robot.model.damping, dtype=float)
+    assert np.any(damping > 0)  # the Panda's URDF damping is in it
+    np.testing.assert_allclose(robot.friction, damping, rtol=0, atol=0)
+    assert np.abs(exported.tau_friction - damping * exported.qd).max() <= 1e-12
+    np.testing.assert_array_equal(exported.tau, exported.tau_rigid_body + exported.tau_friction)
+    assert np.abs(exported.tau_friction).max() > 1e-3  # a column worth keeping apart
 
 
 # -- checks ------------------------------------------------------------------------------------------
@@ -113,7 +142,7 @@ def test_every_limit_and_the_tracking_are_checked(exported, loaded):
     nodes; nothing is violated."""
     checks = {c.quantity: c for c in exported.checks}
     assert set(checks) == {"joint_position", "joint_velocity", "joint_torque", "joint_power",
-                           "tracking_error"}  # fmt: skip
+                           "tracking_position"}  # fmt: skip
     vmax = loaded.problem.constraint("joint_velocity").limit
     k, j = np.unravel_index(np.argmax(np.abs(exported.qd) - vmax), exported.qd.shape)
     velocity = checks["joint_velocity"]
@@ -128,7 +157,7 @@ def test_every_limit_and_the_tracking_are_checked(exported, loaded):
     idx = node_indices(exported, traj.t)
     x = np.array([robot.frame_placement(q).translation for q in exported.q[idx]])
     assert np.abs(x - loaded.problem.task.trajectory.sample(traj.t).x).max() <= 1e-9
-    assert 0 < checks["tracking_error"].value <= TRACKING
+    assert 0 < checks["tracking_position"].value <= TRACKING
 
 
 def test_a_tightened_limit_is_reported(panda_result, loaded, exported):
@@ -201,20 +230,27 @@ def test_json_has_the_joint_trajectory_layout(written, exported):
     np.testing.assert_allclose(np.array(stamps) * 1e-9, exported.t, atol=1e-9)
     assert stamps[-1] == 10**9  # the last point is at t = 1 s exactly: {sec: 1, nanosec: 0}
     np.testing.assert_array_equal([p["positions"] for p in doc["points"]], exported.q)
-    np.testing.assert_array_equal([p["effort"] for p in doc["points"]], exported.tau)
+    np.testing.assert_array_equal([p["effort"] for p in doc["points"]], exported.tau_rigid_body)
 
 
-def test_csv_holds_q_qd_qdd_tau(written, exported):
-    """trajectory.csv: t, then q, qd, qdd, tau per joint, one row per sample, full precision."""
+def test_csv_holds_q_qd_qdd_and_both_torques_with_units(written, exported):
+    """trajectory.csv: "t [s]", then per joint q [rad], qd [rad/s], qdd [rad/s^2],
+    tau_rigid_body [N m] and tau_friction [N m] (the Panda's joints are revolute), one row per
+    sample, full precision."""
     with (written / "trajectory.csv").open(encoding="utf-8") as stream:
         rows = list(csv.reader(stream))
     names = exported.joint_names
-    assert rows[0] == ["t", *(f"{p}_{n}" for p in ("q", "qd", "qdd", "tau") for n in names)]
+    groups = (("q", "rad"), ("qd", "rad/s"), ("qdd", "rad/s^2"), ("tau_rigid_body", "N m"),
+              ("tau_friction", "N m"))  # fmt: skip
+    assert rows[0] == ["t [s]", *(f"{p}_{n} [{u}]" for p, u in groups for n in names)]
+    assert rows[0][1] == "q_panda_joint1 [rad]"
     table = np.array(rows[1:], dtype=float)
-    assert table.shape == (len(exported.t), 1 + 4 * len(names))
+    n = len(names)
+    assert table.shape == (len(exported.t), 1 + 5 * n)
     np.testing.assert_array_equal(table[:, 0], exported.t)
-    np.testing.assert_array_equal(table[:, 1 : 1 + len(names)], exported.q)
-    np.testing.assert_array_equal(table[:, -len(names) :], exported.tau)
+    for g, series in enumerate((exported.q, exported.qd, exported.qdd, exported.tau_rigid_body,
+                                exported.tau_friction)):  # fmt: skip
+        np.testing.assert_array_equal(table[:, 1 + g * n : 1 + (g + 1) * n], series)
 
 
 def test_report_json(written, exported):
@@ -223,6 +259,8 @@ def test_report_json(written, exported):
     assert report["rate_hz"] == RATE and report["samples"] == len(exported.t)
     assert report["optimum"] == 1 and report["optima"] == exported.count
     assert report["interpolation"]["start"] == "clamped"
+    assert report["interpolation"]["end"] == "rest" and report["interpolation"]["ends_at_rest"]
+    assert report["torques"]["joint_trajectory_effort"] == "tau_rigid_body"
     assert report["node_error_rad"] <= 1e-9
     assert [c["quantity"] for c in report["checks"]] == [c.quantity for c in exported.checks]
     for c in report["checks"]:
@@ -234,13 +272,16 @@ def test_report_json(written, exported):
 
 
 def test_end_conditions_follow_the_problem(loaded):
-    """A free start gives not-a-knot at both ends; a cyclic problem a periodic spline (same
-    velocity and acceleration at both ends)."""
+    """A free start gives not-a-knot at the start (the end still at rest, through every node);
+    a cyclic problem a periodic spline (same velocity and acceleration at both ends)."""
     problem, traj = loaded.problem, loaded.trajectories[0]
     free = dataclasses.replace(problem.initial, zero_velocity=False)
     fit, start, end = export.spline(dataclasses.replace(problem, initial=free), traj.t, traj.q)
-    assert (start, end) == ("not-a-knot", "not-a-knot")
+    assert (start, end) == ("not-a-knot", "rest")
     assert np.abs(fit(traj.t) - traj.q).max() <= 1e-12
+    T = traj.t[-1]
+    assert np.abs(fit(T, 1)).max() <= 1e-9 and np.abs(fit(T, 2)).max() <= 1e-9
+    assert np.abs(fit(0.0, 1)).max() > 1e-6  # not clamped: the start velocity from the data
     cyclic = dataclasses.replace(problem.initial, kind=InitialKind.CYCLIC)
     q = traj.q.copy()
     q[-1] = q[0]
@@ -248,6 +289,53 @@ def test_end_conditions_follow_the_problem(loaded):
     assert (start, end) == ("periodic", "periodic")
     np.testing.assert_allclose(fit(traj.t[0], 1), fit(traj.t[-1], 1), atol=1e-9)
     np.testing.assert_allclose(fit(traj.t[0], 2), fit(traj.t[-1], 2), atol=1e-9)
+
+
+def test_a_task_still_moving_at_the_end_is_not_forced_to_rest(loaded):
+    """The same nodes with a constant-speed line (0.3 m/s at t = T): the end is not-a-knot,
+    the velocity there comes from the data, and the export says why it is not at rest."""
+    from ikopt.task import ConstantSpeedProfile, Line, PositionTask
+
+    problem, traj = loaded.problem, loaded.trajectories[0]
+    start = problem.task.reference(np.array([0.0])).value[0]
+    moving = PositionTask(Line(start=start, direction=np.array([0.0, 1.0, 0.0]),
+                               profile=ConstantSpeedProfile(speed=0.3, duration=1.0)))  # fmt: skip
+    still_moving = dataclasses.replace(problem, task=moving)
+    note = export.rest_end_note(still_moving)
+    assert "still moves at t = T (velocity norm 0.3" in note
+    fit, start_kind, end = export.spline(still_moving, traj.t, traj.q)
+    assert (start_kind, end) == ("clamped", "not-a-knot")
+    assert np.abs(fit(traj.t) - traj.q).max() <= 1e-12
+
+
+def test_pose_tracking_is_reported_as_position_and_orientation():
+    """For a 6-D pose task the checks report the position error [m] and the orientation error
+    [rad] apart, each the worst over the samples of what Pinocchio gives: ||p(q) - p_ref|| and
+    the angle of R_ref^T R(q) (here of a configuration held still along the pose line, its
+    wrist turning 0.2 rad/s)."""
+    from ikopt.config.loader import load_problem
+
+    problem = load_problem("spatial/panda_pose_line")
+    robot = problem.robot
+    t = np.linspace(0.0, problem.task.duration, 21)
+    q = np.tile(problem.seed_configuration, (len(t), 1))
+    q[:, 6] += 0.2 * t  # the wrist turns: an orientation error that grows with t
+    qd = np.zeros_like(q)
+    checks = {c.quantity: c for c in export._checks(problem, t, q, qd, qd, 1e-6, 1e-4)}
+    assert "tracking_position" in checks and "tracking_orientation" in checks
+    ref = problem.task.reference(t).value
+    frame = robot.model.getFrameId(robot.ee_frame)
+    data = robot.model.createData()
+    position, angle = [], []
+    for k in range(len(t)):
+        pin.framesForwardKinematics(robot.model, data, q[k])
+        M = data.oMf[frame]
+        position.append(np.linalg.norm(M.translation - ref[k, :3]))
+        angle.append(np.linalg.norm(pin.log3(ref[k, 3:12].reshape(3, 3).T @ M.rotation)))
+    assert checks["tracking_position"].value == pytest.approx(max(position), abs=1e-9)
+    assert checks["tracking_orientation"].value == pytest.approx(max(angle), abs=1e-9)
+    assert max(angle) == pytest.approx(0.2, abs=1e-6)  # the wrist's turn at t = 1 s
+    assert checks["tracking_position"].time == t[int(np.argmax(position))]
 
 
 def test_a_rate_off_the_node_grid_ends_at_the_duration():
@@ -305,7 +393,8 @@ def test_export_command_writes_and_prints(panda_result, tmp_path, capsys):
     assert sorted(p.name for p in out.iterdir()) == ["joint_trajectory.json", "report.json",
                                                      "trajectory.csv"]  # fmt: skip
     assert "optimum 2 of" in text and "1000 Hz" in text and "all checks passed" in text
-    for quantity in ("joint_position", "joint_velocity", "joint_torque", "tracking_error"):
+    assert "ends at rest (qd = qdd = 0 at t = T)" in text
+    for quantity in ("joint_position", "joint_velocity", "joint_torque", "tracking_position"):
         assert quantity in text
     assert json.loads((out / "report.json").read_text(encoding="utf-8"))["optimum"] == 2
 

@@ -6,25 +6,34 @@ and accelerations continuous), and its end conditions follow the problem:
 
 * start: clamped, qd(0) = 0, when the problem imposes zero initial velocity (the planners'
   ``initial.zero_velocity``); otherwise not-a-knot (the first two intervals share one cubic);
-* end: not-a-knot (the problem prescribes nothing there: the velocity comes from the data);
+* end: at rest, qd(T) = qdd(T) = 0, when the plan ends at rest: its task's reference stops at
+  t = T (zero velocity and acceleration, as every smooth profile and waypoint path does) and the
+  problem is not cyclic. A cubic has one free coefficient per end, so the last interval gets one
+  more knot (its midpoint): the spline stays C2 and passes through every node. Otherwise the end
+  is not-a-knot and the report says why the motion does not end at rest;
 * cyclic problems (q_N = q_0): periodic, so that the motion repeats with continuous velocity and
   acceleration across the seam.
 
 Velocities and accelerations are the spline's exact derivatives, not the planners' backward
-differences (which lag half a step). The effort is what the drives must give: Pinocchio's RNEA
-tau(q, qd, qdd) plus the robot's viscous friction ``friction * qd``; torque and power limits are
-checked on it (stricter than the planner's check when its cost ignores friction).
+differences (which lag half a step). Two torques are written, separately: the rigid-body torque,
+Pinocchio's RNEA tau(q, qd, qdd) [N m] (what a model without joint friction needs, such as a
+simulator's plant or a controller that compensates friction itself), and the robot's viscous
+joint friction ``friction * qd`` [N m]. Their sum is what the drives must give: torque and power
+limits are checked on it (stricter than the planner's check when its cost ignores friction). The
+JointTrajectory ``effort`` is the rigid-body torque.
 
 The problem is rebuilt from the result folder (see :mod:`ikopt.results.folder`); every limit it
 enforces (joint position, velocity, torque, power) and the end-effector tracking error
 (Pinocchio forward kinematics against the task's reference) are re-checked at every resampled
 point; the worst value of each, when and at which joint, go to ``report.json``.
 
-Files written by :func:`write_export`: ``trajectory.csv`` (t, q, qd, qdd, tau per joint),
+Files written by :func:`write_export`: ``trajectory.csv`` (``t [s]``, then per joint
+``q_J [rad]``, ``qd_J [rad/s]``, ``qdd_J [rad/s^2]``, ``tau_rigid_body_J [N m]`` and
+``tau_friction_J [N m]``; a prismatic joint's in [m], [m/s], [m/s^2] and [N]),
 ``joint_trajectory.json`` (the fields of a ROS ``trajectory_msgs/JointTrajectory``: ``header``
 with a zero stamp and an empty ``frame_id``, ``joint_names``, ``points`` with ``positions``,
-``velocities``, ``accelerations``, ``effort`` and ``time_from_start`` {``sec``, ``nanosec``})
-and ``report.json``.
+``velocities``, ``accelerations``, ``effort`` (the rigid-body torque) and ``time_from_start``
+{``sec``, ``nanosec``}) and ``report.json``.
 """
 
 from __future__ import annotations
@@ -60,13 +69,23 @@ TRACKING_TOLERANCE = 1e-4
 #: interpolated without the periodic end condition.
 CYCLIC_TOLERANCE = 1e-6
 
+#: The task's reference counts as stopped at t = T when its velocity and acceleration norms
+#: there are at most this (in the task's units: [m/s], [rad/s], [m/s^2], [rad/s^2]).
+REST_TOLERANCE = 1e-9
+
+#: The units of a joint's position, velocity, acceleration and effort, by joint kind.
+REVOLUTE_UNITS = ("rad", "rad/s", "rad/s^2", "N m")
+PRISMATIC_UNITS = ("m", "m/s", "m/s^2", "N")
+
 
 @dataclass(frozen=True)
 class Check:
     """The worst point of one checked quantity over the resampled trajectory.
 
-    quantity: ``joint_position`` [rad], ``joint_velocity`` [rad/s], ``joint_torque`` [N m],
-    ``joint_power`` [W] or ``tracking_error`` [m]; value: the quantity there (signed, in its
+    quantity: ``joint_position`` [rad], ``joint_velocity`` [rad/s], ``joint_torque`` [N m]
+    (rigid-body plus friction), ``joint_power`` [W], ``tracking_position`` [m] (the norm of the
+    position error) or, for tasks with an orientation, ``tracking_orientation`` [rad] (the
+    rotation angle of the orientation error); value: the quantity there (signed, in its
     unit; the error norm for tracking); limit: the bound it is compared with (signed: the
     nearer position bound, or the bound with the value's sign), ``None`` when the problem does
     not limit it; excess: value beyond the limit (``|value| - |limit|``, or the distance past
@@ -98,12 +117,15 @@ class Check:
 class ExportedTrajectory:
     """An optimum resampled at ``rate``.
 
-    t (M,) [s]; q (M, n) [rad]; qd (M, n) [rad/s]; qdd (M, n) [rad/s^2]; tau (M, n) [N m]
-    (RNEA + viscous friction); joint_names (n); rate [Hz]; optimum: 1-based index in the
-    folder (of ``count``); start, end: the spline's end conditions (``clamped``,
-    ``not-a-knot``, ``periodic``); node_error: max |q(t_k) - q_k| over the optimum's nodes
-    [rad]; checks: the worst point of every limited quantity and of the tracking error;
-    tolerances: ``limit`` (in each limit's unit) and ``tracking`` [m].
+    t (M,) [s]; q (M, n) [rad]; qd (M, n) [rad/s]; qdd (M, n) [rad/s^2]; tau_rigid_body
+    (M, n) [N m]: Pinocchio's RNEA tau(q, qd, qdd); tau_friction (M, n) [N m]: the robot's
+    viscous joint friction ``friction * qd`` (their sum is :attr:`tau`); joint_names (n);
+    rate [Hz]; optimum: 1-based index in the folder (of ``count``); start, end: the spline's
+    end conditions (``clamped``, ``rest`` (qd = qdd = 0), ``not-a-knot``, ``periodic``);
+    end_note: why the motion does not end at rest ("" when it does); node_error: max
+    |q(t_k) - q_k| over the optimum's nodes [rad]; checks: the worst point of every limited
+    quantity and of the tracking errors; tolerances: ``limit`` (in each limit's unit) and
+    ``tracking`` ([m] for positions, [rad] for orientations).
     """
 
     source: Path
@@ -115,13 +137,26 @@ class ExportedTrajectory:
     q: np.ndarray
     qd: np.ndarray
     qdd: np.ndarray
-    tau: np.ndarray
+    tau_rigid_body: np.ndarray
+    tau_friction: np.ndarray
     joint_names: tuple[str, ...]
+    joint_units: tuple[tuple[str, str, str, str], ...]
     start: str
     end: str
+    end_note: str
     node_error: float
     checks: tuple[Check, ...]
     tolerances: dict[str, float]
+
+    @property
+    def tau(self) -> np.ndarray:
+        """What the drives must give, rigid-body plus friction torque (M, n) [N m]."""
+        return self.tau_rigid_body + self.tau_friction
+
+    @property
+    def ends_at_rest(self) -> bool:
+        """Whether the exported motion ends with qd(T) = qdd(T) = 0."""
+        return self.end == "rest"
 
     @property
     def ok(self) -> bool:
@@ -146,8 +181,15 @@ class ExportedTrajectory:
                 "method": "cubic spline through the nodes (scipy CubicSpline), C2",
                 "start": self.start,
                 "end": self.end,
+                "ends_at_rest": self.ends_at_rest,
+                "end_note": self.end_note,
             },
-            "effort": "pinocchio rnea(q, qd, qdd) + friction * qd [N m]",
+            "torques": {
+                "tau_rigid_body": "pinocchio rnea(q, qd, qdd) [N m]",
+                "tau_friction": "viscous joint friction: friction * qd [N m]",
+                "checked": "tau_rigid_body + tau_friction (what the drives must give)",
+                "joint_trajectory_effort": "tau_rigid_body",
+            },
             "node_error_rad": self.node_error,
             "tolerances": self.tolerances,
             "checks": [c.describe() for c in self.checks],
@@ -165,9 +207,25 @@ def time_grid(duration: float, rate: float) -> np.ndarray:
     return t
 
 
+def rest_end_note(problem: Problem) -> str:
+    """Why a plan of ``problem`` does not end at rest, or "" when it does: not cyclic, and the
+    task's reference stops at t = T (velocity and acceleration norms at most
+    :data:`REST_TOLERANCE`)."""
+    if problem.initial.kind is InitialKind.CYCLIC:
+        return "a cyclic problem: the motion repeats (periodic spline)"
+    task = problem.task
+    ref = task.reference(np.array([task.duration]))
+    speed = float(np.linalg.norm(ref.velocity[0]))
+    acceleration = float(np.linalg.norm(ref.acceleration[0]))
+    if speed > REST_TOLERANCE or acceleration > REST_TOLERANCE:
+        return (f"the task's reference still moves at t = T (velocity norm {speed:.3g}, "
+                f"acceleration norm {acceleration:.3g} in its units): the end is not-a-knot")  # fmt: skip
+    return ""
+
+
 def spline(problem: Problem, t: np.ndarray, q: np.ndarray):
     """The C2 cubic spline through (t [s], q [rad]) with the problem's end conditions, and the
-    names of its start and end conditions."""
+    names of its start and end conditions (see the module's docstring)."""
     from scipy.interpolate import CubicSpline
 
     n = q.shape[1]
@@ -178,9 +236,28 @@ def spline(problem: Problem, t: np.ndarray, q: np.ndarray):
             return CubicSpline(t, q, bc_type="periodic"), "periodic", "periodic"
         log.warning("cyclic problem, but q_N and q_0 differ by %.3g rad: not-a-knot ends",
                     float(np.max(np.abs(q[-1] - q[0]))))  # fmt: skip
-    if problem.initial.zero_velocity and problem.initial.kind is not InitialKind.CYCLIC:
-        return CubicSpline(t, q, bc_type=((1, np.zeros(n)), "not-a-knot")), "clamped", "not-a-knot"
-    return CubicSpline(t, q, bc_type="not-a-knot"), "not-a-knot", "not-a-knot"
+    clamped = problem.initial.zero_velocity and problem.initial.kind is not InitialKind.CYCLIC
+    start = "clamped" if clamped else "not-a-knot"
+    if not rest_end_note(problem) and len(t) >= 4:
+        return _spline_to_rest(t, q, clamped), start, "rest"
+    if clamped:
+        return CubicSpline(t, q, bc_type=((1, np.zeros(n)), "not-a-knot")), start, "not-a-knot"
+    return CubicSpline(t, q, bc_type="not-a-knot"), start, "not-a-knot"
+
+
+def _spline_to_rest(t: np.ndarray, q: np.ndarray, clamped: bool):
+    """The C2 cubic B-spline through every node (t [s], q [rad]) with qd(T) = qdd(T) = 0, and
+    qd(0) = 0 when ``clamped`` (else not-a-knot at the start: no knot at t_1). The two end
+    conditions need one more coefficient than a cubic through the nodes has: one more knot, at
+    the middle of the last interval."""
+    from scipy.interpolate import make_interp_spline
+
+    zero = np.zeros(q.shape[1])
+    first = t[1:-1] if clamped else t[2:-1]
+    interior = np.concatenate([first, [(t[-2] + t[-1]) / 2]])
+    knots = np.concatenate([np.full(4, t[0]), interior, np.full(4, t[-1])])
+    left = [(1, zero)] if clamped else None
+    return make_interp_spline(t, q, k=3, t=knots, bc_type=(left, [(1, zero), (2, zero)]), axis=0)
 
 
 def check_rate(rate: float) -> float:
@@ -235,8 +312,9 @@ def export_result(
     t = time_grid(duration, rate)
     q, qd, qdd = fit(t), fit(t, 1), fit(t, 2)
     node_error = float(np.max(np.abs(fit(traj.t) - traj.q)))
-    tau = np.array([robot.inverse_dynamics(a, b, c, friction=True) for a, b, c in zip(q, qd, qdd)])
-    checks = _checks(problem, t, q, qd, tau, limit_tolerance, tracking_tolerance)
+    rigid = np.array([robot.inverse_dynamics(a, b, c) for a, b, c in zip(q, qd, qdd)])
+    friction = robot.friction * qd
+    checks = _checks(problem, t, q, qd, rigid + friction, limit_tolerance, tracking_tolerance)
     return ExportedTrajectory(
         source=loaded.path,
         problem_name=problem.name,
@@ -247,14 +325,30 @@ def export_result(
         q=q,
         qd=qd,
         qdd=qdd,
-        tau=tau,
+        tau_rigid_body=rigid,
+        tau_friction=friction,
         joint_names=tuple(robot.joint_names),
+        joint_units=joint_units(robot),
         start=start,
         end=end,
+        end_note="" if end == "rest" else (rest_end_note(problem)
+                                            or "fewer than 4 nodes: the end is not-a-knot"),
         node_error=node_error,
         checks=checks,
-        tolerances={"limit": limit_tolerance, "tracking_m": tracking_tolerance},
+        tolerances={"limit": limit_tolerance, "tracking": tracking_tolerance},
     )
+
+
+def joint_units(robot) -> tuple[tuple[str, str, str, str], ...]:
+    """Per joint (in velocity order), the units of its position, velocity, acceleration and
+    effort: a prismatic joint's [m], [m/s], [m/s^2], [N]; any other's [rad], [rad/s],
+    [rad/s^2], [N m]."""
+    units = []
+    for joint in robot.model.joints[1:]:
+        kind = joint.shortname()
+        prismatic = "Prismatic" in kind or kind.startswith("JointModelP")
+        units += [PRISMATIC_UNITS if prismatic else REVOLUTE_UNITS] * joint.nv
+    return tuple(units)
 
 
 @dataclass(frozen=True)
@@ -313,10 +407,14 @@ def _checks(problem: Problem, t, q, qd, tau, limit_tol: float, track_tol: float)
         else:
             out.append(_worst(quantity, series, t, names))
     task = problem.task
-    error = task.tracking_norm(task.difference(task.reference(t).value, task.values(robot, q)))
-    k = int(np.argmax(error))
-    out.append(Check("tracking_error", float(error[k]), track_tol, float(error[k] - track_tol),
-                     float(t[k]), None, bool(error[k] > track_tol)))  # fmt: skip
+    parts = task.tracking_errors(task.difference(task.reference(t).value, task.values(robot, q)))
+    for part, quantity in (("position_m", "tracking_position"),
+                           ("orientation_rad", "tracking_orientation")):  # fmt: skip
+        if part in parts:
+            error = parts[part]
+            k = int(np.argmax(error))
+            out.append(Check(quantity, float(error[k]), track_tol, float(error[k] - track_tol),
+                             float(t[k]), None, bool(error[k] > track_tol)))  # fmt: skip
     return tuple(out)
 
 
@@ -344,7 +442,7 @@ def joint_trajectory_message(exported: ExportedTrajectory) -> dict:
             "positions": exported.q[k].tolist(),
             "velocities": exported.qd[k].tolist(),
             "accelerations": exported.qdd[k].tolist(),
-            "effort": exported.tau[k].tolist(),
+            "effort": exported.tau_rigid_body[k].tolist(),
             "time_from_start": time_from_start(float(tk)),
         }
         for k, tk in enumerate(exported.t)
@@ -356,13 +454,25 @@ def joint_trajectory_message(exported: ExportedTrajectory) -> dict:
     }
 
 
+#: The CSV's column groups after ``t [s]``: (prefix, which of the joint's units).
+CSV_COLUMNS = (("q", 0), ("qd", 1), ("qdd", 2), ("tau_rigid_body", 3), ("tau_friction", 3))
+
+
+def csv_header(exported: ExportedTrajectory) -> list[str]:
+    """``t [s]``, then ``PREFIX_JOINT [UNIT]`` for every group of :data:`CSV_COLUMNS` and
+    joint."""
+    return ["t [s]", *(f"{prefix}_{name} [{units[which]}]" for prefix, which in CSV_COLUMNS
+                       for name, units in zip(exported.joint_names, exported.joint_units))]  # fmt: skip
+
+
 def csv_text(exported: ExportedTrajectory) -> str:
-    """``trajectory.csv``: t [s], then q [rad], qd [rad/s], qdd [rad/s^2], tau [N m] per joint."""
-    names = exported.joint_names
+    """``trajectory.csv``: the :func:`csv_header` row, then one row per sample, full
+    precision."""
     stream = io.StringIO()
     writer = csv.writer(stream, lineterminator="\n")
-    writer.writerow(["t", *(f"{p}_{n}" for p in ("q", "qd", "qdd", "tau") for n in names)])
-    table = np.column_stack([exported.t, exported.q, exported.qd, exported.qdd, exported.tau])
+    writer.writerow(csv_header(exported))
+    table = np.column_stack([exported.t, exported.q, exported.qd, exported.qdd,
+                             exported.tau_rigid_body, exported.tau_friction])  # fmt: skip
     for row in table:
         writer.writerow([repr(float(v)) for v in row])
     return stream.getvalue()
@@ -392,12 +502,14 @@ def write_export(exported: ExportedTrajectory, out_dir: str | Path | None = None
 def summary_lines(exported: ExportedTrajectory) -> list[str]:
     """Human-readable lines of the checks (what ``ikopt export`` prints)."""
     units = {"joint_position": "rad", "joint_velocity": "rad/s", "joint_torque": "N m",
-             "joint_power": "W", "tracking_error": "m"}  # fmt: skip
+             "joint_power": "W", "tracking_position": "m", "tracking_orientation": "rad"}  # fmt: skip
     lines = [
         f"{exported.problem_name}: optimum {exported.optimum} of {exported.count} resampled at "
         f"{exported.rate:g} Hz ({len(exported.t)} points over {exported.t[-1]:g} s), cubic "
         f"spline: start {exported.start}, end {exported.end}; through the nodes within "
-        f"{exported.node_error:.2g} rad"
+        f"{exported.node_error:.2g} rad",
+        "  ends at rest (qd = qdd = 0 at t = T)" if exported.ends_at_rest
+        else f"  does NOT end at rest: {exported.end_note}",
     ]
     for c in exported.checks:
         unit = units[c.quantity]
@@ -406,7 +518,7 @@ def summary_lines(exported: ExportedTrajectory) -> list[str]:
             lines.append(f"  {c.quantity:<15} worst {c.value:.6g} {unit} at {where} (no limit)")
             continue
         state = "VIOLATED" if c.violated else "ok"
-        if c.quantity == "tracking_error":
+        if c.quantity.startswith("tracking_"):
             lines.append(f"  {c.quantity:<15} max {c.value:.3g} {unit} at {where} "
                          f"(tolerance {c.limit:g} {unit}): {state}")  # fmt: skip
             continue
