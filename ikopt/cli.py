@@ -153,10 +153,19 @@ def _parser() -> argparse.ArgumentParser:
                       help="default task space of a URDF robot")  # fmt: skip
     result_commands.add_parsers(sub)
     _shipped_parsers(sub)
-    for action in sub._choices_actions:  # each command's --help opens with its one-line summary
+    _describe(sub)
+    return parser
+
+
+def _describe(sub) -> None:
+    """Each command's --help opens with its one-line summary, as a sentence (nested commands
+    too)."""
+    for action in sub._choices_actions:
         command = sub.choices[action.dest]
         command.description = command.description or action.help[0].upper() + action.help[1:] + "."
-    return parser
+        for inner in command._actions:
+            if isinstance(inner, argparse._SubParsersAction):
+                _describe(inner)
 
 
 def _shipped_parsers(sub) -> None:
