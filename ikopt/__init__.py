@@ -13,7 +13,9 @@ conditions) -> a planner -> :class:`Result` -> report. Everything a user needs i
     result = ikopt.plan(problem, "ibgkp", final_dt=0.02)
     result.save("results/line")
 
-or from files: ``ikopt.load_problem("problems/validation_line.yaml")``, ``ikopt.load_run(...)``.
+or from files: ``ikopt.load_problem("problems/validation_line.yaml")``, ``ikopt.load_run(...)``,
+which also take the name of a problem or config shipped with the package
+(``ikopt.load_problem("validation_line")``, ``ikopt.load_run("quickstart")``).
 Names are imported on first use, so ``import ikopt`` stays fast.
 """
 

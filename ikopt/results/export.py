@@ -178,7 +178,8 @@ class ExportedTrajectory:
             "samples": len(self.t),
             "duration_s": float(self.t[-1]),
             "interpolation": {
-                "method": "cubic spline through the nodes (scipy CubicSpline), C2",
+                "method": "C2 cubic spline through the nodes (scipy CubicSpline; with a rest end "
+                "make_interp_spline, one more knot in the last interval)",
                 "start": self.start,
                 "end": self.end,
                 "ends_at_rest": self.ends_at_rest,
