@@ -99,6 +99,8 @@ _EXPORTS = {
     "evaluate": "ikopt.evaluation",
     "Evaluation": "ikopt.evaluation",
     "JointTrajectory": "ikopt.evaluation",
+    # simulation in MuJoCo (pip install 'ikopt[sim]')
+    "simulate": "ikopt.simulation.api",
     # files (the YAML adapter)
     "load_problem": "ikopt.config.loader",
     "load_run": "ikopt.config.loader",

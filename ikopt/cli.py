@@ -1,5 +1,5 @@
 """The ``ikopt`` command: ``run``, ``pareto``, ``campaign``, ``workspace``, ``validate``,
-``info``, ``view`` and ``export``.
+``info``, ``view``, ``export`` and ``simulate``.
 
 Exit statuses: 0 success; 2 bad input (one line on stderr naming the file or argument, the key
 and the value; nothing written); 3 the planner returned a non-success status (infeasible,
@@ -20,6 +20,7 @@ import numpy as np
 
 from ikopt.errors import IkoptError
 from ikopt.results import commands as result_commands
+from ikopt.simulation import commands as simulation_commands
 
 EXIT_SUCCESS = 0
 EXIT_INTERNAL = 1
@@ -100,6 +101,7 @@ def _parser() -> argparse.ArgumentParser:
     info.add_argument("--task-space", default="xyz", choices=("xy", "xyz"),
                       help="default task space of a URDF robot")  # fmt: skip
     result_commands.add_parsers(sub)
+    simulation_commands.add_parser(sub)
     return parser
 
 
@@ -364,6 +366,7 @@ COMMANDS = {
     "validate": cmd_validate,
     "info": cmd_info,
     **result_commands.COMMANDS,
+    **simulation_commands.COMMANDS,
 }
 
 

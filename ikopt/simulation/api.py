@@ -1,0 +1,60 @@
+"""``ikopt.simulate``: one optimum of a result replayed in MuJoCo."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+from ikopt.errors import ConfigError
+from ikopt.results import export
+from ikopt.simulation.controllers import Controller
+from ikopt.simulation.mjcf import mujoco_module
+from ikopt.simulation.replay import Simulation, replay
+
+#: The default control (and MuJoCo step) rate [Hz].
+DEFAULT_RATE = 1000.0
+
+
+def exported_plan(result, rate: float, optimum: int = 1):
+    """(problem, the optimum resampled at ``rate`` [Hz]) of ``result``: a result folder, or a
+    :class:`~ikopt.planners.base.Result` with its problem (saved to a temporary folder and read
+    back, so that both go through the same export)."""
+    from ikopt.results.folder import load_result_folder
+
+    if isinstance(result, (str, Path)):
+        problem = load_result_folder(result).problem
+        return problem, export.export_result(result, rate, optimum, problem=problem)
+    problem = getattr(result, "problem", None)
+    if problem is None or not hasattr(result, "save"):
+        raise ConfigError("simulate", "result", type(result).__name__,
+                          "expected a result folder or an ikopt Result with its problem")  # fmt: skip
+    with tempfile.TemporaryDirectory(prefix="ikopt-simulate-") as tmp:
+        folder = result.save(Path(tmp) / "result")
+        return problem, export.export_result(folder, rate, optimum, problem=problem)
+
+
+def simulate(
+    result,
+    optimum: int = 1,
+    controller: str | Controller = "pd",
+    rate: float = DEFAULT_RATE,
+    contacts: bool = False,
+) -> Simulation:
+    """Replay optimum ``optimum`` (1 = the best) of ``result`` (a result folder or a planner
+    :class:`~ikopt.planners.base.Result`) in MuJoCo under ``controller`` (``feedforward``,
+    ``pd`` scaled by M(q), ``computed_torque``, or a
+    :class:`~ikopt.simulation.controllers.Controller`) at ``rate`` [Hz] (the MuJoCo step is
+    1 / rate); ``contacts`` adds the problem's obstacles and the robot's collision geometry and
+    reports the contacts. Write the outcome with :func:`ikopt.simulation.files.write_simulation`.
+
+    Raises :class:`~ikopt.errors.IkoptError` without MuJoCo (saying how to install it), and
+    :class:`~ikopt.errors.ConfigError` for a bad rate, optimum or folder."""
+    mujoco_module()
+    export.check_rate(rate)
+    problem, plan = exported_plan(result, rate, optimum)
+    scene = None
+    if contacts:
+        from ikopt.simulation.contacts import ContactModel
+
+        scene = ContactModel.of(problem)
+    return replay(problem, plan, controller, scene_mjcf=scene)

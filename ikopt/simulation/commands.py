@@ -1,0 +1,112 @@
+"""The ``ikopt simulate`` command (registered by :mod:`ikopt.cli`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ikopt.simulation.controllers import CONTROLLERS
+
+
+def add_parser(sub) -> None:
+    sim = sub.add_parser(
+        "simulate", help="replay an optimum in MuJoCo under a controller (pip install 'ikopt[sim]')"
+    )
+    sim.add_argument("result", type=Path, help="a result folder written by ikopt run")
+    sim.add_argument("--optimum", type=_integer, default=1, help="which optimum (1 = best)")
+    sim.add_argument("--controller", choices=CONTROLLERS, default="pd",
+                     help="feedforward (planned torques only), pd (planned torques plus a PD "
+                          "scaled by M(q)) or computed_torque (default: pd)")  # fmt: skip
+    sim.add_argument("--rate", type=_number, default=1000.0,
+                     help="control rate = MuJoCo step rate [Hz] (default 1000)")  # fmt: skip
+    sim.add_argument("--contacts", action="store_true",
+                     help="add the obstacles and the robot's collision geometry; report contacts")
+    sim.add_argument("--model-error", default=None, metavar="masses=X,friction=Y",
+                     help="also replay on perturbed plants (relative errors, uniform)")
+    sim.add_argument("--samples", type=_integer, default=200,
+                     help="perturbed plants with --model-error (default 200)")
+    sim.add_argument("--seed", type=_integer, default=0, help="seed of the perturbed plants")
+    sim.add_argument("--processes", type=_integer, default=1,
+                     help="local processes for --model-error (default 1)")
+    sim.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                     help="run --model-error's plants on the Dask scheduler at ADDRESS")
+    sim.add_argument("--out", type=Path, default=None,
+                     help="output folder (default: simulation/ in the result folder)")
+    sim.add_argument("--no-figures", action="store_true", help="skip simulation.png")
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+
+
+def _executor(args):
+    from ikopt.execution import ExecutorKind, ExecutorSpec, local_executor, make_executor
+
+    if args.scheduler is not None:
+        return make_executor(ExecutorSpec(ExecutorKind.DASK, address=args.scheduler))
+    return local_executor(args.processes)
+
+
+def cmd_simulate(args) -> int:
+    from ikopt.errors import ConfigError
+    from ikopt.results.export import check_rate
+    from ikopt.simulation.api import exported_plan
+    from ikopt.simulation.files import check_out_dir, summary_lines, write_simulation
+    from ikopt.simulation.mjcf import mujoco_module
+    from ikopt.simulation.replay import parse_model_error, replay
+
+    mujoco_module()
+    check_rate(args.rate)
+    error = parse_model_error(args.model_error) if args.model_error is not None else None
+    if error is not None and args.samples < 1:
+        raise ConfigError("command line", "--samples", args.samples, "must be positive")
+    if args.processes < 1:
+        raise ConfigError("command line", "--processes", args.processes, "must be positive")
+    problem, plan = exported_plan(args.result, args.rate, args.optimum)
+    check_out_dir(args.out if args.out is not None else plan.source / "simulation")
+    scene = None
+    if args.contacts:
+        from ikopt.simulation.contacts import ContactModel
+
+        scene = ContactModel.of(problem)
+    sim = replay(problem, plan, args.controller, scene_mjcf=scene)
+    extra, study_lines = {}, []
+    if error is not None:
+        from ikopt.report.writer import jsonable
+        from ikopt.simulation.study import FIELDS, distribution, model_error_study, rows_csv
+
+        with _executor(args) as executor:
+            rows = model_error_study(problem, plan, args.controller, error, args.samples,
+                                     args.seed, executor)  # fmt: skip
+        summary = {"masses": error.masses, "friction": error.friction, "samples": args.samples,
+                   "seed": args.seed, "distributions": {f: distribution(rows, f) for f in FIELDS}}
+        extra["model_error.json"] = json.dumps(jsonable(summary), indent=2)
+        extra["model_error.csv"] = rows_csv(rows)
+        ke = summary["distributions"]["kinetic_energy_integral_Js"]
+        pos = summary["distributions"]["task_position_m"]
+        diverged = sum(1 for r in rows if r["diverged_at_s"] is not None)
+        study_lines.append(
+            f"  model error (masses ±{error.masses:g}, friction ±{error.friction:g}, "
+            f"{args.samples} plants): kinetic-energy integral median {ke['median']:.6g} J s "
+            f"[{ke['min']:.6g}, {ke['max']:.6g}], task position error max median "
+            f"{pos['median']:.3g} m [{pos['min']:.3g}, {pos['max']:.3g}]; {diverged} diverged"
+        )
+    out = write_simulation(sim, args.out, figures=not args.no_figures, extra=extra)
+    for line in (*summary_lines(sim), *study_lines):
+        print(line)
+    print(f"  written to {out}/")
+    return 0
+
+
+COMMANDS = {"simulate": cmd_simulate}
