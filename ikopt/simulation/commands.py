@@ -20,19 +20,42 @@ def add_parser(sub) -> None:
                           "scaled by M(q)) or computed_torque (default: pd)")  # fmt: skip
     sim.add_argument("--rate", type=_number, default=1000.0,
                      help="control rate = MuJoCo step rate [Hz] (default 1000)")  # fmt: skip
-    sim.add_argument("--contacts", action="store_true",
-                     help="add the obstacles and the robot's collision geometry; report contacts")
-    sim.add_argument("--model-error", default=None, metavar="masses=X,friction=Y",
-                     help="also replay on perturbed plants (relative errors, uniform)")
-    sim.add_argument("--samples", type=_integer, default=200,
-                     help="perturbed plants with --model-error (default 200)")
+    sim.add_argument(
+        "--contacts",
+        action="store_true",
+        help="add the obstacles and the robot's collision geometry; report contacts",
+    )
+    sim.add_argument(
+        "--model-error",
+        default=None,
+        metavar="masses=X,friction=Y",
+        help="also replay on perturbed plants (relative errors, uniform)",
+    )
+    sim.add_argument(
+        "--samples",
+        type=_integer,
+        default=200,
+        help="perturbed plants with --model-error (default 200)",
+    )
     sim.add_argument("--seed", type=_integer, default=0, help="seed of the perturbed plants")
-    sim.add_argument("--processes", type=_integer, default=1,
-                     help="local processes for --model-error (default 1)")
-    sim.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                     help="run --model-error's plants on the Dask scheduler at ADDRESS")
-    sim.add_argument("--out", type=Path, default=None,
-                     help="output folder (default: simulation/ in the result folder)")
+    sim.add_argument(
+        "--processes",
+        type=_integer,
+        default=1,
+        help="local processes for --model-error (default 1)",
+    )
+    sim.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run --model-error's plants on the Dask scheduler at ADDRESS",
+    )
+    sim.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="output folder (default: simulation/ in the result folder)",
+    )
     sim.add_argument("--no-figures", action="store_true", help="skip simulation.png")
 
 
@@ -89,8 +112,13 @@ def cmd_simulate(args) -> int:
         with _executor(args) as executor:
             rows = model_error_study(problem, plan, args.controller, error, args.samples,
                                      args.seed, executor)  # fmt: skip
-        summary = {"masses": error.masses, "friction": error.friction, "samples": args.samples,
-                   "seed": args.seed, "distributions": {f: distribution(rows, f) for f in FIELDS}}
+        summary = {
+            "masses": error.masses,
+            "friction": error.friction,
+            "samples": args.samples,
+            "seed": args.seed,
+            "distributions": {f: distribution(rows, f) for f in FIELDS},
+        }
         extra["model_error.json"] = json.dumps(jsonable(summary), indent=2)
         extra["model_error.csv"] = rows_csv(rows)
         ke = summary["distributions"]["kinetic_energy_integral_Js"]

@@ -35,7 +35,9 @@ def document(sim: Simulation) -> dict:
         "diverged": sim.diverged,
         "metrics": sim.metrics,
         "checks": [c.describe() for c in sim.checks],
-        "contacts": [{"time_s": t, "geoms": [a, b], "distance_m": d} for t, a, b, d in sim.contacts],
+        "contacts": [
+            {"time_s": t, "geoms": [a, b], "distance_m": d} for t, a, b, d in sim.contacts
+        ],
     }
 
 

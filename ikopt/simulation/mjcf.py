@@ -16,6 +16,7 @@ Contacts are disabled unless collision geometry is added (:mod:`ikopt.simulation
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field
 from xml.sax.saxutils import quoteattr
@@ -25,6 +26,8 @@ import pinocchio as pin
 
 from ikopt.errors import ModelError
 from ikopt.model.robot import Robot
+
+log = logging.getLogger(__name__)
 
 #: Pinocchio joint kinds -> (MuJoCo joint type, axis in the joint frame); unaligned joints
 #: carry their own axis.
@@ -111,7 +114,7 @@ def physical_moments(moments: np.ndarray) -> np.ndarray:
     return m
 
 
-def _inertial(inertia: pin.Inertia) -> str:
+def _inertial(inertia: pin.Inertia, name: str = "") -> str:
     """The body's ``inertial``: mass [kg], centre of mass [m], and the rotational inertia
     [kg m^2] as its principal moments and axes (``diaginertia`` and ``quat``: MuJoCo's
     ``fullinertia`` refuses the zero moment of a thin rod about its own axis)."""
@@ -125,7 +128,11 @@ def _inertial(inertia: pin.Inertia) -> str:
         moments, axes = np.linalg.eigh(rot)
         if np.linalg.det(axes) < 0:
             axes[:, 0] = -axes[:, 0]
-    moments = physical_moments(moments)
+    lifted = physical_moments(moments)
+    if np.max(lifted - moments) > 1e3 * MIN_MOMENT:
+        log.warning("body %s: inertia moments %s kg m^2 are not a rigid body's (A + B < C); "
+                    "MuJoCo is given %s", name, moments, lifted)  # fmt: skip
+    moments = lifted
     return (f'<inertial pos="{_vec(inertia.lever)}" quat="{_quat(axes)}" mass="{mass!r}" '
             f'diaginertia="{_vec(moments)}"/>')  # fmt: skip
 
@@ -166,7 +173,7 @@ def robot_mjcf(robot: Robot, options: MjcfOptions | None = None) -> str:
         lines = [
             f'{pad}<body name={quoteattr(name)} pos="{_vec(M.translation)}" '
             f'quat="{_quat(M.rotation)}">',
-            f"{pad}  {_inertial(model.inertias[j])}",
+            f"{pad}  {_inertial(model.inertias[j], name)}",
             f'{pad}  <joint name={quoteattr(name)} type="{mj_type}" axis="{_vec(axis)}" '
             f'damping="{float(robot.friction[v])!r}" armature="{float(armature[v])!r}" '
             f'limited="false"/>',

@@ -1,0 +1,266 @@
+"""``ikopt simulate``: the MuJoCo model written from the Pinocchio model has Pinocchio's M(q) and
+inverse dynamics (every built-in robot, a user URDF); a replayed plan draws the kinetic-energy
+integral it planned (within 0.1 % at 1 ms); the M(q)-scaled PD tracks where textbook fixed
+gains diverge; the simulation/ folder, the model-error study and bad input (no MuJoCo, bad
+options) as the CLI and the Python API meet them. The independent source is MuJoCo itself."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+mujoco = pytest.importorskip("mujoco")
+
+from ikopt.cli import main  # noqa: E402
+from ikopt.errors import IkoptError  # noqa: E402
+from ikopt.model.builtin import BUILTIN, EXAMPLE_ARMS  # noqa: E402
+from ikopt.model.urdf import load_urdf  # noqa: E402
+from ikopt.results import export  # noqa: E402
+from ikopt.results.folder import load_result_folder  # noqa: E402
+from ikopt.simulation.controllers import FixedGainPD  # noqa: E402
+from ikopt.simulation.mjcf import build_mujoco_model, full_mass_matrix  # noqa: E402
+from ikopt.simulation.replay import PlantError, replay  # noqa: E402
+from ikopt.simulation.study import model_error_study  # noqa: E402
+from tests.helpers import CONFIGS, PROBLEMS, get_robot  # noqa: E402
+
+DYNAMICS_TOL = 1e-10  # [kg m^2] for M(q), [N m] for the inverse dynamics
+ENERGY_TOL = 1e-3  # relative, kinetic-energy integral simulated vs planned
+RATE = 1000.0  # [Hz]
+
+#: A small user URDF: unaligned joint axes, rotated joint origins, off-diagonal inertias,
+#: damping, gravity (the default -9.81 m/s^2 along z).
+USER_URDF = """<?xml version="1.0"?>
+<robot name="user3">
+  <link name="base"/>
+  <link name="l1"><inertial><origin xyz="0.01 0.02 0.1" rpy="0.1 0.2 0.3"/><mass value="1.2"/>
+    <inertia ixx="0.02" ixy="0.001" ixz="-0.002" iyy="0.03" iyz="0.0015" izz="0.015"/></inertial></link>
+  <link name="l2"><inertial><origin xyz="0.2 0 0.01" rpy="0 0 0"/><mass value="0.8"/>
+    <inertia ixx="0.004" ixy="0" ixz="0" iyy="0.012" iyz="0.0007" izz="0.011"/></inertial></link>
+  <link name="l3"><inertial><origin xyz="0.05 0.01 0" rpy="0.3 0 0"/><mass value="0.3"/>
+    <inertia ixx="0.001" ixy="0.0001" ixz="0" iyy="0.002" iyz="0" izz="0.0025"/></inertial></link>
+  <link name="tool"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.1" rpy="0 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="50" velocity="3"/><dynamics damping="0.3"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0.05 0.2" rpy="0.4 -0.2 0.1"/><axis xyz="0 0.6 0.8"/>
+    <limit lower="-3" upper="3" effort="50" velocity="3"/><dynamics damping="0.2"/></joint>
+  <joint name="j3" type="prismatic"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0.3 0 0" rpy="0 0.5 0"/><axis xyz="1 0 0"/>
+    <limit lower="-0.1" upper="0.1" effort="50" velocity="1"/><dynamics damping="1.5"/></joint>
+  <joint name="tool_joint" type="fixed"><parent link="l3"/><child link="tool"/>
+    <origin xyz="0.1 0 0" rpy="0 0 0"/></joint>
+</robot>
+"""
+
+
+def _user_robot(tmp_path):
+    path = tmp_path / "user3.urdf"
+    path.write_text(USER_URDF, encoding="utf-8")
+    return load_urdf(path, "tool")
+
+
+def _compare_dynamics(robot, seed: int = 0, states: int = 10) -> tuple[float, float]:
+    """Largest |M_mujoco - M_pinocchio| and |qfrc_inverse - (rnea + friction qd)| over random
+    states (positions within the limits where finite, velocities and accelerations in [-2, 2])."""
+    model = build_mujoco_model(robot)
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(seed)
+    lower = np.where(np.isfinite(robot.limits.lower), robot.limits.lower, -np.pi)
+    upper = np.where(np.isfinite(robot.limits.upper), robot.limits.upper, np.pi)
+    worst_m = worst_tau = 0.0
+    for _ in range(states):
+        q = rng.uniform(lower, upper)
+        qd, qdd = rng.uniform(-2, 2, robot.nv), rng.uniform(-2, 2, robot.nv)
+        data.qpos[:], data.qvel[:], data.qacc[:] = q, qd, qdd
+        mujoco.mj_inverse(model, data)
+        worst_m = max(worst_m, float(np.abs(full_mass_matrix(model, data)
+                                            - robot.mass_matrix(q)).max()))  # fmt: skip
+        # qfrc_inverse = M qdd + bias - passive: the damping enters as + friction qd
+        tau = robot.inverse_dynamics(q, qd, qdd, friction=True)
+        worst_tau = max(worst_tau, float(np.abs(data.qfrc_inverse - tau).max()))
+    return worst_m, worst_tau
+
+
+@pytest.mark.parametrize("name", [*BUILTIN, *EXAMPLE_ARMS, "planar3r_vertical"])
+def test_builtin_robot_dynamics_equal_pinocchio(name):
+    """M(q) (mj_fullM) and the inverse dynamics (mj_inverse, joint damping included) equal
+    Pinocchio's crba and rnea + friction qd to 1e-10 at random states."""
+    robot = get_robot(name)
+    worst_m, worst_tau = _compare_dynamics(robot)
+    assert worst_m <= DYNAMICS_TOL, f"{name}: M(q) differs by {worst_m:.3g}"
+    assert worst_tau <= DYNAMICS_TOL, f"{name}: inverse dynamics differ by {worst_tau:.3g} N m"
+
+
+def test_user_urdf_dynamics_equal_pinocchio(tmp_path):
+    """A user URDF (unaligned axes, a prismatic joint, off-diagonal inertias, damping, gravity):
+    M(q) and the inverse dynamics equal Pinocchio's to 1e-10."""
+    robot = _user_robot(tmp_path)
+    assert np.any(robot.friction > 0) and np.linalg.norm(robot.model.gravity.linear) > 9
+    worst_m, worst_tau = _compare_dynamics(robot)
+    assert worst_m <= DYNAMICS_TOL and worst_tau <= DYNAMICS_TOL, (worst_m, worst_tau)
+
+
+def test_tool_frames_are_sites_at_their_placement(tmp_path):
+    """Every Pinocchio frame (the end effector included) is a MuJoCo site at the same world
+    position as Pinocchio's forward kinematics (1e-12 m)."""
+    robot = _user_robot(tmp_path)
+    model = build_mujoco_model(robot)
+    data = mujoco.MjData(model)
+    q = np.array([0.3, -0.7, 0.05])
+    data.qpos[:] = q
+    mujoco.mj_forward(model, data)
+    for frame in ("tool", "l2", robot.ee_frame):
+        site = model.site(frame).id
+        expected = robot.frame_placement(q, frame).translation
+        assert np.abs(data.site_xpos[site] - expected).max() <= 1e-12, frame
+
+
+# -- replays -----------------------------------------------------------------------------------
+def _lsv_result(tmp_path: Path, problem: str) -> Path:
+    """LSV (dt 10 ms, feedback 50 1/s) on ``problems/<problem>``: a cheap plan to replay."""
+    config = tmp_path / "lsv.yaml"
+    doc = {"problem": str(PROBLEMS / f"{problem}.yaml"),
+           "planner": {"kind": "local", "method": "lsv", "dt": 0.01, "feedback_gain": 50.0},
+           "output": {"figures": False}, "seed": 0}  # fmt: skip
+    config.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    out = tmp_path / "result"
+    assert main(["run", str(config), "--out", str(out), "--no-view"]) == 0
+    return out
+
+
+def _replay(folder: Path, controller="pd"):
+    problem = load_result_folder(folder).problem
+    plan = export.export_result(folder, RATE, 1, problem=problem)
+    return problem, plan, replay(problem, plan, controller)
+
+
+def _assert_energy(sim) -> None:
+    ke = sim.metrics["kinetic_energy_integral_Js"]
+    assert not sim.diverged
+    assert abs(ke["relative_difference"]) <= ENERGY_TOL, ke
+    # the plant's kinetic energy is MuJoCo's own (mj_energyVel), the plan's Pinocchio's
+    assert ke["planned"] > 0
+
+
+def test_validation_line_energy_is_replayed(planar_result):
+    """The validation line's IBGKP optimum, replayed at 1 kHz under the scaled PD and open
+    loop: its kinetic-energy integral within 0.1 % of the plan's."""
+    for controller in ("pd", "feedforward"):
+        _, _, sim = _replay(planar_result, controller)
+        _assert_energy(sim)
+
+
+@pytest.mark.parametrize("problem", ["spatial/panda_pose_line", "spatial/ur5_torch"])
+def test_spatial_plan_energy_is_replayed(tmp_path, problem):
+    """An LSV plan of the Panda pose line and of the UR5 torch, replayed at 1 kHz under the
+    scaled PD: kinetic-energy integral within 0.1 %, the pose tracked within 1e-4 m and rad."""
+    _, _, sim = _replay(_lsv_result(tmp_path, problem))
+    _assert_energy(sim)
+    assert sim.metrics["task_position_m"]["max"] <= 1e-4
+    assert sim.metrics["task_orientation_rad"]["max"] <= 1e-4
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("config", ["quickstart", "spatial/panda_pose_line", "spatial/ur5_torch"])
+def test_shipped_ibgkp_plan_energy_is_replayed(tmp_path, config):
+    """The shipped IBGKP configs' best optima, every controller: kinetic-energy integral within
+    0.1 % of the plan's at 1 ms."""
+    out = tmp_path / "result"
+    assert main(["run", str(CONFIGS / f"{config}.yaml"), "--out", str(out), "--no-figures",
+                 "--no-view"]) == 0  # fmt: skip
+    for controller in ("feedforward", "pd", "computed_torque"):
+        _, _, sim = _replay(out, controller)
+        _assert_energy(sim)
+
+
+def test_fixed_gain_pd_diverges_scaled_pd_tracks(tmp_path):
+    """On the Panda (light wrist: h Kd / M_77 > 2 for Kp 400, Kd 40 at 1 ms) the textbook PD
+    diverges within 0.1 s; the M(q)-scaled PD and the computed torque track within 1e-4 m."""
+    folder = _lsv_result(tmp_path, "spatial/panda_pose_line")
+    problem, plan, _ = _replay(folder, "feedforward")
+    robot = problem.robot
+    assert 1e-3 * 40.0 / robot.mass_matrix(plan.q[0])[-1, -1] > 2.0  # the premise
+    fixed = replay(problem, plan, FixedGainPD(kp=400.0, kd=40.0))
+    assert fixed.diverged and fixed.diverged_at < 0.1
+    for controller in ("pd", "computed_torque"):
+        sim = replay(problem, plan, controller)
+        assert not sim.diverged
+        assert sim.metrics["task_position_m"]["max"] <= 1e-4, controller
+
+
+def test_model_error_plants_differ_and_repeat(planar_result):
+    """Perturbed plants: the energy drawn spreads (masses ±10 %), the draws repeat for the same
+    seed, and zero error gives the nominal replay."""
+    problem = load_result_folder(planar_result).problem
+    plan = export.export_result(planar_result, RATE, 1, problem=problem)
+    nominal = replay(problem, plan, "pd").metrics["kinetic_energy_integral_Js"]["simulated"]
+    rows = model_error_study(problem, plan, "pd", PlantError(masses=0.1, friction=0.5), 4, seed=3)
+    again = model_error_study(problem, plan, "pd", PlantError(masses=0.1, friction=0.5), 4, seed=3)
+    energies = [r["kinetic_energy_integral_Js"] for r in rows]
+    assert energies == [r["kinetic_energy_integral_Js"] for r in again]
+    assert max(abs(e / nominal - 1) for e in energies) > 1e-3
+    assert all(abs(e / nominal - 1) < 0.15 for e in energies)
+    zero = model_error_study(problem, plan, "pd", PlantError(), 1)
+    assert zero[0]["kinetic_energy_integral_Js"] == pytest.approx(nominal, rel=1e-12)
+
+
+# -- the command -------------------------------------------------------------------------------
+def test_simulate_writes_its_folder(planar_result, tmp_path, capsys):
+    """``ikopt simulate`` writes simulation.json / .csv / .png and prints the summary; a second
+    run replaces its own folder; a folder it did not write is refused (exit 2, untouched)."""
+    out = tmp_path / "sim"
+    assert main(["simulate", str(planar_result), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "kinetic-energy integral" in printed and "planned" in printed
+    doc = json.loads((out / "simulation.json").read_text(encoding="utf-8"))
+    assert doc["controller"]["kind"] == "pd" and not doc["diverged"]
+    assert {"simulation.csv", "simulation.png"} <= {p.name for p in out.iterdir()}
+    rows = (out / "simulation.csv").read_text(encoding="utf-8").splitlines()
+    assert len(rows) == doc["samples"] + 1
+    assert main(["simulate", str(planar_result), "--out", str(out), "--no-figures",
+                 "--controller", "computed_torque"]) == 0  # fmt: skip
+    assert json.loads((out / "simulation.json").read_text())["controller"]["kind"] == \
+        "computed_torque"  # fmt: skip
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "keep.txt").write_text("mine", encoding="utf-8")
+    assert main(["simulate", str(planar_result), "--out", str(foreign)]) == 2
+    assert [p.name for p in foreign.iterdir()] == ["keep.txt"]
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--rate", "0"], "--rate"),
+        (["--optimum", "99"], "--optimum"),
+        (["--model-error", "masses=2"], "--model-error masses"),
+        (["--model-error", "inertia=0.1"], "--model-error"),
+    ],
+)
+def test_bad_simulate_options_are_one_line(planar_result, tmp_path, capsys, args, needle):
+    """Bad options: exit 2, one line on stderr naming the option, nothing written."""
+    out = tmp_path / "sim"
+    assert main(["simulate", str(planar_result), "--out", str(out), *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0]
+    assert not out.exists()
+
+
+def test_without_mujoco_the_command_says_how_to_install(planar_result, monkeypatch, capsys):
+    """No MuJoCo: ``ikopt simulate`` exits 2 with one line naming the install command, and
+    ``ikopt.simulate`` raises the IkoptError."""
+    import ikopt
+
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # import mujoco -> ImportError
+    assert main(["simulate", str(planar_result)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "pip install 'ikopt[sim]'" in err[0]
+    with pytest.raises(IkoptError, match="pip install"):
+        ikopt.simulate(planar_result)
+    assert not (planar_result / "simulation").exists()
