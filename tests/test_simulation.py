@@ -264,3 +264,63 @@ def test_without_mujoco_the_command_says_how_to_install(planar_result, monkeypat
     with pytest.raises(IkoptError, match="pip install"):
         ikopt.simulate(planar_result)
     assert not (planar_result / "simulation").exists()
+
+
+# -- contacts ----------------------------------------------------------------------------------
+def _coal_first_penetration(problem, plan) -> tuple[float | None, tuple]:
+    """First sample time [s] where coal finds a robot primitive in an obstacle, and the pair."""
+    from ikopt.scene.exact import ExactChecker
+
+    checker = ExactChecker(problem.robot, problem.constraint("clearance").scene, "primitives")
+    for t, q in zip(plan.t, plan.q):
+        d = checker.distances(q)
+        if d.min() <= 0:
+            return float(t), checker.pairs[int(np.argmin(d))]
+    return None, ()
+
+
+def test_colliding_plan_contacts_when_coal_says(tmp_path):
+    """Plain LSV on the Panda box problem (no collision rule) drives a link into the box: MuJoCo
+    reports the contact within 2 ms of the first sample where coal finds a penetration (the same
+    primitives), between the same link and the box, and none before."""
+    config = tmp_path / "lsv_box.yaml"
+    doc = {"problem": str(PROBLEMS / "spatial/panda_box.yaml"),
+           "planner": {"kind": "local", "method": "lsv", "dt": 0.01, "feedback_gain": 50.0,
+                       "collision_rule": False},
+           "output": {"figures": False}, "seed": 0}  # fmt: skip
+    config.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    out = tmp_path / "result"
+    main(["run", str(config), "--out", str(out), "--no-view"])  # status 3: it collides
+    problem = load_result_folder(out).problem
+    plan = export.export_result(out, RATE, 1, problem=problem)
+    t_coal, pair = _coal_first_penetration(problem, plan)
+    assert t_coal is not None
+    from ikopt.simulation.contacts import ContactModel
+
+    sim = replay(problem, plan, "pd", scene_mjcf=ContactModel.of(problem))
+    assert sim.contacts, "MuJoCo saw no contact"
+    t_mj, robot_geom, obstacle, depth = sim.contacts[0]
+    assert abs(t_mj - t_coal) <= 2e-3, (t_mj, t_coal)
+    assert (robot_geom, obstacle) == pair and depth <= 0
+
+
+@pytest.mark.slow
+def test_ibgkp_box_plan_has_no_contact(tmp_path):
+    """The IBGKP plan of the Panda box problem (configs/spatial/panda_box.yaml, about a minute)
+    touches nothing in MuJoCo."""
+    out = tmp_path / "result"
+    assert main(["run", str(CONFIGS / "spatial/panda_box.yaml"), "--out", str(out),
+                 "--no-figures", "--no-view"]) == 0  # fmt: skip
+    problem = load_result_folder(out).problem
+    plan = export.export_result(out, RATE, 1, problem=problem)
+    from ikopt.simulation.contacts import ContactModel
+
+    sim = replay(problem, plan, "pd", scene_mjcf=ContactModel.of(problem))
+    assert sim.contacts == () and not sim.diverged
+
+
+def test_contacts_need_a_scene(planar_result, tmp_path, capsys):
+    """--contacts on a problem without obstacles: exit 2, one line naming the option."""
+    assert main(["simulate", str(planar_result), "--contacts", "--out", str(tmp_path / "s")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--contacts" in err[0] and "no obstacle scene" in err[0]
