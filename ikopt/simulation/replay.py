@@ -14,6 +14,8 @@ reported as diverged at that time.
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import math
 from dataclasses import dataclass, field
 
@@ -25,6 +27,8 @@ from ikopt.problem.problem import Problem
 from ikopt.results import export
 from ikopt.simulation.controllers import Controller, Reference, for_rate, make_controller
 from ikopt.simulation.mjcf import MjcfOptions, build_mujoco_model, mujoco_module
+
+log = logging.getLogger(__name__)
 
 #: A joint this far from the plan [rad or m] means the replay diverged.
 DIVERGED_RAD = math.pi
@@ -145,7 +149,41 @@ def run_plant(problem: Problem, plan: export.ExportedTrajectory, controller: Con
     kinetic = np.full(count, np.nan)
     data.qpos[:], data.qvel[:] = plan.q[0], plan.qd[0]
     mask = np.asarray(robot.actuated, dtype=bool)
-    contacts, diverged_at, last = [], None, count
+    contacts: list = []
+    with _warnings_logged(mujoco):
+        diverged_at, last = _steps(
+            mujoco,
+            robot,
+            plan,
+            controller,
+            mjmodel,
+            data,
+            mask,
+            (q, qd, qdd, tau, kinetic),
+            contacts,
+            contact_names,
+        )
+    return {"q": q[:last], "qd": qd[:last], "qdd": qdd[:last], "tau": tau[:last],
+            "kinetic": kinetic[:last], "t": plan.t[:last], "diverged_at": diverged_at,
+            "contacts": tuple(contacts)}  # fmt: skip
+
+
+@contextlib.contextmanager
+def _warnings_logged(mujoco):
+    """MuJoCo's warnings (an unstable step) to this module's log instead of stdout."""
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda text: log.info("MuJoCo: %s", text))
+    try:
+        yield
+    finally:
+        mujoco.set_mju_user_warning(previous)
+
+
+def _steps(mujoco, robot, plan, controller, mjmodel, data, mask, out, contacts, contact_names):
+    """The control loop of :func:`run_plant`; returns (diverged_at, samples kept)."""
+    q, qd, qdd, tau, kinetic = out
+    count = len(kinetic)
+    diverged_at, last = None, count
     for k in range(count):
         qk, qdk = data.qpos.copy(), data.qvel.copy()
         gap = np.max(np.abs(robot.angle_difference(plan.q[k], qk))) if np.all(np.isfinite(qk)) \
@@ -167,9 +205,7 @@ def run_plant(problem: Problem, plan: export.ExportedTrajectory, controller: Con
             break
         if contact_names is not None:
             contacts.extend(contact_names(mjmodel, data, float(plan.t[k])))
-    return {"q": q[:last], "qd": qd[:last], "qdd": qdd[:last], "tau": tau[:last],
-            "kinetic": kinetic[:last], "t": plan.t[:last], "diverged_at": diverged_at,
-            "contacts": tuple(contacts)}  # fmt: skip
+    return diverged_at, last
 
 
 _BAD = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
