@@ -324,3 +324,32 @@ def test_contacts_need_a_scene(planar_result, tmp_path, capsys):
     assert main(["simulate", str(planar_result), "--contacts", "--out", str(tmp_path / "s")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--contacts" in err[0] and "no obstacle scene" in err[0]
+
+
+def test_simulate_takes_a_planner_result(tmp_path):
+    """``ikopt.simulate`` on an in-memory Result (LSV on the validation line) replays the same
+    samples as on its saved folder: identical simulated kinetic-energy integrals."""
+    import ikopt
+
+    problem = ikopt.load_problem(PROBLEMS / "validation_line.yaml")
+    result = ikopt.plan(problem, "local", method="lsv", dt=0.01, feedback_gain=10.0)
+    sim = ikopt.simulate(result, controller="computed_torque")
+    folder = result.save(tmp_path / "saved")
+    again = ikopt.simulate(folder, controller="computed_torque")
+    key = "kinetic_energy_integral_Js"
+    assert sim.metrics[key]["simulated"] == again.metrics[key]["simulated"]
+    assert abs(sim.metrics[key]["relative_difference"]) <= ENERGY_TOL
+
+
+def test_electrical_energy_with_an_actuator_model(tmp_path):
+    """A robot with actuators (problems/electrical/validation_line.yaml, LSV): the simulated
+    motion's electrical energy is reported, within 0.5 % of the plan's on the same samples,
+    and it exceeds the positive mechanical work (copper losses, efficiency)."""
+    import ikopt
+
+    problem = ikopt.load_problem(PROBLEMS / "electrical" / "validation_line.yaml")
+    result = ikopt.plan(problem, "local", method="lsv", dt=0.01, feedback_gain=10.0)
+    m = ikopt.simulate(result, controller="pd").metrics
+    e = m["electrical_energy_J"]
+    assert e["planned"] > 0 and abs(e["relative_difference"]) <= 5e-3, e
+    assert e["simulated"] > m["positive_work_J"]["simulated"]
