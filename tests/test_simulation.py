@@ -267,11 +267,12 @@ def test_without_mujoco_the_command_says_how_to_install(planar_result, monkeypat
 
 
 # -- contacts ----------------------------------------------------------------------------------
-def _coal_first_penetration(problem, plan) -> tuple[float | None, tuple]:
-    """First sample time [s] where coal finds a robot primitive in an obstacle, and the pair."""
+def _coal_first_penetration(problem, plan, geometry) -> tuple[float | None, tuple]:
+    """First sample time [s] where coal finds the robot's ``geometry`` in an obstacle, and the
+    pair."""
     from ikopt.scene.exact import ExactChecker
 
-    checker = ExactChecker(problem.robot, problem.constraint("clearance").scene, "primitives")
+    checker = ExactChecker(problem.robot, problem.constraint("clearance").scene, geometry)
     for t, q in zip(plan.t, plan.q):
         d = checker.distances(q)
         if d.min() <= 0:
@@ -281,8 +282,9 @@ def _coal_first_penetration(problem, plan) -> tuple[float | None, tuple]:
 
 def test_colliding_plan_contacts_when_coal_says(tmp_path):
     """Plain LSV on the Panda box problem (no collision rule) drives a link into the box: MuJoCo
-    reports the contact within 2 ms of the first sample where coal finds a penetration (the same
-    primitives), between the same link and the box, and none before."""
+    reports the contact within 2 ms of the first sample where coal finds a penetration, between
+    the same link and the box, with the URDF's collision meshes (0.7 s) and with the scene's
+    fitted capsules (0.5 s: they bound the meshes)."""
     config = tmp_path / "lsv_box.yaml"
     doc = {"problem": str(PROBLEMS / "spatial/panda_box.yaml"),
            "planner": {"kind": "local", "method": "lsv", "dt": 0.01, "feedback_gain": 50.0,
@@ -293,15 +295,19 @@ def test_colliding_plan_contacts_when_coal_says(tmp_path):
     main(["run", str(config), "--out", str(out), "--no-view"])  # status 3: it collides
     problem = load_result_folder(out).problem
     plan = export.export_result(out, RATE, 1, problem=problem)
-    t_coal, pair = _coal_first_penetration(problem, plan)
-    assert t_coal is not None
     from ikopt.simulation.contacts import ContactModel
 
-    sim = replay(problem, plan, "pd", scene_mjcf=ContactModel.of(problem))
-    assert sim.contacts, "MuJoCo saw no contact"
-    t_mj, robot_geom, obstacle, depth = sim.contacts[0]
-    assert abs(t_mj - t_coal) <= 2e-3, (t_mj, t_coal)
-    assert (robot_geom, obstacle) == pair and depth <= 0
+    firsts = []
+    for geometry in ("meshes", "primitives"):
+        t_coal, pair = _coal_first_penetration(problem, plan, geometry)
+        assert t_coal is not None
+        sim = replay(problem, plan, "pd", scene_mjcf=ContactModel.of(problem, geometry))
+        assert sim.contacts, f"MuJoCo saw no contact ({geometry})"
+        t_mj, robot_geom, obstacle, depth = sim.contacts[0]
+        assert abs(t_mj - t_coal) <= 2e-3, (geometry, t_mj, t_coal)
+        assert (robot_geom, obstacle) == pair and depth <= 0
+        firsts.append(t_mj)
+    assert firsts[1] < firsts[0] - 0.1  # the capsules touch first
 
 
 @pytest.mark.slow
@@ -315,8 +321,9 @@ def test_ibgkp_box_plan_has_no_contact(tmp_path):
     plan = export.export_result(out, RATE, 1, problem=problem)
     from ikopt.simulation.contacts import ContactModel
 
-    sim = replay(problem, plan, "pd", scene_mjcf=ContactModel.of(problem))
-    assert sim.contacts == () and not sim.diverged
+    for geometry in ("meshes", "primitives"):
+        sim = replay(problem, plan, "pd", scene_mjcf=ContactModel.of(problem, geometry))
+        assert sim.contacts == () and not sim.diverged
 
 
 def test_contacts_need_a_scene(planar_result, tmp_path, capsys):

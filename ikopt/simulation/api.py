@@ -39,13 +39,16 @@ def simulate(
     controller: str | Controller = "pd",
     rate: float = DEFAULT_RATE,
     contacts: bool = False,
+    contact_geometry: str = "auto",
 ) -> Simulation:
     """Replay optimum ``optimum`` (1 = the best) of ``result`` (a result folder or a planner
     :class:`~ikopt.planners.base.Result`) in MuJoCo under ``controller`` (``feedforward``,
     ``pd`` scaled by M(q), ``computed_torque``, or a
     :class:`~ikopt.simulation.controllers.Controller`) at ``rate`` [Hz] (the MuJoCo step is
-    1 / rate); ``contacts`` adds the problem's obstacles and the robot's collision geometry and
-    reports the contacts. Write the outcome with :func:`ikopt.simulation.files.write_simulation`.
+    1 / rate); ``contacts`` adds the problem's obstacles and the robot's collision geometry
+    (``contact_geometry``: ``meshes``, the URDF's collision meshes; ``primitives``, the scene's
+    spheres and capsules; ``auto``, meshes when the robot has a URDF) and reports the
+    contacts. Write the outcome with :func:`ikopt.simulation.files.write_simulation`.
 
     Raises :class:`~ikopt.errors.IkoptError` without MuJoCo (saying how to install it), and
     :class:`~ikopt.errors.ConfigError` for a bad rate, optimum or folder."""
@@ -56,5 +59,5 @@ def simulate(
     if contacts:
         from ikopt.simulation.contacts import ContactModel
 
-        scene = ContactModel.of(problem)
+        scene = ContactModel.of(problem, contact_geometry)
     return replay(problem, plan, controller, scene_mjcf=scene)

@@ -26,6 +26,13 @@ def add_parser(sub) -> None:
         help="add the obstacles and the robot's collision geometry; report contacts",
     )
     sim.add_argument(
+        "--contact-geometry",
+        choices=("auto", "meshes", "primitives"),
+        default="auto",
+        help="the robot's collision geometry with --contacts: the URDF's collision meshes, "
+        "the scene's capsules, or auto (meshes when the robot has a URDF)",
+    )
+    sim.add_argument(
         "--model-error",
         default=None,
         metavar="masses=X,friction=Y",
@@ -102,7 +109,7 @@ def cmd_simulate(args) -> int:
     if args.contacts:
         from ikopt.simulation.contacts import ContactModel
 
-        scene = ContactModel.of(problem)
+        scene = ContactModel.of(problem, args.contact_geometry)
     sim = replay(problem, plan, args.controller, scene_mjcf=scene)
     extra, study_lines = {}, []
     if error is not None:

@@ -49,14 +49,16 @@ class MjcfOptions:
     timestep [s]: MuJoCo's step (one control update per step); integrator: MuJoCo's (``RK4``:
     on the shipped plans at 1 ms its kinetic-energy integral is within 2e-5 of the plan's where
     ``Euler``'s semi-implicit step lags by half a step, 5e-4 to 1.2e-3); contacts: whether contacts are enabled;
-    extra_worldbody, extra_bodies: MJCF fragments added to the world body and, per Pinocchio
-    joint name, inside that joint's body (collision geometry, obstacles).
+    extra_worldbody, extra_bodies, extra_assets: MJCF fragments added to the world body, per
+    Pinocchio joint name inside that joint's body (collision geometry, obstacles), and to the
+    assets (meshes).
     """
 
     timestep: float = 1e-3
     integrator: str = "RK4"
     contacts: bool = False
     extra_worldbody: str = ""
+    extra_assets: str = ""
     extra_bodies: dict[str, str] = field(default_factory=dict)
 
 
@@ -203,6 +205,7 @@ def robot_mjcf(robot: Robot, options: MjcfOptions | None = None) -> str:
         f'integrator="{options.integrator}">',
         f'    <flag contact="{contact}" energy="enable"/>',
         "  </option>",
+        *([f"  <asset>{options.extra_assets}</asset>"] if options.extra_assets else []),
         "  <worldbody>",
         *world,
         "  </worldbody>",

@@ -335,6 +335,8 @@ def replay(problem: Problem, plan: export.ExportedTrajectory,
                             export.TRACKING_TOLERANCE) if count else ()  # fmt: skip
     plant = {"model": "MJCF from the Pinocchio model", "timestep_s": 1.0 / plan.rate,
              "integrator": options.integrator, "contacts": options.contacts}  # fmt: skip
+    if scene_mjcf is not None:
+        plant["contact_geometry"] = scene_mjcf.geometry
     if factors is not None:
         plant["mass_factors"] = factors.masses.tolist()
         plant["friction_factors"] = factors.friction.tolist()
