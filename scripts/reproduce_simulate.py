@@ -135,25 +135,31 @@ def pd_figure(sims) -> None:
 
 
 def contacts_table(ibgkp: Path, lsv: Path) -> str:
-    rows = ["| plan | MuJoCo: first contact [s] (link) | contact samples | coal on the same "
-            "capsules: first penetration [s] | coal on the URDF meshes: first penetration [s] "
-            "| min mesh clearance [m] |", "| --- | ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
-    for label, folder in (("IBGKP (clearance constraint)", ibgkp),
-                          ("plain LSV (no avoidance, collision rule off)", lsv)):  # fmt: skip
+    rows = [
+        "| plan | robot geometry | MuJoCo: first contact [s] (link) | contact samples | "
+        "coal: first penetration [s] | coal: min clearance [m] |",
+        "| --- | --- | ---: | ---: | ---: | ---: |",
+    ]
+    for label, folder in (
+        ("IBGKP (clearance constraint)", ibgkp),
+        ("plain LSV (no avoidance, collision rule off)", lsv),
+    ):
         problem, plan = loaded(folder)
-        sim = replay(problem, plan, "pd", scene_mjcf=ContactModel.of(problem))
         scene = problem.constraint("clearance").scene
-        firsts, low = [], None
-        for geometry in ("primitives", "meshes"):
+        for geometry in ("meshes", "primitives"):
+            sim = replay(problem, plan, "pd", scene_mjcf=ContactModel.of(problem, geometry))
             checker = ExactChecker(problem.robot, scene, geometry)
             d = np.array([checker.distances(q).min() for q in plan.q])
             hit = np.nonzero(d <= 0)[0]
-            firsts.append("none" if not len(hit) else f"{plan.t[hit[0]]:.3f}")
-            low = d.min()
-        first = "none" if not sim.contacts else \
-            f"{sim.contacts[0][0]:.3f} ({sim.contacts[0][1]})"  # fmt: skip
-        rows.append(f"| {label} | {first} | {len(sim.contacts)} | {firsts[0]} | {firsts[1]} | "
-                    f"{low:+.4f} |")  # fmt: skip
+            coal_first = "none" if not len(hit) else f"{plan.t[hit[0]]:.3f}"
+            first = (
+                "none" if not sim.contacts else f"{sim.contacts[0][0]:.3f} ({sim.contacts[0][1]})"
+            )
+            name = "URDF collision meshes" if geometry == "meshes" else "fitted capsules"
+            rows.append(
+                f"| {label} | {name} | {first} | {len(sim.contacts)} | {coal_first} | "
+                f"{d.min():+.4f} |"
+            )
     return "\n".join(rows)
 
 
@@ -261,7 +267,7 @@ The textbook joint PD and the scaled one side by side on the Panda pose line (IB
 
 ![Joint error of the textbook and the scaled PD](docs/figures/simulate_pd.png)
 
-Contacts (configs/spatial/panda_box.yaml; `ikopt simulate --contacts`): the scene's box and the robot's fitted capsules as MuJoCo geoms, contacts reported by MuJoCo's collision detection. Plain LSV (dt 10 ms, feedback 50 1/s, the collision rule off so it runs to the end) drives panda_link5 into the box; MuJoCo's contact forces then push the arm off the plan.
+Contacts (configs/spatial/panda_box.yaml; `ikopt simulate --contacts`): the scene's box and the robot's collision geometry as MuJoCo geoms, either the URDF's collision meshes (the default; MuJoCo collides their convex hulls) or the scene's fitted capsules, contacts reported by MuJoCo's own collision detection, and coal (ikopt's exact check) on the same geometry at the same 1 ms samples of the plan. Plain LSV (dt 10 ms, feedback 50 1/s, the collision rule off so it runs to the end) drives panda_link5 into the box; MuJoCo's contact forces then push the arm off the plan. The capsules bound the meshes, so they touch earlier.
 
 {contacts}
 
