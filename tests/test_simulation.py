@@ -360,3 +360,36 @@ def test_electrical_energy_with_an_actuator_model(tmp_path):
     e = m["electrical_energy_J"]
     assert e["planned"] > 0 and abs(e["relative_difference"]) <= 5e-3, e
     assert e["simulated"] > m["positive_work_J"]["simulated"]
+
+
+def test_stiff_joint_damping_gets_substeps():
+    """The xArm7's last joint (damping 2 N m s/rad on 1.4e-4 kg m^2) makes one RK4 step of 1 ms
+    unstable (h b / M = 14 > 2.8); the replay's substeps (ceil(h max b / M)) keep it stable:
+    from a velocity of 1 rad/s with no torque the kinetic energy decays, where one step per
+    millisecond blows up."""
+    from ikopt.simulation.mjcf import MjcfOptions
+    from ikopt.simulation.replay import substeps_for
+
+    robot = get_robot("xarm7")
+    q0 = np.array([0.0, -0.5, 0.0, 0.9, 0.0, 1.3, 0.0])
+
+    class Plan:  # the two fields substeps_for reads
+        q, rate = q0[None, :], RATE
+
+    n = substeps_for(robot, Plan)
+    assert n >= 10
+
+    def final_energy(steps: int) -> float:
+        model = build_mujoco_model(robot, MjcfOptions(timestep=1.0 / (RATE * steps)))
+        model.opt.gravity[:] = 0.0
+        data = mujoco.MjData(model)
+        data.qpos[:], data.qvel[:] = q0, 1.0
+        for _ in range(100 * steps):  # 0.1 s
+            mujoco.mj_step(model, data)
+        unstable = data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number > 0
+        mujoco.mj_forward(model, data)
+        return np.inf if unstable or not np.all(np.isfinite(data.qvel)) else data.energy[1]
+
+    start = robot.kinetic_energy(q0, np.ones(7))
+    assert final_energy(n) < start
+    assert not final_energy(1) < start

@@ -17,11 +17,14 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ikopt.errors import ConfigError
-from ikopt.model.robot import Robot
+
+if TYPE_CHECKING:  # the CLI imports this module for its choices: no Pinocchio at start-up
+    from ikopt.model.robot import Robot
 
 #: The controllers ``ikopt simulate --controller`` knows.
 CONTROLLERS = ("feedforward", "pd", "computed_torque")

@@ -137,8 +137,9 @@ def _grid_count(plan: export.ExportedTrajectory) -> int:
 
 
 def run_plant(problem: Problem, plan: export.ExportedTrajectory, controller: Controller,
-              mjmodel, contact_names=None) -> dict:  # fmt: skip
-    """Step ``mjmodel`` through the plan's samples under ``controller``; the raw series."""
+              mjmodel, contact_names=None, substeps: int = 1) -> dict:  # fmt: skip
+    """Step ``mjmodel`` (its timestep 1 / (rate substeps)) through the plan's samples under
+    ``controller``, ``substeps`` MuJoCo steps per control step; the raw series."""
     mujoco = mujoco_module()
     robot = problem.robot
     controller = for_rate(controller, plan.rate)
@@ -162,6 +163,7 @@ def run_plant(problem: Problem, plan: export.ExportedTrajectory, controller: Con
             (q, qd, qdd, tau, kinetic),
             contacts,
             contact_names,
+            substeps,
         )
     return {"q": q[:last], "qd": qd[:last], "qdd": qdd[:last], "tau": tau[:last],
             "kinetic": kinetic[:last], "t": plan.t[:last], "diverged_at": diverged_at,
@@ -179,8 +181,11 @@ def _warnings_logged(mujoco):
         mujoco.set_mju_user_warning(previous)
 
 
-def _steps(mujoco, robot, plan, controller, mjmodel, data, mask, out, contacts, contact_names):
-    """The control loop of :func:`run_plant`; returns (diverged_at, samples kept)."""
+def _steps(
+    mujoco, robot, plan, controller, mjmodel, data, mask, out, contacts, contact_names, substeps
+):
+    """The control loop of :func:`run_plant` (``substeps`` MuJoCo steps per control step, the
+    torque held); returns (diverged_at, samples kept)."""
     q, qd, qdd, tau, kinetic = out
     count = len(kinetic)
     diverged_at, last = None, count
@@ -194,17 +199,17 @@ def _steps(mujoco, robot, plan, controller, mjmodel, data, mask, out, contacts, 
         ref = Reference(plan.q[k], plan.qd[k], plan.qdd[k], plan.tau[k])
         u = np.where(mask, controller.torque(robot, qk, qdk, ref), 0.0)
         data.qfrc_applied[:] = u
-        if k + 1 < count:
-            mujoco.mj_step(mjmodel, data)
-        else:
-            mujoco.mj_forward(mjmodel, data)
+        mujoco.mj_forward(mjmodel, data)  # the state's acceleration, energy and contacts
         q[k], qd[k], tau[k], qdd[k] = qk, qdk, u, data.qacc
         kinetic[k] = data.energy[1]
+        if contact_names is not None:
+            contacts.extend(contact_names(mjmodel, data, float(plan.t[k])))
+        if k + 1 < count:
+            for _ in range(substeps):
+                mujoco.mj_step(mjmodel, data)
         if _unstable(mujoco, data):  # MuJoCo reset the state: the step blew up
             diverged_at, last = float(plan.t[min(k + 1, count - 1)]), k + 1
             break
-        if contact_names is not None:
-            contacts.extend(contact_names(mjmodel, data, float(plan.t[k])))
     return diverged_at, last
 
 
@@ -215,6 +220,22 @@ def _unstable(mujoco, data) -> bool:
     """Whether MuJoCo flagged a NaN, infinite or huge state or acceleration (it then resets
     the state and warns)."""
     return any(data.warning[int(getattr(mujoco.mjtWarning, w))].number > 0 for w in _BAD)
+
+
+#: RK4's stability bound on a damped joint, h b / M < 2.78, kept with this margin [-].
+DAMPING_STEP = 1.0
+
+
+def substeps_for(robot: Robot, plan: export.ExportedTrajectory) -> int:
+    """MuJoCo steps per control step so that RK4 integrates the joint damping stably:
+    ceil(h max_j b_j / M_jj) over the plan's samples (every 50th), h = 1 / rate [s], b the
+    viscous friction [N m s/rad], M_jj the joint's inertia [kg m^2]. The xArm7's last joint
+    (b = 2 N m s/rad, M_77 = 1.4e-4 kg m^2) needs 15 at 1 kHz; the Panda and the UR5, 1."""
+    b = np.asarray(robot.friction, dtype=float)
+    if not np.any(b > 0):
+        return 1
+    worst = max(float(np.max(b / np.diag(robot.mass_matrix(q)))) for q in plan.q[::50])
+    return max(1, math.ceil(worst / plan.rate / DAMPING_STEP))
 
 
 def trapezoid(t: np.ndarray, y: np.ndarray) -> float:
@@ -313,7 +334,8 @@ def replay(problem: Problem, plan: export.ExportedTrajectory,
     contacts on)."""
     robot = problem.robot
     ctrl = make_controller(controller)
-    options = MjcfOptions(timestep=1.0 / plan.rate)
+    substeps = substeps_for(robot, plan)
+    options = MjcfOptions(timestep=1.0 / (plan.rate * substeps))
     names = None
     if scene_mjcf is not None:
         options = scene_mjcf.options(options)
@@ -321,7 +343,7 @@ def replay(problem: Problem, plan: export.ExportedTrajectory,
     mjmodel = build_mujoco_model(robot, options)
     if factors is not None:
         factors.apply(mjmodel)
-    raw = run_plant(problem, plan, ctrl, mjmodel, names)
+    raw = run_plant(problem, plan, ctrl, mjmodel, names, substeps)
     t, q = raw["t"], raw["q"]
     count = len(t)
     task_error = task_errors(problem, t, q)
@@ -333,7 +355,8 @@ def replay(problem: Problem, plan: export.ExportedTrajectory,
                       float(t[-1]) if count else 0.0)  # fmt: skip
     checks = export._checks(problem, t, q, raw["qd"], raw["tau"], export.LIMIT_TOLERANCE,
                             export.TRACKING_TOLERANCE) if count else ()  # fmt: skip
-    plant = {"model": "MJCF from the Pinocchio model", "timestep_s": 1.0 / plan.rate,
+    plant = {"model": "MJCF from the Pinocchio model", "timestep_s": options.timestep,
+             "substeps": substeps,
              "integrator": options.integrator, "contacts": options.contacts}  # fmt: skip
     if scene_mjcf is not None:
         plant["contact_geometry"] = scene_mjcf.geometry
