@@ -368,7 +368,7 @@ def test_stiff_joint_damping_gets_substeps():
     from a velocity of 1 rad/s with no torque the kinetic energy decays, where one step per
     millisecond blows up."""
     from ikopt.simulation.mjcf import MjcfOptions
-    from ikopt.simulation.replay import substeps_for
+    from ikopt.simulation.replay import _warnings_logged, substeps_for
 
     robot = get_robot("xarm7")
     q0 = np.array([0.0, -0.5, 0.0, 0.9, 0.0, 1.3, 0.0])
@@ -384,8 +384,9 @@ def test_stiff_joint_damping_gets_substeps():
         model.opt.gravity[:] = 0.0
         data = mujoco.MjData(model)
         data.qpos[:], data.qvel[:] = q0, 1.0
-        for _ in range(100 * steps):  # 0.1 s
-            mujoco.mj_step(model, data)
+        with _warnings_logged(mujoco):  # no MUJOCO_LOG.TXT in the working folder
+            for _ in range(100 * steps):  # 0.1 s
+                mujoco.mj_step(model, data)
         unstable = data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number > 0
         mujoco.mj_forward(model, data)
         return np.inf if unstable or not np.all(np.isfinite(data.qvel)) else data.energy[1]
