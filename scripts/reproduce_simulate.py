@@ -24,9 +24,9 @@ import numpy as np
 import yaml
 from _report import ROOT, commit, machine, run_ikopt, write_section
 
+from ikopt.config.loader import load_problem
 from ikopt.execution import local_executor
 from ikopt.results import export
-from ikopt.results.folder import load_result_folder
 from ikopt.scene.exact import ExactChecker
 from ikopt.simulation.contacts import ContactModel
 from ikopt.simulation.controllers import FixedGainPD
@@ -64,7 +64,13 @@ def solve_lsv(problem: str, out: Path, name: str, **extra) -> Path:
 
 
 def loaded(folder: Path):
-    problem = load_result_folder(folder).problem
+    """(problem, best optimum at 1 kHz) of a result folder. The problem is built from
+    problems/spatial/ (the folder's name, without _lsv) rather than rebuilt from the folder:
+    the rebuild refuses xarm7_waypoints, whose result.json records the waypoint file's path as
+    written in the config (configs/spatial/../../problems/...) while the rebuilt problem
+    describes it normalised."""
+    name = folder.name.removesuffix("_lsv")
+    problem = load_problem(ROOT / "problems" / "spatial" / f"{name}.yaml")
     return problem, export.export_result(folder, RATE, 1, problem=problem)
 
 
@@ -257,7 +263,7 @@ def main() -> None:
     total = time.perf_counter() - start
     body = f"""### Plans executed in MuJoCo
 
-Command: `python scripts/reproduce_simulate.py --write --samples {args.samples} --processes {args.processes}` — commit {commit()}, {machine()}; {total:.0f} s in all (solves included). Each shipped spatial config (configs/spatial/, its own IBGKP settings) solved, and its best optimum exported at 1 kHz and replayed on the MuJoCo model written from the problem's Pinocchio model (ikopt/simulation/mjcf.py: the same bodies, inertias, joint axes, viscous friction and gravity; RK4 at 1 ms, the torque held over each step; contacts off). Controllers: the planned torques alone (feedforward), plus a PD scaled by M(q) (omega = 2 pi rate / 100 = 62.8 rad/s, critically damped), or the computed torque with the same gains. Position and orientation: the task's tracking errors of the simulated motion (max over the motion / at its end). Energy differences: simulated minus planned, relative to planned, over the same samples (the plant's kinetic energy is MuJoCo's own).
+Command: `python scripts/reproduce_simulate.py --write --samples {args.samples} --processes {args.processes}` — commit {commit()}, {machine()}; {total:.0f} s in all (the solves are reused from the output folder when it holds them). Each shipped spatial config (configs/spatial/, its own IBGKP settings) solved, and its best optimum exported at 1 kHz and replayed on the MuJoCo model written from the problem's Pinocchio model (ikopt/simulation/mjcf.py: the same bodies, inertias, joint axes, viscous friction and gravity; RK4 at 1 ms, the torque held over each step; contacts off). Controllers: the planned torques alone (feedforward), plus a PD scaled by M(q) (omega = 2 pi rate / 100 = 62.8 rad/s, critically damped), or the computed torque with the same gains. Position and orientation: the task's tracking errors of the simulated motion (max over the motion / at its end). Energy differences: simulated minus planned, relative to planned, over the same samples (the plant's kinetic energy is MuJoCo's own).
 
 {table}
 
