@@ -394,3 +394,17 @@ def test_stiff_joint_damping_gets_substeps():
     start = robot.kinetic_energy(q0, np.ones(7))
     assert final_energy(n) < start
     assert not final_energy(1) < start
+
+
+def test_model_error_command_writes_the_study(planar_result, tmp_path, capsys):
+    """``--model-error masses=0.1,friction=0.5 --samples 3``: model_error.json holds the
+    distributions over the 3 plants and model_error.csv one row per plant; the summary says so."""
+    out = tmp_path / "sim"
+    argv = ["simulate", str(planar_result), "--out", str(out), "--no-figures",
+            "--model-error", "masses=0.1,friction=0.5", "--samples", "3"]  # fmt: skip
+    assert main(argv) == 0
+    assert "model error (masses ±0.1, friction ±0.5, 3 plants)" in capsys.readouterr().out
+    doc = json.loads((out / "model_error.json").read_text(encoding="utf-8"))
+    ke = doc["distributions"]["kinetic_energy_integral_Js"]
+    assert ke["count"] == 3 and ke["min"] < ke["max"]
+    assert len((out / "model_error.csv").read_text(encoding="utf-8").splitlines()) == 4

@@ -103,8 +103,8 @@ def cmd_simulate(args) -> int:
         raise ConfigError("command line", "--samples", args.samples, "must be positive")
     if args.processes < 1:
         raise ConfigError("command line", "--processes", args.processes, "must be positive")
+    check_out_dir(args.out if args.out is not None else Path(args.result) / "simulation")
     problem, plan = exported_plan(args.result, args.rate, args.optimum)
-    check_out_dir(args.out if args.out is not None else plan.source / "simulation")
     scene = None
     if args.contacts:
         from ikopt.simulation.contacts import ContactModel
