@@ -1,11 +1,11 @@
 """Replaying a planned trajectory on a MuJoCo plant: the exported samples
 (:func:`ikopt.results.export.export_result`, the drive torques rigid body plus viscous friction)
-fed to a controller (:mod:`ikopt.simulation.controllers`) once per MuJoCo step, and what the
+fed to a controller (:mod:`ikopt.simulation.controllers`) once per control step, and what the
 simulated motion does: task and joint tracking, the energy it draws, the limits it violates.
 
 The plant starts at the plan's first sample (q, qd); step k applies the controller's torque of
-the state at t_k = k / rate [s] and integrates to t_{k+1} (MuJoCo's RK4, the torque held over
-the step). Unactuated coordinates (a floating base) get no torque. The kinetic energy is
+the state at t_k = k / rate [s] and integrates to t_{k+1} (MuJoCo's RK4 in
+:func:`substeps_for` steps, the torque held over them). Unactuated coordinates (a floating base) get no torque. The kinetic energy is
 MuJoCo's own (``mj_energyVel`` of the plant's masses); integrals are trapezoid sums over the
 samples, the plan's over the same samples from Pinocchio. A replay that leaves any joint more
 than :data:`DIVERGED_RAD` from the plan, or whose state is no longer finite, is stopped and
