@@ -408,3 +408,23 @@ def test_model_error_command_writes_the_study(planar_result, tmp_path, capsys):
     ke = doc["distributions"]["kinetic_energy_integral_Js"]
     assert ke["count"] == 3 and ke["min"] < ke["max"]
     assert len((out / "model_error.csv").read_text(encoding="utf-8").splitlines()) == 4
+
+
+@pytest.mark.slow
+def test_model_error_on_dask_equals_in_process(planar_result, tmp_path):
+    """The model-error study on a real Dask cluster (one worker) gives the rows of the
+    in-process run: each plant's draw depends on its key, not on the executor (slow: the
+    cluster's start-up, 10-20 s on 2 loaded cores)."""
+    pytest.importorskip("distributed")
+    from ikopt.execution import ExecutorKind, ExecutorSpec, make_executor
+    from tests.dask_cluster import local_cluster
+
+    problem = load_result_folder(planar_result).problem
+    plan = export.export_result(planar_result, RATE, 1, problem=problem)
+    error = PlantError(masses=0.1, friction=0.5)
+    serial = model_error_study(problem, plan, "pd", error, 2, seed=5)
+    with local_cluster(1, tmp_path / "dask_logs") as cluster:
+        spec = ExecutorSpec(ExecutorKind.DASK, address=cluster.address)
+        with make_executor(spec) as executor:
+            remote = model_error_study(problem, plan, "pd", error, 2, seed=5, executor=executor)
+    assert remote == serial
