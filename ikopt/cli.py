@@ -1,5 +1,5 @@
 """The ``ikopt`` command: ``run``, ``pareto``, ``campaign``, ``workspace``, ``validate``,
-``info``, ``view``, ``export``, ``configs`` and ``examples``.
+``info``, ``view``, ``export``, ``simulate``, ``configs`` and ``examples``.
 
 Exit statuses: 0 success; 2 bad input (one line on stderr naming the file or argument, the key
 and the value; nothing written); 3 the planner returned a non-success status (infeasible,
@@ -21,6 +21,7 @@ import numpy as np
 
 from ikopt.errors import IkoptError
 from ikopt.results import commands as result_commands
+from ikopt.simulation import commands as simulation_commands
 
 EXIT_SUCCESS = 0
 EXIT_INTERNAL = 1
@@ -152,6 +153,7 @@ def _parser() -> argparse.ArgumentParser:
     info.add_argument("--task-space", default="xyz", choices=("xy", "xyz"),
                       help="default task space of a URDF robot")  # fmt: skip
     result_commands.add_parsers(sub)
+    simulation_commands.add_parser(sub)
     _shipped_parsers(sub)
     _describe(sub)
     return parser
@@ -471,6 +473,7 @@ COMMANDS = {
     **result_commands.COMMANDS,
     "configs": cmd_configs,
     "examples": cmd_examples,
+    **simulation_commands.COMMANDS,
 }
 
 
