@@ -140,3 +140,17 @@ def test_cli_refuses_bad_waypoint_problems(tmp_path, capsys, rows, task_extra, e
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and expected in err[0], err
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_a_waypoint_problem_describes_its_file_the_same_from_any_path_to_it():
+    """A run config names its problem through ../ (configs/spatial/../../problems/...); a result
+    folder rebuilds it from the problem's resolved folder. Both must describe the same task, or
+    ikopt export and ikopt simulate refuse the folder (its problem 'differs')."""
+    from pathlib import Path
+
+    from ikopt import load_problem
+
+    root = Path(__file__).resolve().parent.parent
+    through = load_problem(root / "configs/spatial/../../problems/spatial/xarm7_waypoints.yaml")
+    direct = load_problem((root / "problems/spatial/xarm7_waypoints.yaml").resolve())
+    assert through.describe()["task"] == direct.describe()["task"]

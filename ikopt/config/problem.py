@@ -495,7 +495,10 @@ def _waypoint_task(spec, robot: Robot, reader: Reader, initial, base_dir: Path, 
                 "orientation", "end_orientation"):  # fmt: skip
         if getattr(spec, key) is not None:
             reader.fail(f"task.{key}", getattr(spec, key), "the waypoint file gives the path")
-    path = spec.waypoints if spec.waypoints.is_absolute() else base_dir / spec.waypoints
+    # resolved: the file is named the same way whichever folder the problem was read from
+    # (a run config's ../problems/..., a result folder's rebuild), so the problem describes
+    # itself the same way when ikopt export or simulate rebuilds it
+    path = (spec.waypoints if spec.waypoints.is_absolute() else base_dir / spec.waypoints).resolve()
     waypoints = read_waypoints(path)
     trajectory = SplinePath(waypoints)
     Space = schema.SpaceKind
