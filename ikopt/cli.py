@@ -2,9 +2,11 @@
 ``info``, ``view`` and ``export``.
 
 Exit statuses: 0 success; 2 bad input (one line on stderr naming the file or argument, the key
-and the value; nothing written); 3 the planner returned a non-success status (infeasible,
-singular, failed, iteration limit), the result folder is written all the same; 1 an internal
-error (a bug: please report it with the traceback); 130 interrupted.
+and the value; nothing written), an output path refused or a file-system error (one line naming
+the path); 3 the planner returned a non-success status (infeasible, singular, failed, iteration
+limit), the result folder is written all the same; 1 an internal error (a bug: please report it
+with the traceback); 130 interrupted (Ctrl-C, SIGINT), 143 terminated (SIGTERM), 129 hung up
+(SIGHUP): the staging folder removed, an older output left as it was.
 """
 
 from __future__ import annotations
@@ -12,6 +14,8 @@ from __future__ import annotations
 import argparse
 import contextlib
 import logging
+import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -26,6 +30,8 @@ EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
 EXIT_NOT_SOLVED = 3
 EXIT_INTERRUPTED = 130
+#: The signals handled like Ctrl-C; the exit status is 128 + the signal's number.
+SIGNALS = (signal.SIGTERM, signal.SIGHUP)
 
 
 class ProgressBar:
@@ -55,6 +61,7 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="solve a run config and write its result folder")
     run.add_argument("config", type=Path)
     run.add_argument("--out", type=Path, default=None, help="result folder (overrides the config)")
+    _overwrite_argument(run)
     run.add_argument("--seed", type=int, default=None, help="random seed (overrides the config)")
     run.add_argument("--no-figures", action="store_true", help="skip the figures")
     run.add_argument("--no-view", action="store_true", help="skip the 3-D view (view.html)")
@@ -66,6 +73,7 @@ def _parser() -> argparse.ArgumentParser:
     par = sub.add_parser("pareto", help="trace a bi-objective Pareto front (epsilon-constraint)")
     par.add_argument("config", type=Path)
     par.add_argument("--out", type=Path, default=None, help="result folder")
+    _overwrite_argument(par)
     par.add_argument("--seed", type=int, default=None)
     par.add_argument("--points", type=int, default=None, help="levels per direction (k)")
     par.add_argument("--no-figures", action="store_true")
@@ -74,6 +82,7 @@ def _parser() -> argparse.ArgumentParser:
     cam = sub.add_parser("campaign", help="run local methods over a problem set (chapter 6)")
     cam.add_argument("config", type=Path)
     cam.add_argument("--out", type=Path, default=None, help="result folder")
+    _overwrite_argument(cam)
     cam.add_argument("--no-figures", action="store_true")
     cam.add_argument("--progress", action="store_true", help="show progress even when not a tty")
     _execution_arguments(cam)
@@ -82,6 +91,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     ws.add_argument("config", type=Path)
     ws.add_argument("--out", type=Path, default=None, help="result folder")
+    _overwrite_argument(ws)
     ws.add_argument("--no-figures", action="store_true")
     ws.add_argument(
         "--lines", type=int, default=None, help="number of directions D (overrides the config)"
@@ -101,6 +111,22 @@ def _parser() -> argparse.ArgumentParser:
                       help="default task space of a URDF robot")  # fmt: skip
     result_commands.add_parsers(sub)
     return parser
+
+
+def _overwrite_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--overwrite", action="store_true",
+        help="replace an existing --out folder that is not an older output of this command "
+        "(never a file, an input's folder, the working or home folder)",
+    )  # fmt: skip
+
+
+def _check_out(out_dir: Path, kind: str, args, *inputs) -> None:
+    """Refuse (exit 2) an output path this command may not write, before any work is done."""
+    from ikopt.files import check_target
+
+    protect = tuple(Path(p) for p in inputs if p)
+    check_target(out_dir, kind, getattr(args, "overwrite", False), protect)
 
 
 def _execution_arguments(parser: argparse.ArgumentParser) -> None:
@@ -137,6 +163,8 @@ def cmd_run(args) -> int:
     from ikopt.report.writer import write_result
 
     run = load_run(args.config, out_dir=args.out, seed=args.seed, scheduler=args.scheduler)
+    inputs_used = tuple(Path(p) for p in (args.config, run.problem.source) if p)
+    _check_out(run.out_dir, "run", args, *inputs_used)
     bar = ProgressBar(run.planner, sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
     with contextlib.ExitStack() as stack:
@@ -152,7 +180,7 @@ def cmd_run(args) -> int:
         inputs["executor"] = described
     out = write_result(
         run.out_dir, result, run.problem, inputs, run.figures and not args.no_figures,
-        with_view=not args.no_view,
+        with_view=not args.no_view, overwrite=args.overwrite, protect=inputs_used,
     )  # fmt: skip
     s = result.evaluation.summary()
     print(f"{run.problem.name}: {result.planner} {result.status.value} - {result.message}")
@@ -194,7 +222,8 @@ def cmd_pareto(args) -> int:
 
     cfg = load_pareto(args.config, out_dir=args.out, seed=args.seed, points=args.points,
                       scheduler=args.scheduler)  # fmt: skip
-    store = open_store(cfg, args.resume)
+    _check_out(cfg.out_dir, "pareto", args, args.config, cfg.problem.source)
+    store = open_store(cfg, args.resume, args.overwrite)
     bar = ProgressBar("pareto", sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
     problem = IbgkpBiObjective(cfg.problem, cfg.objectives, cfg.settings, seed=cfg.seed)
@@ -208,7 +237,7 @@ def cmd_pareto(args) -> int:
     wall = time.perf_counter() - start
     out = write_pareto(
         cfg.out_dir, front, cfg, {"total": wall, **front.timings},
-        cfg.figures and not args.no_figures, store,
+        cfg.figures and not args.no_figures, store, args.overwrite,
     )  # fmt: skip
     bad = sum(not p.feasible for p in front.points)
     print(
@@ -228,7 +257,8 @@ def cmd_campaign(args) -> int:
     from ikopt.studies.campaign import open_store, run_campaign
 
     cfg = load_campaign(args.config, out_dir=args.out, scheduler=args.scheduler)
-    store = open_store(cfg, args.resume)
+    _check_out(cfg.out_dir, "campaign", args, args.config)
+    store = open_store(cfg, args.resume, args.overwrite)
     bar = ProgressBar("campaign", sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
     with _open_executor(cfg.executor) as executor:
@@ -236,7 +266,7 @@ def cmd_campaign(args) -> int:
     wall = time.perf_counter() - start
     out = write_campaign(
         cfg.out_dir, result, cfg, {"total": wall, **result.timings},
-        cfg.figures and not args.no_figures, store,
+        cfg.figures and not args.no_figures, store, args.overwrite,
     )  # fmt: skip
     print(markdown_tables(result))
     print(_task_counts(result.timings))
@@ -262,7 +292,8 @@ def cmd_workspace(args) -> int:
 
     cfg = load_workspace(args.config, out_dir=args.out, lines=args.lines,
                          scheduler=args.scheduler)  # fmt: skip
-    store = open_store(cfg, args.resume)
+    _check_out(cfg.out_dir, "workspace", args, args.config)
+    store = open_store(cfg, args.resume, args.overwrite)
     bar = ProgressBar("workspace", sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
     with _open_executor(cfg.executor) as executor:
@@ -271,8 +302,9 @@ def cmd_workspace(args) -> int:
     stats = [workspace_statistics(w) for w in result.workspaces]
     timings = {**result.timings, "run": run_s, "statistics": time.perf_counter() - start - run_s}
     out = write_workspace(
-        cfg.out_dir, result, stats, cfg, timings, cfg.figures and not args.no_figures, store
-    )
+        cfg.out_dir, result, stats, cfg, timings, cfg.figures and not args.no_figures, store,
+        args.overwrite,
+    )  # fmt: skip
     wall = time.perf_counter() - start
     for w in result.workspaces:
         rules = ", ".join(f"{k} {v}" for k, v in sorted(rule_counts(w).items()))
@@ -374,13 +406,19 @@ def main(argv: list[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
     )
     try:
-        return COMMANDS[args.command](args)
+        with _signals_as_interrupts():
+            return COMMANDS[args.command](args)
     except IkoptError as exc:
         print(f"ikopt: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("ikopt: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+    except OSError as exc:  # the file system refused: a full disk, a read-only or missing path
+        print(f"ikopt: error: {_os_error(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt as exc:
+        signum = getattr(exc, "signum", signal.SIGINT)
+        print(f"ikopt: interrupted ({signal.Signals(signum).name}): no output replaced, "
+              "the staging folder removed", file=sys.stderr)  # fmt: skip
+        return 128 + signum
     except Exception:  # a bug, not bad input: the traceback, then status 1
         import traceback
 
@@ -388,6 +426,53 @@ def main(argv: list[str] | None = None) -> int:
         print("ikopt: internal error (a bug: please report it with the traceback above)",
               file=sys.stderr)  # fmt: skip
         return EXIT_INTERNAL
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, raised where the main thread is, so that it unwinds like Ctrl-C
+    (staging folders removed, worker pools stopped); ``signum``: the signal."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def _signals_as_interrupts():
+    """SIGTERM and SIGHUP raise :class:`Terminated` in this process while the block runs (a
+    second one while unwinding is ignored); a forked worker that inherited the handler dies of
+    the signal as by default. Only in the main thread (signal handlers live there)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    owner, seen = os.getpid(), []
+
+    def handler(signum, frame):
+        if os.getpid() != owner:  # a forked worker: the default action
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+            return
+        if not seen:
+            seen.append(signum)
+            raise Terminated(signum)
+
+    previous = {s: signal.signal(s, handler) for s in SIGNALS}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+def _os_error(exc: OSError) -> str:
+    """One line naming the path (both paths of a rename) and the system's reason."""
+    where = "" if exc.filename is None else str(exc.filename)
+    if exc.filename2 is not None:
+        where = f"{where} -> {exc.filename2}"
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    return f"{where}: {reason}" if where else reason
 
 
 if __name__ == "__main__":

@@ -26,6 +26,15 @@ class ConfigError(IkoptError):
         super().__init__(f"{self.source}: {key} = {shown}: {reason}")
 
 
+class OutputError(IkoptError):
+    """An output path ikopt refuses to write, or a file-system error while writing it: the
+    message is ``PATH: why``, with the way out (see :mod:`ikopt.files`)."""
+
+    def __init__(self, path: Any, reason: str) -> None:
+        self.path, self.reason = str(path), reason
+        super().__init__(f"{path}: {reason}")
+
+
 class ProblemError(ConfigError):
     """A problem (built in Python or from a file) does not fit what is asked of it, for example
     a planner that does not support its cost; ``source`` is the problem's file or name, so YAML

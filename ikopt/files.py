@@ -1,17 +1,71 @@
-"""Atomic file writes, shared by the result folders, the studies' record store and the derivative
-cache: the data goes to a hidden temporary sibling (``.NAME.*.tmp``) that is renamed over the
-target, so a reader sees the whole old file or the whole new one, never a part. Whole folders
-(a run's result, a study's tables) the same way: written into a hidden staging sibling
-(:func:`staged_folder`) that replaces the target in one rename."""
+"""Atomic file writes and output folders that never touch what ikopt did not write.
+
+Files: the data goes to a hidden temporary sibling (``.NAME.*.tmp``) that is renamed over the
+target, so a reader sees the whole old file or the whole new one, never a part.
+
+Output folders (a run's result, a study's tables, an export) are written into a hidden staging
+sibling (:func:`staged_folder`, ``.NAME.ikopt-staging-PID-XXXX``) that replaces the target in one
+rename. Each carries a marker file, :data:`MARKER` (its kind, the ikopt version, the entries
+ikopt wrote), and :func:`check_target` decides what may be replaced:
+
+* nothing yet, or an empty folder: written;
+* an ikopt output of the same kind holding only what ikopt wrote (or ikopt outputs nested in
+  it, such as a run's exports): replaced whole;
+* a folder of another kind, or holding anything ikopt did not write: refused, unless
+  ``overwrite`` (the ``--overwrite`` option);
+* never, even with ``overwrite``: a regular file or a symbolic link, the file-system root, the
+  home folder, the working folder or a folder above it, a folder holding a git repository or an
+  input of the command (its config, the result being exported); nor a new output inside another
+  ikopt output (but an export inside a run result, beside the run's own files).
+
+Staging folders a killed process left behind (their process gone) are removed by the next write
+into the same parent; an output moved aside for the swap and orphaned by a crash is put back.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import fnmatch
+import json
 import os
+import re
 import shutil
+import signal
+import sys
 import tempfile
-from collections.abc import Iterator
+import threading
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
+
+from ikopt.errors import OutputError
+
+#: The marker file of every ikopt output folder (JSON: kind, ikopt version, entries written).
+MARKER = ".ikopt-output.json"
+#: Output kinds: one per command that writes a folder.
+KINDS = ("run", "pareto", "campaign", "workspace", "export")
+#: Marker format number.
+FORMAT = 1
+_STAGING = "ikopt-staging"
+_ASIDE = "ikopt-old"
+_LEFTOVER = re.compile(
+    rf"^\.(?P<name>.+)\.(?P<what>{_STAGING}|{_ASIDE})-(?P<pid>\d+)-[A-Za-z0-9_]+$"
+)
+#: Outputs written before markers existed: the document that names each kind and the entries
+#: each kind writes (a folder holding anything else is not recognised as one).
+_UNMARKED = {
+    "run": ("result.json", ("result.json", "trajectory.npz", "trajectory.csv", "optima.npz",
+                            "energy.png", "joints.png", "motors.png", "view.html", "problem.yaml",
+                            "rebuild.json")),
+    "pareto": ("pareto.json", ("pareto.json", "points.csv", "pareto.png", "tasks")),
+    "campaign": ("campaign.json", ("campaign.json", "records.csv", "tables.md", "table_*.csv",
+                                   "campaign.png", "tasks")),
+    "workspace": ("workspace.json", ("workspace.json", "lines.csv", "workspaces.csv",
+                                     "correlation.csv", "canonical.csv", "tables.md", "ki.yaml",
+                                     "figures", "points", "tasks")),
+    "export": ("report.json", ("report.json", "trajectory.csv", "joint_trajectory.json")),
+}  # fmt: skip
 
 
 def atomic_write(path: Path, data: bytes, durable: bool = False) -> None:
@@ -32,29 +86,285 @@ def atomic_write(path: Path, data: bytes, durable: bool = False) -> None:
         raise
 
 
-@contextmanager
-def staged_folder(out_dir: Path) -> Iterator[Path]:
-    """A hidden staging sibling of ``out_dir`` (``.NAME.*``, its parent made) to write into;
-    swapped in whole (:func:`swap_in`) when the block ends, removed when the block raises, so
-    ``out_dir`` is the whole old folder or the whole new one."""
-    out_dir = Path(out_dir)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
+# -- markers ---------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Output:
+    """What a folder is to ikopt: its ``kind`` (None: not an ikopt output), the entries ikopt
+    wrote (``entries``; patterns for an unmarked older output) and ``partial`` (a study's
+    folder holding only its task records, the study not finished)."""
+
+    kind: str | None
+    entries: tuple[str, ...] = ()
+    partial: bool = False
+    version: str = ""
+
+
+def _version() -> str:
+    return str(getattr(sys.modules.get("ikopt"), "__version__", "unknown"))
+
+
+def write_marker(folder: Path, kind: str, entries: Iterable[str], partial: bool = False) -> None:
+    """Mark ``folder`` as an ikopt output of ``kind`` holding ``entries`` (names in it)."""
+    if kind not in KINDS:
+        raise ValueError(f"unknown output kind {kind!r} (known: {', '.join(KINDS)})")
+    doc = {"kind": kind, "ikopt": _version(), "format": FORMAT, "partial": partial,
+           "entries": sorted(e for e in entries if e != MARKER)}  # fmt: skip
+    path = Path(folder) / MARKER
+    atomic_write(path, (json.dumps(doc, indent=1) + "\n").encode())
+    os.chmod(path, 0o666 & ~_umask())
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def add_entry(folder: Path, name: str) -> None:
+    """Record in ``folder``'s marker that ikopt wrote ``name`` there later (a rebuilt view)."""
+    out = read_output(folder)
+    if out.kind is not None and (Path(folder) / MARKER).is_file() and name not in out.entries:
+        write_marker(folder, out.kind, (*out.entries, name), out.partial)
+
+
+def read_output(folder: Path) -> Output:
+    """What ``folder`` is (an existing folder; its marker, else the signature of an output
+    written before markers existed)."""
+    folder = Path(folder)
+    path = folder / MARKER
+    if path.is_file() and not path.is_symlink():
+        try:
+            doc = json.loads(path.read_text(encoding="utf-8"))
+            kind, entries = doc["kind"], tuple(str(e) for e in doc["entries"])
+        except (OSError, ValueError, KeyError, TypeError):
+            return Output(None)
+        if kind in KINDS:
+            return Output(kind, entries, bool(doc.get("partial")), str(doc.get("ikopt", "")))
+        return Output(None)
+    for kind, (document, patterns) in _UNMARKED.items():
+        if (folder / document).is_file():
+            names = [p.name for p in folder.iterdir()]
+            nested = [n for n in names if _is_nested_output(folder / n)]
+            if all(n in nested or any(fnmatch.fnmatch(n, p) for p in patterns) for n in names):
+                return Output(kind, patterns, version="(no marker)")
+    return Output(None)
+
+
+def _is_nested_output(path: Path) -> bool:
+    return path.is_dir() and not path.is_symlink() and not _foreign(path, read_output(path))
+
+
+def foreign_entries(folder: Path) -> list[str]:
+    """The entries of the folder ``folder`` that ikopt did not write."""
+    return _foreign(Path(folder), read_output(folder))
+
+
+def _foreign(folder: Path, out: Output) -> list[str]:
+    """The entries of ``folder`` ikopt did not write (for an output: not among its entries and
+    not an ikopt output nested in it, itself free of foreign entries)."""
+    if out.kind is None:
+        return sorted(p.name for p in folder.iterdir())
+    found = []
+    for p in folder.iterdir():
+        if p.name == MARKER or any(fnmatch.fnmatch(p.name, e) for e in out.entries):
+            continue
+        if _LEFTOVER.match(p.name) and (p / MARKER).is_file():
+            continue  # ikopt's own staging (an export's, into a run result)
+        if not _is_nested_output(p):
+            found.append(p.name)
+    return sorted(found)
+
+
+# -- what may be written ---------------------------------------------------------------------
+def _shown(names: list[str], at_most: int = 3) -> str:
+    more = f" and {len(names) - at_most} more" if len(names) > at_most else ""
+    return ", ".join(names[:at_most]) + more
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    return path == folder or folder in path.parents
+
+
+def check_target(
+    target: Path, kind: str, overwrite: bool = False, protect: Iterable[Path] = ()
+) -> None:
+    """Raise :class:`OutputError` unless an output of ``kind`` may be written at ``target``
+    (the rules in this module's docstring); ``protect``: the command's inputs (files or
+    folders), which no output may replace."""
+    target = Path(target)
+    if target.is_symlink():
+        raise OutputError(target, "is a symbolic link: ikopt would replace the link, not write "
+                                  f"into the folder it points to; give that folder ({os.path.realpath(target)}) "
+                                  "or another path")  # fmt: skip
+    full = Path(os.path.abspath(target))
+    _check_parents(full, kind)
+    if not target.exists():
+        return
+    if not target.is_dir():
+        raise OutputError(target, "exists and is a file: ikopt never replaces a file; remove it "
+                                  "or choose another output folder")  # fmt: skip
+    real = Path(os.path.realpath(target))
+    guarded = {"the file-system root": Path(real.anchor), "the home folder": Path.home()}
+    with contextlib.suppress(OSError):
+        guarded["the working folder"] = Path.cwd()
+    for what, g in guarded.items():
+        g_real = Path(os.path.realpath(g))
+        if _inside(g_real, real):
+            how = "is" if g_real == real else "holds"
+            raise OutputError(target, f"{how} {what} ({g}): ikopt never replaces it, even with "
+                                      "--overwrite")  # fmt: skip
+    for p in protect:
+        p_real = Path(os.path.realpath(p))
+        if _inside(p_real, real):
+            how = "is" if p_real == real else "holds"
+            raise OutputError(target, f"{how} {p}, an input of this command: ikopt never "
+                                      "replaces it, even with --overwrite; choose another output "
+                                      "folder")  # fmt: skip
+    if (target / ".git").exists():
+        raise OutputError(target, "holds a git repository (.git): ikopt never replaces it, even "
+                                  "with --overwrite")  # fmt: skip
+    out = read_output(target)
+    if out.kind == kind:
+        foreign = _foreign(target, out)
+        if foreign and not overwrite:
+            raise OutputError(target, f"an ikopt {kind} output, but it also holds what ikopt did "
+                                      f"not write ({_shown(foreign)}): move that out, choose "
+                                      "another output folder, or --overwrite to replace it all")  # fmt: skip
+        return
+    if overwrite or not any(target.iterdir()):
+        return
+    what = (f"an ikopt {out.kind} output, not a {kind} one" if out.kind is not None
+            else f"not an ikopt output (it holds {_shown(_foreign(target, out))})")  # fmt: skip
+    raise OutputError(target, f"exists and is {what}: choose another output folder, or "
+                              "--overwrite to replace it")  # fmt: skip
+
+
+def _check_parents(full: Path, kind: str) -> None:
+    """The target's folders: each existing one a folder, none an ikopt output (but a run
+    result for an export beside its files)."""
+    for parent in full.parents:
+        if not os.path.lexists(parent):
+            continue
+        if not parent.is_dir():
+            what = ("a symbolic link that leads to no folder" if parent.is_symlink()
+                    else "a file, not a folder")  # fmt: skip
+            raise OutputError(full, f"{parent} is {what}: the output folder cannot be made "
+                                    "under it")  # fmt: skip
+        out = read_output(parent)
+        if out.kind is None:
+            continue
+        if kind == "export" and out.kind == "run" and parent == full.parent:
+            if any(fnmatch.fnmatch(full.name, e) for e in out.entries):
+                raise OutputError(full, f"is one of the files of the ikopt run output {parent}: "
+                                        "an export goes into a folder of its own")  # fmt: skip
+            continue
+        raise OutputError(full, f"is inside the ikopt {out.kind} output {parent}: choose a "
+                                "folder outside it")  # fmt: skip
+
+
+# -- staging and the swap --------------------------------------------------------------------
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
     try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # another user's process
+        return True
+    return True
+
+
+def remove_leftovers(parent: Path) -> list[Path]:
+    """Remove from ``parent`` the staging folders of ikopt processes that are gone (the name
+    ``.NAME.ikopt-staging-PID-XXXX`` and a marker inside); an output they had moved aside
+    (``.NAME.ikopt-old-PID-XXXX``) is put back when ``NAME`` is missing, else removed. Returns
+    the paths removed or restored."""
+    done = []
+    with contextlib.suppress(OSError):
+        for p in Path(parent).iterdir():
+            m = _LEFTOVER.match(p.name)
+            if m is None or p.is_symlink() or not p.is_dir() or _alive(int(m["pid"])):
+                continue
+            home = p.with_name(m["name"])
+            with contextlib.suppress(OSError):
+                if m["what"] == _ASIDE and not os.path.lexists(home):
+                    os.replace(p, home)  # what the swap had moved aside goes back
+                    done.append(p)
+                elif (p / MARKER).is_file():
+                    shutil.rmtree(p)
+                    done.append(p)
+    return done
+
+
+def private_folder(target: Path, kind: str) -> Path:
+    """A new staging sibling of ``target`` (hidden, named for this process, marked as staging
+    so that it is recognised and removed once this process is gone); its parent made."""
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    remove_leftovers(target.parent)
+    staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.{_STAGING}-{os.getpid()}-",
+                                    dir=target.parent))  # fmt: skip
+    os.chmod(staging, 0o777 & ~_umask())  # as a folder made by mkdir (mkdtemp's is private)
+    write_marker(staging, kind, (), partial=True)
+    return staging
+
+
+@contextmanager
+def staged_folder(
+    out_dir: Path, kind: str, overwrite: bool = False, protect: Iterable[Path] = ()
+) -> Iterator[Path]:
+    """A hidden staging sibling of ``out_dir`` to write an output of ``kind`` into (checked
+    first by :func:`check_target`), marked and swapped in whole (:func:`swap_in`) when the block
+    ends, removed when the block raises, so ``out_dir`` is the whole old folder or the whole new
+    one. A file-system error names the path (:class:`OutputError`)."""
+    out_dir = Path(out_dir)
+    protect = tuple(protect)
+    check_target(out_dir, kind, overwrite, protect)
+    staging = None
+    try:
+        staging = private_folder(out_dir, kind)
         yield staging
-        swap_in(staging, out_dir)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
+        write_marker(staging, kind, [p.name for p in staging.iterdir()])
+        swap_in(staging, out_dir, kind, overwrite)
+    except OSError as exc:
+        raise _named(exc, out_dir) from exc
+    finally:
+        if staging is not None and os.path.lexists(staging):
+            shutil.rmtree(staging, ignore_errors=True)
 
 
-def swap_in(staging: Path, target: Path) -> None:
-    """Rename ``staging`` to ``target``; an existing ``target`` is moved aside first and
-    removed after."""
+def _named(exc: OSError, out_dir: Path) -> OutputError:
+    return OutputError(
+        exc.filename or out_dir, f"{exc.strerror or exc} (while writing the output {out_dir})"
+    )
+
+
+@contextmanager
+def _signals_held() -> Iterator[None]:
+    """SIGINT, SIGTERM and SIGHUP held back (delivered when the block ends): the swap's two
+    renames are not separated by an interruption."""
+    held = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def swap_in(staging: Path, target: Path, kind: str, overwrite: bool = False) -> None:
+    """Rename ``staging`` to ``target`` (checked again: :func:`check_target`); an existing
+    ``target`` is moved aside first and removed after."""
+    check_target(target, kind, overwrite)
     old = None
-    if target.exists():
-        old = target.with_name(f".{target.name}.old-{os.getpid()}")
-        os.replace(target, old)
-    os.replace(staging, target)
+    with _signals_held():
+        if target.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.{_ASIDE}-{os.getpid()}-",
+                                        dir=target.parent))  # fmt: skip
+            os.replace(target, old)
+        os.replace(staging, target)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)

@@ -15,6 +15,7 @@ import yaml
 
 from ikopt.cli import main
 from ikopt.config.loader import load_problem
+from ikopt.files import MARKER
 from ikopt.planners import make_planner
 from ikopt.planners.local import LocalSettings, MethodKind
 
@@ -84,7 +85,7 @@ def test_campaign_writes_every_output(campaign):
     """The output folder holds records.csv, tables.md, one table CSV per shape, campaign.json, a
     PNG figure and the task records (one per method, one global and one feasibility solve per
     task, and the manifest), and nothing half-written."""
-    names = {p.name for p in campaign.iterdir()}
+    names = {p.name for p in campaign.iterdir()} - {MARKER}
     assert names == {"records.csv", "tables.md", "table_rectilinear.csv", "table_circular.csv",
                      "campaign.json", "campaign.png", "tasks"}  # fmt: skip
     tasks = sorted(p.name for p in (campaign / "tasks").iterdir())

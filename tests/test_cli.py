@@ -13,6 +13,7 @@ import pytest
 import yaml
 
 from ikopt.cli import main
+from ikopt.files import MARKER
 from ikopt.report import figures
 from tests.helpers import CONFIGS, PROBLEMS
 
@@ -77,7 +78,8 @@ def snapshot(folder: Path) -> dict[str, bytes]:
 def test_run_quickstart_writes_every_file(quickstart):
     """The quick start's folder holds result.json, the trajectory files, every optimum, both
     figures, the 3-D view and the problem's copy."""
-    assert sorted(p.name for p in quickstart.iterdir()) == sorted((*FILES, "optima.npz"))
+    expected = (*FILES, "optima.npz", MARKER)
+    assert sorted(p.name for p in quickstart.iterdir()) == sorted(expected)
     for name in FILES:
         assert (quickstart / name).stat().st_size > 0, name
 
@@ -188,13 +190,14 @@ def test_interrupted_run_keeps_previous_result(tmp_path, monkeypatch):
 
 
 def test_rerun_replaces_previous_result(tmp_path):
-    """A second successful run replaces the folder whole, leaving no stale file or sibling."""
+    """A second successful run replaces the folder whole, leaving no stale file (the first
+    run's view, which the second does not write) or sibling."""
     config = replay_config(tmp_path)
     out = tmp_path / "results" / "quick"
     assert main(["run", str(config), "--out", str(out)]) == 0
-    (out / "stale.txt").write_text("old", encoding="utf-8")
-    assert main(["run", str(config), "--out", str(out)]) == 0
-    assert not (out / "stale.txt").exists()
+    assert (out / "view.html").is_file()
+    assert main(["run", str(config), "--out", str(out), "--no-view"]) == 0
+    assert not (out / "view.html").exists()
     assert (out / "result.json").is_file()
     assert [p.name for p in out.parent.iterdir()] == ["quick"]
 

@@ -56,8 +56,9 @@ CAMPAIGN = {
     "output": {"figures": False},
 }  # fmt: skip
 CAMPAIGN_TABLES = ("records.csv", "tables.md", "table_rectilinear.csv", "table_circular.csv")
-#: Polling of the output folder: at most this long [s], every POLL_S.
-WAIT_S, POLL_S = 30.0, 0.05
+#: Polling of a condition: at most this long [s] (generous: a loaded machine is slow, and only
+#: a failing test waits that long), every POLL_S.
+WAIT_S, POLL_S = 180.0, 0.05
 
 
 def write(path: Path, doc: dict) -> Path:
@@ -267,34 +268,43 @@ def test_context_lost_with_its_only_worker_is_scattered_again(cluster, tmp_path,
     assert "scattered again" in caplog.text
 
 
-def interrupt_client(args: list[str], out: Path, workers) -> tuple[int | None, bytes]:
-    """Start ``ikopt`` ARGS as a client process, SIGINT it once ``out`` holds a first finished
-    record; its exit status (None: it had already finished: the signal came too late) and
-    stderr. The worker processes are frozen (SIGSTOP) from the first record until the client
-    has exited, so no further task can finish between the record and the signal."""
+#: ``ikopt`` ARGS held after its first stored record: the record store's second write names
+#: the moment in the flag file and waits for the signal, so the signal lands mid-run, after
+#: exactly one record, however fast or slow the tasks are.
+HOLD_AFTER_FIRST_RECORD = """
+import sys, time
+from pathlib import Path
+from ikopt.execution.store import RecordStore
+flag, write, written = Path(sys.argv[1]), RecordStore.write, []
+def held(self, key, value):
+    if written:
+        flag.write_text("1")
+        while True:
+            time.sleep(0.05)
+    write(self, key, value)
+    written.append(key)
+RecordStore.write = held
+from ikopt.cli import main
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+def interrupt_client(args: list[str], flag: Path) -> tuple[int, bytes]:
+    """Start ``ikopt`` ARGS as a client process, SIGINT it once it holds after its first
+    finished record (:data:`HOLD_AFTER_FIRST_RECORD`); its exit status and stderr."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen([sys.executable, "-m", "ikopt.cli", *args], cwd=ROOT, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    proc = subprocess.Popen([sys.executable, "-c", HOLD_AFTER_FIRST_RECORD, str(flag), *args],
+                            cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
     try:
-        wait_for(lambda: (out / "tasks").is_dir() and records(out) >= 1, "a first record")
-        for w in workers:
-            w.send_signal(signal.SIGSTOP)
-        if proc.poll() is not None:
-            return None, proc.communicate()[1]
+        wait_for(lambda: flag.exists() or proc.poll() is not None, "the hold after a record")
+        assert proc.poll() is None, proc.communicate()[1].decode()[-2000:]
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=WAIT_S)
     finally:
-        for w in workers:
-            w.send_signal(signal.SIGCONT)
         if proc.poll() is None:
             proc.kill()
             proc.wait(5)
     return proc.returncode, err
-
-
-#: Attempts at interrupting a client mid-run (the workers are frozen at the first record, but
-#: the client may still hold every result already: that attempt is repeated).
-INTERRUPT_ATTEMPTS = 3
 
 
 def test_interrupted_client_resumes_only_the_unfinished_tasks(
@@ -304,24 +314,17 @@ def test_interrupted_client_resumes_only_the_unfinished_tasks(
     records (no temporary file, no tables); --resume computes exactly the missing tasks and
     gives the serial tables."""
     serial = serial_workspace
-    for attempt in range(INTERRUPT_ATTEMPTS):
-        out = tmp_path / f"ws{attempt}"
-        args = ["workspace", str(serial["ws_config"]), "--out", str(out), "--scheduler",
-                cluster.address]  # fmt: skip
-        code, err = interrupt_client(args, out, cluster.workers)
-        if code is not None and records(out) < 12:
-            break  # the signal landed mid-run
-    else:
-        pytest.fail(f"the client finished before the signal in {INTERRUPT_ATTEMPTS} attempts")
+    out = tmp_path / "ws"
+    args = ["workspace", str(serial["ws_config"]), "--out", str(out), "--scheduler",
+            cluster.address]  # fmt: skip
+    code, err = interrupt_client(args, tmp_path / "held")
     assert code == 130, err.decode()[-2000:]
-    finished = records(out)
-    assert 1 <= finished < 12, finished
+    assert records(out) == 1
     assert not [p for p in (out / "tasks").iterdir() if p.name.startswith(".")]
     assert not (out / "lines.csv").exists()
     capsys.readouterr()
     assert main([*args, "--resume"]) == 0
-    expected = f"tasks: 12 total, {finished} from an earlier run, {12 - finished} computed"
-    assert expected in capsys.readouterr().out
+    assert "tasks: 12 total, 1 from an earlier run, 11 computed" in capsys.readouterr().out
     assert_same_tables(out, serial["ws"], WORKSPACE_TABLES)
 
 

@@ -60,7 +60,7 @@ def test_processes_give_the_serial_values():
 
 def test_every_record_is_stored_and_read_back(tmp_path):
     """run_tasks writes one record per task and returns the stored values, in key order."""
-    store = RecordStore.open(tmp_path, "test", "fp", KEYS, resume=False)
+    store = RecordStore.open(tmp_path, "campaign", "fp", KEYS, resume=False)
     ran = run_tasks(InProcessExecutor(), draw, {"n": 3}, items(), store)
     assert list(ran.values) == KEYS and store.done() == set(KEYS)
     assert ran.counts() == {"tasks": 12, "reused": 0, "computed": 12}
@@ -73,7 +73,7 @@ def test_resume_computes_only_the_missing_tasks(tmp_path):
     """With 3 records removed, a resumed run computes those 3 (counted by the task function's
     calls), its progress starts at the 9 finished ones, and it returns the same values as the
     complete run."""
-    store = RecordStore.open(tmp_path, "test", "fp", KEYS, resume=False)
+    store = RecordStore.open(tmp_path, "campaign", "fp", KEYS, resume=False)
     first = run_tasks(InProcessExecutor(), draw, {"n": 3}, items(), store).values
     for k in KEYS[4:7]:
         (tmp_path / "tasks" / f"{k}.pkl").unlink()
@@ -83,7 +83,7 @@ def test_resume_computes_only_the_missing_tasks(tmp_path):
         calls.append(item[0])
         return draw(context, item)
 
-    store = RecordStore.open(tmp_path, "test", "fp", KEYS, resume=True)
+    store = RecordStore.open(tmp_path, "campaign", "fp", KEYS, resume=True)
     progress = []
     again = run_tasks(InProcessExecutor(), counting, {"n": 3}, items(), store,
                       lambda done, total: progress.append((done, total)))  # fmt: skip
@@ -96,18 +96,18 @@ def test_resume_computes_only_the_missing_tasks(tmp_path):
 
 def test_resume_refuses_the_records_of_other_inputs(tmp_path):
     """A store written under another fingerprint is not resumed (ExecutionError naming it)."""
-    store = RecordStore.open(tmp_path, "test", "fp-a", KEYS, resume=False)
+    store = RecordStore.open(tmp_path, "campaign", "fp-a", KEYS, resume=False)
     run_tasks(InProcessExecutor(), draw, {"n": 3}, items(), store)
     with pytest.raises(ExecutionError, match="holds the records of other inputs"):
-        RecordStore.open(tmp_path, "test", "fp-b", KEYS, resume=True)
+        RecordStore.open(tmp_path, "campaign", "fp-b", KEYS, resume=True)
     assert len(store.done()) == 12  # nothing removed
 
 
 def test_a_fresh_run_starts_from_zero(tmp_path):
     """Without resume, the records of an earlier run are removed."""
-    store = RecordStore.open(tmp_path, "test", "fp", KEYS, resume=False)
+    store = RecordStore.open(tmp_path, "campaign", "fp", KEYS, resume=False)
     run_tasks(InProcessExecutor(), draw, {"n": 3}, items(), store)
-    assert RecordStore.open(tmp_path, "test", "fp", KEYS, resume=False).done() == set()
+    assert RecordStore.open(tmp_path, "campaign", "fp", KEYS, resume=False).done() == set()
 
 
 def test_interruption_keeps_the_finished_records_whole(tmp_path):
@@ -119,7 +119,7 @@ def test_interruption_keeps_the_finished_records_whole(tmp_path):
             raise KeyboardInterrupt
         return draw(context, item)
 
-    store = RecordStore.open(tmp_path, "test", "fp", KEYS, resume=False)
+    store = RecordStore.open(tmp_path, "campaign", "fp", KEYS, resume=False)
     with pytest.raises(KeyboardInterrupt):
         run_tasks(InProcessExecutor(), interrupted, {"n": 3}, items(), store)
     assert store.done() == set(KEYS[:5])
@@ -129,7 +129,7 @@ def test_interruption_keeps_the_finished_records_whole(tmp_path):
 
 def test_a_failed_write_leaves_no_file(tmp_path):
     """A value that cannot be pickled leaves neither a record nor a temporary file."""
-    store = RecordStore.open(tmp_path, "test", "fp", ["a"], resume=False)
+    store = RecordStore.open(tmp_path, "campaign", "fp", ["a"], resume=False)
     with pytest.raises((pickle.PicklingError, AttributeError, TypeError)):
         store.write("a", lambda: None)
     assert sorted(p.name for p in (tmp_path / "tasks").iterdir()) == ["manifest.json"]

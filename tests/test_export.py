@@ -20,6 +20,7 @@ from ikopt.cli import main
 from ikopt.config.schema import InitialKind
 from ikopt.constraints import JointTorqueLimit, JointVelocityLimit
 from ikopt.errors import ConfigError
+from ikopt.files import MARKER
 from ikopt.report.problem_copy import PROBLEM_COPY, REBUILD_FILE
 from ikopt.results import export
 from ikopt.results.folder import load_result_folder
@@ -302,8 +303,8 @@ def test_export_command_writes_and_prints(panda_result, tmp_path, capsys):
             "--tracking-tolerance", str(TRACKING)]  # fmt: skip
     assert main(args) == 0
     text = capsys.readouterr().out
-    assert sorted(p.name for p in out.iterdir()) == ["joint_trajectory.json", "report.json",
-                                                     "trajectory.csv"]  # fmt: skip
+    assert sorted(p.name for p in out.iterdir() if p.name != MARKER) == [
+        "joint_trajectory.json", "report.json", "trajectory.csv"]  # fmt: skip
     assert "optimum 2 of" in text and "1000 Hz" in text and "all checks passed" in text
     for quantity in ("joint_position", "joint_velocity", "joint_torque", "tracking_error"):
         assert quantity in text

@@ -5,14 +5,19 @@ from __future__ import annotations
 
 import pytest
 
-from ikopt.files import staged_folder
+from ikopt.files import MARKER, staged_folder
 
 
 def make_old(tmp_path):
+    """An older run output holding old.txt (written by ikopt, so it may be replaced)."""
     out = tmp_path / "out"
-    out.mkdir()
-    (out / "old.txt").write_text("old", encoding="utf-8")
+    with staged_folder(out, "run") as staging:
+        (staging / "old.txt").write_text("old", encoding="utf-8")
     return out
+
+
+def names(folder) -> list[str]:
+    return sorted(p.name for p in folder.iterdir() if p.name != MARKER)
 
 
 def siblings(tmp_path) -> list[str]:
@@ -21,24 +26,24 @@ def siblings(tmp_path) -> list[str]:
 
 def test_a_finished_block_replaces_the_whole_folder(tmp_path):
     out = make_old(tmp_path)
-    with staged_folder(out) as staging:
+    with staged_folder(out, "run") as staging:
         (staging / "new.txt").write_text("new", encoding="utf-8")
         assert not (out / "new.txt").exists()  # nothing visible before the block ends
-    assert sorted(p.name for p in out.iterdir()) == ["new.txt"]
+    assert names(out) == ["new.txt"]
     assert siblings(tmp_path) == ["out"]
 
 
 def test_a_failing_block_keeps_the_old_folder_and_leaves_no_staging(tmp_path):
     out = make_old(tmp_path)
-    with pytest.raises(RuntimeError, match="half-way"), staged_folder(out) as staging:
+    with pytest.raises(RuntimeError, match="half-way"), staged_folder(out, "run") as staging:
         (staging / "new.txt").write_text("new", encoding="utf-8")
         raise RuntimeError("half-way")
-    assert sorted(p.name for p in out.iterdir()) == ["old.txt"]
+    assert names(out) == ["old.txt"]
     assert siblings(tmp_path) == ["out"]
 
 
 def test_the_parent_folder_is_made(tmp_path):
     out = tmp_path / "a" / "b" / "out"
-    with staged_folder(out) as staging:
+    with staged_folder(out, "run") as staging:
         (staging / "x.txt").write_text("x", encoding="utf-8")
     assert (out / "x.txt").read_text(encoding="utf-8") == "x"

@@ -21,6 +21,7 @@ import ikopt.studies.pareto as pareto_mod
 from ikopt.cli import main
 from ikopt.config.loader import load_pareto
 from ikopt.execution import RecordStore
+from ikopt.files import MARKER
 from ikopt.studies.pareto import (
     BiObjective,
     IbgkpBiObjective,
@@ -679,7 +680,7 @@ def test_study_writes_its_files(study):
     """points.csv, pareto.json, pareto.png (a PNG) and the point records (tasks/) are written,
     and nothing else."""
     out = study["out"]
-    assert sorted(p.name for p in out.iterdir()) == [
+    assert sorted(p.name for p in out.iterdir() if p.name != MARKER) == [
         "pareto.json", "pareto.png", "points.csv", "tasks"]  # fmt: skip
     assert (out / "pareto.png").read_bytes().startswith(PNG_MAGIC)
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".")]  # no staging left
@@ -834,7 +835,8 @@ def test_no_figures_skips_the_png(overridden):
     folder."""
     code, out = overridden
     assert code == 0
-    assert sorted(p.name for p in out.iterdir()) == ["pareto.json", "points.csv", "tasks"]
+    assert sorted(p.name for p in out.iterdir() if p.name != MARKER) == [
+        "pareto.json", "points.csv", "tasks"]
 
 
 def test_resume_recomputes_only_the_missing_points(study, tmp_path, capsys):

@@ -44,7 +44,8 @@ def run_tasks(
     is written to the store as it arrives; the values returned are the stored ones (or, without
     a store, the computed ones)."""
     start = time.perf_counter()
-    finished = store.done() & set(items) if store is not None else set()
+    stored = store.read_finished(items) if store is not None else {}
+    finished = set(stored)
     todo = {k: v for k, v in items.items() if k not in finished}
     total = len(items)
     if finished:
@@ -62,7 +63,7 @@ def run_tasks(
         if progress is not None:
             progress(done, total)
     if store is not None:
-        values = {k: store.read(k) for k in items}
+        values = {k: stored[k] if k in stored else store.read(k) for k in items}
     else:
         values = {k: values[k] for k in items}
     return TaskRun(values, len(finished), len(todo), time.perf_counter() - start)

@@ -11,16 +11,21 @@ Temporary files an interrupted write leaves are removed when the store is opened
 from __future__ import annotations
 
 import json
+import logging
 import os
 import pickle
 import re
 import shutil
+import weakref
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from ikopt import files
 from ikopt.execution.base import ExecutionError
 from ikopt.files import atomic_write
+
+log = logging.getLogger(__name__)
 
 RECORDS = "tasks"
 MANIFEST = "manifest.json"
@@ -39,25 +44,50 @@ class RecordStore:
 
     ``open(..., resume=False)`` starts empty (earlier records are removed);
     ``resume=True`` keeps them if the manifest's study and fingerprint match, and refuses
-    otherwise (a record of other inputs must never enter the tables)."""
+    otherwise (a record of other inputs must never enter the tables). ``OUT`` is checked as an
+    output of the study's kind (:func:`ikopt.files.check_target`); a new ``OUT`` is made and
+    marked as the study's (unfinished) output. Where ``OUT`` holds what ikopt did not write (a
+    folder replaced with ``overwrite``), the records go to a private staging sibling instead
+    (``private``; removed by :meth:`release`), never into that folder."""
 
-    def __init__(self, folder: Path) -> None:
+    def __init__(self, folder: Path, private: Path | None = None) -> None:
         self.folder = Path(folder)
+        self.private = private
+        if private is not None:  # removed with the store, at the latest when the process ends
+            self._finalizer = weakref.finalize(self, shutil.rmtree, private, ignore_errors=True)
 
     @classmethod
     def open(
-        cls, out_dir: Path, study: str, fingerprint: str, keys: Iterable[str], resume: bool
+        cls,
+        out_dir: Path,
+        study: str,
+        fingerprint: str,
+        keys: Iterable[str],
+        resume: bool,
+        overwrite: bool = False,
     ) -> RecordStore:
-        store = cls(Path(out_dir) / RECORDS)
+        out_dir = Path(out_dir)
         keys = [check_key(k) for k in keys]
+        if resume:
+            _check_resumable(out_dir, study)
+        files.check_target(out_dir, study, overwrite)
+        home = _records_home(out_dir, study)
+        store = cls(home / RECORDS, private=None if home == out_dir else home)
         manifest = {"study": study, "fingerprint": fingerprint, "tasks": len(keys)}
         path = store.folder / MANIFEST
         if resume and path.is_file():
-            old = json.loads(path.read_text(encoding="utf-8"))
-            if old.get("study") != study or old.get("fingerprint") != fingerprint:
+            try:
+                old = json.loads(path.read_text(encoding="utf-8"))
+                old_study, old_fp = old.get("study"), str(old.get("fingerprint", ""))
+            except (OSError, ValueError, AttributeError) as exc:
+                raise ExecutionError(
+                    f"{path}: not a readable record manifest ({exc}): run without --resume "
+                    "to start again"
+                ) from None
+            if old_study != study or old_fp != fingerprint:
                 raise ExecutionError(
                     f"--resume: {store.folder} holds the records of other inputs "
-                    f"({old.get('study')} {old.get('fingerprint', '')[:12]}, this run "
+                    f"({old_study} {old_fp[:12]}, this run "
                     f"{study} {fingerprint[:12]}): run without --resume to start again"
                 )
         elif store.folder.exists():
@@ -67,6 +97,11 @@ class RecordStore:
             stale.unlink(missing_ok=True)
         atomic_write(path, json.dumps({**manifest, "keys": keys}, indent=1).encode(), durable=True)
         return store
+
+    def release(self) -> None:
+        """Remove the private staging folder of the records, if they had one."""
+        if self.private is not None:
+            self._finalizer()
 
     def path(self, key: str) -> Path:
         return self.folder / f"{check_key(key)}.pkl"
@@ -82,6 +117,20 @@ class RecordStore:
         with self.path(key).open("rb") as stream:
             return pickle.load(stream)
 
+    def read_finished(self, keys: Iterable[str]) -> dict[str, Any]:
+        """The values of the stored records among ``keys``; a record that does not load
+        (truncated, corrupt, written by an incompatible version) is logged naming its file and
+        removed, so that its task is computed again."""
+        values = {}
+        for key in sorted(self.done() & set(keys)):
+            try:
+                values[key] = self.read(key)
+            except Exception as exc:  # any unreadable record is recomputed
+                log.warning("%s: the record does not load (%s): its task is computed again",
+                            self.path(key), f"{type(exc).__name__}: {exc}")  # fmt: skip
+                self.path(key).unlink(missing_ok=True)
+        return values
+
     def link_into(self, folder: Path) -> None:
         """Hard-link (or copy, across file systems) every record into ``folder/tasks`` of a
         staging folder, so that swapping the staging folder in keeps them."""
@@ -94,6 +143,32 @@ class RecordStore:
                 os.link(p, target / p.name)
             except OSError:
                 shutil.copy2(p, target / p.name)
+
+
+def _check_resumable(out_dir: Path, study: str) -> None:
+    """``--resume`` continues only a folder of this study's kind (or starts a new one)."""
+    if not out_dir.is_dir() or out_dir.is_symlink() or not any(out_dir.iterdir()):
+        return
+    kind = files.read_output(out_dir).kind
+    if kind != study:
+        what = f"an ikopt {kind} output" if kind else "not an ikopt output"
+        raise files.OutputError(out_dir, f"--resume: {what}, not the folder of a {study} "
+                                         "study: give the --out of the interrupted study")  # fmt: skip
+
+
+def _records_home(out_dir: Path, study: str) -> Path:
+    """The folder whose ``tasks/`` holds the records: ``out_dir`` when it is new (made and
+    marked), empty or an output of ``study`` holding only what ikopt wrote; else a private
+    staging sibling."""
+    if not out_dir.exists() or (out_dir.is_dir() and not any(out_dir.iterdir())):
+        out_dir.mkdir(parents=True, exist_ok=True)
+        files.remove_leftovers(out_dir.parent)
+        files.write_marker(out_dir, study, [RECORDS], partial=True)
+        return out_dir
+    out = files.read_output(out_dir)
+    if out.kind == study and not files.foreign_entries(out_dir):
+        return out_dir
+    return files.private_folder(out_dir, study)
 
 
 def fingerprint(doc: Any) -> str:

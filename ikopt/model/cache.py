@@ -21,6 +21,9 @@ later process.
   place with ``os.replace``, so readers see a whole file or none; two processes filling one
   entry both write complete files, and the last one wins.
 * A file that does not load (truncated, corrupt) logs a warning and is rebuilt.
+* A cache folder that cannot be used (not writable, full, read-only, under a file) logs one
+  warning naming it, and the process goes on without the cache (built in memory, interpreted);
+  a write that fails later (a full disk) logs a warning and the entry is not stored.
 """
 
 from __future__ import annotations
@@ -64,6 +67,39 @@ def cache_dir() -> Path | None:
         return Path(value).expanduser()
     xdg = os.environ.get("XDG_CACHE_HOME", "").strip()
     return (Path(xdg) if xdg else Path.home() / ".cache") / "ikopt"
+
+
+#: The cache folders checked in this process: whether each is usable.
+_USABLE: dict[str, bool] = {}
+
+
+def usable_dir() -> Path | None:
+    """:func:`cache_dir` when it can be made and written to; else None, with one warning
+    naming the folder and the reason (the run goes on uncached)."""
+    folder = cache_dir()
+    if folder is None:
+        return None
+    if str(folder) not in _USABLE:
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            fd, probe = tempfile.mkstemp(prefix=".probe.", dir=folder)
+            os.close(fd)
+            os.unlink(probe)
+            _USABLE[str(folder)] = True
+        except OSError as exc:
+            _USABLE[str(folder)] = False
+            log.warning("the cache folder %s is not usable (%s): running without the cache "
+                        "(set IKOPT_CACHE_DIR to a writable folder, or to off)",
+                        folder, exc.strerror or exc)  # fmt: skip
+    return folder if _USABLE[str(folder)] else None
+
+
+def _store(path: Path, data: bytes) -> None:
+    """Write a cache file; a failure (a full disk) is a warning: the entry is not stored."""
+    try:
+        atomic_write(path, data)
+    except OSError as exc:
+        log.warning("cannot write the cache file %s (%s): not cached", path, exc.strerror or exc)
 
 
 def switched_off(variable: str) -> bool:
@@ -156,7 +192,7 @@ def node_functions(
     whenever a compiler is available and the cache is on). Returns the interpreted SX functions
     (differentiable), the compiled ones (not differentiable; None when not compiled) and how they
     were obtained: "built", "cache", "memory", plus "+compiled" / "+compiled (cache)"."""
-    folder = cache_dir()
+    folder = usable_dir()
     cc = compiler() if compiled is not False and folder is not None else None
     if compiled and cc is None:
         log.info("no C compiler (or the cache is off): the interpreted functions are used")
@@ -169,14 +205,13 @@ def node_functions(
     if folder is None:
         functions, how = build(), "built"
     else:
-        folder.mkdir(parents=True, exist_ok=True)
         path = folder / f"{key}.casadi.json"
         functions = _load_serialized(path, names)
         how = "cache"
         if functions is None:
             functions, how = build(), "built"
             stored = {"format": FORMAT, "functions": {f.name(): f.serialize() for f in functions}}
-            atomic_write(path, json.dumps(stored).encode())
+            _store(path, json.dumps(stored).encode())
         if cc is not None:
             loaded = _load_compiled(folder / f"{memo}.so", names)
             tag = "+compiled (cache)"
@@ -200,7 +235,7 @@ def compiled(fn: ca.Function, default_flags: str = "-O0", batch: int | None = No
     batch size (a map's own serialisation grows with the batch: 8.6 ms against 0.36 ms for
     IBGKP's 1,521 planar candidates)."""
     target = fn if batch is None else fn.map(batch, "serial")
-    folder, cc = cache_dir(), compiler(default_flags)
+    folder, cc = usable_dir(), compiler(default_flags)
     if folder is None or cc is None:
         return target
     h = hashlib.sha256(f"ikopt-function {FORMAT} casadi {ca.__version__}\n".encode())
@@ -210,7 +245,6 @@ def compiled(fn: ca.Function, default_flags: str = "-O0", batch: int | None = No
     memo = _compiled_key(h.hexdigest()[:32], cc)
     if memo in _MEMO:
         return _MEMO[memo][1][0]
-    folder.mkdir(parents=True, exist_ok=True)
     loaded = _load_compiled(folder / f"{memo}.so", [target.name()])
     if loaded is None:
         try:

@@ -69,17 +69,21 @@ class Result:
             )  # fmt: skip
         return out
 
-    def save(self, folder) -> Path:
+    def save(self, folder, overwrite: bool = False) -> Path:
         """Write the result folder (``result.json``, ``trajectory.{npz,csv}``, ``optima.npz``)
         atomically into ``folder``; returns its path. (``ikopt run`` and
-        :func:`ikopt.report.writer.write_result` add the figures.)"""
+        :func:`ikopt.report.writer.write_result` add the figures.) ``folder`` must be new,
+        empty or an older run result; ``overwrite`` replaces another folder (the rules of
+        :mod:`ikopt.files`)."""
         from ikopt.planners.storage import write_result_folder
 
         if self.problem is None:
             raise IkoptError(
                 "Result.save: this result carries no problem (make it with Planner.solve)"
             )
-        return write_result_folder(Path(folder), self, self.problem, {"api": True})
+        return write_result_folder(
+            Path(folder), self, self.problem, {"api": True}, overwrite=overwrite
+        )
 
 
 @dataclass(frozen=True)

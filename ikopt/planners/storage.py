@@ -101,11 +101,15 @@ def write_result_folder(
     problem: Problem,
     inputs: dict[str, Any],
     extra: Callable[[Path], None] | None = None,
+    overwrite: bool = False,
+    protect: tuple[Path, ...] = (),
 ) -> Path:
     """Write the result's data into ``out_dir`` atomically; ``extra(staging)`` may add files
-    (figures, views) to the staging folder before it is swapped in."""
+    (figures, views) to the staging folder before it is swapped in. ``out_dir`` must be new,
+    empty or an older run result (else :class:`~ikopt.errors.OutputError`; ``overwrite``
+    replaces another folder, never one holding ``protect``: see :mod:`ikopt.files`)."""
     out_dir = Path(out_dir)
-    with staged_folder(out_dir) as staging:
+    with staged_folder(out_dir, "run", overwrite, protect) as staging:
         write_trajectory(staging, result, problem)
         if extra is not None:
             extra(staging)

@@ -162,11 +162,12 @@ def write_campaign(
     timings: dict,
     figures: bool,
     store: RecordStore | None = None,
+    overwrite: bool = False,
 ) -> Path:
     """Write the campaign's files into ``out_dir`` (replaced in one rename; the task records
     of ``store`` are kept in it, under ``tasks/``)."""
     out_dir = Path(out_dir)
-    with staged_folder(out_dir) as staging:
+    with staged_folder(out_dir, "campaign", overwrite) as staging:
         rows = [{**dataclasses.asdict(r), "gap": r.gap} for r in result.records]
         buf = io.StringIO()
         w = csv.DictWriter(buf, fieldnames=list(rows[0]))

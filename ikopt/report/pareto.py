@@ -25,6 +25,7 @@ def write_pareto(
     timings: dict,
     figures: bool,
     store: RecordStore | None = None,
+    overwrite: bool = False,
 ) -> Path:
     """points.csv, pareto.json (timings [s], the executor and the point counts) and pareto.png
     into ``out_dir``, written in a staging folder and swapped in whole; the point records of
@@ -34,7 +35,7 @@ def write_pareto(
     # the integral's unit: the table's for the thesis's costs, else the cost's own ([J] for the
     # motor costs)
     units = tuple(UNITS.get(o.name, getattr(o, "unit", "")) for o in config.objectives)
-    with staged_folder(out_dir) as staging:
+    with staged_folder(out_dir, "pareto", overwrite) as staging:
         rows = [p.row() for p in front.points]
         buf = io.StringIO()
         writer = csv.DictWriter(buf, fieldnames=list(rows[0]))

@@ -269,11 +269,12 @@ def write_workspace(
     timings: dict,
     figures: bool,
     store: RecordStore | None = None,
+    overwrite: bool = False,
 ) -> Path:
     """Write every output of the study into ``out_dir`` (replaced in one rename; the task
     records of ``store`` are kept in it)."""
     out_dir = Path(out_dir)
-    with staged_folder(out_dir) as staging:
+    with staged_folder(out_dir, "workspace", overwrite) as staging:
         lines = []
         for w in result.workspaces:
             for r in w.lines:

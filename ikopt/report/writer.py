@@ -36,10 +36,13 @@ def write_result(
     inputs: dict[str, Any],
     with_figures: bool,
     with_view: bool = True,
+    overwrite: bool = False,
+    protect: tuple[Path, ...] = (),
 ) -> Path:
     """Write ``result.json``, ``trajectory.{npz,csv}``, ``optima.npz``, the figures,
     ``view.html`` (the 3-D view, see :mod:`ikopt.report.view`) and the problem's copy
-    (``problem.yaml`` and ``rebuild.json``, see :mod:`ikopt.report.problem_copy`) into ``out_dir``."""
+    (``problem.yaml`` and ``rebuild.json``, see :mod:`ikopt.report.problem_copy`) into ``out_dir``
+    (``overwrite``, ``protect``: what may be replaced, see :mod:`ikopt.files`)."""
 
     def add_figures(staging: Path) -> None:
         save_problem_source(staging, problem, inputs)
@@ -58,4 +61,4 @@ def write_result(
                     figures.motor_figure(problem, result.evaluation, title), staging / "motors.png"
                 )
 
-    return write_result_folder(out_dir, result, problem, inputs, add_figures)
+    return write_result_folder(out_dir, result, problem, inputs, add_figures, overwrite, protect)

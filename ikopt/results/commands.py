@@ -32,6 +32,11 @@ def add_parsers(sub) -> None:
     exp.add_argument("--out", type=Path, default=None,
                      help="output folder (default: inside the result folder)")  # fmt: skip
     exp.add_argument(
+        "--overwrite", action="store_true",
+        help="replace an existing --out folder that is not an older export (never the result "
+        "folder, a file, the working or home folder)",
+    )  # fmt: skip
+    exp.add_argument(
         "--limit-tolerance", type=_number, default=None,
         help="a limit counts as violated when exceeded by more than this (its unit; 1e-6)",
     )  # fmt: skip
@@ -89,7 +94,7 @@ def cmd_export(args) -> int:
                 raise ConfigError("command line", option, value, "cannot be negative")
             tolerances[key] = value
     exported = export.export_result(args.result, args.rate, args.optimum, **tolerances)
-    out = export.write_export(exported, args.out)
+    out = export.write_export(exported, args.out, args.overwrite)
     for line in export.summary_lines(exported):
         print(line)
     state = "all checks passed" if exported.ok else f"{len(exported.violations)} violated"

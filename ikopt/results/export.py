@@ -373,19 +373,26 @@ def default_out_dir(exported: ExportedTrajectory) -> Path:
     return exported.source / f"export_{rate}hz_optimum{exported.optimum}"
 
 
-def write_export(exported: ExportedTrajectory, out_dir: str | Path | None = None) -> Path:
-    """Write ``trajectory.csv``, ``joint_trajectory.json`` and ``report.json`` into ``out_dir``
-    (default: ``export_<rate>hz_optimum<K>`` inside the result folder); returns the folder."""
-    from ikopt.report.writer import atomic_write_text, jsonable
+def write_export(
+    exported: ExportedTrajectory, out_dir: str | Path | None = None, overwrite: bool = False
+) -> Path:
+    """Write ``trajectory.csv``, ``joint_trajectory.json`` and ``report.json`` into the export
+    folder ``out_dir`` (default: ``export_<rate>hz_optimum<K>`` inside the result folder),
+    written whole in a staging folder and swapped in (:func:`ikopt.files.staged_folder`: an
+    older export is replaced, another folder only with ``overwrite``, never the result folder
+    itself nor one of its files); returns the folder."""
+    from ikopt.files import staged_folder
+    from ikopt.report.writer import jsonable
 
     out = Path(out_dir) if out_dir is not None else default_out_dir(exported)
-    if out.exists() and not out.is_dir():
-        raise ConfigError("command line", "--out", str(out), "exists and is not a folder")
-    atomic_write_text(out / "trajectory.csv", csv_text(exported))
-    atomic_write_text(out / "joint_trajectory.json", json.dumps(joint_trajectory_message(exported)))
-    atomic_write_text(out / "report.json", json.dumps(jsonable(exported.report()), indent=2))
-    for name in ("trajectory.csv", "joint_trajectory.json", "report.json"):
-        (out / name).chmod(0o644)
+    with staged_folder(out, "export", overwrite, protect=(exported.source,)) as staging:
+        (staging / "trajectory.csv").write_text(csv_text(exported), encoding="utf-8")
+        (staging / "joint_trajectory.json").write_text(
+            json.dumps(joint_trajectory_message(exported)), encoding="utf-8"
+        )
+        (staging / "report.json").write_text(
+            json.dumps(jsonable(exported.report()), indent=2), encoding="utf-8"
+        )
     return out
 
 

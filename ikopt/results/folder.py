@@ -194,6 +194,7 @@ def _same(a, b, rtol: float = 1e-9) -> bool:
 def write_folder_view(folder: str | Path, meshes: str = "visual") -> Path:
     """(Re)build ``view.html`` of an existing result folder from its files (the problem rebuilt
     as :func:`load_result_folder` does), drawing the URDF's ``meshes``."""
+    from ikopt.files import add_entry
     from ikopt.report.view import VIEW_FILE, _labels, _unit, build_view
     from ikopt.report.writer import atomic_write_text
 
@@ -205,4 +206,5 @@ def write_folder_view(folder: str | Path, meshes: str = "visual") -> Path:
     path = loaded.path / VIEW_FILE
     atomic_write_text(path, text)
     path.chmod(0o644)
+    add_entry(loaded.path, VIEW_FILE)
     return path

@@ -233,10 +233,11 @@ def study_fingerprint(cfg) -> str:
                         "power_limit": cfg.power_limit})  # fmt: skip
 
 
-def open_store(cfg, resume: bool) -> RecordStore:
-    """The campaign's record store in ``cfg.out_dir/tasks``."""
+def open_store(cfg, resume: bool, overwrite: bool = False) -> RecordStore:
+    """The campaign's record store in ``cfg.out_dir/tasks`` (``overwrite``: see
+    :meth:`RecordStore.open`)."""
     return RecordStore.open(
-        cfg.out_dir, "campaign", study_fingerprint(cfg), plan_tasks(cfg), resume
+        cfg.out_dir, "campaign", study_fingerprint(cfg), plan_tasks(cfg), resume, overwrite
     )
 
 

@@ -301,11 +301,12 @@ def study_fingerprint(cfg) -> str:
                         "points": cfg.points, "method": cfg.method, "seed": cfg.seed})  # fmt: skip
 
 
-def open_store(cfg, resume: bool) -> RecordStore:
+def open_store(cfg, resume: bool, overwrite: bool = False) -> RecordStore:
     """The Pareto study's record store in ``cfg.out_dir/tasks`` (one record per point; kept
-    and checked with ``resume``)."""
+    and checked with ``resume``; ``overwrite``: see :meth:`RecordStore.open`)."""
     keys = plan_points(cfg.points, ParetoMethod(cfg.method))
-    return RecordStore.open(cfg.out_dir, "pareto", study_fingerprint(cfg), keys, resume)
+    return RecordStore.open(cfg.out_dir, "pareto", study_fingerprint(cfg), keys, resume,
+                            overwrite)  # fmt: skip
 
 
 # -- the robot problem: every solve an IBGKP run ----------------------------------------------

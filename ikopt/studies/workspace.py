@@ -309,10 +309,11 @@ def study_fingerprint(cfg) -> str:
     return fingerprint(doc)
 
 
-def open_store(cfg, resume: bool) -> RecordStore:
-    """The study's record store in ``cfg.out_dir/tasks`` (kept and checked with ``resume``)."""
+def open_store(cfg, resume: bool, overwrite: bool = False) -> RecordStore:
+    """The study's record store in ``cfg.out_dir/tasks`` (kept and checked with ``resume``;
+    ``overwrite``: see :meth:`RecordStore.open`)."""
     return RecordStore.open(cfg.out_dir, "workspace", study_fingerprint(cfg), plan_batches(cfg),
-                            resume)  # fmt: skip
+                            resume, overwrite)  # fmt: skip
 
 
 def warm_up(cfg, directions: LineDirections) -> None:
