@@ -342,17 +342,23 @@ def _named(exc: OSError, out_dir: Path) -> OutputError:
 
 @contextmanager
 def _signals_held() -> Iterator[None]:
-    """SIGINT, SIGTERM and SIGHUP held back (delivered when the block ends): the swap's two
-    renames are not separated by an interruption."""
-    held = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
+    """SIGINT, SIGTERM and SIGHUP held back while the block runs (recorded by a handler of
+    this block, then raised again to the handlers in place before it): the swap's two renames
+    are not separated by an interruption. Only in the main thread (where handlers run)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    caught: list[int] = []
+    held = [s for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+            if signal.getsignal(s) is not None]  # fmt: skip
+    previous = {s: signal.signal(s, lambda signum, frame: caught.append(signum)) for s in held}
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        for s in caught:
+            signal.raise_signal(s)
 
 
 def swap_in(staging: Path, target: Path, kind: str, overwrite: bool = False) -> None:

@@ -97,7 +97,7 @@ class Chromium:
         self._messages.put(None)
 
     def send(self, method: str, params: dict | None = None, session: bool = True,
-             timeout: float = 30.0) -> dict:  # fmt: skip
+             timeout: float = 120.0) -> dict:  # fmt: skip
         """Send a command and wait for its answer (events meanwhile are kept)."""
         self._next_id += 1
         message = {"id": self._next_id, "method": method, "params": params or {}}

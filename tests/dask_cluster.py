@@ -18,8 +18,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 HOST = "127.0.0.1"
-#: Seconds to wait for the scheduler and the workers to come up, and for each to stop.
-START_TIMEOUT = 30.0
+#: Seconds to wait for the scheduler and the workers to come up (generous: a loaded machine
+#: starts them slowly; only a failure waits that long), and for each to stop.
+START_TIMEOUT = 120.0
 STOP_TIMEOUT = 5.0
 #: Seconds a worker waits for a vanished scheduler before it exits by itself.
 DEATH_TIMEOUT = 20

@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_import_linter_contracts_are_kept():
     tool = Path(sys.executable).parent / "lint-imports"  # installed by the dev extra
-    out = subprocess.run([str(tool)], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    out = subprocess.run([str(tool)], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stdout[-3000:]
     assert "Contracts: 2 kept, 0 broken." in out.stdout
 

@@ -437,3 +437,22 @@ def test_the_python_api_refuses_a_user_folder(tmp_path):
     with pytest.raises(OutputError, match="not an ikopt output"):
         write_result_folder(target, None, None, {})
     assert tree(tmp_path) == before
+
+
+def test_a_signal_during_the_swap_is_delivered_after_it():
+    """SIGTERM between the swap's two renames waits until both are done, then reaches the
+    handler that was in place."""
+    got = []
+
+    def handler(signum, frame):
+        got.append(signum)
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, handler)
+    try:
+        with pytest.raises(KeyboardInterrupt), files._signals_held():
+            os.kill(os.getpid(), signal.SIGTERM)
+            inside = list(got)
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    assert inside == [] and got == [signal.SIGTERM]
