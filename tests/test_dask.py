@@ -163,9 +163,12 @@ def suspicious(address: str, prefix: str) -> int:
         return client.run_on_scheduler(count)
 
 
-def run_killing_a_worker(cluster, argv: list[str]) -> int:
-    """``main(argv)`` in a thread; its first worker SIGKILLed as soon as the scheduler has
-    given it a task; the other worker finishes. Returns main's exit status; a dead worker is
+def run_killing_a_worker(cluster, argv: list[str], module: str, steps: tuple[str, ...],
+                         flag: Path) -> int:  # fmt: skip
+    """``main(argv)`` in a thread; its first worker holds the first task it gets (the task's
+    ``steps``, functions of ``module`` it calls, replaced on that worker by a wait that names
+    the moment in ``flag``) and is SIGKILLed then, so it dies holding a task however fast the
+    tasks are; the other worker finishes. Returns main's exit status; a dead worker is
     replaced afterwards (for the other tests)."""
     from distributed import Client
 
@@ -177,13 +180,28 @@ def run_killing_a_worker(cluster, argv: list[str]) -> int:
         except BaseException as exc:  # reported below
             status["error"] = exc
 
+    def hold(module_name, names, flag_path):  # pickled by value: run on the victim
+        import importlib as importlib_
+        import pathlib
+        import time as time_
+
+        def held(*args, **kwargs):
+            pathlib.Path(flag_path).write_text("held")
+            while True:
+                time_.sleep(0.05)
+
+        target = importlib_.import_module(module_name)
+        for name in names:
+            setattr(target, name, held)
+
     thread = threading.Thread(target=client_run, daemon=True)
     try:
         with Client(cluster.address, timeout="10s", set_as_default=False) as client:
             victim = next(a for a, w in client.scheduler_info(n_workers=-1)["workers"].items()
                           if w["name"] == cluster.names[0])  # fmt: skip
+            client.run(hold, module, steps, str(flag), workers=[victim])
             thread.start()
-            wait_for(lambda: client.processing(workers=[victim]).get(victim), "w0 busy")
+            wait_for(flag.exists, "w0 holding a task")
             cluster.kill_worker(0)
             thread.join(WAIT_S)
         assert not thread.is_alive(), "the study did not finish"
@@ -201,7 +219,9 @@ def test_killed_worker_still_gives_the_serial_tables(cluster, serial_workspace, 
     before = suspicious(cluster.address, "ikopt_run_batch_task")
     argv = ["workspace", str(serial["ws_config"]), "--out", str(out), "--scheduler",
             cluster.address]  # fmt: skip
-    assert run_killing_a_worker(cluster, argv) == 0
+    steps = ("line_tasks",)
+    assert run_killing_a_worker(cluster, argv, "ikopt.studies.workspace", steps,
+                                tmp_path / "held") == 0  # fmt: skip
     assert suspicious(cluster.address, "ikopt_run_batch_task") > before
     assert_same_tables(out, serial["ws"], WORKSPACE_TABLES)
 
@@ -214,7 +234,9 @@ def test_killed_worker_still_gives_the_serial_campaign(cluster, serial_campaign,
     before = suspicious(cluster.address, "ikopt_run_campaign_task")
     argv = ["campaign", str(serial["cam_config"]), "--out", str(out), "--scheduler",
             cluster.address]  # fmt: skip
-    assert run_killing_a_worker(cluster, argv) == 0
+    steps = ("run_method", "solve_feasibility", "solve_global")
+    assert run_killing_a_worker(cluster, argv, "ikopt.studies.campaign", steps,
+                                tmp_path / "held") == 0  # fmt: skip
     assert suspicious(cluster.address, "ikopt_run_campaign_task") > before
     assert_same_tables(out, serial["cam"], CAMPAIGN_TABLES)
 
