@@ -456,3 +456,32 @@ def test_a_signal_during_the_swap_is_delivered_after_it():
     finally:
         signal.signal(signal.SIGTERM, old)
     assert inside == [] and got == [signal.SIGTERM]
+
+
+def test_a_study_with_overwrite_keeps_its_records_out_of_the_replaced_folder(tmp_path, capsys):
+    """``ikopt workspace --out USER_FOLDER --overwrite``: the records are kept in a staging
+    folder (never written among the user's files), the folder is replaced whole at the end,
+    and no hidden folder is left beside it."""
+    cfg = tmp_path / "cfg" / "ws.yaml"
+    cfg.parent.mkdir()
+    cfg.write_text(yaml.safe_dump(WORKSPACE), encoding="utf-8")
+    target = user_folder(tmp_path / "scratch")
+    before = tree(target)
+    seen = []
+    real_write = RecordStore.write
+
+    def write(self, key, value):
+        seen.append((self.folder.parent, tree(target)))
+        real_write(self, key, value)
+
+    RecordStore.write = write
+    try:
+        assert main(["workspace", str(cfg), "--out", str(target), "--overwrite"]) == 0
+    finally:
+        RecordStore.write = real_write
+    assert seen and all(home != target for home, _ in seen)
+    assert all(snapshot == before for _, snapshot in seen)  # the user's files untouched
+    assert not (target / "thesis.tex").exists() and (target / "lines.csv").is_file()
+    assert files.read_output(target).kind == "workspace"
+    assert len(list((target / "tasks").glob("*.pkl"))) == 2
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
