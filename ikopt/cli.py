@@ -405,21 +405,22 @@ def main(argv: list[str] | None = None) -> int:
         level=logging.INFO if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
+    received: list[int] = []
     try:
-        with _signals_as_interrupts():
+        with _signals_as_interrupts(received):
             return COMMANDS[args.command](args)
-    except IkoptError as exc:
-        print(f"ikopt: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except OSError as exc:  # the file system refused: a full disk, a read-only or missing path
-        print(f"ikopt: error: {_os_error(exc)}", file=sys.stderr)
-        return EXIT_BAD_INPUT
     except KeyboardInterrupt as exc:
-        signum = getattr(exc, "signum", signal.SIGINT)
-        print(f"ikopt: interrupted ({signal.Signals(signum).name}): no output replaced, "
-              "the staging folder removed", file=sys.stderr)  # fmt: skip
-        return 128 + signum
-    except Exception:  # a bug, not bad input: the traceback, then status 1
+        return _interrupted(received[0] if received else getattr(exc, "signum", signal.SIGINT))
+    except Exception as exc:
+        if received:  # the interruption surfaced as another error (raised inside a C call)
+            return _interrupted(received[0])
+        if isinstance(exc, IkoptError):
+            print(f"ikopt: error: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if isinstance(exc, OSError):  # the file system refused: full, read-only, missing
+            print(f"ikopt: error: {_os_error(exc)}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        # a bug, not bad input: the traceback, then status 1
         import traceback
 
         traceback.print_exc()
@@ -429,7 +430,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 class Terminated(KeyboardInterrupt):
-    """SIGTERM or SIGHUP, raised where the main thread is, so that it unwinds like Ctrl-C
+    """SIGINT, SIGTERM or SIGHUP, raised where the main thread is, so that it unwinds like Ctrl-C
     (staging folders removed, worker pools stopped); ``signum``: the signal."""
 
     def __init__(self, signum: int) -> None:
@@ -437,28 +438,39 @@ class Terminated(KeyboardInterrupt):
         self.signum = signum
 
 
+def _interrupted(signum: int) -> int:
+    print(f"ikopt: interrupted ({signal.Signals(signum).name}): no output replaced, "
+          "the staging folder removed", file=sys.stderr)  # fmt: skip
+    return 128 + signum
+
+
 @contextlib.contextmanager
-def _signals_as_interrupts():
-    """SIGTERM and SIGHUP raise :class:`Terminated` in this process while the block runs (a
-    second one while unwinding is ignored); a forked worker that inherited the handler dies of
-    the signal as by default. Only in the main thread (signal handlers live there)."""
+def _signals_as_interrupts(received: list[int]):
+    """SIGINT, SIGTERM and SIGHUP raise :class:`Terminated` in this process while the block
+    runs, each recorded in ``received`` (a second SIGTERM or SIGHUP while unwinding is ignored;
+    a second Ctrl-C raises again); a forked worker that inherited the handler acts as by
+    default. Only in the main thread (signal handlers live there)."""
     import threading
 
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    owner, seen = os.getpid(), []
+    owner = os.getpid()
 
     def handler(signum, frame):
         if os.getpid() != owner:  # a forked worker: the default action
+            if signum == signal.SIGINT:
+                raise KeyboardInterrupt
             signal.signal(signum, signal.SIG_DFL)
             os.kill(os.getpid(), signum)
             return
-        if not seen:
-            seen.append(signum)
+        first = not received
+        received.append(signum)
+        if first or signum == signal.SIGINT:
             raise Terminated(signum)
 
-    previous = {s: signal.signal(s, handler) for s in SIGNALS}
+    handled = [s for s in (signal.SIGINT, *SIGNALS) if signal.getsignal(s) is not None]
+    previous = {s: signal.signal(s, handler) for s in handled}
     try:
         yield
     finally:

@@ -485,3 +485,23 @@ def test_a_study_with_overwrite_keeps_its_records_out_of_the_replaced_folder(tmp
     assert files.read_output(target).kind == "workspace"
     assert len(list((target / "tasks").glob("*.pkl"))) == 2
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_a_signal_inside_a_solver_call_is_an_interruption(monkeypatch, capsys, sig):
+    """A signal that reaches the handler inside a C call (CasADi's Ipopt re-raises it as a
+    SystemError) is still reported as the interruption: one line, 128 + the signal."""
+    import ikopt.cli as cli
+
+    def solving(args):
+        try:
+            signal.raise_signal(sig)
+        except KeyboardInterrupt as exc:  # what the C extension turns it into
+            raise SystemError("returned a result with an exception set") from exc
+        return 0
+
+    monkeypatch.setitem(cli.COMMANDS, "run", solving)
+    assert main(["run", "any.yaml"]) == 128 + sig
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"ikopt: interrupted ({signal.Signals(sig).name}): no output replaced, "
+                   "the staging folder removed"]  # fmt: skip
