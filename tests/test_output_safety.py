@@ -505,3 +505,38 @@ def test_a_signal_inside_a_solver_call_is_an_interruption(monkeypatch, capsys, s
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"ikopt: interrupted ({signal.Signals(sig).name}): no output replaced, "
                    "the staging folder removed"]  # fmt: skip
+
+
+def test_a_full_disk_under_the_cache_is_a_warning_and_the_functions_still_come(
+    tmp_path, monkeypatch, caplog
+):
+    """ENOSPC while storing a cache entry (simulated): one warning naming the file; the built
+    functions are returned all the same."""
+    from ikopt.model import cache
+
+    monkeypatch.setenv("IKOPT_CACHE_DIR", str(tmp_path / "cache"))
+    cache.clear_memory()
+
+    def full(path, data, durable=False):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+
+    monkeypatch.setattr(cache, "atomic_write", full)
+    x = ca.SX.sym("x")
+    node = ca.Function("node_enospc", [x], [x * x * x])
+    built = [ca.Function("d_node_enospc", [x], [3 * x * x])]
+    with caplog.at_level(logging.WARNING, logger="ikopt.model.cache"):
+        functions, _, how = cache.node_functions(node, ["d_node_enospc"], lambda: built, False)
+    cache.clear_memory()
+    assert functions is built and how == "built"
+    assert "No space left on device" in caplog.text and "not cached" in caplog.text
+    assert not list((tmp_path / "cache").glob("*.json"))
+
+
+def test_a_rebuilt_view_stays_ikopt_s_own(tmp_path, config):
+    """``ikopt view --rebuild`` adds view.html to the result's marker, so the next run may
+    still replace the folder."""
+    out = tmp_path / "res"
+    assert run(out, config) == 0
+    assert main(["view", str(out), "--rebuild", "--no-open"]) == 0
+    assert "view.html" in json.loads((out / files.MARKER).read_text(encoding="utf-8"))["entries"]
+    assert run(out, config) == 0
