@@ -97,21 +97,51 @@ class Output:
     entries: tuple[str, ...] = ()
     partial: bool = False
     version: str = ""
+    #: every path below the entries (relative, ``/``-separated; None: not recorded)
+    below: frozenset[str] | None = None
 
 
 def _version() -> str:
     return str(getattr(sys.modules.get("ikopt"), "__version__", "unknown"))
 
 
-def write_marker(folder: Path, kind: str, entries: Iterable[str], partial: bool = False) -> None:
-    """Mark ``folder`` as an ikopt output of ``kind`` holding ``entries`` (names in it)."""
+def write_marker(
+    folder: Path,
+    kind: str,
+    entries: Iterable[str],
+    partial: bool = False,
+    below: Iterable[str] | None = None,
+) -> None:
+    """Mark ``folder`` as an ikopt output of ``kind`` holding ``entries`` (names in it) and,
+    in its sub-folders, the paths ``below`` (None: those found there now, but the task
+    records, which a study adds as they finish)."""
     if kind not in KINDS:
         raise ValueError(f"unknown output kind {kind!r} (known: {', '.join(KINDS)})")
+    entries = sorted(e for e in entries if e != MARKER)
+    if below is None:
+        below = _paths_below(Path(folder), entries)
     doc = {"kind": kind, "ikopt": _version(), "format": FORMAT, "partial": partial,
-           "entries": sorted(e for e in entries if e != MARKER)}  # fmt: skip
+           "entries": entries, "below": sorted(below)}  # fmt: skip
     path = Path(folder) / MARKER
     atomic_write(path, (json.dumps(doc, indent=1) + "\n").encode())
     os.chmod(path, 0o666 & ~_umask())
+
+
+#: The task records' folder of a study, and the names in it that are ikopt's.
+_RECORDS, _RECORD_NAMES = "tasks", ("*.pkl", "manifest.json", ".*.tmp")
+
+
+def _paths_below(folder: Path, entries: Iterable[str]) -> list[str]:
+    """Every path inside the sub-folders ``entries`` of ``folder`` (not the task records)."""
+    out = []
+    for name in entries:
+        top = folder / name
+        if name == _RECORDS or top.is_symlink() or not top.is_dir():
+            continue
+        for dirpath, dirnames, filenames in os.walk(top):
+            for n in dirnames + filenames:
+                out.append((Path(dirpath) / n).relative_to(folder).as_posix())
+    return out
 
 
 def _umask() -> int:
@@ -124,7 +154,8 @@ def add_entry(folder: Path, name: str) -> None:
     """Record in ``folder``'s marker that ikopt wrote ``name`` there later (a rebuilt view)."""
     out = read_output(folder)
     if out.kind is not None and (Path(folder) / MARKER).is_file() and name not in out.entries:
-        write_marker(folder, out.kind, (*out.entries, name), out.partial)
+        below = None if out.below is None else sorted(out.below)
+        write_marker(folder, out.kind, (*out.entries, name), out.partial, below)
 
 
 def read_output(folder: Path) -> Output:
@@ -136,10 +167,13 @@ def read_output(folder: Path) -> Output:
         try:
             doc = json.loads(path.read_text(encoding="utf-8"))
             kind, entries = doc["kind"], tuple(str(e) for e in doc["entries"])
+            below = doc.get("below")
+            below = None if below is None else frozenset(str(b) for b in below)
         except (OSError, ValueError, KeyError, TypeError):
             return Output(None)
         if kind in KINDS:
-            return Output(kind, entries, bool(doc.get("partial")), str(doc.get("ikopt", "")))
+            return Output(kind, entries, bool(doc.get("partial")), str(doc.get("ikopt", "")),
+                          below)  # fmt: skip
         return Output(None)
     for kind, (document, patterns) in _UNMARKED.items():
         if (folder / document).is_file():
@@ -151,12 +185,33 @@ def read_output(folder: Path) -> Output:
 
 
 def _is_nested_output(path: Path) -> bool:
-    return path.is_dir() and not path.is_symlink() and not _foreign(path, read_output(path))
+    if not path.is_dir() or path.is_symlink():
+        return False
+    out = read_output(path)
+    return out.kind is not None and not _foreign(path, out)
 
 
 def foreign_entries(folder: Path) -> list[str]:
     """The entries of the folder ``folder`` that ikopt did not write."""
     return _foreign(Path(folder), read_output(folder))
+
+
+def _foreign_below(folder: Path, top: Path, below: frozenset[str] | None) -> list[str]:
+    """The paths inside the output's sub-folder ``top`` that ikopt did not write: not among
+    those recorded (``below``; None, an output from before they were: none checked), in the
+    task records anything but records."""
+    if top.is_symlink() or not top.is_dir():
+        return []
+    found = []
+    for dirpath, dirnames, filenames in os.walk(top):
+        for n in dirnames + filenames:
+            rel = (Path(dirpath) / n).relative_to(folder).as_posix()
+            if top.name == _RECORDS:
+                if Path(dirpath) != top or not any(fnmatch.fnmatch(n, r) for r in _RECORD_NAMES):
+                    found.append(rel)
+            elif below is not None and rel not in below:
+                found.append(rel)
+    return found
 
 
 def _foreign(folder: Path, out: Output) -> list[str]:
@@ -166,7 +221,10 @@ def _foreign(folder: Path, out: Output) -> list[str]:
         return sorted(p.name for p in folder.iterdir())
     found = []
     for p in folder.iterdir():
-        if p.name == MARKER or any(fnmatch.fnmatch(p.name, e) for e in out.entries):
+        if p.name == MARKER:
+            continue
+        if any(fnmatch.fnmatch(p.name, e) for e in out.entries):
+            found += _foreign_below(folder, p, out.below)
             continue
         if _LEFTOVER.match(p.name) and (p / MARKER).is_file():
             continue  # ikopt's own staging (an export's, into a run result)

@@ -540,3 +540,22 @@ def test_a_rebuilt_view_stays_ikopt_s_own(tmp_path, config):
     assert main(["view", str(out), "--rebuild", "--no-open"]) == 0
     assert "view.html" in json.loads((out / files.MARKER).read_text(encoding="utf-8"))["entries"]
     assert run(out, config) == 0
+
+
+@pytest.mark.parametrize("where", ["figures/notes.txt", "tasks/notes.txt"])
+def test_a_user_file_inside_an_outputs_subfolder_is_seen(tmp_path, where):
+    """A file dropped into an output's sub-folder (its figures, its task records) makes the
+    folder refused, naming that file; the output without it is replaced."""
+    out = tmp_path / "ws"
+    with files.staged_folder(out, "workspace") as staging:
+        (staging / "figures").mkdir()
+        (staging / "figures" / "a.png").write_bytes(b"png")
+        (staging / "tasks").mkdir()
+        (staging / "tasks" / "b0.pkl").write_bytes(b"record")
+    files.check_target(out, "workspace")  # only ikopt's files: may be replaced
+    (out / where).write_text("mine", encoding="utf-8")
+    before = tree(tmp_path)
+    with pytest.raises(OutputError, match=where):
+        files.check_target(out, "workspace")
+    files.check_target(out, "workspace", overwrite=True)
+    assert tree(tmp_path) == before
