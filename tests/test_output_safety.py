@@ -559,3 +559,21 @@ def test_a_user_file_inside_an_outputs_subfolder_is_seen(tmp_path, where):
         files.check_target(out, "workspace")
     files.check_target(out, "workspace", overwrite=True)
     assert tree(tmp_path) == before
+
+
+@pytest.mark.parametrize("code", [errno.EACCES, errno.EROFS, errno.ENOSPC, errno.ELOOP],
+                         ids=["permission", "read-only", "full", "loop"])  # fmt: skip
+def test_a_refused_staging_folder_is_one_line(tmp_path, config, capsys, monkeypatch, code):
+    """The file system refusing the staging folder (simulated in-process: root ignores
+    permissions): exit 2, one line naming the path and the system's reason, nothing made."""
+    out = tmp_path / "results" / "res"
+    out.parent.mkdir()
+
+    def refused(prefix="", dir=None, **kwargs):
+        raise OSError(code, os.strerror(code), str(Path(dir) / prefix))
+
+    monkeypatch.setattr(files.tempfile, "mkdtemp", refused)
+    before = tree(tmp_path)
+    assert run(out, config) == 2
+    one_error_line(capsys.readouterr().err, str(out.parent), os.strerror(code))
+    assert tree(tmp_path) == before
