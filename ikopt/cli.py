@@ -121,12 +121,26 @@ def _overwrite_argument(parser: argparse.ArgumentParser) -> None:
     )  # fmt: skip
 
 
-def _check_out(out_dir: Path, kind: str, args, *inputs) -> None:
+def _inputs(config: Path, *problems, robots=(), settings=None) -> tuple[Path, ...]:
+    """The files a command reads, which no output may replace: the config, each problem's file
+    and robot file, the planner settings' files (a replayed trajectory, a KI file)."""
+    import dataclasses
+
+    found = [config]
+    for p in problems:
+        found += [p.source, p.robot.source]
+    found += [r.source for r in robots]
+    if dataclasses.is_dataclass(settings):
+        found += [getattr(settings, f.name) for f in dataclasses.fields(settings)]
+    return tuple(Path(p) for p in found
+                 if isinstance(p, (str, Path)) and str(p) and Path(p).exists())  # fmt: skip
+
+
+def _check_out(out_dir: Path, kind: str, args, inputs: tuple[Path, ...]) -> None:
     """Refuse (exit 2) an output path this command may not write, before any work is done."""
     from ikopt.files import check_target
 
-    protect = tuple(Path(p) for p in inputs if p)
-    check_target(out_dir, kind, getattr(args, "overwrite", False), protect)
+    check_target(out_dir, kind, getattr(args, "overwrite", False), inputs)
 
 
 def _execution_arguments(parser: argparse.ArgumentParser) -> None:
@@ -163,8 +177,8 @@ def cmd_run(args) -> int:
     from ikopt.report.writer import write_result
 
     run = load_run(args.config, out_dir=args.out, seed=args.seed, scheduler=args.scheduler)
-    inputs_used = tuple(Path(p) for p in (args.config, run.problem.source) if p)
-    _check_out(run.out_dir, "run", args, *inputs_used)
+    inputs_used = _inputs(args.config, run.problem, settings=run.settings)
+    _check_out(run.out_dir, "run", args, inputs_used)
     bar = ProgressBar(run.planner, sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
     with contextlib.ExitStack() as stack:
@@ -222,7 +236,7 @@ def cmd_pareto(args) -> int:
 
     cfg = load_pareto(args.config, out_dir=args.out, seed=args.seed, points=args.points,
                       scheduler=args.scheduler)  # fmt: skip
-    _check_out(cfg.out_dir, "pareto", args, args.config, cfg.problem.source)
+    _check_out(cfg.out_dir, "pareto", args, _inputs(args.config, cfg.problem))
     store = open_store(cfg, args.resume, args.overwrite)
     bar = ProgressBar("pareto", sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
@@ -257,7 +271,7 @@ def cmd_campaign(args) -> int:
     from ikopt.studies.campaign import open_store, run_campaign
 
     cfg = load_campaign(args.config, out_dir=args.out, scheduler=args.scheduler)
-    _check_out(cfg.out_dir, "campaign", args, args.config)
+    _check_out(cfg.out_dir, "campaign", args, _inputs(args.config, *cfg.problems))
     store = open_store(cfg, args.resume, args.overwrite)
     bar = ProgressBar("campaign", sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
@@ -292,7 +306,7 @@ def cmd_workspace(args) -> int:
 
     cfg = load_workspace(args.config, out_dir=args.out, lines=args.lines,
                          scheduler=args.scheduler)  # fmt: skip
-    _check_out(cfg.out_dir, "workspace", args, args.config)
+    _check_out(cfg.out_dir, "workspace", args, _inputs(args.config, robots=(cfg.robot,)))
     store = open_store(cfg, args.resume, args.overwrite)
     bar = ProgressBar("workspace", sys.stderr.isatty() or args.progress)
     start = time.perf_counter()

@@ -577,3 +577,21 @@ def test_a_refused_staging_folder_is_one_line(tmp_path, config, capsys, monkeypa
     assert run(out, config) == 2
     one_error_line(capsys.readouterr().err, str(out.parent), os.strerror(code))
     assert tree(tmp_path) == before
+
+
+def test_out_onto_the_folder_of_a_replayed_trajectory_is_refused(tmp_path, capsys):
+    """The folder holding a file the planner reads (the replayed trajectory) is an input's
+    folder: refused, even with --overwrite."""
+    data = tmp_path / "data"
+    data.mkdir()
+    trajectory = data / "lsv.csv"
+    trajectory.write_bytes(REPLAY_CSV.read_bytes())
+    config = tmp_path / "replay.yaml"
+    config.write_text(yaml.safe_dump({
+        "problem": str(PROBLEMS / "validation_line.yaml"),
+        "planner": {"kind": "replay", "trajectory": str(trajectory)},
+        "output": {"figures": False}}), encoding="utf-8")  # fmt: skip
+    before = tree(tmp_path)
+    assert run(data, config, "--overwrite") == 2
+    one_error_line(capsys.readouterr().err, str(data), "an input of this command")
+    assert tree(tmp_path) == before
