@@ -485,11 +485,44 @@ def _signals_as_interrupts(received: list[int]):
 
     handled = [s for s in (signal.SIGINT, *SIGNALS) if signal.getsignal(s) is not None]
     previous = {s: signal.signal(s, handler) for s in handled}
+    _HANDLING.append(owner)
     try:
         yield
     finally:
+        _HANDLING.remove(owner)
         for s, h in previous.items():
             signal.signal(s, h)
+
+
+#: The processes whose :func:`_signals_as_interrupts` block runs (this one, or none).
+_HANDLING: list[int] = []
+
+
+def _before_fork() -> None:
+    """SIGTERM and SIGHUP held in the forking thread, so that one sent to a new worker before
+    it has its default handlers back stays pending instead of being lost."""
+    if _HANDLING:
+        signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
+
+
+def _after_fork_in_parent() -> None:
+    if _HANDLING:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
+
+
+def _after_fork_in_child() -> None:
+    """A forked worker (a pool's) gets the default handlers back: SIGTERM ends it at once,
+    as a pool's terminate expects; then the held signals are delivered."""
+    if _HANDLING:
+        _HANDLING.clear()
+        for s in SIGNALS:
+            signal.signal(s, signal.SIG_DFL)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
+
+
+os.register_at_fork(before=_before_fork, after_in_parent=_after_fork_in_parent,
+                    after_in_child=_after_fork_in_child)  # fmt: skip
 
 
 def _os_error(exc: OSError) -> str:

@@ -79,19 +79,22 @@ def usable_dir() -> Path | None:
     folder = cache_dir()
     if folder is None:
         return None
-    if str(folder) not in _USABLE:
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
+    if _USABLE.get(str(folder)) is False:
+        return None
+    try:
+        folder.mkdir(parents=True, exist_ok=True)  # again each time: it may have been removed
+        if str(folder) not in _USABLE:
             fd, probe = tempfile.mkstemp(prefix=".probe.", dir=folder)
             os.close(fd)
             os.unlink(probe)
-            _USABLE[str(folder)] = True
-        except OSError as exc:
-            _USABLE[str(folder)] = False
-            log.warning("the cache folder %s is not usable (%s): running without the cache "
-                        "(set IKOPT_CACHE_DIR to a writable folder, or to off)",
-                        folder, exc.strerror or exc)  # fmt: skip
-    return folder if _USABLE[str(folder)] else None
+        _USABLE[str(folder)] = True
+    except OSError as exc:
+        _USABLE[str(folder)] = False
+        log.warning("the cache folder %s is not usable (%s): running without the cache "
+                    "(set IKOPT_CACHE_DIR to a writable folder, or to off)",
+                    folder, exc.strerror or exc)  # fmt: skip
+        return None
+    return folder
 
 
 def _store(path: Path, data: bytes) -> None:
