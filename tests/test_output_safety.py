@@ -595,3 +595,26 @@ def test_out_onto_the_folder_of_a_replayed_trajectory_is_refused(tmp_path, capsy
     assert run(data, config, "--overwrite") == 2
     one_error_line(capsys.readouterr().err, str(data), "an input of this command")
     assert tree(tmp_path) == before
+
+
+def _worker_handlers(_):
+    return (signal.getsignal(signal.SIGTERM) == signal.SIG_DFL,
+            signal.getsignal(signal.SIGHUP) == signal.SIG_DFL,
+            signal.getsignal(signal.SIGINT) is signal.default_int_handler,
+            signal.pthread_sigmask(signal.SIG_BLOCK, []))  # fmt: skip
+
+
+def test_forked_workers_get_the_default_handlers_back():
+    """A pool forked while the CLI handles SIGTERM: its workers have the default handlers and
+    no signal held (a pool's terminate ends them at once), the parent its own handler."""
+    import multiprocessing
+
+    import ikopt.cli as cli
+
+    with cli._signals_as_interrupts([]):
+        mine = signal.getsignal(signal.SIGTERM)
+        with multiprocessing.get_context("fork").Pool(2) as pool:
+            got = pool.map(_worker_handlers, range(2))
+        assert signal.getsignal(signal.SIGTERM) is mine
+        assert signal.pthread_sigmask(signal.SIG_BLOCK, []) == set()
+    assert got == [(True, True, True, set())] * 2
