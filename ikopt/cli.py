@@ -2,9 +2,11 @@
 ``info``, ``view``, ``export``, ``simulate``, ``configs`` and ``examples``.
 
 Exit statuses: 0 success; 2 bad input (one line on stderr naming the file or argument, the key
-and the value; nothing written); 3 the planner returned a non-success status (infeasible,
-singular, failed, iteration limit), the result folder is written all the same; 1 an internal
-error (a bug: please report it with the traceback); 130 interrupted.
+and the value; nothing written), an output path refused or a file-system error (one line naming
+the path); 3 the planner returned a non-success status (infeasible, singular, failed, iteration
+limit), the result folder is written all the same; 1 an internal error (a bug: please report it
+with the traceback); 130 interrupted (Ctrl-C, SIGINT), 143 terminated (SIGTERM), 129 hung up
+(SIGHUP): the staging folder removed, an older output left as it was.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import argparse
 import contextlib
 import logging
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -28,13 +31,16 @@ EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
 EXIT_NOT_SOLVED = 3
 EXIT_INTERRUPTED = 130
+#: The signals handled like Ctrl-C; the exit status is 128 + the signal's number.
+SIGNALS = (signal.SIGTERM, signal.SIGHUP)
 
 
 DESCRIPTION = (
     "Energy-optimal motion planning for redundant robot arms: solve a problem (run), trace a "
     "Pareto front (pareto), run the local methods over a problem set (campaign) or a workspace "
     "study (workspace), check a config (validate), describe a robot (info), open or export a "
-    "result (view, export), list the shipped configs (configs) and examples (examples)."
+    "result (view, export), replay it in MuJoCo (simulate), list the shipped configs (configs) "
+    "and examples (examples)."
 )
 EPILOG = """\
 CONFIG arguments take a file or the name of a shipped config or problem (ikopt configs lists
@@ -45,10 +51,12 @@ exit statuses:
   1    internal error (a bug: the traceback is printed; please report it), or with
        export --strict a violated check
   2    bad input: one line on stderr naming the file or argument, the key and the value;
-       nothing written
+       nothing written; or an output path refused (not ikopt's output of that kind:
+       --overwrite), or a file-system error (one line naming the path)
   3    run: the planner returned a non-success status (infeasible, singular, failed,
        iteration limit); the result folder is written all the same
-  130  interrupted (Ctrl-C)
+  129  hung up (SIGHUP), 130 interrupted (Ctrl-C, SIGINT), 143 terminated (SIGTERM):
+       the staging folder removed, an older output left as it was
 """
 
 
@@ -105,6 +113,7 @@ def _parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="solve a run config and write its result folder")
     run.add_argument("config", type=Path, metavar="CONFIG", help=CONFIG_HELP)
     run.add_argument("--out", type=Path, default=None, help="result folder (overrides the config)")
+    _overwrite_argument(run)
     run.add_argument("--seed", type=int, default=None, help="random seed (overrides the config)")
     run.add_argument("--no-figures", action="store_true", help="skip the figures")
     run.add_argument("--no-view", action="store_true", help="skip the 3-D view (view.html)")
@@ -116,6 +125,7 @@ def _parser() -> argparse.ArgumentParser:
     par = sub.add_parser("pareto", help="trace a bi-objective Pareto front (epsilon-constraint)")
     par.add_argument("config", type=Path, metavar="CONFIG", help=CONFIG_HELP)
     par.add_argument("--out", type=Path, default=None, help="result folder (overrides the config)")
+    _overwrite_argument(par)
     par.add_argument("--seed", type=int, default=None, help="random seed (overrides the config)")
     par.add_argument("--points", type=int, default=None,
                      help="levels per direction k (overrides the config)")  # fmt: skip
@@ -125,6 +135,7 @@ def _parser() -> argparse.ArgumentParser:
     cam = sub.add_parser("campaign", help="run local methods over a problem set (chapter 6)")
     cam.add_argument("config", type=Path, metavar="CONFIG", help=CONFIG_HELP)
     cam.add_argument("--out", type=Path, default=None, help="result folder (overrides the config)")
+    _overwrite_argument(cam)
     cam.add_argument("--no-figures", action="store_true", help="skip the figures")
     cam.add_argument("--progress", action="store_true", help=PROGRESS_HELP)
     _execution_arguments(cam)
@@ -133,6 +144,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     ws.add_argument("config", type=Path, metavar="CONFIG", help=CONFIG_HELP)
     ws.add_argument("--out", type=Path, default=None, help="result folder (overrides the config)")
+    _overwrite_argument(ws)
     ws.add_argument("--no-figures", action="store_true", help="skip the figures")
     ws.add_argument(
         "--lines", type=int, default=None, help="number of directions D (overrides the config)"
@@ -210,6 +222,36 @@ def cmd_examples(args) -> int:
     return EXIT_SUCCESS
 
 
+def _overwrite_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--overwrite", action="store_true",
+        help="replace an existing --out folder that is not an older output of this command "
+        "(never a file, an input's folder, the working or home folder)",
+    )  # fmt: skip
+
+
+def _inputs(config: Path, *problems, robots=(), settings=None) -> tuple[Path, ...]:
+    """The files a command reads, which no output may replace: the config, each problem's file
+    and robot file, the planner settings' files (a replayed trajectory, a KI file)."""
+    import dataclasses
+
+    found = [config]
+    for p in problems:
+        found += [p.source, p.robot.source]
+    found += [r.source for r in robots]
+    if dataclasses.is_dataclass(settings):
+        found += [getattr(settings, f.name) for f in dataclasses.fields(settings)]
+    return tuple(Path(p) for p in found
+                 if isinstance(p, (str, Path)) and str(p) and Path(p).exists())  # fmt: skip
+
+
+def _check_out(out_dir: Path, kind: str, args, inputs: tuple[Path, ...]) -> None:
+    """Refuse (exit 2) an output path this command may not write, before any work is done."""
+    from ikopt.files import check_target
+
+    check_target(out_dir, kind, getattr(args, "overwrite", False), inputs)
+
+
 def _execution_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--scheduler", default=None, metavar="ADDRESS",
@@ -244,6 +286,8 @@ def cmd_run(args) -> int:
     from ikopt.report.writer import write_result
 
     run = load_run(args.config, out_dir=args.out, seed=args.seed, scheduler=args.scheduler)
+    inputs_used = _inputs(args.config, run.problem, settings=run.settings)
+    _check_out(run.out_dir, "run", args, inputs_used)
     bar = ProgressBar(run.planner, sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
     with contextlib.ExitStack() as stack:
@@ -259,7 +303,7 @@ def cmd_run(args) -> int:
         inputs["executor"] = described
     out = write_result(
         run.out_dir, result, run.problem, inputs, run.figures and not args.no_figures,
-        with_view=not args.no_view,
+        with_view=not args.no_view, overwrite=args.overwrite, protect=inputs_used,
     )  # fmt: skip
     s = result.evaluation.summary()
     print(f"{run.problem.name}: {result.planner} {result.status.value} - {result.message}")
@@ -301,7 +345,8 @@ def cmd_pareto(args) -> int:
 
     cfg = load_pareto(args.config, out_dir=args.out, seed=args.seed, points=args.points,
                       scheduler=args.scheduler)  # fmt: skip
-    store = open_store(cfg, args.resume)
+    _check_out(cfg.out_dir, "pareto", args, _inputs(args.config, cfg.problem))
+    store = open_store(cfg, args.resume, args.overwrite)
     bar = ProgressBar("pareto", sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
     problem = IbgkpBiObjective(cfg.problem, cfg.objectives, cfg.settings, seed=cfg.seed)
@@ -315,7 +360,7 @@ def cmd_pareto(args) -> int:
     wall = time.perf_counter() - start
     out = write_pareto(
         cfg.out_dir, front, cfg, {"total": wall, **front.timings},
-        cfg.figures and not args.no_figures, store,
+        cfg.figures and not args.no_figures, store, args.overwrite,
     )  # fmt: skip
     bad = sum(not p.feasible for p in front.points)
     print(
@@ -335,7 +380,8 @@ def cmd_campaign(args) -> int:
     from ikopt.studies.campaign import open_store, run_campaign
 
     cfg = load_campaign(args.config, out_dir=args.out, scheduler=args.scheduler)
-    store = open_store(cfg, args.resume)
+    _check_out(cfg.out_dir, "campaign", args, _inputs(args.config, *cfg.problems))
+    store = open_store(cfg, args.resume, args.overwrite)
     bar = ProgressBar("campaign", sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
     with _open_executor(cfg.executor) as executor:
@@ -343,7 +389,7 @@ def cmd_campaign(args) -> int:
     wall = time.perf_counter() - start
     out = write_campaign(
         cfg.out_dir, result, cfg, {"total": wall, **result.timings},
-        cfg.figures and not args.no_figures, store,
+        cfg.figures and not args.no_figures, store, args.overwrite,
     )  # fmt: skip
     print(markdown_tables(result))
     print(_task_counts(result.timings))
@@ -369,7 +415,8 @@ def cmd_workspace(args) -> int:
 
     cfg = load_workspace(args.config, out_dir=args.out, lines=args.lines,
                          scheduler=args.scheduler)  # fmt: skip
-    store = open_store(cfg, args.resume)
+    _check_out(cfg.out_dir, "workspace", args, _inputs(args.config, robots=(cfg.robot,)))
+    store = open_store(cfg, args.resume, args.overwrite)
     bar = ProgressBar("workspace", sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
     with _open_executor(cfg.executor) as executor:
@@ -378,8 +425,9 @@ def cmd_workspace(args) -> int:
     stats = [workspace_statistics(w) for w in result.workspaces]
     timings = {**result.timings, "run": run_s, "statistics": time.perf_counter() - start - run_s}
     out = write_workspace(
-        cfg.out_dir, result, stats, cfg, timings, cfg.figures and not args.no_figures, store
-    )
+        cfg.out_dir, result, stats, cfg, timings, cfg.figures and not args.no_figures, store,
+        args.overwrite,
+    )  # fmt: skip
     wall = time.perf_counter() - start
     for w in result.workspaces:
         rules = ", ".join(f"{k} {v}" for k, v in sorted(rule_counts(w).items()))
@@ -483,24 +531,122 @@ def main(argv: list[str] | None = None) -> int:
         level=logging.INFO if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
+    received: list[int] = []
     try:
-        return COMMANDS[args.command](args)
-    except IkoptError as exc:
-        print(f"ikopt: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except BrokenPipeError:  # the output's reader has gone (ikopt configs | head)
-        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 (no flush error at exit)
-        return EXIT_SUCCESS
-    except KeyboardInterrupt:
-        print("ikopt: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except Exception:  # a bug, not bad input: the traceback, then status 1
+        with _signals_as_interrupts(received):
+            return COMMANDS[args.command](args)
+    except KeyboardInterrupt as exc:
+        return _interrupted(received[0] if received else getattr(exc, "signum", signal.SIGINT))
+    except Exception as exc:
+        if received:  # the interruption surfaced as another error (raised inside a C call)
+            return _interrupted(received[0])
+        if isinstance(exc, IkoptError):
+            print(f"ikopt: error: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        if isinstance(exc, BrokenPipeError):  # the output's reader has gone (ikopt configs | head)
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 (no flush error at exit)
+            return EXIT_SUCCESS
+        if isinstance(exc, OSError):  # the file system refused: full, read-only, missing
+            print(f"ikopt: error: {_os_error(exc)}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        # a bug, not bad input: the traceback, then status 1
         import traceback
 
         traceback.print_exc()
         print("ikopt: internal error (a bug: please report it with the traceback above)",
               file=sys.stderr)  # fmt: skip
         return EXIT_INTERNAL
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGINT, SIGTERM or SIGHUP, raised where the main thread is, so that it unwinds like Ctrl-C
+    (staging folders removed, worker pools stopped); ``signum``: the signal."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _interrupted(signum: int) -> int:
+    print(f"ikopt: interrupted ({signal.Signals(signum).name}): no output replaced, "
+          "the staging folder removed", file=sys.stderr)  # fmt: skip
+    return 128 + signum
+
+
+@contextlib.contextmanager
+def _signals_as_interrupts(received: list[int]):
+    """SIGINT, SIGTERM and SIGHUP raise :class:`Terminated` in this process while the block
+    runs, each recorded in ``received`` (a second SIGTERM or SIGHUP while unwinding is ignored;
+    a second Ctrl-C raises again); a forked worker that inherited the handler acts as by
+    default. Only in the main thread (signal handlers live there)."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    owner = os.getpid()
+
+    def handler(signum, frame):
+        if os.getpid() != owner:  # a forked worker: the default action
+            if signum == signal.SIGINT:
+                raise KeyboardInterrupt
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+            return
+        first = not received
+        received.append(signum)
+        if first or signum == signal.SIGINT:
+            raise Terminated(signum)
+
+    handled = [s for s in (signal.SIGINT, *SIGNALS) if signal.getsignal(s) is not None]
+    previous = {s: signal.signal(s, handler) for s in handled}
+    _HANDLING.append(owner)
+    try:
+        yield
+    finally:
+        _HANDLING.remove(owner)
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+#: The processes whose :func:`_signals_as_interrupts` block runs (this one, or none).
+_HANDLING: list[int] = []
+
+
+def _before_fork() -> None:
+    """SIGTERM and SIGHUP held in the forking thread, so that one sent to a new worker before
+    it has its default handlers back stays pending instead of being lost."""
+    if _HANDLING:
+        signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
+
+
+def _after_fork_in_parent() -> None:
+    if _HANDLING:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
+
+
+def _after_fork_in_child() -> None:
+    """A forked worker (a pool's) gets the default handlers back: SIGTERM ends it at once,
+    as a pool's terminate expects; then the held signals are delivered."""
+    if _HANDLING:
+        _HANDLING.clear()
+        for s in SIGNALS:
+            signal.signal(s, signal.SIG_DFL)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, SIGNALS)
+
+
+os.register_at_fork(before=_before_fork, after_in_parent=_after_fork_in_parent,
+                    after_in_child=_after_fork_in_child)  # fmt: skip
+
+
+def _os_error(exc: OSError) -> str:
+    """One line naming the path (both paths of a rename) and the system's reason."""
+    where = "" if exc.filename is None else str(exc.filename)
+    if exc.filename2 is not None:
+        where = f"{where} -> {exc.filename2}"
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    return f"{where}: {reason}" if where else reason
 
 
 if __name__ == "__main__":

@@ -90,9 +90,10 @@ def _executor(args):
 
 def cmd_simulate(args) -> int:
     from ikopt.errors import ConfigError
+    from ikopt.files import check_target
     from ikopt.results.export import check_rate
     from ikopt.simulation.api import exported_plan
-    from ikopt.simulation.files import check_out_dir, summary_lines, write_simulation
+    from ikopt.simulation.files import summary_lines, write_simulation
     from ikopt.simulation.mjcf import mujoco_module
     from ikopt.simulation.replay import parse_model_error, replay
 
@@ -103,7 +104,9 @@ def cmd_simulate(args) -> int:
         raise ConfigError("command line", "--samples", args.samples, "must be positive")
     if args.processes < 1:
         raise ConfigError("command line", "--processes", args.processes, "must be positive")
-    check_out_dir(args.out if args.out is not None else Path(args.result) / "simulation")
+    # refused before any work (only an earlier ikopt simulate output is replaced)
+    check_target(args.out if args.out is not None else Path(args.result) / "simulation",
+                 "simulation", protect=(Path(args.result) / "result.json",))  # fmt: skip
     problem, plan = exported_plan(args.result, args.rate, args.optimum)
     scene = None
     if args.contacts:

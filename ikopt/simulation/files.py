@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ikopt.errors import ConfigError
 from ikopt.files import staged_folder
 from ikopt.simulation.replay import Simulation
 
@@ -87,22 +86,15 @@ def figure(sim: Simulation, path: Path) -> None:
     plt.close(fig)
 
 
-def check_out_dir(out: Path) -> Path:
-    """``out`` may be replaced only when ikopt simulate wrote it (it holds :data:`MARKER`)."""
-    if out.exists() and not (out.is_dir() and (out / MARKER).is_file()):
-        raise ConfigError("command line", "--out", str(out),
-                          f"exists and was not written by ikopt simulate (no {MARKER})")  # fmt: skip
-    return out
-
-
 def write_simulation(sim: Simulation, out_dir: str | Path | None = None,
                      figures: bool = True, extra: dict | None = None) -> Path:  # fmt: skip
     """Write the replay into ``out_dir`` (default: ``simulation/`` in the result folder); the
     ``extra`` files (name -> text) go with it. Returns the folder."""
     from ikopt.report.writer import jsonable
 
-    out = check_out_dir(Path(out_dir) if out_dir is not None else sim.plan.source / FOLDER)
-    with staged_folder(out) as stage:
+    out = Path(out_dir) if out_dir is not None else sim.plan.source / FOLDER
+    # replaces only an earlier ikopt simulate output (ikopt.files.check_target)
+    with staged_folder(out, "simulation", protect=(sim.plan.source / "result.json",)) as stage:
         (stage / "simulation.csv").write_text(csv_text(sim), encoding="utf-8")
         for name, text in (extra or {}).items():
             (stage / name).write_text(text, encoding="utf-8")
