@@ -13,6 +13,7 @@ import hashlib
 import json
 import logging
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -75,8 +76,18 @@ def run(out: Path, config: Path, *extra: str) -> int:
     return main(["run", str(config), "--out", str(out), "--no-view", *extra])
 
 
+#: A progress line of ikopt's off a terminal ("replay: 1/1 done (100%) in 0.0 s"): the work
+#: the command did before it failed, not a message about the failure.
+PROGRESS = re.compile(r"^[\w-]+: \d+/\d+ done \(\d+%\) in [\d.]+ s$")
+
+
+def messages(err: str) -> list[str]:
+    """stderr's lines but the progress lines."""
+    return [line for line in err.strip().splitlines() if not PROGRESS.match(line)]
+
+
 def one_error_line(err: str, *needles: str) -> None:
-    lines = err.strip().splitlines()
+    lines = messages(err)
     assert len(lines) == 1 and lines[0].startswith("ikopt: error: "), err
     for needle in needles:
         assert needle in lines[0], (needle, lines[0])
@@ -171,6 +182,7 @@ def test_an_older_result_holding_a_user_file_is_refused(tmp_path, config, capsys
     """A user's file added to an older result would go with it: refused, naming the file."""
     out = tmp_path / "res"
     assert run(out, config) == 0
+    capsys.readouterr()  # the setup's own output (its progress lines)
     (out / "my_analysis.py").write_text("print(1)\n", encoding="utf-8")
     before = tree(tmp_path)
     assert run(out, config) == 2
@@ -192,7 +204,9 @@ def test_another_kind_of_output_is_refused(tmp_path, config, capsys):
     """A run onto an export's folder (another kind): refused without --overwrite."""
     out = tmp_path / "res"
     assert run(out, config) == 0
+    capsys.readouterr()  # the setup's own output (its progress lines)
     assert main(["export", str(out), "--rate", "50", "--out", str(tmp_path / "exp")]) == 0
+    capsys.readouterr()  # the setup's own output (its progress lines)
     capsys.readouterr()
     before = tree(tmp_path)
     assert run(tmp_path / "exp", config) == 2
@@ -315,7 +329,7 @@ def test_a_signal_mid_write_keeps_the_old_result(tmp_path, config, sig):
             proc.kill()
             proc.wait()
     assert proc.returncode == 128 + sig, err.decode()
-    lines = err.decode().strip().splitlines()
+    lines = messages(err.decode())
     assert lines == [f"ikopt: interrupted ({signal.Signals(sig).name}): no output replaced, "
                      "the staging folder removed"]  # fmt: skip
     assert tree(tmp_path / "results") == before
@@ -363,6 +377,7 @@ def test_a_full_disk_is_one_line_and_keeps_the_old_result(tmp_path, config, caps
     exit 2, one line naming the output, the old result byte-identical, no staging left."""
     out = tmp_path / "res"
     assert run(out, config) == 0
+    capsys.readouterr()  # the setup's own output (its progress lines)
     before = tree(tmp_path)
     capsys.readouterr()
 
@@ -477,6 +492,7 @@ def test_a_study_with_overwrite_keeps_its_records_out_of_the_replaced_folder(tmp
     RecordStore.write = write
     try:
         assert main(["workspace", str(cfg), "--out", str(target), "--overwrite"]) == 0
+        capsys.readouterr()  # the setup's own output (its progress lines)
     finally:
         RecordStore.write = real_write
     assert seen and all(home != target for home, _ in seen)
