@@ -96,6 +96,8 @@ _EXPORTS = {
     "VariationalSettings": "ikopt.planners",
     "ReplayPlanner": "ikopt.planners",
     "ReplaySettings": "ikopt.planners",
+    "NlpPlanner": "ikopt.planners",
+    "NlpSettings": "ikopt.planners",
     "evaluate": "ikopt.evaluation",
     "Evaluation": "ikopt.evaluation",
     "JointTrajectory": "ikopt.evaluation",

@@ -3,6 +3,7 @@ limit violations and the problem's objective. Every planner's result goes throug
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -80,6 +81,7 @@ class Evaluation:
     violations: dict[str, float]
     series: NodeSeries | None = field(default=None, repr=False, compare=False)
     clearance: dict | None = None
+    continuity: Continuity | None = None
 
     def integral(self, cost) -> float:
         """The integral of any :class:`~ikopt.costs.Cost` along the trajectory (numeric)."""
@@ -127,6 +129,8 @@ class Evaluation:
         })  # fmt: skip
         if self.clearance is not None:
             out["clearance"] = self.clearance
+        if self.continuity is not None:
+            out["continuity"] = self.continuity.summary()
         if self.series is not None and self.series.robot.actuators is not None:
             out["electrical"] = electrical_summary(self.series, self.weights)
         return out
@@ -193,6 +197,131 @@ def evaluate(problem: Problem, traj: JointTrajectory) -> Evaluation:
         violations=viol,
         series=series,
         clearance=clearance_report(problem, traj),
+        continuity=continuity(problem, traj.t, traj.q),
+    )
+
+
+#: The tracking between the nodes is checked on the cubic spline through them (the export's
+#: interpolation) at this many points inside every interval (1/4, 1/2 and 3/4 of the step).
+CONTINUITY_POINTS = 3
+
+#: Default tolerance [m] and [rad] of the tracking between the nodes (planners whose nodes
+#: track the task exactly: IBGKP, the variational method, one NLP solve). A smooth optimum's
+#: spline leaves the path by far less (below 1e-5 on the shipped problems at their grids); a
+#: jump between two branches of the self-motion manifold by a large part of the arm's reach.
+CONTINUITY_TOLERANCE = 1e-3
+
+#: Relative slack on the step a velocity bound allows (rounding of the bound's own check).
+STEP_SLACK = 1e-6
+
+
+@dataclass(frozen=True)
+class Continuity:
+    """Whether a motion is continuous between its nodes.
+
+    max_step (nv,) [rad]: the largest step of each joint between two nodes; step_limit (nv,)
+    [rad]: the step its velocity bound allows in one interval (the robot's velocity limit or
+    the problem's joint-velocity bound, the smaller, times the step; ``inf`` where neither
+    exists); step_ratio: the worst step over its limit (0 without limits), at ``step_time``
+    [s] (the interval's end) and joint ``step_joint``; between_error: the largest tracking norm
+    (the task's: [m], or the larger of [m] and [rad]) of the cubic spline through the nodes at
+    :data:`CONTINUITY_POINTS` points inside every interval, at ``between_time`` [s].
+    """
+
+    max_step: np.ndarray
+    step_limit: np.ndarray
+    step_ratio: float
+    step_time: float
+    step_joint: int
+    between_error: float
+    between_time: float
+
+    def ok(self, tolerance: float = CONTINUITY_TOLERANCE) -> bool:
+        """No step beyond its velocity bound and the tracking between the nodes within
+        ``tolerance`` [m] and [rad]."""
+        return self.step_ratio <= 1.0 + STEP_SLACK and self.between_error <= tolerance
+
+    def message(self, tolerance: float = CONTINUITY_TOLERANCE) -> str:
+        """One line: why the motion is not continuous ('' when it is)."""
+        if self.step_ratio > 1.0 + STEP_SLACK:
+            j = self.step_joint
+            return (f"discontinuous: joint {j + 1} steps {self.max_step[j]:.3g} rad between "
+                    f"two nodes (at t = {self.step_time:.4g} s), {self.step_ratio:.3g} times "
+                    "what its velocity bound allows")  # fmt: skip
+        if self.between_error > tolerance:
+            return (f"discontinuous: between the nodes the motion leaves the task by "
+                    f"{self.between_error:.3g} (m or rad) at t = {self.between_time:.4g} s "
+                    f"(tolerance {tolerance:g}; largest joint step {self.max_step.max():.3g} "
+                    "rad)")  # fmt: skip
+        return ""
+
+    def summary(self) -> dict:
+        finite = np.isfinite(self.step_limit)
+        return {
+            "max_joint_step_rad": float(self.max_step.max()),
+            "max_joint_step_per_joint_rad": self.max_step.tolist(),
+            "step_limit_per_joint_rad": [float(v) if f else None
+                                         for v, f in zip(self.step_limit, finite)],
+            "step_ratio": self.step_ratio,
+            "max_between_nodes_tracking": self.between_error,
+            "max_between_nodes_tracking_at_s": self.between_time,
+        }  # fmt: skip
+
+
+def velocity_bound(problem: Problem) -> np.ndarray:
+    """Per velocity coordinate, the smaller of the robot's velocity limit and the problem's
+    joint-velocity bound [rad/s] (``inf`` where neither is finite)."""
+    bound = np.asarray(problem.robot.limits.velocity, dtype=float).copy()
+    c = problem.constraint("joint_velocity")
+    if c is not None:
+        bound = np.minimum(bound, np.asarray(c.limit, dtype=float))
+    return bound
+
+
+def joint_steps(robot, q: np.ndarray) -> np.ndarray:
+    """The joint motion (nodes - 1, nv) [rad] between consecutive nodes of q (nodes, nq):
+    differences of the coordinates, Pinocchio's difference where nq != nv (a floating base)."""
+    if robot.nq == robot.nv:
+        return np.diff(q, axis=0)
+    import pinocchio as pin
+
+    return np.array([pin.difference(robot.model, a, b) for a, b in itertools.pairwise(q)])
+
+
+def continuity(problem: Problem, t: np.ndarray, q: np.ndarray) -> Continuity:
+    """The :class:`Continuity` of the motion through (t (nodes,) [s], q (nodes, nq) [rad])."""
+    from ikopt.transcription.spline import cubic_spline
+
+    robot, task = problem.robot, problem.task
+    t, q = np.asarray(t, dtype=float), np.asarray(q, dtype=float)
+    steps = np.abs(joint_steps(robot, q))
+    max_step = steps.max(axis=0)
+    limit = velocity_bound(problem)[None, :] * np.diff(t)[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(np.isfinite(limit), steps / limit, 0.0)
+    ratio = np.nan_to_num(ratio, nan=0.0, posinf=np.inf)
+    k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+    frac = np.arange(1, CONTINUITY_POINTS + 1) / (CONTINUITY_POINTS + 1)
+    ts = (t[:-1, None] + np.diff(t)[:, None] * frac[None, :]).ravel()
+    cyclic = problem.initial.kind is InitialKind.CYCLIC and np.allclose(q[-1], q[0], atol=1e-6)
+    Q = q.copy()
+    if cyclic:
+        Q[-1] = Q[0]
+    Qs = cubic_spline(t, Q, ts, periodic=cyclic)
+    if robot.nq != robot.nv:
+        import pinocchio as pin
+
+        Qs = np.array([pin.normalize(robot.model, x) for x in Qs])
+    err = task.tracking_norm(task.difference(task.reference(ts).value, task.values(robot, Qs)))
+    i = int(np.argmax(err))
+    return Continuity(
+        max_step=max_step,
+        step_limit=np.min(limit, axis=0),
+        step_ratio=float(ratio[k, j]),
+        step_time=float(t[k + 1]),
+        step_joint=int(j),
+        between_error=float(err[i]),
+        between_time=float(ts[i]),
     )
 
 

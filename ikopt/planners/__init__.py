@@ -12,6 +12,7 @@ from ikopt.errors import IkoptError
 from ikopt.planners.base import Planner, Result, Status
 from ikopt.planners.ibgkp import IbgkpPlanner, IbgkpSettings
 from ikopt.planners.local import LocalPlanner, LocalSettings, MethodKind
+from ikopt.planners.nlp import NlpPlanner, NlpSettings
 from ikopt.planners.replay import ReplayPlanner, ReplaySettings
 from ikopt.planners.variational import VariationalPlanner, VariationalSettings
 from ikopt.problem.problem import Problem
@@ -25,7 +26,7 @@ def register_planner(cls: type[Planner]) -> type[Planner]:
     return cls
 
 
-for _cls in (ReplayPlanner, LocalPlanner, IbgkpPlanner, VariationalPlanner):
+for _cls in (ReplayPlanner, LocalPlanner, IbgkpPlanner, VariationalPlanner, NlpPlanner):
     register_planner(_cls)
 
 
@@ -52,7 +53,8 @@ def plan(
 
     Args:
         problem: robot + task + costs + constraints + boundary conditions.
-        planner: a planner kind (``"ibgkp"``, ``"local"``, ``"variational"``, ``"replay"``) or a
+        planner: a planner kind (``"ibgkp"``, ``"local"``, ``"variational"``, ``"replay"``,
+            ``"nlp"``) or a
             :class:`Planner` instance (then ``settings`` must be empty).
         seed: random seed of the planner (IBGKP's candidates and multi-start).
         progress: optional callable ``progress(done, total)``.
@@ -124,6 +126,8 @@ __all__ = [
     "LocalPlanner",
     "LocalSettings",
     "MethodKind",
+    "NlpPlanner",
+    "NlpSettings",
     "Planner",
     "ReplayPlanner",
     "ReplaySettings",

@@ -20,6 +20,10 @@ class Status(Enum):
     INFEASIBLE = "infeasible"  # best point found violates constraints
     MAX_ITERATIONS = "max_iterations"
     SINGULAR = "singular"  # a local method hit a singularity rule (thesis §6.3.3)
+    # the nodes may track the task, but the motion between them does not: a joint steps more
+    # than its velocity bound allows, or the spline through the nodes leaves the task
+    # (ikopt.evaluation.Continuity); never a success
+    DISCONTINUOUS = "discontinuous"
     FAILED = "failed"
 
 

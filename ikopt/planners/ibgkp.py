@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from ikopt.evaluation import JointTrajectory, evaluate
+from ikopt.evaluation import JointTrajectory, continuity, evaluate
 from ikopt.execution import Executor, InProcessExecutor, ProcessExecutor
 from ikopt.execution.processes import can_fork
 from ikopt.local.methods import random_spd
@@ -278,9 +278,11 @@ def same_motion(problem: Problem, joint_tol: float):
     return same
 
 
-def _status(outcome: SolveOutcome) -> Status:
+def outcome_status(outcome: SolveOutcome, continuous: bool = True) -> Status:
+    """The status of one NLP outcome: success when Ipopt converged within the violation
+    tolerance and the motion is ``continuous`` between the nodes (else ``discontinuous``)."""
     if outcome.converged and outcome.violation <= 1e-6:
-        return Status.SUCCESS
+        return Status.SUCCESS if continuous else Status.DISCONTINUOUS
     if "Maximum_Iterations" in outcome.status:
         return Status.MAX_ITERATIONS
     if "Infeasible" in outcome.status or outcome.violation > 1e-6:
@@ -365,7 +367,7 @@ class IbgkpPlanner(Planner):
             optima = self._refine_level(optima, trans, nxt, n, cyclic, resolve)
             timings[f"level_{li}"] = time.perf_counter() - t0
             trans = nxt
-        keep = self._final_optima(optima)
+        keep = self._final_optima(optima, problem, trans.t)
         reports, trajectories, evaluations = self._optimum_reports(problem, trans, keep, cyclic)
         timings["total"] = sum(v for k, v in timings.items())
         details = {
@@ -388,14 +390,17 @@ class IbgkpPlanner(Planner):
             "optima": reports,
         }
         head = keep[0].outcome
+        status = outcome_status(head, evaluations[0].continuity.ok())
+        message = "" if status is not Status.DISCONTINUOUS else (
+            "; best " + evaluations[0].continuity.message())
         return Result(
             planner=self.kind,
-            status=_status(head),
+            status=status,
             trajectory=trajectories[0],
             evaluation=evaluations[0],
             iterations=sum(h["iterations"] for h in reports[0]["levels"]),
             message=f"{len(keep)} distinct optima; best objective {head.objective:.6g} "
-            f"({head.status}, violation {head.violation:.2g})",
+            f"({head.status}, violation {head.violation:.2g}){message}",
             timings=timings,
             details=details,
             optima=trajectories,
@@ -543,14 +548,17 @@ class IbgkpPlanner(Planner):
             optima = [o for o in optima + found if id(o.outcome) in kept_ids] + unconverged
         return optima
 
-    def _final_optima(self, optima: list[Optimum]) -> list[Optimum]:
-        """The final level's distinct optima, converged first, then by objective."""
+    def _final_optima(self, optima: list[Optimum], problem: Problem, t) -> list[Optimum]:
+        """The final level's distinct optima, converged first, then those continuous between
+        the nodes (:func:`~ikopt.evaluation.continuity`, on the final grid ``t`` [s]), then by
+        objective."""
         s: IbgkpSettings = self.settings
         final = cluster(
             [o.outcome for o in optima], s.cluster_cost_rtol, s.cluster_joint_tol, self._same
         )
         keep = [o for o in optima if any(o.outcome is f for f in final)] or optima
-        keep.sort(key=lambda o: (not o.outcome.converged, o.outcome.objective))
+        jumps = {id(o): not continuity(problem, t, o.outcome.Q).ok() for o in keep}
+        keep.sort(key=lambda o: (not o.outcome.converged, jumps[id(o)], o.outcome.objective))
         return keep
 
     def _optimum_reports(self, problem: Problem, trans: Transcription, keep, cyclic: bool):
@@ -573,6 +581,8 @@ class IbgkpPlanner(Planner):
                     "torque_integral_N2m2s": ev.torque_integral,
                     "torque_friction_integral_N2m2s": ev.torque_friction_integral,
                     "status": opt.outcome.status,
+                    "continuous": ev.continuity.ok(),
+                    "continuity": ev.continuity.summary(),
                     "iterations": opt.outcome.iterations,
                     "max_constraint_violation": opt.outcome.violation,
                     "max_node_tracking_error_m": opt.outcome.tracking_error,  # tracking norm

@@ -329,7 +329,8 @@ class LocalPlanner(Planner):
         )
 
     def _status(self, ev, singular: bool, fired) -> tuple[Status, str]:
-        """Singular (a singularity rule fired), stopped, off the path, infeasible or success."""
+        """Singular (a singularity rule fired), stopped, off the path, discontinuous (off the path
+        between the nodes), infeasible or success."""
         summary = ev.summary()
         if singular:
             return Status.SINGULAR, f"singular: rule {fired[0].value} fired at t = {fired[1]:.4g} s"
@@ -338,6 +339,8 @@ class LocalPlanner(Planner):
         if summary["max_tracking_norm"] > self.settings.tracking_tolerance:
             error = summary["max_tracking_norm"]
             return Status.FAILED, f"tracking error {error:.3g} (m or rad) above tolerance"
+        if not ev.continuity.ok(self.settings.tracking_tolerance):
+            return Status.DISCONTINUOUS, ev.continuity.message(self.settings.tracking_tolerance)
         if summary["max_limit_violation"] > 1e-6:
             worst = max(ev.violations, key=ev.violations.get)
             return (

@@ -25,7 +25,8 @@ class ReplaySettings(Settings):
     tracking_tolerance: float = field(
         1e-3,
         unit="[m] and [rad]",
-        doc="success needs tracking (position and orientation) within this",
+        doc="success needs tracking (position and orientation) within this, at the nodes and "
+        "between them (the cubic spline through the nodes, ikopt.evaluation.Continuity)",
     )
     limit_tolerance: float = field(1e-6, doc="success needs limit violations within this")
 
@@ -78,7 +79,8 @@ def _read_csv(path: Path, nq: int, nv: int) -> dict[str, np.ndarray]:
 
 class ReplayPlanner(Planner):
     """Evaluates the file named in the settings; its status says whether it tracks the task
-    within ``tracking_tolerance`` and respects the problem's limits within ``limit_tolerance``."""
+    within ``tracking_tolerance`` (at the nodes, else ``infeasible``; between them, else
+    ``discontinuous``) and respects the problem's limits within ``limit_tolerance``."""
 
     kind = "replay"
     settings_class = ReplaySettings
@@ -113,14 +115,18 @@ class ReplayPlanner(Planner):
         traj = self._read(problem)
         ev = evaluate(problem, traj)
         summary = ev.summary()
-        ok_track = summary["max_tracking_norm"] <= self.settings.tracking_tolerance
+        tol = self.settings.tracking_tolerance
+        ok_track = summary["max_tracking_norm"] <= tol
         ok_limits = summary["max_limit_violation"] <= self.settings.limit_tolerance
         status = Status.SUCCESS if ok_track and ok_limits else Status.INFEASIBLE
-        message = "tracks the task within tolerance and respects the limits"
+        message = ("tracks the task within tolerance at and between the nodes and respects the "
+                   "limits")  # fmt: skip
         if not ok_track:
             message = (
                 f"tracking error {summary['max_tracking_norm']:.3g} (m or rad) above tolerance"
             )
+        elif not ev.continuity.ok(tol):
+            status, message = Status.DISCONTINUOUS, ev.continuity.message(tol)
         elif not ok_limits:
             worst = max(ev.violations, key=ev.violations.get)
             message = f"limit {worst} violated by {ev.violations[worst]:.3g}"

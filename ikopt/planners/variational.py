@@ -311,7 +311,11 @@ class VariationalPlanner(Planner):
             reports.append(
                 {"rank": rank + 1, **{k: v for k, v in o.items() if not k.startswith("_")}}
             )
-        if minima:
+        if minima and not best["_evaluation"].continuity.ok():
+            status = Status.DISCONTINUOUS
+            message = f"best minimum {best['objective']:.6g}: " + (
+                best["_evaluation"].continuity.message())
+        elif minima:
             status = Status.SUCCESS
             message = (
                 f"{len(unique)} solutions, {len(minima)} minima; best minimum "

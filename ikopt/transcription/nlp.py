@@ -520,16 +520,33 @@ class Transcription:
         track = g[: self.n_track].reshape(self.tracked_nodes, -1)
         return float(v), float(np.max(self.problem.task.tracking_norm(track)))
 
-    def solve(self, Q0: np.ndarray, extra_upper: Sequence[float] | None = None) -> SolveOutcome:
+    def trust_bounds(self, Q0: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """Variable bounds (lbx, ubx) with every joint position within ``radius`` [rad] of the
+        guess Q0 (nodes, nq) [rad], inside the joint box (the slacks' bounds kept)."""
+        lbx, ubx = self.lbx.copy(), self.ubx.copy()
+        n = self.n_positions
+        xq = np.clip(np.asarray(Q0[: self.free_nodes], dtype=float).reshape(-1), lbx[:n], ubx[:n])
+        lbx[:n] = np.maximum(lbx[:n], xq - radius)
+        ubx[:n] = np.minimum(ubx[:n], xq + radius)
+        return lbx, ubx
+
+    def solve(
+        self,
+        Q0: np.ndarray,
+        extra_upper: Sequence[float] | None = None,
+        bounds: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> SolveOutcome:
         """Solve from the initial guess Q0 (nodes, nq) [rad]; ``extra_upper`` bounds the integral
-        constraints (epsilon levels)."""
+        constraints (epsilon levels); ``bounds`` replaces the variable bounds (lbx, ubx) for this
+        solve (:meth:`trust_bounds`)."""
         start = time.perf_counter()
         ubg = self.ubg.copy()
         if extra_upper is not None and self.n_extra:
             ubg[len(ubg) - self.n_extra :] = extra_upper
-        x0 = np.clip(self.variables(Q0), self.lbx, self.ubx)
+        lbx, ubx = (self.lbx, self.ubx) if bounds is None else bounds
+        x0 = np.clip(self.variables(Q0), lbx, ubx)
         p = self.x_ref.reshape(-1, order="F")
-        sol, stats = self._call_solver(x0=x0, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg,
+        sol, stats = self._call_solver(x0=x0, p=p, lbx=lbx, ubx=ubx, lbg=self.lbg,
                                        ubg=ubg)  # fmt: skip
         x, g = sol["x"], sol["g"]
         saved, self.ubg = self.ubg, ubg
@@ -547,6 +564,40 @@ class Transcription:
             extra_values=extra,
             lam_g=sol["lam_g"],
         )
+
+    def solve_near(
+        self, Q0: np.ndarray, radius: float, rounds: int = 50, extra_upper=None
+    ) -> tuple[SolveOutcome, int]:
+        """The local optimum nearest the guess Q0 (nodes, nq) [rad] by a moving trust region:
+        each solve keeps every joint position within ``radius`` [rad] of the previous solution
+        (the guess first); while a solution touches that box (not the joint box) the next solve
+        starts there, at most ``rounds`` solves. From a smooth guess Ipopt alone may land on a
+        point whose nodes track the task on different branches of the self-motion manifold (a
+        jump between two nodes: ikopt.evaluation.Continuity); the box walks it to the real
+        optimum nearby instead. Returns the last outcome (iterations and time summed over the
+        rounds) and the number of solves."""
+        import dataclasses
+
+        Q = np.asarray(Q0, dtype=float)
+        iterations, elapsed, solves = 0, 0.0, 0
+        while solves < rounds:
+            solves += 1
+            lbx, ubx = self.trust_bounds(Q, radius)
+            out = self.solve(Q, extra_upper, (lbx, ubx))
+            iterations += out.iterations
+            elapsed += out.time
+            x = np.asarray(out.Q[: self.free_nodes]).reshape(-1)
+            n = self.n_positions
+            tight_lo = lbx[:n] > self.lbx[:n] + 1e-12
+            tight_hi = ubx[:n] < self.ubx[:n] - 1e-12
+            gap = 1e-6 * max(radius, 1e-12)
+            on_box = np.any(tight_lo & (x - lbx[:n] < gap)) or np.any(
+                tight_hi & (ubx[:n] - x < gap)
+            )
+            Q = out.Q
+            if out.converged and not on_box:
+                break
+        return dataclasses.replace(out, iterations=iterations, time=elapsed), solves
 
     def _call_solver(self, **inputs: np.ndarray) -> tuple[dict[str, np.ndarray], dict]:
         """One Ipopt call through a function buffer of the solver (one per thread): numpy in,

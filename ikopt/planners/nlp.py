@@ -1,0 +1,145 @@
+"""The ``nlp`` planner: the problem's transcription (the NLP of IBGKP's final level) solved once
+from a given joint motion, for the local optimum nearest to it (a recorded program, a previous
+plan, a hand-made guess).
+
+Ipopt alone, started from a smooth motion, can converge to a point whose nodes all track the
+task but lie on different branches of the self-motion manifold: on the validation line a start
+whose largest joint step between nodes is 0.055 rad ends at 5575 J s with a 74 rad step between
+two nodes 10 ms apart (tests/test_continuity.py). The safeguard is a moving trust region
+(:meth:`~ikopt.transcription.nlp.Transcription.solve_near`, ``trust_radius``): every solve keeps
+each joint position within the radius of the previous solution, so the solution moves
+continuously from the start to the nearest real optimum (0.0498 J s from that start). Whatever
+the solve returns, a motion that is not continuous between the nodes has status
+``discontinuous``, never success (:class:`~ikopt.evaluation.Continuity`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ikopt.errors import IkoptError
+from ikopt.evaluation import CONTINUITY_TOLERANCE, JointTrajectory, evaluate
+from ikopt.planners.base import Planner, Result, Status
+from ikopt.planners.ibgkp import interpolate, outcome_status
+from ikopt.planners.replay import read_trajectory
+from ikopt.planners.sizes import MAX_NLP_NODES, MAX_NLP_VARIABLES, check_count
+from ikopt.problem.problem import InitialKind, Problem
+from ikopt.settings import Settings, field, positive
+from ikopt.transcription.nlp import IpoptOptions, Transcription
+
+
+@dataclass(frozen=True)
+class NlpSettings(Settings):
+    start: Path | None = field(
+        None, doc="the start: a CSV (t, q...) or NPZ (t, q) joint motion over the task's "
+        "duration (from Python: NlpPlanner(settings, start=trajectory))",
+    )  # fmt: skip
+    dt: float = field(0.01, unit="[s]", check=positive, reason="must be positive",
+                      doc="step of the NLP's grid (the start is interpolated onto it)")  # fmt: skip
+    trust_radius: float | None = field(
+        0.5, unit="[rad]", check=positive, reason="must be positive",
+        doc="moving trust region: each solve keeps every joint within this of the previous "
+        "solution (None: one plain Ipopt solve, which may jump between branches)",
+    )  # fmt: skip
+    rounds: int = field(50, check=positive, reason="must be positive",
+                        doc="trust-region solves at most")  # fmt: skip
+    continuity_tolerance: float = field(
+        CONTINUITY_TOLERANCE, unit="[m] and [rad]", check=positive, reason="must be positive",
+        doc="success needs the tracking between the nodes within this",
+    )  # fmt: skip
+    tol: float = field(1e-10, check=positive, reason="must be positive", doc="Ipopt tol")
+    max_iter: int = field(500, check=positive, reason="must be positive", doc="Ipopt max_iter")
+
+
+class NlpPlanner(Planner):
+    """One local NLP solve from the start motion (``settings.start``, or ``start`` given here:
+    a :class:`~ikopt.evaluation.JointTrajectory` over the task's duration)."""
+
+    kind = "nlp"
+    settings_class = NlpSettings
+
+    def __init__(self, settings=None, seed: int = 0, start: JointTrajectory | None = None):
+        super().__init__(settings, seed)
+        self.start = start
+
+    def intervals(self, problem: Problem) -> int:
+        return max(2, round(problem.task.duration / self.settings.dt))
+
+    def check(self, problem: Problem) -> None:
+        s = self.settings
+        n = self.intervals(problem)
+        check_count(s, "dt", n + 1, MAX_NLP_NODES, "nodes of the NLP")
+        check_count(s, "dt", (n + 1) * problem.robot.nq, MAX_NLP_VARIABLES, "variables of the NLP")
+        self._start(problem)
+
+    def _start(self, problem: Problem) -> JointTrajectory:
+        """The start motion, checked against the problem (a bad one fails naming it)."""
+        traj = self.start
+        if traj is None:
+            path = self.settings.start
+            if path is None:
+                problem.fail("planner.start", None, "the nlp planner needs a start motion")
+            if not path.is_file():
+                problem.fail("planner.start", str(path), "no such file")
+            try:
+                traj = read_trajectory(path, problem, use_derivatives=False)
+            except IkoptError as exc:
+                problem.fail("planner.start", str(path), str(exc))
+        q = np.asarray(traj.q)
+        if q.ndim != 2 or q.shape[1] != problem.robot.nq or not np.all(np.isfinite(q)):
+            problem.fail("planner.start", getattr(q, "shape", None),
+                         f"expected finite joint positions (nodes, {problem.robot.nq})")  # fmt: skip
+        T = problem.task.duration
+        if abs(traj.t[0]) > 1e-9 or abs(traj.t[-1] - T) > 1e-6:
+            problem.fail("planner.start", f"[{traj.t[0]:g}, {traj.t[-1]:g}] s",
+                         f"the start must span the task's [0, {T:g}] s")  # fmt: skip
+        return traj
+
+    def plan(self, problem: Problem, progress=None) -> Result:
+        s: NlpSettings = self.settings
+        timings = {}
+        t0 = time.perf_counter()
+        trans = Transcription(problem, self.intervals(problem),
+                              options=IpoptOptions(tol=s.tol, max_iter=s.max_iter))  # fmt: skip
+        timings["build"] = time.perf_counter() - t0
+        start = self._start(problem)
+        cyclic = problem.initial.kind is InitialKind.CYCLIC
+        guess = interpolate(np.asarray(start.q, dtype=float), np.asarray(start.t), trans.t, cyclic)
+        t0 = time.perf_counter()
+        if s.trust_radius is None:
+            outcome, rounds = trans.solve(guess), 1
+        else:
+            outcome, rounds = trans.solve_near(guess, s.trust_radius, s.rounds)
+        timings["solve"] = time.perf_counter() - t0
+        traj = JointTrajectory.from_positions(trans.t, outcome.Q, problem.initial.zero_velocity,
+                                              cyclic)  # fmt: skip
+        ev = evaluate(problem, traj)
+        tol = s.continuity_tolerance
+        status = outcome_status(outcome, ev.continuity.ok(tol))
+        message = f"objective {outcome.objective:.6g} ({outcome.status}, {rounds} solves)"
+        if status is Status.DISCONTINUOUS:
+            message += "; " + ev.continuity.message(tol)
+        if progress is not None:
+            progress(1, 1)
+        return Result(
+            planner=self.kind,
+            status=status,
+            trajectory=traj,
+            evaluation=ev,
+            iterations=outcome.iterations,
+            message=message,
+            timings=timings,
+            details={
+                "ipopt_status": outcome.status,
+                "objective": outcome.objective,
+                "solves": rounds,
+                "trust_radius_rad": s.trust_radius,
+                "max_constraint_violation": outcome.violation,
+                "start_max_joint_step_rad": float(np.abs(np.diff(guess, axis=0)).max()),
+                "start": None if self.start is not None else str(s.start),
+            },
+        )
