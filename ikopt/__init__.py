@@ -99,6 +99,8 @@ _EXPORTS = {
     "NlpPlanner": "ikopt.planners",
     "NlpSettings": "ikopt.planners",
     "evaluate": "ikopt.evaluation",
+    "improve": "ikopt.results.improve",
+    "Improvement": "ikopt.results.improve",
     "Evaluation": "ikopt.evaluation",
     "JointTrajectory": "ikopt.evaluation",
     # files (the YAML adapter)

@@ -1,4 +1,4 @@
-"""The ``ikopt view`` and ``ikopt export`` commands (registered by :mod:`ikopt.cli`).
+"""The ``ikopt view``, ``ikopt export`` and ``ikopt improve`` commands (registered by :mod:`ikopt.cli`).
 
 Bad input (a folder that is not a result folder, a missing file, a rate that is not positive,
 an optimum out of range) raises :class:`~ikopt.errors.ConfigError`, which the CLI prints as one
@@ -12,7 +12,7 @@ from pathlib import Path
 
 
 def add_parsers(sub) -> None:
-    """Add ``view`` and ``export`` to the ``ikopt`` subcommand parsers ``sub``."""
+    """Add ``view``, ``export`` and ``improve`` to the ``ikopt`` subcommand parsers ``sub``."""
     view = sub.add_parser("view", help="open the 3-D view (view.html) of a result folder")
     view.add_argument("result", type=Path, help="a result folder written by ikopt run")
     view.add_argument("--no-open", action="store_true", help="print the page's path only")
@@ -42,6 +42,32 @@ def add_parsers(sub) -> None:
     exp.add_argument(
         "--strict", action="store_true", help="exit with status 1 when a check is violated"
     )
+
+
+    imp = sub.add_parser(
+        "improve", help="audit a recorded joint motion: its energy against the nearest local "
+        "and the global optimum on the same tool path and timing",
+    )  # fmt: skip
+    imp.add_argument("recording", type=Path,
+                     help="CSV (t, joint positions), ROS 2 JointTrajectory JSON, rosbag2 "
+                     "(/joint_states), or a run config (.yaml) with an improve: section")  # fmt: skip
+    imp.add_argument("--robot", default=None,
+                     help="the recorded robot: a name (panda, ur5, ...), a robot YAML, or a "
+                     "problem YAML (its robot with its tool frames)")  # fmt: skip
+    imp.add_argument("--frame", default=None, help="tool frame (default the end effector)")
+    imp.add_argument("--space", default="pose", choices=("pose", "position", "axis"),
+                     help="task space of the fitted tool path (default pose)")  # fmt: skip
+    imp.add_argument("--axis", type=_number, nargs=3, default=(0.0, 0.0, 1.0),
+                     help="--space axis: the tool axis in the tool frame [-]")  # fmt: skip
+    imp.add_argument("--dt", type=_number, default=0.01, help="plan grid step [s] (0.01)")
+    imp.add_argument("--tolerance", type=_number, nargs=2, default=None, metavar=("M", "RAD"),
+                     help="path fit tolerance [m] [rad] (1e-4 1e-3)")  # fmt: skip
+    imp.add_argument("--runs", type=_integer, default=None, help="IBGKP multi-start runs (48)")
+    imp.add_argument("--rate", type=_number, default=None,
+                     help="export rate [Hz] (default the recording's)")  # fmt: skip
+    imp.add_argument("--seed", type=_integer, default=0, help="IBGKP's seed")
+    imp.add_argument("--out", type=Path, default=None,
+                     help="new output folder (default improve_<recording name>)")  # fmt: skip
 
 
 def _number(text: str) -> float:
@@ -97,4 +123,28 @@ def cmd_export(args) -> int:
     return 1 if args.strict and not exported.ok else 0
 
 
-COMMANDS = {"view": cmd_view, "export": cmd_export}
+def cmd_improve(args) -> int:
+    from ikopt.errors import ConfigError
+    from ikopt.results import improve as audit
+
+    if args.recording.suffix.lower() in (".yaml", ".yml"):
+        settings = audit.load_improve(args.recording)
+        imp = audit.improve_from(settings)
+        out, rate = settings.out, settings.rate
+    else:
+        if args.robot is None:
+            raise ConfigError("command line", "--robot", None, "required (the recorded robot)")
+        tol = args.tolerance or (audit.POSITION_TOLERANCE, audit.ORIENTATION_TOLERANCE)
+        ibgkp = {} if args.runs is None else {"n_runs": args.runs}
+        imp = audit.improve(args.recording, args.robot, args.frame, args.space, args.dt,
+                            tuple(tol), tuple(args.axis), ibgkp=ibgkp, seed=args.seed)  # fmt: skip
+        out, rate = args.out, args.rate
+    out = out or Path(f"improve_{Path(args.recording).stem}")
+    for line in audit.summary_lines(imp):
+        print(line)
+    folder = audit.write_improvement(imp, out, rate)
+    print(f"written to {folder}/ (improve.json, savings.md, savings.png, nearest/, global/)")
+    return 0
+
+
+COMMANDS = {"view": cmd_view, "export": cmd_export, "improve": cmd_improve}
