@@ -241,6 +241,11 @@ class Continuity:
         ``tolerance`` [m] and [rad]."""
         return self.step_ratio <= 1.0 + STEP_SLACK and self.between_error <= tolerance
 
+    def leaves_path(self, tolerance: float = CONTINUITY_TOLERANCE) -> bool:
+        """Whether the spline through the nodes leaves the task by more than ``tolerance``
+        between them (the signature of a jump between branches)."""
+        return self.between_error > tolerance
+
     def message(self, tolerance: float = CONTINUITY_TOLERANCE) -> str:
         """One line: why the motion is not continuous ('' when it is)."""
         if self.step_ratio > 1.0 + STEP_SLACK:

@@ -330,7 +330,8 @@ class LocalPlanner(Planner):
 
     def _status(self, ev, singular: bool, fired) -> tuple[Status, str]:
         """Singular (a singularity rule fired), stopped, off the path, discontinuous (off the path
-        between the nodes), infeasible or success."""
+        between the nodes), infeasible (a limit of the problem violated), discontinuous (a
+        step beyond the robot's velocity limit) or success."""
         summary = ev.summary()
         if singular:
             return Status.SINGULAR, f"singular: rule {fired[0].value} fired at t = {fired[1]:.4g} s"
@@ -339,12 +340,15 @@ class LocalPlanner(Planner):
         if summary["max_tracking_norm"] > self.settings.tracking_tolerance:
             error = summary["max_tracking_norm"]
             return Status.FAILED, f"tracking error {error:.3g} (m or rad) above tolerance"
-        if not ev.continuity.ok(self.settings.tracking_tolerance):
-            return Status.DISCONTINUOUS, ev.continuity.message(self.settings.tracking_tolerance)
+        tol, c = self.settings.tracking_tolerance, ev.continuity
+        if c.leaves_path(tol):
+            return Status.DISCONTINUOUS, c.message(tol)
         if summary["max_limit_violation"] > 1e-6:
             worst = max(ev.violations, key=ev.violations.get)
             return (
                 Status.INFEASIBLE,
                 f"tracks the task; limit {worst} violated by {ev.violations[worst]:.3g}",
             )
+        if not c.ok(tol):  # a step beyond the robot's velocity limit (the problem states none)
+            return Status.DISCONTINUOUS, c.message(tol)
         return Status.SUCCESS, f"{self.settings.method.value} tracks the task"

@@ -125,11 +125,13 @@ class ReplayPlanner(Planner):
             message = (
                 f"tracking error {summary['max_tracking_norm']:.3g} (m or rad) above tolerance"
             )
-        elif not ev.continuity.ok(tol):
+        elif ev.continuity.leaves_path(tol):
             status, message = Status.DISCONTINUOUS, ev.continuity.message(tol)
         elif not ok_limits:
             worst = max(ev.violations, key=ev.violations.get)
             message = f"limit {worst} violated by {ev.violations[worst]:.3g}"
+        elif not ev.continuity.ok(tol):  # a step beyond the robot's velocity limit
+            status, message = Status.DISCONTINUOUS, ev.continuity.message(tol)
         if progress is not None:
             progress(1, 1)
         return Result(
