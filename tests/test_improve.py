@@ -237,3 +237,20 @@ def test_panda_pose_line_recording_of_the_third_optimum(tmp_path):
     near = rows["nearest local optimum"]["objective"]
     assert glob == pytest.approx(best, rel=5e-3)
     assert glob * (1 - 1e-6) <= near <= rows["recorded"]["objective"] * (1 + 1e-3)
+
+
+def test_electrical_energy_column_with_an_actuator_model(planar):
+    """With the robot's actuators (a problem YAML as --robot), the table gains the electrical
+    energy [J] of each motion, the exact non-smooth integral of ikopt.costs.ElectricalEnergy."""
+    from ikopt.costs import ElectricalEnergy
+
+    robot_file = ROOT / "problems" / "electrical" / "validation_line.yaml"
+    imp = ikopt.improve(planar["recording"], robot_file, space="position",
+                        ibgkp={"n_runs": 4, "initial_configurations": 4})  # fmt: skip
+    assert imp.problem.robot.actuators is not None
+    for row, ev in zip(imp.rows, (imp.recorded, imp.nearest.evaluation, imp.best.evaluation)):
+        assert row["electrical_energy_J"] == pytest.approx(
+            ElectricalEnergy().integral(ev.series, ev.weights), rel=1e-12)
+    assert "electrical energy [J]" in imp.table()
+    e0, e2 = imp.rows[0]["electrical_energy_J"], imp.rows[2]["electrical_energy_J"]
+    assert imp.rows[2]["saving_electrical"] == pytest.approx(1 - e2 / e0)

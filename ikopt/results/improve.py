@@ -532,6 +532,9 @@ def load_improve(path: str | Path) -> ImproveSettings:
     settings = reader.dataclass(ImproveSettings, data.get("improve"), "improve")
     paths = {k: path.parent / v for k in ("recording", "out")
              if isinstance(v := getattr(settings, k), Path) and not v.is_absolute()}  # fmt: skip
+    robot = Path(settings.robot)
+    if robot.suffix.lower() in (".yaml", ".yml", ".urdf") and not robot.is_absolute():
+        paths["robot"] = str(path.parent / robot)
     return dataclasses.replace(settings, **paths)
 
 
