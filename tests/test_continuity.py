@@ -123,6 +123,17 @@ def test_shipped_ibgkp_optima_are_continuous():
         assert continuity(problem, traj.t, traj.q).between_error < CONTINUITY_TOLERANCE / 10
 
 
+def test_trust_region_keeps_ibgkps_optima():
+    """Started at each of IBGKP's optima, the trust-region solve stays there: one solve, the
+    same objective (the safeguard does not move a real optimum)."""
+    problem = ikopt.load_problem(PROBLEM)
+    res = ikopt.plan(problem, "ibgkp", final_dt=0.02, n_runs=12, initial_configurations=12)
+    for record, traj in zip(res.details["optima"], res.optima):
+        near = ikopt.plan(problem, ikopt.NlpPlanner(ikopt.NlpSettings(dt=0.02), start=traj))
+        assert near.success and near.details["solves"] == 1
+        assert near.evaluation.objective == pytest.approx(record["objective"], rel=1e-7)
+
+
 #: The shipped run configs cheap enough for the default suite (a few seconds each).
 CHEAP_CONFIGS = ("quickstart.yaml", "replay_lsv.yaml", "local_lsv.yaml", "local_lmke.yaml",
                  "local_lse.yaml")  # fmt: skip
@@ -142,3 +153,20 @@ def test_shipped_config_success_is_continuous(name):
     for traj in res.optima:
         assert res.status is not ikopt.Status.SUCCESS or continuity(
             run.problem, traj.t, traj.q).ok(tol)
+
+
+def test_nlp_planner_from_a_run_config(smooth_start, tmp_path):
+    """``planner: {kind: nlp, start: FILE}``: the start file relative to the config; without
+    the trust region the same start is reported discontinuous from YAML too."""
+    from ikopt.config.loader import load_run
+
+    write_csv(tmp_path / "start.csv", smooth_start)
+    results = {}
+    for name, radius in (("safe", "0.5"), ("plain", "null")):
+        config = tmp_path / f"{name}.yaml"
+        config.write_text(f"problem: {PROBLEM}\nplanner:\n  kind: nlp\n  start: start.csv\n"
+                          f"  trust_radius: {radius}\n")  # fmt: skip
+        run = load_run(config)
+        results[name] = ikopt.plan(run.problem, ikopt.make_planner(run.planner, run.settings))
+    assert results["safe"].status is ikopt.Status.SUCCESS
+    assert results["plain"].status is ikopt.Status.DISCONTINUOUS
