@@ -207,6 +207,16 @@ def test_unknown_joint_names_fail_in_one_line(tmp_path):
     assert main(["improve", str(path)]) == 2  # no --robot
 
 
+def test_existing_output_folder_is_refused_before_the_work(planar, tmp_path, capsys):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep")
+    code = main(["improve", str(planar["recording"]), "--robot", "planar3r", "--out", str(mine)])
+    assert code == 2
+    assert "--out" in capsys.readouterr().err
+    assert [p.name for p in mine.iterdir()] == ["notes.txt"]
+
+
 @pytest.mark.slow
 def test_panda_pose_line_recording_of_the_third_optimum(tmp_path):
     """The Panda pose line's third IBGKP optimum (0.3252 J s), exported at 1 kHz, with

@@ -127,10 +127,14 @@ def cmd_improve(args) -> int:
     from ikopt.errors import ConfigError
     from ikopt.results import improve as audit
 
-    if args.recording.suffix.lower() in (".yaml", ".yml"):
-        settings = audit.load_improve(args.recording)
+    config = args.recording.suffix.lower() in (".yaml", ".yml")
+    settings = audit.load_improve(args.recording) if config else None
+    out = (settings.out if config else args.out) or Path(f"improve_{args.recording.stem}")
+    if Path(out).exists():  # before the work, not after it
+        raise ConfigError("command line", "--out", str(out), "exists (give a new folder)")
+    if config:
         imp = audit.improve_from(settings)
-        out, rate = settings.out, settings.rate
+        rate = settings.rate
     else:
         if args.robot is None:
             raise ConfigError("command line", "--robot", None, "required (the recorded robot)")
@@ -138,8 +142,7 @@ def cmd_improve(args) -> int:
         ibgkp = {} if args.runs is None else {"n_runs": args.runs}
         imp = audit.improve(args.recording, args.robot, args.frame, args.space, args.dt,
                             tuple(tol), tuple(args.axis), ibgkp=ibgkp, seed=args.seed)  # fmt: skip
-        out, rate = args.out, args.rate
-    out = out or Path(f"improve_{Path(args.recording).stem}")
+        rate = args.rate
     for line in audit.summary_lines(imp):
         print(line)
     folder = audit.write_improvement(imp, out, rate)

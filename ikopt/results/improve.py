@@ -586,25 +586,30 @@ def figure(imp: Improvement, path: Path) -> None:
 def write_improvement(imp: Improvement, out: str | Path, rate: float | None = None) -> Path:
     """Write the audit into the new folder ``out``: ``improve.json``, ``savings.md``,
     ``savings.png``, the result folders ``nearest/`` and ``global/`` and their exports at
-    ``rate`` [Hz] (default the recording's) in ``export/``. Refuses a folder that exists."""
+    ``rate`` [Hz] (default the recording's) in ``export/``. Refuses a folder that exists; written
+    into a hidden staging sibling and renamed into place whole (:func:`ikopt.files.staged_folder`)."""
+    import dataclasses
+
+    from ikopt.files import staged_folder
     from ikopt.report.writer import atomic_write_text, jsonable
     from ikopt.results.export import export_result, write_export
 
     out = Path(out)
     if out.exists():
         raise ConfigError("command line", "--out", str(out), "exists (give a new folder)")
-    out.mkdir(parents=True)
     rate = rate or imp.recording.rate
     exports = {}
-    for name, res in (("nearest", imp.nearest), ("global", imp.best)):
-        folder = res.save(out / name)
-        exported = export_result(folder, rate, 1, problem=imp.problem)
-        exports[name] = {"folder": str(write_export(exported, folder / "export")),
-                         "ok": exported.ok}  # fmt: skip
-    figure(imp, out / "savings.png")
-    atomic_write_text(out / "savings.md", imp.table() + "\n")
-    atomic_write_text(out / "improve.json",
-                      json.dumps(jsonable({**imp.summary(), "exports": exports}), indent=2))
+    with staged_folder(out) as staging:  # the whole folder or nothing
+        for name, res in (("nearest", imp.nearest), ("global", imp.best)):
+            folder = res.save(staging / name)
+            exported = export_result(folder, rate, 1, problem=imp.problem)
+            exported = dataclasses.replace(exported, source=out / name)  # its final place
+            write_export(exported, folder / "export")
+            exports[name] = {"folder": str(out / name / "export"), "ok": exported.ok}
+        figure(imp, staging / "savings.png")
+        atomic_write_text(staging / "savings.md", imp.table() + "\n")
+        atomic_write_text(staging / "improve.json",
+                          json.dumps(jsonable({**imp.summary(), "exports": exports}), indent=2))
     return out
 
 
