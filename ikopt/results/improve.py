@@ -560,17 +560,19 @@ def figure(imp: Improvement, path: Path) -> None:
     cols = 2
     rows = math.ceil((nq + 1) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(10, 2.2 * rows), squeeze=False)
-    motions = (("recorded", imp.recorded, "k"), ("nearest", imp.nearest.evaluation, "C0"),
-               ("global", imp.best.evaluation, "C1"))  # fmt: skip
+    # the nearest optimum dashed over the global one: often the same motion
+    motions = (("recorded", imp.recorded, "k", "-"), ("global", imp.best.evaluation, "C1", "-"),
+               ("nearest", imp.nearest.evaluation, "C0", "--"))  # fmt: skip
     for j in range(nq):
         ax = axes.flat[j]
-        for name, ev, color in motions:
-            ax.plot(ev.trajectory.t, ev.trajectory.q[:, j], color=color, label=name)
+        for name, ev, color, style in motions:
+            ax.plot(ev.trajectory.t, ev.trajectory.q[:, j], color=color, ls=style, label=name)
         ax.set_title(robot.joint_names[j], fontsize=9)
         ax.set_ylabel("q [rad]")
     ax = axes.flat[nq]
-    for name, ev, color in motions:
-        ax.plot(ev.trajectory.t, ev.cumulative(ev.kinetic_energy), color=color, label=name)
+    for name, ev, color, style in motions:
+        ax.plot(ev.trajectory.t, ev.cumulative(ev.kinetic_energy), color=color, ls=style,
+                label=name)
     ax.set_title("running kinetic-energy integral", fontsize=9)
     ax.set_ylabel("[J s]")
     ax.legend(fontsize=8)
