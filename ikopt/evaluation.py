@@ -202,8 +202,12 @@ def evaluate(problem: Problem, traj: JointTrajectory) -> Evaluation:
 
 
 #: The tracking between the nodes is checked on the cubic spline through them (the export's
-#: interpolation) at this many points inside every interval (1/4, 1/2 and 3/4 of the step).
+#: interpolation) at this many points inside every interval (1/4, 1/2 and 3/4 of the step),
+#: on grids of at most DENSE_INTERVALS intervals; on denser ones (the local methods' 1 ms
+#: steps) at the midpoints only: the check is most of an evaluation's time there (50 of 75 ms
+#: for a 1001-node Panda run with three points).
 CONTINUITY_POINTS = 3
+DENSE_INTERVALS = 256
 
 #: Default tolerance [m] and [rad] of the tracking between the nodes (planners whose nodes
 #: track the task exactly: IBGKP, the variational method, one NLP solve). A smooth optimum's
@@ -225,7 +229,8 @@ class Continuity:
     exists); step_ratio: the worst step over its limit (0 without limits), at ``step_time``
     [s] (the interval's end) and joint ``step_joint``; between_error: the largest tracking norm
     (the task's: [m], or the larger of [m] and [rad]) of the cubic spline through the nodes at
-    :data:`CONTINUITY_POINTS` points inside every interval, at ``between_time`` [s].
+    :data:`CONTINUITY_POINTS` points inside every interval (the midpoints on grids denser than
+    :data:`DENSE_INTERVALS`), at ``between_time`` [s].
     """
 
     max_step: np.ndarray
@@ -306,7 +311,8 @@ def continuity(problem: Problem, t: np.ndarray, q: np.ndarray) -> Continuity:
         ratio = np.where(np.isfinite(limit), steps / limit, 0.0)
     ratio = np.nan_to_num(ratio, nan=0.0, posinf=np.inf)
     k, j = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
-    frac = np.arange(1, CONTINUITY_POINTS + 1) / (CONTINUITY_POINTS + 1)
+    points = CONTINUITY_POINTS if len(t) - 1 <= DENSE_INTERVALS else 1
+    frac = np.arange(1, points + 1) / (points + 1)
     ts = (t[:-1, None] + np.diff(t)[:, None] * frac[None, :]).ravel()
     cyclic = problem.initial.kind is InitialKind.CYCLIC and np.allclose(q[-1], q[0], atol=1e-6)
     Q = q.copy()
