@@ -279,11 +279,17 @@ def test_derivative_modes_agree_on_the_fixed_end_optimum():
 
 
 # -- IBGKP -------------------------------------------------------------------------------------
+#: SMALL with 12 runs: on the fixed-ends line 6 clipped (or 3 + 3) runs end only in optima
+#: whose motion jumps between two nodes (0.2235 J s with a 1.32 rad step, 0.437 J s; reported
+#: discontinuous), 12 find the real optimum (0.0451 J s) with every guess
+ENDS = dataclasses.replace(SMALL, n_runs=12)
+
+
 @functools.cache
 def both_fixed(guess: EndGuess = EndGuess.CLIP):
     """IBGKP on the fixed-start line with its end fixed away from the free optimum's end."""
     p = with_end(problem(FIXED_START), other_end(FIXED_START))
-    return p, IbgkpPlanner(dataclasses.replace(SMALL, end_guess=guess), seed=0).solve(p)
+    return p, IbgkpPlanner(dataclasses.replace(ENDS, end_guess=guess), seed=0).solve(p)
 
 
 @pytest.mark.parametrize("guess", list(EndGuess))
@@ -291,6 +297,7 @@ def test_ibgkp_holds_both_ends(guess):
     p, res = both_fixed(guess)
     q = res.trajectory.q
     assert res.success, res.message
+    assert res.evaluation.continuity.ok()
     assert np.max(np.abs(q[0] - p.initial.configuration)) <= END_TOL
     assert np.max(np.abs(q[-1] - p.final.configuration)) <= END_TOL
 
@@ -352,7 +359,7 @@ def test_pareto_point_holds_the_end():
     """An epsilon-constraint point (min KE with the torque integral bounded halfway between
     the anchors) keeps q_N = q_T and the bound."""
     p = with_end(problem(FIXED_START), other_end(FIXED_START))
-    bi = IbgkpBiObjective(p, (KineticEnergy(), SquaredTorque()), SMALL, seed=0)
+    bi = IbgkpBiObjective(p, (KineticEnergy(), SquaredTorque()), ENDS, seed=0)
     a0, a1 = bi.minimise(0), bi.minimise(1)
     bound = 0.5 * (a0.f[1] + a1.f[1])
     point = bi.minimise(0, bound=bound)
