@@ -205,6 +205,7 @@ def test_unknown_joint_names_fail_in_one_line(tmp_path):
     with pytest.raises(ConfigError, match="joint names"):
         read_recording(path, ikopt.load_robot("planar3r"))
     assert main(["improve", str(path)]) == 2  # no --robot
+    assert main(["improve", str(path), "--robot", "planar3r", "--tolerance", "-1", "1"]) == 2
 
 
 def test_existing_output_folder_is_refused_before_the_work(planar, tmp_path, capsys):

@@ -473,6 +473,9 @@ def improve(
 
     if not (isinstance(dt, (int, float)) and dt > 0 and math.isfinite(dt)):
         raise IkoptError(f"improve: dt = {dt!r}: must be a positive number [s]")
+    if len(tolerance) != 2 or not all(isinstance(v, (int, float)) and v > 0 for v in tolerance):
+        raise IkoptError(f"improve: tolerance = {tolerance!r}: must be two positive numbers "
+                         "[m] [rad]")  # fmt: skip
     robot = load_robot_argument(str(robot)) if isinstance(robot, (str, Path)) else robot
     rec = recording if isinstance(recording, Recording) else read_recording(recording, robot)
     check = check_limits(rec, robot)
