@@ -199,13 +199,16 @@ def test_lsv_recording_reports_its_distance_from_the_fitted_path(tmp_path):
     assert drift > 3 * fit.position_m
 
 
-def test_unknown_joint_names_fail_in_one_line(tmp_path):
+def test_unknown_joint_names_fail_in_one_line(tmp_path, capsys):
     path = tmp_path / "r.csv"
     path.write_text("t,a,b\n0,0,0\n0.1,0,0\n0.2,0,0\n0.3,0,0\n")
     with pytest.raises(ConfigError, match="joint names"):
         read_recording(path, ikopt.load_robot("planar3r"))
     assert main(["improve", str(path)]) == 2  # no --robot
-    assert main(["improve", str(path), "--robot", "planar3r", "--tolerance", "-1", "1"]) == 2
+    out = str(tmp_path / "audit")
+    assert main(["improve", str(path), "--robot", "planar3r", "--tolerance", "-1", "1",
+                 "--out", out]) == 2  # fmt: skip
+    assert "tolerance" in capsys.readouterr().err.splitlines()[-1]
 
 
 def test_existing_output_folder_is_refused_before_the_work(planar, tmp_path, capsys):
