@@ -98,7 +98,11 @@ _EXPORTS = {
     "VariationalSettings": "ikopt.planners",
     "ReplayPlanner": "ikopt.planners",
     "ReplaySettings": "ikopt.planners",
+    "NlpPlanner": "ikopt.planners",
+    "NlpSettings": "ikopt.planners",
     "evaluate": "ikopt.evaluation",
+    "improve": "ikopt.results.improve",
+    "Improvement": "ikopt.results.improve",
     "Evaluation": "ikopt.evaluation",
     "JointTrajectory": "ikopt.evaluation",
     # simulation in MuJoCo (pip install 'ikopt[sim]')

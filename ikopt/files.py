@@ -44,10 +44,10 @@ from ikopt.errors import OutputError
 #: The marker file of every ikopt output folder (JSON: kind, ikopt version, entries written).
 MARKER = ".ikopt-output.json"
 #: Output kinds: one per command that writes a folder.
-KINDS = ("run", "pareto", "campaign", "workspace", "export", "simulation")
-#: Outputs that may be written inside a run result, beside its files (``ikopt export``,
-#: ``ikopt simulate``).
-NESTED = ("export", "simulation")
+KINDS = ("run", "pareto", "campaign", "workspace", "export", "simulation", "improve")
+#: The outputs that may stand directly inside an output of each kind, beside its files: a run
+#: result's exports and simulation, an audit's (``ikopt improve``) two result folders.
+NESTED = {"run": ("export", "simulation"), "improve": ("run",)}
 #: Marker format number.
 FORMAT = 1
 _STAGING = "ikopt-staging"
@@ -70,6 +70,8 @@ _UNMARKED = {
     "export": ("report.json", ("report.json", "trajectory.csv", "joint_trajectory.json")),
     "simulation": ("simulation.json", ("simulation.json", "simulation.csv", "simulation.png",
                                        "model_error.*")),
+    "improve": ("improve.json", ("improve.json", "savings.md", "savings.png", "nearest",
+                                 "global")),
 }  # fmt: skip
 
 
@@ -303,8 +305,10 @@ def check_target(
 
 
 def _check_parents(full: Path, kind: str) -> None:
-    """The target's folders: each existing one a folder, none an ikopt output (but a run
-    result for an export beside its files)."""
+    """The target's folders: each existing one a folder, none an ikopt output, but a chain of
+    outputs each directly inside one that may hold it (:data:`NESTED`: an export beside a run
+    result's files, a run result in an audit)."""
+    inner, inner_kind = full, kind
     for parent in full.parents:
         if not os.path.lexists(parent):
             continue
@@ -316,10 +320,11 @@ def _check_parents(full: Path, kind: str) -> None:
         out = read_output(parent)
         if out.kind is None:
             continue
-        if kind in NESTED and out.kind == "run" and parent == full.parent:
-            if any(fnmatch.fnmatch(full.name, e) for e in out.entries):
-                raise OutputError(full, f"is one of the files of the ikopt run output {parent}: "
-                                        f"an {kind} goes into a folder of its own")  # fmt: skip
+        if parent == inner.parent and inner_kind in NESTED.get(out.kind, ()):
+            if inner == full and any(fnmatch.fnmatch(full.name, e) for e in out.entries):
+                raise OutputError(full, f"is one of the files of the ikopt {out.kind} output "
+                                        f"{parent}: an {kind} goes into a folder of its own")  # fmt: skip
+            inner, inner_kind = parent, out.kind
             continue
         raise OutputError(full, f"is inside the ikopt {out.kind} output {parent}: choose a "
                                 "folder outside it")  # fmt: skip
