@@ -268,3 +268,13 @@ def test_electrical_energy_column_with_an_actuator_model(planar):
     assert "electrical energy [J]" in imp.table()
     e0, e2 = imp.rows[0]["electrical_energy_J"], imp.rows[2]["electrical_energy_J"]
     assert imp.rows[2]["saving_electrical"] == pytest.approx(1 - e2 / e0)
+
+
+def test_a_time_column_in_another_unit_is_refused(tmp_path):
+    """ikopt's export writes "t [s]"; a recording in milliseconds is refused, not read as
+    seconds (a motion 1000x slower)."""
+    path = tmp_path / "r.csv"
+    path.write_text("t [ms],q_joint1 [rad],q_joint2 [rad],q_joint3 [rad]\n"
+                    + "".join(f"{10 * k},0,0,0\n" for k in range(5)))  # fmt: skip
+    with pytest.raises(ConfigError, match=r"t \[ms\].*seconds"):
+        read_recording(path, ikopt.load_robot("planar3r"))

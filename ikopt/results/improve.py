@@ -30,6 +30,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -100,15 +101,23 @@ def read_recording(path: str | Path, robot: Robot) -> Recording:
     return _uniform(where, np.asarray(t, dtype=float), q)
 
 
+#: A header cell's unit suffix, " [rad]" (its text the group).
+_UNIT = re.compile(r"\s*\[([^\]]*)\]\s*$")
+
+
 def _read_csv(path: Path) -> tuple[np.ndarray, list[str] | None, np.ndarray]:
     where = str(path)
     with path.open(newline="", encoding="utf-8") as stream:
         rows = [r for r in csv.reader(stream) if r and not r[0].lstrip().startswith("#")]
     if len(rows) < 4:
         _fail(where, "<rows>", len(rows) - 1, "a recording needs a header and at least 3 rows")
-    header = [h.strip() for h in rows[0]]
+    cells = [h.strip() for h in rows[0]]
+    header = [_UNIT.sub("", h) for h in cells]  # ikopt's export writes units: "t [s]", "q_j [rad]"
     if header[0].lower() not in ("t", "time", "t_s"):
-        _fail(where, "<header>", header[0], "the first column must be the time t [s]")
+        _fail(where, "<header>", cells[0], "the first column must be the time t [s]")
+    unit = _UNIT.search(cells[0])
+    if unit and unit.group(1) != "s":
+        _fail(where, "<header>", cells[0], "the time must be in seconds (t [s])")
     try:
         data = np.array([[float(v) for v in r] for r in rows[1:]])
     except ValueError as exc:
