@@ -83,6 +83,7 @@ _EXPORTS = {
     # planners, results, evaluation
     "plan": "ikopt.planners",
     "make_planner": "ikopt.planners",
+    "register_planner": "ikopt.planners",
     "PLANNERS": "ikopt.planners",
     "Planner": "ikopt.planners",
     "Result": "ikopt.planners",

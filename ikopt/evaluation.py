@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ikopt.errors import IkoptError
+from ikopt.model.central import Scheme
 from ikopt.model.series import NodeSeries
 from ikopt.problem.problem import InitialKind, Problem
 from ikopt.transcription import differences
@@ -139,7 +140,7 @@ def electrical_summary(series: NodeSeries, weights: np.ndarray) -> dict:
     voltage limits hold)."""
     from ikopt.costs import CopperLosses, ElectricalEnergy, PositiveWork
 
-    motor = series.on_scheme("central")[0].motor
+    motor = series.on_scheme(Scheme.CENTRAL)[0].motor
     out = {"electrical_energy_J": ElectricalEnergy().integral(series, weights)}
     for label, r in (("no_regeneration", 0.0), ("full_regeneration", 1.0)):
         out[f"electrical_energy_{label}_J"] = ElectricalEnergy(regeneration=r).integral(

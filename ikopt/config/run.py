@@ -24,9 +24,6 @@ from ikopt.planners import (
 from ikopt.problem.problem import Problem
 from ikopt.settings import SettingsError
 
-#: The planners whose work is a set of tasks an executor can run (IBGKP's multi-start).
-EXECUTOR_PLANNERS = ("ibgkp",)
-
 
 @dataclass(frozen=True)
 class RunConfig:
@@ -83,8 +80,9 @@ def _run_executor(spec, kind: str, settings, reader: Reader, scheduler: str | No
     ``--scheduler``; refused for a planner without tasks."""
     if spec is None and scheduler is None:
         return None
-    if kind not in EXECUTOR_PLANNERS:
-        reason = f"planner {kind} has no multi-start to distribute (only ibgkp)"
+    if not PLANNERS[kind].distributed:
+        known = ", ".join(k for k, c in PLANNERS.items() if c.distributed)
+        reason = f"planner {kind} has no multi-start to distribute (only {known})"
         if scheduler is not None:
             raise ConfigError("command line", "--scheduler", scheduler, reason)
         reader.fail("executor.kind", spec.kind.value, reason)

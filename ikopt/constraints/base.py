@@ -7,6 +7,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from ikopt.model.central import Scheme
 from ikopt.model.robot import Robot
 from ikopt.model.series import NodeSeries
 
@@ -28,7 +29,7 @@ class Constraint(ABC):
     requires_actuators: bool = False
     #: the difference scheme its velocities and accelerations come from: "backward" (eq. 3-20)
     #: or "central" (q, qd, qdd at the same instant; :mod:`ikopt.transcription.differences`)
-    scheme: str = "backward"
+    scheme: Scheme = Scheme.BACKWARD
 
     @abstractmethod
     def expression(self, robot: Robot, q, qd, qdd):

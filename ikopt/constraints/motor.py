@@ -7,6 +7,7 @@ import numpy as np
 
 from ikopt.constraints.base import JointBound
 from ikopt.model.actuators import MotorState, Smoothing
+from ikopt.model.central import Scheme
 from ikopt.model.motor import actuated_indices, symbolic_motor_state
 
 
@@ -19,7 +20,7 @@ class MotorBound(JointBound):
     on and where the results report the peaks."""
 
     requires_actuators = True
-    scheme = "central"
+    scheme = Scheme.CENTRAL
 
     def __init__(self, limit, smoothing: Smoothing | None = None) -> None:
         super().__init__(limit)
@@ -46,5 +47,5 @@ class MotorBound(JointBound):
         out = super().describe()
         out.pop("friction", None)
         out["smoothing_velocity_rad_s"] = self.smoothing.velocity
-        out["scheme"] = self.scheme
+        out["scheme"] = Scheme(self.scheme).value
         return out

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ikopt.model.central import Scheme
 from ikopt.model.robot import Robot
 from ikopt.model.series import NodeSeries
 
@@ -44,9 +45,9 @@ class Cost(ABC):
     friction: bool = False
     #: whether the cost needs the robot's actuator model (``robot.actuators``)
     requires_actuators: bool = False
-    #: the difference scheme the NLPs evaluate the integrand on: "backward" (eq. 3-20, the
-    #: rectangle rule) or "central" (the trapezoid rule; :mod:`ikopt.transcription.differences`)
-    scheme: str = "backward"
+    #: the difference scheme the NLPs evaluate the integrand on: backward (eq. 3-20, the
+    #: rectangle rule) or central (the trapezoid rule; :mod:`ikopt.transcription.differences`)
+    scheme: Scheme = Scheme.BACKWARD
 
     @abstractmethod
     def integrand(self, robot: Robot, q, qd, qdd):

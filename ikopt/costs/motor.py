@@ -10,6 +10,7 @@ import numpy as np
 
 from ikopt.costs.base import Cost, Lifted
 from ikopt.model.actuators import ActuatorSet, MotorState, Smoothing, positive_part
+from ikopt.model.central import Scheme
 from ikopt.model.motor import actuators_of, symbolic_motor_state
 from ikopt.model.series import NodeSeries
 
@@ -43,7 +44,7 @@ class MotorCost(Cost):
 
     unit = "J"
     requires_actuators = True
-    scheme = "central"
+    scheme = Scheme.CENTRAL
 
     def __init__(self, smoothing: Smoothing | None = None) -> None:
         self.smoothing = Smoothing() if smoothing is None else smoothing
@@ -89,12 +90,17 @@ class MotorCost(Cost):
         actuators = actuators_of(series.robot)
         return joint_sum(self.node_power(actuators, series.motor))
 
-    def with_scheme(self, scheme: str) -> MotorCost:
-        """A copy integrating on ``scheme``: "central" or "backward"."""
-        if scheme not in ("central", "backward"):
+    def with_scheme(self, scheme) -> MotorCost:
+        """A copy integrating on ``scheme``: a :class:`~ikopt.model.central.Scheme` or its value
+        ("central" or "backward")."""
+        try:
+            scheme = Scheme(scheme)
+        except ValueError:
             from ikopt.errors import ModelError
 
-            raise ModelError(f"{self.name}: scheme = {scheme}: not 'central' or 'backward'")
+            raise ModelError(
+                f"{self.name}: scheme = {scheme}: not 'central' or 'backward'"
+            ) from None
         import copy
 
         out = copy.copy(self)
@@ -136,7 +142,7 @@ class MotorCost(Cost):
         return torque_smoothing_error(actuators.coulomb, qd, self.smoothing.velocity)
 
     def describe(self) -> dict:
-        return {"kind": self.name, "unit": self.unit, "scheme": self.scheme,
+        return {"kind": self.name, "unit": self.unit, "scheme": Scheme(self.scheme).value,
                 "smoothing": {"velocity_rad_s": self.smoothing.velocity},
                 "clip": "lifted"}  # fmt: skip
 

@@ -4,7 +4,23 @@ alike (rows are nodes)."""
 
 from __future__ import annotations
 
+from enum import Enum
+
 import numpy as np
+
+
+class Scheme(str, Enum):
+    """The difference scheme a cost integrates on or a constraint is evaluated on (a ``str``
+    enum: ``Scheme.CENTRAL == "central"``)."""
+
+    BACKWARD = "backward"  # eq. 3-20 and the rectangle rule (ikopt.transcription.differences)
+    CENTRAL = "central"  # central differences and the trapezoid rule (:func:`central`)
+
+    @classmethod
+    def of(cls, term) -> Scheme:
+        """The scheme of a cost or constraint ``term`` (its ``scheme``, a :class:`Scheme` or its
+        value)."""
+        return cls(term.scheme)
 
 
 def central(q, dt: float, zero_initial: bool = True, cyclic: bool = False):

@@ -56,11 +56,14 @@ class NodeSeries:
         weights = central.trapezoid_weights(len(self.q), dt, cyclic)
         return NodeSeries(self.robot, self.q, qd, qdd), weights
 
-    def on_scheme(self, scheme: str, weights: np.ndarray | None = None):
-        """(series, weights [s]) of the difference scheme ``scheme``: :attr:`central` for
-        "central" when the series knows its grid, else this series and the given weights (the
+    def on_scheme(self, scheme, weights: np.ndarray | None = None):
+        """(series, weights [s]) of the difference scheme ``scheme`` (a
+        :class:`~ikopt.model.central.Scheme` or its value): :attr:`central` for the central
+        scheme when the series knows its grid, else this series and the given weights (the
         backward scheme, or nodes without a grid)."""
-        central = self.central if scheme == "central" else None
+        from ikopt.model.central import Scheme
+
+        central = self.central if Scheme(scheme) is Scheme.CENTRAL else None
         return (self, weights) if central is None else central
 
     @functools.cached_property

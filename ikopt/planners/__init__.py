@@ -20,7 +20,13 @@ PLANNERS: dict[str, type[Planner]] = {}
 
 
 def register_planner(cls: type[Planner]) -> type[Planner]:
-    """Make planner class ``cls`` available by its ``kind`` (to :func:`plan` and to YAML)."""
+    """Make planner class ``cls`` (a :class:`Planner` subclass with its ``kind`` and
+    ``settings_class``) available by its ``kind`` to :func:`plan`, :func:`make_planner`, run
+    YAML files (``planner: {kind: ...}``) and ``ikopt run``; usable as a class decorator."""
+    if not (isinstance(cls, type) and issubclass(cls, Planner)):
+        raise IkoptError(f"register_planner: {cls!r}: expected a Planner subclass")
+    if not cls.kind:
+        raise IkoptError(f"register_planner: {cls.__name__}.kind: a planner needs its kind")
     PLANNERS[cls.kind] = cls
     return cls
 
@@ -34,11 +40,13 @@ def make_planner(kind: str, settings: Any = None, seed: int = 0, executor=None) 
     ``executor`` (an :class:`~ikopt.execution.Executor`) runs IBGKP's multi-start."""
     if kind not in PLANNERS:
         raise IkoptError(f"planner = {kind!r}: unknown planner (known: {', '.join(PLANNERS)})")
+    cls = PLANNERS[kind]
     if executor is None:
-        return PLANNERS[kind](settings, seed=seed)
-    if kind != "ibgkp":
-        raise IkoptError(f"planner = {kind!r}: has no multi-start to run on an executor (ibgkp)")
-    return PLANNERS[kind](settings, seed=seed, executor=executor)
+        return cls(settings, seed=seed)
+    if not cls.distributed:
+        known = ", ".join(k for k, c in PLANNERS.items() if c.distributed)
+        raise IkoptError(f"planner = {kind!r}: has no multi-start to run on an executor ({known})")
+    return cls(settings, seed=seed, executor=executor)
 
 
 def plan(

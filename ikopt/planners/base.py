@@ -105,6 +105,9 @@ class Planner(ABC):
 
     kind: str = ""
     settings_class: type = type(None)
+    #: Whether the planner's work is a set of tasks an :class:`~ikopt.execution.Executor` can
+    #: run (then its constructor takes ``executor=``; IBGKP's multi-start).
+    distributed: bool = False
 
     def __init__(self, settings: Any = None, seed: int = 0) -> None:
         self.settings = self.settings_class() if settings is None else settings

@@ -301,6 +301,7 @@ class IbgkpPlanner(Planner):
 
     kind = "ibgkp"
     settings_class = IbgkpSettings
+    distributed = True
 
     def check(self, problem: Problem) -> None:
         """Refuse grids and candidate sets too large to allocate, naming the setting."""

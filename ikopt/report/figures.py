@@ -19,6 +19,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ikopt.evaluation import Evaluation
+from ikopt.model.central import Scheme
 from ikopt.problem.problem import Problem
 
 JOINT_COLOURS = ("tab:blue", "tab:red", "#e6b800")
@@ -156,7 +157,7 @@ def motor_figure(problem: Problem, ev: Evaluation, title: str = ""):
     from ikopt.costs import ElectricalEnergy
     from ikopt.model.motor import actuators_of
 
-    series, weights = ev.series.on_scheme("central", ev.weights)
+    series, weights = ev.series.on_scheme(Scheme.CENTRAL, ev.weights)
     motor, actuators = series.motor, actuators_of(series.robot)
     supply = ElectricalEnergy().node_power(actuators, motor)
     t = ev.trajectory.t

@@ -44,6 +44,7 @@ from ikopt.costs import Cost, Lifted, WeightedSum
 from ikopt.errors import ModelError
 from ikopt.model import cache
 from ikopt.model.batch import BatchFunction
+from ikopt.model.central import Scheme
 from ikopt.problem.problem import InitialKind, Problem
 from ikopt.transcription import differences, structured
 
@@ -98,12 +99,17 @@ class SolveOutcome:
         return self.status in CONVERGED
 
 
+def _central(term) -> bool:
+    """Whether a cost or constraint term is on the central difference scheme."""
+    return Scheme.of(term) is Scheme.CENTRAL
+
+
 def split_integrand(cost: Cost, robot, q, qd, qdd, qdc, qddc) -> list:
     """[backward part, central part] of a cost's integrand (SX): each term on the difference
     scheme it names (``scheme``: the motor costs integrate on central differences)."""
     terms = cost.terms if isinstance(cost, WeightedSum) else ((1.0, cost),)
-    back = [w * c.integrand(robot, q, qd, qdd) for w, c in terms if c.scheme != "central"]
-    cent = [w * c.integrand(robot, q, qdc, qddc) for w, c in terms if c.scheme == "central"]
+    back = [w * c.integrand(robot, q, qd, qdd) for w, c in terms if not _central(c)]
+    cent = [w * c.integrand(robot, q, qdc, qddc) for w, c in terms if _central(c)]
     return [sum(back) if back else ca.SX(0), sum(cent) if cent else ca.SX(0)]
 
 
@@ -116,7 +122,7 @@ def lifted_integrand(cost: Cost, robot, q, qd, qdd, qdc, qddc) -> list[Lifted]:
     for central in (False, True):
         vel, acc = (qdc, qddc) if central else (qd, qdd)
         parts = [(w, c.lifted(robot, q, vel, acc)) for w, c in terms
-                 if (c.scheme == "central") == central]  # fmt: skip
+                 if _central(c) == central]  # fmt: skip
         for w, part in parts:
             if part.size and w < 0.0:
                 raise ModelError(f"{cost.name}: weight = {w}: a cost with clipped parts needs a "
@@ -180,7 +186,7 @@ class Transcription:
             start += part.size
         clipped = ca.vertcat(ca.SX(0, 1), *(part.clipped for part in pieces))
         outs = [task.functions(robot).error(q, xr), *integrands]
-        path = [c.expression(robot, q, *((qdc, qddc) if c.scheme == "central" else (qd, qdd)))
+        path = [c.expression(robot, q, *((qdc, qddc) if _central(c) else (qd, qdd)))
                 for c in self.constraints]  # fmt: skip
         if self.n_slack:
             path.append(s + self.dt * clipped)  # the lifted clips: s >= -p dt [J]
