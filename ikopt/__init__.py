@@ -107,6 +107,7 @@ _EXPORTS = {
     "load_campaign": "ikopt.config.loader",
     "load_workspace": "ikopt.config.loader",
     "register_cost": "ikopt.config.registry",
+    "register_task_space": "ikopt.config.task_spaces",
 }
 
 __all__ = [

@@ -12,6 +12,7 @@ from ikopt.config import schema
 from ikopt.config.parse import Reader, read_yaml
 from ikopt.config.registry import make_cost
 from ikopt.config.schema import TaskKind
+from ikopt.config.task_spaces import TaskInput, TaskSpaceEntry, task_space
 from ikopt.constraints import (
     Constraint,
     JointPositionLimit,
@@ -39,14 +40,7 @@ from ikopt.problem.problem import (
 )
 from ikopt.task import (
     Circle,
-    ConstantOrientation,
     Line,
-    PlanarTask,
-    PoseTask,
-    PositionAxisTask,
-    PositionTask,
-    SlerpOrientation,
-    SplineOrientation,
     SplinePath,
     Task,
     Trajectory,
@@ -379,30 +373,26 @@ def _final(spec: schema.FinalYaml) -> FinalCondition:
 
 
 def _task(spec: schema.TaskYaml, robot: Robot, reader: Reader, initial, base_dir: Path) -> Task:
-    """The task the YAML describes: its space (the robot's default position axes unless
-    ``space`` says otherwise), its frame (the end effector unless ``frame`` names another) and
-    its reference."""
+    """The task the YAML describes: its space (``space``, a name of
+    :data:`~ikopt.config.task_spaces.TASK_SPACES`: the robot's default position axes unless it
+    says otherwise), its frame (the end effector unless ``frame`` names another) and its
+    reference."""
     frame = spec.frame
     if frame is not None and not robot.model.existFrame(frame):
         reader.fail("task.frame", frame, f"no frame named {frame!r} in the model of {robot.name}")
-    Space = schema.SpaceKind
-    if spec.space is Space.PLANAR:
-        axes: tuple[int, ...] = (0, 1)
-    elif spec.space is Space.POSITION:
-        axes = robot.task_space.rows
-    else:
-        axes = (0, 1, 2)
+    space = task_space(spec.space, reader)
+    axes = tuple(space.axes(robot))
     if spec.kind is TaskKind.WAYPOINTS:
-        return _waypoint_task(spec, robot, reader, initial, base_dir, axes)
+        return _waypoint_task(spec, robot, reader, initial, base_dir, space, axes)
     if spec.waypoints is not None:
         reader.fail("task.waypoints", str(spec.waypoints), "only for kind: waypoints")
     if spec.duration is None:
         reader.fail("task.duration", None, "required key is missing")
     trajectory = _trajectory(spec, robot, axes, reader, initial)
-    if spec.space is Space.POSITION:
+    if not space.orientation:
         if spec.orientation is not None or spec.end_orientation is not None:
-            reader.fail("task.space", spec.space.value, "a position task takes no orientation")
-        return PositionTask(trajectory=trajectory, axes=axes, frame=frame)
+            reader.fail("task.space", spec.space, f"a {spec.space} task takes no orientation")
+        return space.build(TaskInput(trajectory, axes, frame, spec, reader))
     R0 = _start_orientation(spec, robot, reader, initial)
     R1 = None
     if spec.end_orientation is not None:
@@ -411,26 +401,9 @@ def _task(spec: schema.TaskYaml, robot: Robot, reader: Reader, initial, base_dir
         R1 = _rotation(spec.end_orientation, "task.end_orientation", reader)
         if spec.end_orientation.relative:
             R1 = R0 @ R1
-    if spec.space is Space.PLANAR:
-        yaw1 = None if R1 is None else float(np.arctan2(R1[1, 0], R1[0, 0]))
-        task: Task = PlanarTask(trajectory, float(np.arctan2(R0[1, 0], R0[0, 0])), yaw1, frame)
-    else:
-        if R1 is None:
-            orientation = ConstantOrientation(R0)
-        else:
-            orientation = SlerpOrientation(R0, R1, trajectory.profile)
-        if spec.space is Space.POSE:
-            task = PoseTask(trajectory, orientation, frame)
-        else:
-            task = PositionAxisTask(trajectory, orientation, _axis(spec, reader), frame)
+    task = space.build(TaskInput(trajectory, axes, frame, spec, reader, R0, R1))
     _check_start(task, robot, initial, reader)
     return task
-
-
-def _axis(spec: schema.TaskYaml, reader: Reader) -> tuple[float, float, float]:
-    if not np.all(np.isfinite(spec.axis)) or np.linalg.norm(spec.axis) == 0:
-        reader.fail("task.axis", list(spec.axis), "expected a nonzero vector")
-    return spec.axis
 
 
 def _rotation(spec: schema.OrientationYaml, key: str, reader: Reader) -> np.ndarray:
@@ -457,7 +430,7 @@ def _start_orientation(spec: schema.TaskYaml, robot: Robot, reader: Reader, init
     if q is None:
         reader.fail(
             "task.orientation", None,
-            f"a {spec.space.value} task needs its start orientation (or a start configuration)",
+            f"a {spec.space} task needs its start orientation (or a start configuration)",
         )  # fmt: skip
     return robot.frame_placement(q, spec.frame).rotation.copy()
 
@@ -481,7 +454,9 @@ def _check_start(task: Task, robot: Robot, initial, reader: Reader) -> None:
         )  # fmt: skip
 
 
-def _waypoint_task(spec, robot: Robot, reader: Reader, initial, base_dir: Path, axes) -> Task:
+def _waypoint_task(
+    spec, robot: Robot, reader: Reader, initial, base_dir: Path, space: TaskSpaceEntry, axes
+) -> Task:
     """A task along a waypoint file (``ikopt.task.waypoints``), every waypoint checked for
     reach."""
     if spec.waypoints is None:
@@ -493,19 +468,7 @@ def _waypoint_task(spec, robot: Robot, reader: Reader, initial, base_dir: Path, 
     path = spec.waypoints if spec.waypoints.is_absolute() else base_dir / spec.waypoints
     waypoints = read_waypoints(path)
     trajectory = SplinePath(waypoints)
-    Space = schema.SpaceKind
-    if spec.space is Space.POSITION:
-        if len(axes) != 3:
-            reader.fail("task.space", spec.space.value, "waypoints are 3-D positions")
-        task: Task = PositionTask(trajectory=trajectory, axes=axes, frame=spec.frame)
-    elif spec.space is Space.PLANAR:
-        reader.fail("task.space", spec.space.value, "waypoints are spatial poses")
-    else:
-        orientation = SplineOrientation(waypoints)
-        if spec.space is Space.POSE:
-            task = PoseTask(trajectory, orientation, spec.frame)
-        else:
-            task = PositionAxisTask(trajectory, orientation, _axis(spec, reader), spec.frame)
+    task = space.build(TaskInput(trajectory, axes, spec.frame, spec, reader, waypoints=waypoints))
     if initial.configuration is not None:
         off = float(task.tracking_norm(task.error(robot, initial.configuration, task.start_value)))
         if off > START_TOLERANCE:

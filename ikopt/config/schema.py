@@ -129,13 +129,6 @@ class TaskKind(Enum):
     WAYPOINTS = "waypoints"  # time-stamped poses from a CSV file, splined
 
 
-class SpaceKind(Enum):
-    POSITION = "position"  # the frame's position on the robot's task axes [m]
-    POSE = "pose"  # position [m] and orientation [rad] (6-D)
-    POSITION_AXIS = "position_axis"  # position and the direction of one tool axis (5-D)
-    PLANAR = "planar"  # x, y [m] and yaw [rad] of a planar arm
-
-
 @dataclass(frozen=True)
 class TaskYaml:
     kind: TaskKind = field(doc="line, circle, constant_speed_line or waypoints")
@@ -158,7 +151,12 @@ class TaskYaml:
     centre_direction: Vector | None = field(None, doc="circle: unit vector start -> centre")
     normal: Vec3 | None = field(None, doc="circle plane normal (3-D tasks)")
     speed: float | None = field(None, unit="[m/s]", check=positive, reason="must be positive")
-    space: SpaceKind = field(SpaceKind.POSITION, doc="position, pose, position_axis or planar")
+    space: str = field(
+        "position",
+        doc="position (the robot's task axes [m]), pose (6-D), position_axis (position and one "
+        "tool axis, 5-D), planar (x, y [m], yaw [rad]) or a name given to "
+        "ikopt.register_task_space",
+    )
     frame: str | None = field(None, doc="the frame that tracks the task (default: end effector)")
     orientation: OrientationYaml | None = field(
         None, doc="start orientation (default: that of the start configuration)"
