@@ -1,6 +1,13 @@
 """Tasks (what a frame must do) and the trajectories of their references."""
 
-from ikopt.task.base import Task, TaskFunctions, TaskReference
+from ikopt.task.base import (
+    Task,
+    TaskDrawing,
+    TaskFunctions,
+    TaskNumerics,
+    TaskReference,
+    TaskSymbolics,
+)
 from ikopt.task.orientation import (
     ConstantOrientation,
     OrientationReference,
@@ -35,9 +42,12 @@ __all__ = [
     "SplineOrientation",
     "SplinePath",
     "Task",
+    "TaskDrawing",
     "TaskFunctions",
+    "TaskNumerics",
     "TaskReference",
     "TaskSample",
+    "TaskSymbolics",
     "Trajectory",
     "Waypoints",
     "project",

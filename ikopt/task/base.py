@@ -60,93 +60,55 @@ class TaskFunctions:
 _FUNCTIONS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-class Task(ABC):
-    """A reference for one frame of the robot in a task space; see the module docstring."""
+class _Identity:
+    """A hashable stand-in for one object (hashed and compared by identity; keeps it alive)."""
 
-    #: The trajectory of the reference.
-    trajectory: Trajectory
-    #: The frame that tracks it (``None``: the robot's end-effector frame).
+    __slots__ = ("obj",)
+
+    def __init__(self, obj) -> None:
+        self.obj = obj
+
+    def __hash__(self) -> int:
+        return id(self.obj)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, _Identity) and other.obj is self.obj
+
+
+class TaskNumerics(ABC):
+    """The numeric side of a task space (Pinocchio, numpy): the value of a configuration, the
+    error, Jacobian and drift. A new space gives :attr:`dim` and :meth:`value`, and
+    :meth:`select` (its rows of the frame's 6-row world-aligned Jacobian) or its own
+    :meth:`jacobian` and :meth:`drift`; the rest has defaults (a vector space: ``b - a``)."""
+
+    #: The frame that tracks the task (``None``: the robot's end-effector frame).
     frame: str | None = None
+    #: How many of the error's last rows are an orientation [rad] (the rest positions [m]).
+    orientation_rows = 0
+    #: True when the task value is :meth:`placement_value` of the frame's world placement and
+    #: the Jacobian :meth:`select`'s rows of the frame Jacobian (position, pose, planar).
+    value_from_placement = False
 
-    # -- size and time -------------------------------------------------------------------------
     @property
     @abstractmethod
     def dim(self) -> int:
         """Task dimension m: the size of the error, velocity and Jacobian rows."""
 
     @property
-    @abstractmethod
     def value_size(self) -> int:
-        """Size of one task value (equal to ``dim`` for positions)."""
+        """Size of one task value (by default ``dim``: a vector space)."""
+        return self.dim
 
-    @property
-    def duration(self) -> float:
-        """T [s]."""
-        return self.trajectory.duration
-
-    @property
-    def closed(self) -> bool:
-        """Whether the path ends where it starts (a cyclic task is possible)."""
-        return self.trajectory.closed
-
-    @abstractmethod
-    def signature(self) -> tuple:
-        """What the task functions depend on (space and frame, not the reference)."""
-
-    # -- reference -----------------------------------------------------------------------------
-    @abstractmethod
-    def reference(self, t) -> TaskReference:
-        """The reference at times ``t`` [s] (scalar or array)."""
-
-    @abstractmethod
-    def symbolic_reference(self, t) -> tuple:
-        """Value, velocity and acceleration as CasADi columns of a symbolic time ``t`` [s]."""
-
-    def grid(self, intervals: int) -> TaskReference:
-        """The reference on the uniform grid of ``intervals`` steps over [0, T]."""
-        return self.reference(np.linspace(0.0, self.duration, intervals + 1))
-
-    @property
-    def start_value(self) -> np.ndarray:
-        """The reference value at t = 0."""
-        return self.reference(0.0).value[0]
-
-    @property
-    def end_value(self) -> np.ndarray:
-        """The reference value at t = T."""
-        return self.reference(self.duration).value[0]
-
-    # -- the task space --------------------------------------------------------------------------
-    @abstractmethod
     def difference(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """``b (-) a`` (..., m) of values (..., value_size)."""
+        """``b (-) a`` (..., m) of values (..., value_size); by default ``b - a``."""
+        return np.asarray(b) - np.asarray(a)
 
-    @abstractmethod
-    def symbolic_value(self, frame: FrameFunctions, q) -> ca.SX:
-        """The task value (column) of configuration ``q`` from the frame's functions."""
-
-    @abstractmethod
-    def symbolic_difference(self, a, b) -> ca.SX:
-        """``b (-) a`` of two symbolic values."""
-
-    @abstractmethod
     def select(self, frame_rows):
         """The task's rows (m) of a frame's 6-row world-aligned Jacobian or drift (numeric or
-        symbolic)."""
-
-    def symbolic_jacobian(self, frame: FrameFunctions, q) -> ca.SX:
-        """The task Jacobian (m x nv) from the frame's functions: by default the Jacobian of
-        the task's own rows of the frame velocity (CasADi then differentiates only what the
-        task uses; the same numbers as before the task objects)."""
-        qd = ca.SX.sym("qd", frame.velocity.size1_in(1))
-        return ca.jacobian(self.select(frame.velocity(q, qd)), qd)
-
-    def symbolic_drift(self, frame: FrameFunctions, q, qd) -> ca.SX:
-        """dJ/dt qd (m) from the frame's functions (its rows by default)."""
-        return self.select(frame.drift(q, qd))
-
-    #: How many of the error's last rows are an orientation [rad] (the rest positions [m]).
-    orientation_rows = 0
+        symbolic); the default :meth:`jacobian`, :meth:`drift` and symbolic Jacobian use it."""
+        raise NotImplementedError(
+            f"{type(self).__name__}: give select() or jacobian(), drift() and their symbolic twins"
+        )
 
     def tracking_errors(self, e: np.ndarray) -> dict[str, np.ndarray]:
         """Norms of the parts of errors ``e`` (..., m), named with their units:
@@ -169,7 +131,6 @@ class Task(ABC):
             return parts["position_m"]
         return np.maximum(parts["position_m"], parts["orientation_rad"])
 
-    # -- numeric (Pinocchio) ---------------------------------------------------------------------
     @abstractmethod
     def value(self, robot: Robot, q: np.ndarray) -> np.ndarray:
         """The task value of configuration ``q``."""
@@ -181,10 +142,6 @@ class Task(ABC):
     def jacobian(self, robot: Robot, q: np.ndarray) -> np.ndarray:
         """Task Jacobian J (m x nv)."""
         return self.select(robot.frame_jacobian(q, self.frame))
-
-    #: True when the task value is :meth:`placement_value` of the frame's world placement and
-    #: the Jacobian :meth:`select`'s rows of the frame Jacobian (position, pose, planar).
-    value_from_placement = False
 
     def placement_value(self, M) -> np.ndarray:
         """The task value of the frame's world placement ``M`` (a ``pinocchio.SE3``), for tasks
@@ -211,16 +168,38 @@ class Task(ABC):
         """Task values of many configurations Q (N, nq), (N, value_size)."""
         return np.array([self.value(robot, q) for q in Q]).reshape(len(Q), self.value_size)
 
-    def point(self, robot: Robot, q: np.ndarray) -> np.ndarray:
-        """World position [m] of the task's frame (3), for drawing."""
-        return robot.frame_placement(q, self.frame).translation.copy()
+
+class TaskSymbolics(ABC):
+    """The symbolic side of a task space (CasADi): the same value, error, Jacobian and drift as
+    named functions for the NLPs. A new space gives :meth:`symbolic_value`; the difference
+    defaults to ``b - a`` and the Jacobian and drift to :meth:`TaskNumerics.select`'s rows of
+    the frame's (override :meth:`signature` to share the functions between tasks)."""
 
     @abstractmethod
-    def reference_points(self, t, anchor=None) -> np.ndarray:
-        """World positions [m] (N, 3) of the reference at times ``t``, for drawing; coordinates
-        the task leaves free are taken from ``anchor`` (3,) [m] when given, else 0."""
+    def symbolic_value(self, frame: FrameFunctions, q) -> ca.SX:
+        """The task value (column) of configuration ``q`` from the frame's functions."""
 
-    # -- symbolic (CasADi) -----------------------------------------------------------------------
+    def symbolic_difference(self, a, b) -> ca.SX:
+        """``b (-) a`` of two symbolic values; by default ``b - a``."""
+        return b - a
+
+    def symbolic_jacobian(self, frame: FrameFunctions, q) -> ca.SX:
+        """The task Jacobian (m x nv) from the frame's functions: by default the Jacobian of
+        the task's own rows of the frame velocity (CasADi then differentiates only what the
+        task uses; the same numbers as before the task objects)."""
+        qd = ca.SX.sym("qd", frame.velocity.size1_in(1))
+        return ca.jacobian(self.select(frame.velocity(q, qd)), qd)
+
+    def symbolic_drift(self, frame: FrameFunctions, q, qd) -> ca.SX:
+        """dJ/dt qd (m) from the frame's functions (its rows by default)."""
+        return self.select(frame.drift(q, qd))
+
+    def signature(self) -> tuple:
+        """What the task functions depend on (space and frame, not the reference): tasks with
+        equal signatures share their functions and can run in one batch. By default the task
+        itself (no sharing); the built-in spaces give their space, parameters and frame."""
+        return (type(self).__qualname__, self.frame, _Identity(self))
+
     def functions(self, robot: Robot) -> TaskFunctions:
         """The task's named CasADi functions on ``robot`` (built once per robot and signature)."""
         per_robot = _FUNCTIONS.setdefault(robot, {})
@@ -260,6 +239,74 @@ class Task(ABC):
             dim=self.dim,
             value_size=self.value_size,
         )
+
+
+class TaskDrawing:
+    """What the figures and the viewer draw of a task: world points [m]."""
+
+    def point(self, robot: Robot, q: np.ndarray) -> np.ndarray:
+        """World position [m] of the task's frame (3), for drawing."""
+        return robot.frame_placement(q, self.frame).translation.copy()
+
+    def reference_points(self, t, anchor=None) -> np.ndarray:
+        """World positions [m] (N, 3) of the reference at times ``t``, for drawing; coordinates
+        the task leaves free are taken from ``anchor`` (3,) [m] when given, else 0. By default
+        the trajectory's first (up to three) coordinates as x, y, z."""
+        x = np.atleast_2d(self.trajectory.sample(t).x)
+        out = np.zeros((len(x), 3))
+        if anchor is not None:
+            out[:] = np.asarray(anchor, dtype=float)
+        d = min(3, x.shape[1])
+        out[:, :d] = x[:, :d]
+        return out
+
+
+class Task(TaskNumerics, TaskSymbolics, TaskDrawing):
+    """A reference for one frame of the robot in a task space; see the module docstring.
+
+    The space's numerics (:class:`TaskNumerics`), symbolics (:class:`TaskSymbolics`) and
+    drawing (:class:`TaskDrawing`) are separate; a new task space needs only :attr:`dim`,
+    :meth:`value`, :meth:`symbolic_value` and :meth:`select` (or its own Jacobian and drift),
+    plus its difference when it is not a vector space and its reference when its value is not
+    the trajectory's point. Register it for YAML with :func:`ikopt.register_task_space`."""
+
+    #: The trajectory of the reference.
+    trajectory: Trajectory
+
+    @property
+    def duration(self) -> float:
+        """T [s]."""
+        return self.trajectory.duration
+
+    @property
+    def closed(self) -> bool:
+        """Whether the path ends where it starts (a cyclic task is possible)."""
+        return self.trajectory.closed
+
+    def reference(self, t) -> TaskReference:
+        """The reference at times ``t`` [s] (scalar or array); by default the trajectory's
+        point, velocity and acceleration."""
+        s = self.trajectory.sample(t)
+        return TaskReference(t=s.t, value=s.x, velocity=s.xd, acceleration=s.xdd)
+
+    def symbolic_reference(self, t) -> tuple:
+        """Value, velocity and acceleration as CasADi columns of a symbolic time ``t`` [s]; by
+        default the trajectory's."""
+        return self.trajectory.symbolic(t)
+
+    def grid(self, intervals: int) -> TaskReference:
+        """The reference on the uniform grid of ``intervals`` steps over [0, T]."""
+        return self.reference(np.linspace(0.0, self.duration, intervals + 1))
+
+    @property
+    def start_value(self) -> np.ndarray:
+        """The reference value at t = 0."""
+        return self.reference(0.0).value[0]
+
+    @property
+    def end_value(self) -> np.ndarray:
+        """The reference value at t = T."""
+        return self.reference(self.duration).value[0]
 
     def describe(self) -> dict:
         return {

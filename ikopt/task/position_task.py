@@ -8,7 +8,7 @@ import numpy as np
 
 from ikopt.errors import TaskError
 from ikopt.model.robot import Robot
-from ikopt.task.base import Task, TaskReference
+from ikopt.task.base import Task
 from ikopt.task.trajectory import Trajectory
 
 _AXES = "xyz"
@@ -20,7 +20,8 @@ class PositionTask(Task):
 
     Values are positions [m] on those axes; the error is ``p(q) - p_ref`` [m] and the Jacobian
     the rows of the world-aligned linear frame Jacobian [m/rad]. A planar arm's task is
-    ``axes=(0, 1)``; a spatial position task ``(0, 1, 2)``.
+    ``axes=(0, 1)``; a spatial position task ``(0, 1, 2)``. Its value size, reference and
+    difference are :class:`~ikopt.task.Task`'s defaults (a vector space on the trajectory).
     """
 
     trajectory: Trajectory
@@ -46,28 +47,11 @@ class PositionTask(Task):
     def dim(self) -> int:
         return len(self.axes)
 
-    @property
-    def value_size(self) -> int:
-        return len(self.axes)
-
     def signature(self) -> tuple:
         return ("position", self.axes, self.frame)
 
-    def reference(self, t) -> TaskReference:
-        s = self.trajectory.sample(t)
-        return TaskReference(t=s.t, value=s.x, velocity=s.xd, acceleration=s.xdd)
-
-    def symbolic_reference(self, t) -> tuple:
-        return self.trajectory.symbolic(t)
-
-    def difference(self, a, b):
-        return np.asarray(b) - np.asarray(a)
-
     def symbolic_value(self, frame, q):
         return frame.placement(q)[0][list(self.axes)]
-
-    def symbolic_difference(self, a, b):
-        return b - a
 
     def select(self, frame_rows):
         rows = list(self.axes)
