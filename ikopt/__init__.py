@@ -84,6 +84,8 @@ _EXPORTS = {
     "plan": "ikopt.planners",
     "make_planner": "ikopt.planners",
     "register_planner": "ikopt.planners",
+    "register_local_method": "ikopt.planners",
+    "MethodSettings": "ikopt.planners",
     "PLANNERS": "ikopt.planners",
     "Planner": "ikopt.planners",
     "Result": "ikopt.planners",

@@ -21,6 +21,7 @@ from ikopt.planners import (
     LocalSettings,
     ReplaySettings,
 )
+from ikopt.planners.local_methods import LOCAL_METHODS
 from ikopt.problem.problem import Problem
 from ikopt.settings import SettingsError
 
@@ -100,8 +101,14 @@ def check_planner(planner, problem: Problem, reader: Reader, key: str) -> None:
 
 def read_settings(cls: type, raw: dict, reader: Reader, key: str, base_dir: Path):
     """A planner's settings dataclass from its YAML section ``key``: relative paths are taken
-    from the config's folder; a local planner's ``ki_file`` is read into ``ki_coefficients``."""
+    from the config's folder; a local planner's ``ki_file`` is read into ``ki_coefficients``
+    and its ``options`` into its method's own settings class."""
+    options = raw.get("options") if cls is LocalSettings else None
+    if options is not None:
+        raw = {k: v for k, v in raw.items() if k != "options"}
     settings = reader.dataclass(cls, raw, key)
+    if options is not None:
+        settings = _method_options(settings, options, reader, key)
     paths = {}
     for f in dataclasses.fields(settings):
         value = getattr(settings, f.name)
@@ -122,6 +129,16 @@ def read_settings(cls: type, raw: dict, reader: Reader, key: str, base_dir: Path
             f"no such file ({settings.trajectory})",
         )  # fmt: skip
     return settings
+
+
+def _method_options(settings: LocalSettings, raw, reader: Reader, key: str) -> LocalSettings:
+    """``settings`` with its method's own settings read from the YAML mapping ``options``."""
+    cls = LOCAL_METHODS[settings.method].settings_class
+    options = reader.dataclass(cls, raw, f"{key}.options")
+    try:
+        return dataclasses.replace(settings, options=options)
+    except SettingsError as exc:
+        reader.fail(f"{key}.{exc.key}", exc.value, exc.reason)
 
 
 def load_ki(path: str | Path) -> tuple[float, float]:

@@ -12,6 +12,7 @@ from ikopt.errors import IkoptError
 from ikopt.planners.base import Planner, Result, Status
 from ikopt.planners.ibgkp import IbgkpPlanner, IbgkpSettings
 from ikopt.planners.local import LocalPlanner, LocalSettings, MethodKind
+from ikopt.planners.local_methods import LOCAL_METHODS, MethodSettings, register_local_method
 from ikopt.planners.replay import ReplayPlanner, ReplaySettings
 from ikopt.planners.variational import VariationalPlanner, VariationalSettings
 from ikopt.problem.problem import Problem
@@ -126,12 +127,14 @@ def make_settings(cls: type, values: dict[str, Any]):
 
 
 __all__ = [
+    "LOCAL_METHODS",
     "PLANNERS",
     "IbgkpPlanner",
     "IbgkpSettings",
     "LocalPlanner",
     "LocalSettings",
     "MethodKind",
+    "MethodSettings",
     "Planner",
     "ReplayPlanner",
     "ReplaySettings",
@@ -142,5 +145,6 @@ __all__ = [
     "make_planner",
     "make_settings",
     "plan",
+    "register_local_method",
     "register_planner",
 ]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import inspect
 import time
 from dataclasses import dataclass
 from enum import Enum
@@ -12,14 +14,18 @@ import numpy as np
 from ikopt.evaluation import JointTrajectory, evaluate
 from ikopt.local.engine import EngineSettings, RuleKind, StopRule, run_batch
 from ikopt.local.indices import INDEX_NAMES
-from ikopt.local.methods import METHODS
+from ikopt.local.methods import Level
 from ikopt.planners.base import Planner, Result, Status
+from ikopt.planners.local_methods import LOCAL_METHODS, MethodSettings
 from ikopt.planners.sizes import MAX_STEPS, check_bytes, check_count
 from ikopt.problem.problem import Problem
 from ikopt.settings import Settings, field, non_negative, positive
 
 
 class MethodKind(Enum):
+    """The built-in local methods' names (:data:`~ikopt.planners.local_methods.LOCAL_METHODS`
+    holds every registered one)."""
+
     LSV = "lsv"  # Moore-Penrose pseudoinverse (eq. 3-9)
     LMKE = "lmke"  # inertia-weighted pseudoinverse (eq. 5-1)
     LSE = "lse"  # torque-minimising accelerations (eq. 5-4, corrected)
@@ -31,10 +37,31 @@ class MethodKind(Enum):
 #: The predictive methods (a prediction NLP steering LSV's null space).
 PREDICTIVE = (MethodKind.PMKE, MethodKind.PMCI, MethodKind.PMKE_GLOBAL)
 
+#: The run's own fields of :class:`LocalSettings` (the engine's, for every method); the others
+#: belong to the methods' settings classes (:mod:`ikopt.planners.local_methods`).
+_RUN_FIELDS = frozenset((
+    "method", "dt", "feedback_gain", "damping", "power_limit", "joint_speed_limit",
+    "tracking_error_limit", "tracking_tolerance", "indices", "avoidance_gain",
+    "avoidance_distance", "collision_rule", "options",
+))  # fmt: skip
+
+
+def _label(name: str) -> str:
+    """Who flat field ``name`` is for: the label of the settings class that declares it."""
+    for entry in LOCAL_METHODS.values():
+        if name in entry.settings_fields():
+            owners = [c for c in entry.settings_class.__mro__
+                      if name in inspect.get_annotations(c)]  # fmt: skip
+            return owners[-1].label
+    return "no registered method"
+
 
 @dataclass(frozen=True)
 class LocalSettings(Settings):
-    method: MethodKind = field(doc="lsv, lmke, lse, pmke, pmci or pmke_global")
+    method: str = field(
+        doc="lsv, lmke, lse, pmke, pmci, pmke_global or a name given to "
+        "ikopt.register_local_method (a MethodKind is taken by its value)"
+    )
     dt: float = field(0.001, unit="[s]", check=positive, reason="must be positive")
     feedback_gain: float = field(
         0.0, unit="[1/s]", check=non_negative, reason="cannot be negative",
@@ -120,51 +147,63 @@ class LocalSettings(Settings):
         None, doc="PMCI: read (a, b) from this KI file (ki.yaml of `ikopt workspace`), relative "
         "to the run config; replaces ki_coefficients",
     )  # fmt: skip
+    options: MethodSettings | None = field(
+        None, doc="the method's own settings (its MethodSettings class, e.g. PmciSettings; "
+        "YAML: a mapping of its fields); None: the flat fields above and the method's defaults",
+    )  # fmt: skip
+
+    @property
+    def method_settings(self):
+        """The method's own settings (a :class:`~ikopt.planners.local_methods.MethodSettings`:
+        ``options``, else made from the flat fields it declares, its defaults for the rest)."""
+        return self._method_settings
 
     def prediction(self):
         """The PMKE/PMCI prediction settings (None for the other methods)."""
-        from ikopt.local.predictive import PredictionSettings
-
-        if self.method not in PREDICTIVE:
-            return None
-        pmci = self.method is MethodKind.PMCI
-        glob = self.method is MethodKind.PMKE_GLOBAL
-        return PredictionSettings(
-            horizon=self.horizon or (20 if glob else 1 if pmci else 2),
-            step=self.prediction_step or (np.inf if glob else 0.1),
-            interval=self.update_interval,
-            tracking_weight=self.tracking_weight,
-            hard_tracking=self.hard_tracking,
-            freeze=self.freeze,
-            cost="indices" if pmci else "kinetic",
-            ki=self.ki_coefficients,
-            max_iter=self.prediction_iterations or PredictionSettings.max_iter,
-            min_step=self.min_prediction_step or (0.005 if glob else 0.002),
-            hessian="samples" if glob else "graph",
-        )
+        prediction = getattr(self.method_settings, "prediction", None)
+        return None if prediction is None else prediction()
 
     def global_start(self):
         """pmke_global's first-prediction settings (None for the other methods)."""
-        from ikopt.local.predictive_variants import GlobalStartSettings
-
-        if self.method is not MethodKind.PMKE_GLOBAL:
-            return None
-        given = {"candidates": self.start_candidates, "solves": self.start_solves,
-                 "projection": self.warm_start_projection}  # fmt: skip
-        return GlobalStartSettings(**{k: v for k, v in given.items() if v is not None})
+        start = getattr(self.method_settings, "global_start", None)
+        return None if start is None else start()
 
     def validate(self) -> None:
-        for key in ("start_candidates", "start_solves", "warm_start_projection"):
-            if getattr(self, key) is not None and self.method is not MethodKind.PMKE_GLOBAL:
-                self.fail(
-                    key, getattr(self, key), f"only for pmke_global (not {self.method.value})"
-                )
-        if self.prediction_iterations is not None and self.method not in PREDICTIVE:
-            self.fail("prediction_iterations", self.prediction_iterations,
-                      f"only for the predictive methods (not {self.method.value})")  # fmt: skip
-        if self.avoidance_gain and self.method is MethodKind.LSE:
+        method = self.method.value if isinstance(self.method, Enum) else self.method
+        if method not in LOCAL_METHODS:
+            self.fail("method", self.method, f"expected one of {', '.join(LOCAL_METHODS)}")
+        object.__setattr__(self, "method", method)
+        entry = LOCAL_METHODS[method]
+        object.__setattr__(self, "_method_settings", self._resolve(entry))
+        if self.avoidance_gain and entry.level is not Level.VELOCITY:
             self.fail("avoidance_gain", self.avoidance_gain,
-                      "obstacle avoidance needs a velocity-level method (not lse)")  # fmt: skip
+                      f"obstacle avoidance needs a velocity-level method (not {method})")  # fmt: skip
+
+    def _resolve(self, entry):
+        """The method's settings from ``options`` or the flat fields; a flat field the method
+        does not take, set to other than its default, fails naming the methods it is for."""
+        declared = entry.settings_fields()
+        flat, given = {}, {}
+        for f in dataclasses.fields(self):
+            if f.name in _RUN_FIELDS:
+                continue
+            value = getattr(self, f.name)
+            if f.name not in declared:
+                if value != f.default:
+                    self.fail(f.name, value, f"only for {_label(f.name)} (not {entry.name})")
+                continue
+            if value is not None:
+                flat[f.name] = value
+            if value != f.default:
+                given[f.name] = value
+        if self.options is None:
+            return entry.settings_class(**flat)
+        if not isinstance(self.options, entry.settings_class):
+            self.fail("options", type(self.options).__name__,
+                      f"expected {entry.settings_class.__name__} (the settings of {entry.name})")  # fmt: skip
+        for key, value in given.items():
+            self.fail(key, value, "given in options too (the method's own settings)")
+        return self.options
 
     def avoidance(self, margin: float = 0.0):
         """The engine's avoidance settings towards the scene's ``margin`` [m] (None when the
@@ -227,7 +266,7 @@ class LocalPlanner(Planner):
         if problem.fixed_end:  # a rollout's end follows from its start and its method
             problem.fail(
                 "final.configuration", problem.final.configuration.tolist(),
-                f"the local method {s.method.value} cannot hold a fixed end configuration; "
+                f"the local method {s.method} cannot hold a fixed end configuration; "
                 "use ibgkp",
             )  # fmt: skip
         if problem.robot.floating_base:
@@ -260,8 +299,6 @@ class LocalPlanner(Planner):
         s: LocalSettings = self.settings
         start = time.perf_counter()
         robot, tasks = problems[0].robot, [p.task for p in problems]
-        prediction = s.prediction()
-        method = METHODS["lsv" if prediction else s.method.value](damping=s.damping)
         clearance = problems[0].constraint("clearance")
         scene = None if clearance is None else clearance.scene
         engine = EngineSettings(
@@ -269,16 +306,8 @@ class LocalPlanner(Planner):
             indices=s.indices, friction=problems[0].uses_friction, avoidance=s.avoidance(0.0 if scene is None else scene.margin),
         )  # fmt: skip
         q0 = np.array([start_configuration(p) for p in problems])
-        secondary = None
-        if prediction is not None:
-            from ikopt.local.predictive import PredictiveSecondary
-            from ikopt.local.predictive_variants import GlobalPredictiveSecondary
-
-            first = s.global_start()
-            if first is None:
-                secondary = PredictiveSecondary(robot, tasks, prediction, s.dt, scene)
-            else:
-                secondary = GlobalPredictiveSecondary(robot, tasks, prediction, s.dt, first, scene)
+        entry = LOCAL_METHODS[s.method]
+        method, secondary = entry.build(s.method_settings, s, robot, tasks, scene)
         run = run_batch(robot, method, tasks, q0, engine, secondary=secondary, progress=progress,
                         scene=scene)  # fmt: skip
         elapsed = time.perf_counter() - start
@@ -297,14 +326,14 @@ class LocalPlanner(Planner):
         ev = evaluate(problem, traj)
         status, message = self._status(ev, run.singular[b], fired)
         details = {
-            "method": s.method.value,
+            "method": s.method,
             "start_configuration": q0.tolist(),
             "singular": bool(run.singular[b]),
             "rule": None if fired is None else {"kind": fired[0].value, "time_s": fired[1]},
             "total_energy_J": float(run.integrals["total_energy"][b]),
             "kinetic_energy_integral_Js": float(run.integrals["kinetic_energy_integral"][b]),
             "max_tracking_error_m": float(np.nanmax(run.series["tracking_error"][b])),
-            "prediction_updates": None if secondary is None else {
+            "prediction_updates": None if not hasattr(secondary, "update_times") else {
                 "count": len(secondary.update_times),
                 "first_s": _first_times(secondary),
                 "median_s": float(np.median(secondary.update_times)),
@@ -318,7 +347,7 @@ class LocalPlanner(Planner):
             },
         }  # fmt: skip
         return Result(
-            planner=f"local:{s.method.value}",
+            planner=f"local:{s.method}",
             status=status,
             trajectory=traj,
             evaluation=ev,
@@ -344,4 +373,4 @@ class LocalPlanner(Planner):
                 Status.INFEASIBLE,
                 f"tracks the task; limit {worst} violated by {ev.violations[worst]:.3g}",
             )
-        return Status.SUCCESS, f"{self.settings.method.value} tracks the task"
+        return Status.SUCCESS, f"{self.settings.method} tracks the task"
