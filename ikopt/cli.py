@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ikopt.errors import IkoptError
+from ikopt.errors import ConfigError, IkoptError
 from ikopt.results import commands as result_commands
 
 EXIT_SUCCESS = 0
@@ -51,6 +51,11 @@ class ProgressBar:
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ikopt", description=__doc__.splitlines()[0])
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress details")
+    parser.add_argument(
+        "--plugin", action="append", default=[], metavar="MODULE",
+        help="import MODULE first (repeatable): its register_task_space, register_planner, "
+        "register_local_method or register_cost calls make its names usable in the YAML files",
+    )  # fmt: skip
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="solve a run config and write its result folder")
     run.add_argument("config", type=Path)
@@ -367,6 +372,17 @@ COMMANDS = {
 }
 
 
+def _import_plugins(modules: list[str]) -> None:
+    """Import each ``--plugin`` module (a module that cannot be imported is bad input)."""
+    import importlib
+
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except ImportError as exc:
+            raise ConfigError("command line", "--plugin", name, f"cannot import ({exc})") from None
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     logging.basicConfig(
@@ -374,6 +390,7 @@ def main(argv: list[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
     )
     try:
+        _import_plugins(args.plugin)
         return COMMANDS[args.command](args)
     except IkoptError as exc:
         print(f"ikopt: error: {exc}", file=sys.stderr)
