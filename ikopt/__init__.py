@@ -62,6 +62,7 @@ _EXPORTS = {
     "PositiveWork": "ikopt.costs",
     "CopperLosses": "ikopt.costs",
     "Constraint": "ikopt.constraints",
+    "Scheme": "ikopt.model.central",
     "JointPositionLimit": "ikopt.constraints",
     "JointVelocityLimit": "ikopt.constraints",
     "JointTorqueLimit": "ikopt.constraints",
