@@ -5,6 +5,8 @@ YAML block; the config holds its output."""
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
 import ikopt
@@ -31,4 +33,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     main()

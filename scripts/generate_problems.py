@@ -10,6 +10,7 @@ Usage: python scripts/generate_problems.py
 
 from __future__ import annotations
 
+import argparse
 import math
 from pathlib import Path
 
@@ -198,4 +199,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     main()

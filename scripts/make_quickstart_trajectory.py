@@ -7,6 +7,7 @@ Usage: python scripts/make_quickstart_trajectory.py
 
 from __future__ import annotations
 
+import argparse
 import csv
 from pathlib import Path
 
@@ -43,4 +44,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     main()
