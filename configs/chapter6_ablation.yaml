@@ -1,5 +1,5 @@
 # Issue 18's ablation of the near-global predictive method (pmke_global) on the 60 chapter 6
-# problems: each lever on or off, everything else fixed. scripts/reproduce_local.py runs it and
+# problems: each lever on or off, everything else fixed. scripts/reproduce/reproduce_local.py runs it and
 # takes each task's global reference and feasibility from configs/chapter6.yaml's campaign.
 # pmke_global's defaults: horizon 20, prediction_step 0.05 s (the whole 1 s path, then a window
 # shrinking to end at T), soft tracking (Q = 1e4 J/m^2), min_prediction_step 0.005 s,

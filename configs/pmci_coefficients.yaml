@@ -1,9 +1,9 @@
 # PMCI (thesis §6.2, eq. 5-15 as the prediction cost) at Table 6-2's parameters on the chapter-6
 # set with two KI coefficient sets: the thesis's (KI = 31.0116 w_d + 0.1234 k) and the ones
 # ikopt's workspace study derives from LMKE's canonical coefficients (REPRODUCTION.md, "Eq. 5-15";
-# `python scripts/reproduce_workspace.py` writes them to ki.yaml). LSV is the baseline; IBGKP
+# `python -m scripts.reproduce.reproduce_workspace` writes them to ki.yaml). LSV is the baseline; IBGKP
 # from the same fixed start gives the gap to the global optimum on the lines.
-# Run by scripts/reproduce_pmke_singular.py (issue 18, item 2).
+# Run by scripts/reproduce/reproduce_pmke_singular.py (issue 18, item 2).
 problems: [../problems/chapter6]
 baseline: lsv
 methods:

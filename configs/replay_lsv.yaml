@@ -1,5 +1,5 @@
 # Replay: evaluate a given joint trajectory (here a pseudoinverse one, made by
-# scripts/make_quickstart_trajectory.py) against the validation line.
+# scripts/generate/make_quickstart_trajectory.py) against the validation line.
 problem: ../problems/validation_line.yaml   # relative to this file
 planner:
   kind: replay

@@ -7,7 +7,7 @@ description: "Thesis chapter 5 fixed-base workspace study (Tables 5-2 to 5-8, Fi
 robot: planar3r                  # Table 3-1 arm, horizontal plane
 start: [0.4678, 0.0]             # [m] x0, the start of every line
 configurations:                  # [rad] Table 5-1 = Table 6-1 with ERRATA.md's row 2; two joints
-  # solved onto fk(q) = x0 to full precision (as problems/chapter6, scripts/generate_problems.py)
+  # solved onto fk(q) = x0 to full precision (as problems/chapter6, scripts/generate/generate_problems.py)
   "1": [0.4021229176, -0.6236483796, 0]
   "2": [0.2004, -0.0352787253, -0.648975734]
   "3": [0, 0.3286279554, -0.7544979569]

@@ -3,7 +3,7 @@
 # task on the 3 world axes), in directions spread evenly over the sphere (Fibonacci lattice),
 # with LSV, LMKE and LSE until a joint speed exceeds 2 rad/s or the error 0.03 m (30,000 lines).
 # Each line starts at its configuration's own end-effector point. The configurations are drawn by
-# scripts/generate_panda_workspace.py (seed 17, the middle 60 % of every joint range, end effector
+# scripts/generate/generate_panda_workspace.py (seed 17, the middle 60 % of every joint range, end effector
 # >= 0.2 m above the base). Joint position limits do not stop a line (as in the planar study).
 # Indices from the 3 x 7 task Jacobian: manipulability is the translational one [m^3].
 # About 5 CPU-hours: run it on a cluster (README, "Studies on a Dask cluster"):

@@ -1,6 +1,6 @@
 """A dense multi-start reference for the global planner on the planar 3R arm, built independently
 of ikopt's candidate generator (``ikopt.planners.candidates``); used by tests/test_ibgkp.py and
-scripts/reference_dense.py.
+scripts/reference/reference_dense.py.
 
 Starts: the self-motion manifold of the task's start point x0 is parametrised in closed form.
 With link lengths l1, l2, l3 [m] read from the Pinocchio model, the last link's absolute angle

@@ -1,7 +1,7 @@
 """An independent electrical-energy integration (issue 16): a C2 cubic spline through a
 trajectory's nodes, sampled ``factor`` times finer, Pinocchio's rnea and the motor equations
 written out with numpy, the trapezoid rule. Used by tests/test_actuators.py and
-scripts/reproduce_electrical.py."""
+scripts/reproduce/reproduce_electrical.py."""
 
 from __future__ import annotations
 

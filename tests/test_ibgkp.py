@@ -25,7 +25,7 @@ line: issue 4's "Done when", each result checked against sources independent of 
   self-motion manifold (each guess solved on its own, coarse-then-final; on 1a also directly on
   the final grid) by more than 0.1%. Each case's reference takes 14-27 s of CPU, so these are
   slow tests (scripts/test_slow.sh); REPRODUCTION.md's dense-reference section runs the same
-  comparison from scripts/reference_dense.py.
+  comparison from scripts/reference/reference_dense.py.
 
 Every case is solved once per session (``solved``, cached) with its config's settings; the
 default selection solves the Panda with a reduced search (``REDUCED``).

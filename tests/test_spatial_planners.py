@@ -1,7 +1,7 @@
 """Planners on the spatial problems (problems/spatial/): IBGKP's node tracking and limits checked
 by Pinocchio independently of the NLP, local methods with feedback, LMKE against an independent
 QP, PMKE against LSV, fixed and cyclic starts. Short grids by default; the shipped configs'
-grids run in scripts/reproduce_spatial.py (and the slow tests)."""
+grids run in scripts/reproduce/reproduce_spatial.py (and the slow tests)."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """The variational (Nedungadi) planner on a spatial arm: the Panda's 6-D pose line without limits
 (problems/spatial/panda_pose_line_free.yaml), one degree of redundancy. A reduced scan (one
 manifold component, 8 scan points) so it runs in seconds; the shipped config's full scan runs in
-scripts/reproduce_validation.py --spatial. Every solution is checked by Pinocchio alone: it
+scripts/reproduce/reproduce_validation.py --spatial. Every solution is checked by Pinocchio alone: it
 tracks the pose (position and log3 orientation), starts at the start pose at rest, ends at rest,
 and its gravity-free torque has no null-space component (the Euler-Lagrange condition); 2 pi
 copies of one root are reported once."""

@@ -76,7 +76,7 @@ def test_symbolic_spline_equals_numeric(spline):
 
 def test_shipped_file_reproduces():
     out = subprocess.run(
-        [sys.executable, str(ROOT / "scripts/make_spatial_waypoints.py"), "--check"],
+        [sys.executable, "-m", "scripts.generate.make_spatial_waypoints", "--check"],
         capture_output=True, text=True, cwd=ROOT,
     )  # fmt: skip
     assert out.returncode == 0 and "reproduces" in out.stdout, out.stdout + out.stderr

@@ -1,5 +1,5 @@
 # IBGKP on the Panda pose line without limits (problems/spatial/panda_pose_line_free.yaml), for
-# the comparison with the variational method (scripts/reproduce_validation.py --spatial).
+# the comparison with the variational method (scripts/reproduce/reproduce_validation.py --spatial).
 problem: ../../problems/spatial/panda_pose_line_free.yaml
 planner:
   kind: ibgkp

@@ -40,7 +40,7 @@ class MotorCost(Cost):
     and acceleration adds a spurious first-order dissipation to the inertial power): on
     ``series.central`` when the series knows its grid, else on the series' own nodes with the
     given weights. :meth:`with_scheme` gives the same cost on the backward scheme (for
-    measuring the difference; scripts/reproduce_electrical.py)."""
+    measuring the difference; scripts/reproduce/reproduce_electrical.py)."""
 
     unit = "J"
     requires_actuators = True

@@ -68,7 +68,7 @@ class EndGuess(Enum):
     their last node set to it by the variable bounds (Ipopt pulls the rest); ``both`` (the
     default) gives half the multi-start's runs to each. Measured on two planar lines with 8 end
     configurations spread over the end's manifold, at 48 and at 6 runs (BENCHMARKS.md,
-    scripts/bench_end_guess.py): blend needs the fewest Ipopt iterations (9.6-11.2 per
+    scripts/bench/bench_end_guess.py): blend needs the fewest Ipopt iterations (9.6-11.2 per
     first-level solve, clip 13.4-29.1, both 11.8-16.7) and finds the lowest optimum on the ends
     near the rollouts' ends, but on 3 to 5 of the 8 ends per series it ends 1.08 to 34 times
     higher; clip found the lowest most often (6 to 8 of the 8) but missed by up to 78 times

@@ -4,8 +4,8 @@
 # the full-regeneration plan ended 16.6 J lower in potential energy and recovered it through the
 # drives (REPRODUCTION.md); with the end fixed every plan changes the potential energy alike,
 # and the plans compare on the motion alone. q(T) is the end of IBGKP's min-KE plan from the
-# same start (the settings of scripts/reproduce_electrical.py's Panda part), rounded to 15
-# digits; scripts/reproduce_electrical.py --parts panda_ends recomputes it, uses the computed one
+# same start (the settings of scripts/reproduce/reproduce_electrical.py's Panda part), rounded to 15
+# digits; scripts/reproduce/reproduce_electrical.py --parts panda_ends recomputes it, uses the computed one
 # and reports how far this copy is from it.
 name: panda_pose_line_fixed_ends_electrical
 description: "Panda pose line between fixed start and end configurations, illustrative actuators: electrical_energy"

@@ -1,0 +1,1 @@
+"""Generators of the repository's inputs (problem files, waypoints, trajectories, pictures)."""

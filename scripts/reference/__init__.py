@@ -1,0 +1,2 @@
+"""Independent reference solvers (no code shared with ikopt's planners) and the comparisons
+against them."""
