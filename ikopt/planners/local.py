@@ -1,4 +1,6 @@
-"""The ``local`` planner: one local method (LSV, LMKE, LSE) stepped along the problem's task."""
+"""The ``local`` planner: one local method stepped along the problem's task (LSV, LMKE, LSE,
+PMKE, PMCI, pmke_global or any registered with
+:func:`~ikopt.planners.local_methods.register_local_method`)."""
 
 from __future__ import annotations
 
@@ -33,9 +35,6 @@ class MethodKind(Enum):
     PMCI = "pmci"  # predictive minimisation of the configuration index KI (eq. 5-15)
     PMKE_GLOBAL = "pmke_global"  # PMKE with a multi-start first prediction (issue 18)
 
-
-#: The predictive methods (a prediction NLP steering LSV's null space).
-PREDICTIVE = (MethodKind.PMKE, MethodKind.PMCI, MethodKind.PMKE_GLOBAL)
 
 #: The run's own fields of :class:`LocalSettings` (the engine's, for every method); the others
 #: belong to the methods' settings classes (:mod:`ikopt.planners.local_methods`).
