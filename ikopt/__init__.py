@@ -64,6 +64,7 @@ _EXPORTS = {
     "PositiveWork": "ikopt.costs",
     "CopperLosses": "ikopt.costs",
     "Constraint": "ikopt.constraints",
+    "Scheme": "ikopt.model.central",
     "JointPositionLimit": "ikopt.constraints",
     "JointVelocityLimit": "ikopt.constraints",
     "JointTorqueLimit": "ikopt.constraints",
@@ -85,6 +86,9 @@ _EXPORTS = {
     # planners, results, evaluation
     "plan": "ikopt.planners",
     "make_planner": "ikopt.planners",
+    "register_planner": "ikopt.planners",
+    "register_local_method": "ikopt.planners",
+    "MethodSettings": "ikopt.planners",
     "PLANNERS": "ikopt.planners",
     "Planner": "ikopt.planners",
     "Result": "ikopt.planners",
@@ -114,6 +118,7 @@ _EXPORTS = {
     "load_campaign": "ikopt.config.loader",
     "load_workspace": "ikopt.config.loader",
     "register_cost": "ikopt.config.registry",
+    "register_task_space": "ikopt.config.task_spaces",
 }
 
 __all__ = [

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ikopt.errors import IkoptError
+from ikopt.errors import ConfigError, IkoptError
 from ikopt.results import commands as result_commands
 from ikopt.simulation import commands as simulation_commands
 
@@ -109,6 +109,11 @@ def _parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     parser.add_argument("--version", action="version", version=f"ikopt {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress details")
+    parser.add_argument(
+        "--plugin", action="append", default=[], metavar="MODULE",
+        help="import MODULE first (repeatable): its register_task_space, register_planner, "
+        "register_local_method or register_cost calls make its names usable in the YAML files",
+    )  # fmt: skip
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     run = sub.add_parser("run", help="solve a run config and write its result folder")
     run.add_argument("config", type=Path, metavar="CONFIG", help=CONFIG_HELP)
@@ -525,6 +530,17 @@ COMMANDS = {
 }
 
 
+def _import_plugins(modules: list[str]) -> None:
+    """Import each ``--plugin`` module (a module that cannot be imported is bad input)."""
+    import importlib
+
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except ImportError as exc:
+            raise ConfigError("command line", "--plugin", name, f"cannot import ({exc})") from None
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     logging.basicConfig(
@@ -533,6 +549,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     received: list[int] = []
     try:
+        _import_plugins(args.plugin)
         with _signals_as_interrupts(received):
             return COMMANDS[args.command](args)
     except KeyboardInterrupt as exc:

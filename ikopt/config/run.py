@@ -22,11 +22,9 @@ from ikopt.planners import (
     LocalSettings,
     ReplaySettings,
 )
+from ikopt.planners.local_methods import LOCAL_METHODS
 from ikopt.problem.problem import Problem
 from ikopt.settings import SettingsError
-
-#: The planners whose work is a set of tasks an executor can run (IBGKP's multi-start).
-EXECUTOR_PLANNERS = ("ibgkp",)
 
 
 @dataclass(frozen=True)
@@ -84,8 +82,9 @@ def _run_executor(spec, kind: str, settings, reader: Reader, scheduler: str | No
     ``--scheduler``; refused for a planner without tasks."""
     if spec is None and scheduler is None:
         return None
-    if kind not in EXECUTOR_PLANNERS:
-        reason = f"planner {kind} has no multi-start to distribute (only ibgkp)"
+    if not PLANNERS[kind].distributed:
+        known = ", ".join(k for k, c in PLANNERS.items() if c.distributed)
+        reason = f"planner {kind} has no multi-start to distribute (only {known})"
         if scheduler is not None:
             raise ConfigError("command line", "--scheduler", scheduler, reason)
         reader.fail("executor.kind", spec.kind.value, reason)
@@ -103,8 +102,14 @@ def check_planner(planner, problem: Problem, reader: Reader, key: str) -> None:
 
 def read_settings(cls: type, raw: dict, reader: Reader, key: str, base_dir: Path):
     """A planner's settings dataclass from its YAML section ``key``: relative paths are taken
-    from the config's folder; a local planner's ``ki_file`` is read into ``ki_coefficients``."""
+    from the config's folder; a local planner's ``ki_file`` is read into ``ki_coefficients``
+    and its ``options`` into its method's own settings class."""
+    options = raw.get("options") if cls is LocalSettings else None
+    if options is not None:
+        raw = {k: v for k, v in raw.items() if k != "options"}
     settings = reader.dataclass(cls, raw, key)
+    if options is not None:
+        settings = _method_options(settings, options, reader, key)
     paths = {}
     for f in dataclasses.fields(settings):
         value = getattr(settings, f.name)
@@ -125,6 +130,16 @@ def read_settings(cls: type, raw: dict, reader: Reader, key: str, base_dir: Path
             f"no such file ({settings.trajectory})",
         )  # fmt: skip
     return settings
+
+
+def _method_options(settings: LocalSettings, raw, reader: Reader, key: str) -> LocalSettings:
+    """``settings`` with its method's own settings read from the YAML mapping ``options``."""
+    cls = LOCAL_METHODS[settings.method].settings_class
+    options = reader.dataclass(cls, raw, f"{key}.options")
+    try:
+        return dataclasses.replace(settings, options=options)
+    except SettingsError as exc:
+        reader.fail(f"{key}.{exc.key}", exc.value, exc.reason)
 
 
 def load_ki(path: str | Path) -> tuple[float, float]:
