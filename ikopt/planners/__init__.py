@@ -12,8 +12,8 @@ from ikopt.errors import IkoptError
 from ikopt.planners.base import Planner, Result, Status
 from ikopt.planners.ibgkp import IbgkpPlanner, IbgkpSettings
 from ikopt.planners.local import LocalPlanner, LocalSettings, MethodKind
-from ikopt.planners.nlp import NlpPlanner, NlpSettings
 from ikopt.planners.local_methods import LOCAL_METHODS, MethodSettings, register_local_method
+from ikopt.planners.nlp import NlpPlanner, NlpSettings
 from ikopt.planners.replay import ReplayPlanner, ReplaySettings
 from ikopt.planners.variational import VariationalPlanner, VariationalSettings
 from ikopt.problem.problem import Problem

@@ -20,10 +20,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-from scripts.report import ROOT, commit, machine, write_section
 
 import ikopt
 from ikopt.results.improve import improve, summary_lines, write_improvement
+from scripts.report import ROOT, commit, machine, write_section
 
 NOISE = 1e-5  # [rad]
 CASES = (

@@ -22,7 +22,6 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from scripts.report import ROOT, commit, machine, run_ikopt, write_section
 
 from ikopt.config.loader import load_problem
 from ikopt.execution import local_executor
@@ -32,6 +31,7 @@ from ikopt.simulation.contacts import ContactModel
 from ikopt.simulation.controllers import FixedGainPD
 from ikopt.simulation.replay import PlantError, replay
 from ikopt.simulation.study import distribution, model_error_study
+from scripts.report import ROOT, commit, machine, run_ikopt, write_section
 
 CONFIGS = ("panda_pose_line", "panda_pose_line_free", "panda_pose_circle", "panda_pose_turn",
            "ur5_torch", "xarm7_waypoints", "panda_box")  # fmt: skip
