@@ -55,8 +55,9 @@ exit statuses:
        --overwrite), or a file-system error (one line naming the path)
   3    run: the planner returned a non-success status (infeasible, singular, failed,
        iteration limit); the result folder is written all the same
-  129  hung up (SIGHUP), 130 interrupted (Ctrl-C, SIGINT), 143 terminated (SIGTERM):
-       the staging folder removed, an older output left as it was
+  129  hung up (SIGHUP): the staging folder removed, an older output left as it was.
+  130  interrupted (Ctrl-C, SIGINT): likewise.
+  143  terminated (SIGTERM): likewise.
 """
 
 

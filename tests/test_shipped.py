@@ -254,7 +254,7 @@ def test_a_run_writes_progress_lines_to_stderr_off_a_terminal(tmp_path, capsys):
     config = tmp_path / "run.yaml"
     config.write_text(yaml.safe_dump({
         "problem": str(DATA / "problems" / "validation_line.yaml"),
-        "planner": {"kind": "ibgkp", "levels": [8], "initial_configurations": 4, "n_runs": 4,
+        "planner": {"kind": "ibgkp", "levels": [50], "initial_configurations": 4, "n_runs": 4,
                     "processes": 1},
         "output": {"figures": False},
     }), encoding="utf-8")  # fmt: skip

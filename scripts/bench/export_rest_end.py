@@ -8,7 +8,7 @@ Run: python -m scripts.bench.export_rest_end RESULT_DIR [RESULT_DIR ...]
 
 from __future__ import annotations
 
-import sys
+import argparse
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -31,6 +31,12 @@ def compare(folder: str) -> str:
             f"{np.abs(rest(t, 1) - free(t, 1)).max():.3g} rad/s")
 
 
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("results", nargs="+", metavar="RESULT_DIR", help="ikopt run result folders")
+    for folder in parser.parse_args().results:
+        print(compare(folder))
+
+
 if __name__ == "__main__":
-    for arg in sys.argv[1:]:
-        print(compare(arg))
+    main()

@@ -13,8 +13,8 @@ Run: python -m scripts.reproduce.reproduce_improve [OUT]
 
 from __future__ import annotations
 
+import argparse
 import csv
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -89,4 +89,7 @@ def main(out: str | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else None)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("out", nargs="?", default=None, metavar="OUT",
+                        help="folder for the audit folders (default: a new results/improve_XXXX)")
+    main(parser.parse_args().out)
