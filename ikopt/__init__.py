@@ -80,6 +80,8 @@ _EXPORTS = {
     "InitialCondition": "ikopt.problem",
     "FinalCondition": "ikopt.problem",
     "InitialKind": "ikopt.problem",
+    "FixedTiming": "ikopt.problem",
+    "FreeTiming": "ikopt.problem",
     # planners, results, evaluation
     "plan": "ikopt.planners",
     "make_planner": "ikopt.planners",

@@ -10,8 +10,9 @@ import numpy as np
 
 from ikopt.constraints.base import Constraint
 from ikopt.costs.base import Cost, objective
-from ikopt.errors import ProblemError
+from ikopt.errors import ProblemError, TaskError
 from ikopt.model.robot import Robot
+from ikopt.problem.timing import FixedTiming, Timing
 from ikopt.task.base import Task
 from ikopt.task.projection import BatchProjector, sampling_box, solve_ik
 
@@ -134,6 +135,8 @@ class Problem:
             inverse kinematics when not given).
         check_reach: refuse a path that leaves the arm's reach (:func:`check_path_reach`);
             False for a singularity study.
+        timing: the time law along the path (:mod:`ikopt.problem.timing`): the task's own
+            (:class:`FixedTiming`, the default) or free at every node (:class:`FreeTiming`).
     """
 
     name: str
@@ -147,6 +150,7 @@ class Problem:
     description: str = ""
     seed_configuration: np.ndarray | None = field(default=None, compare=False)
     check_reach: bool = True
+    timing: Timing = FixedTiming()
 
     def __post_init__(self) -> None:
         costs = self.costs if isinstance(self.costs, Sequence) else (self.costs,)
@@ -169,6 +173,7 @@ class Problem:
         if self.initial.kind is InitialKind.FIXED and self.initial.configuration is None:
             self.fail("initial.configuration", None, "a fixed start needs its configuration")
         self._check_final()
+        self._check_timing()
         start = self.seed_configuration
         if start is None:
             start = self.initial.configuration
@@ -231,6 +236,23 @@ class Problem:
                 self.fail(key, shown, f"joint {j + 1} = {q[j]:.6g} rad is outside the joint "
                           f"position box [{box[0][j]:.6g}, {box[1][j]:.6g}]")  # fmt: skip
         object.__setattr__(self, "final", FinalCondition(q))
+
+    def _check_timing(self) -> None:
+        """A :class:`Timing`; a free one needs a path with a geometric form
+        (:class:`~ikopt.task.path.GeometricPath`) and no rest on a cyclic problem."""
+        timing = self.timing
+        if not isinstance(timing, Timing):
+            self.fail("timing", timing, "expected FixedTiming() or FreeTiming(...)")
+        if not timing.free:
+            return
+        from ikopt.task.path import GeometricPath
+
+        try:
+            GeometricPath(self.task)
+        except TaskError as exc:
+            self.fail("timing.kind", timing.kind, str(exc))
+        if self.initial.kind is InitialKind.CYCLIC and timing.rest:
+            self.fail("timing.rest", True, "a cyclic problem has no ends to rest at")
 
     @property
     def fixed_end(self) -> bool:
@@ -311,4 +333,6 @@ class Problem:
                 if self.fixed_end
                 else {}
             ),
+            # only when free, for the same reason
+            **({"timing": self.timing.describe()} if self.timing.free else {}),
         }

@@ -92,6 +92,8 @@ class SolveOutcome:
     time: float
     extra_values: tuple[float, ...] = ()
     lam_g: np.ndarray | None = None
+    #: The path parameter s_k at the nodes (nodes,) of a free-timing solve, else None.
+    timing: np.ndarray | None = None
 
     @property
     def converged(self) -> bool:
@@ -445,9 +447,12 @@ class Transcription:
         """Positions and the lifted clips' slacks."""
         return self.n_positions + self.n_slack * self.nodes
 
-    def variables(self, Q: np.ndarray) -> np.ndarray:
+    def variables(self, Q: np.ndarray, timing: np.ndarray | None = None) -> np.ndarray:
         """Decision vector from positions on the full grid (nodes, nq) [rad]; the slacks at
-        max(p, 0) of those positions (the lifted clips tight)."""
+        max(p, 0) of those positions (the lifted clips tight). ``timing`` (a free-timing
+        transcription's path parameters) has no place here: it must be None."""
+        if timing is not None:
+            raise ValueError("a fixed-law transcription has no timing variables")
         xq = np.asarray(Q[: self.free_nodes], dtype=float).reshape(-1)
         if not self.n_slack:
             return xq
@@ -520,14 +525,20 @@ class Transcription:
         track = g[: self.n_track].reshape(self.tracked_nodes, -1)
         return float(v), float(np.max(self.problem.task.tracking_norm(track)))
 
-    def solve(self, Q0: np.ndarray, extra_upper: Sequence[float] | None = None) -> SolveOutcome:
+    def solve(
+        self,
+        Q0: np.ndarray,
+        extra_upper: Sequence[float] | None = None,
+        timing: np.ndarray | None = None,
+    ) -> SolveOutcome:
         """Solve from the initial guess Q0 (nodes, nq) [rad]; ``extra_upper`` bounds the integral
-        constraints (epsilon levels)."""
+        constraints (epsilon levels); ``timing``: the path parameters' guess of a free-timing
+        transcription (:mod:`ikopt.transcription.timed`; None: the task's own law)."""
         start = time.perf_counter()
         ubg = self.ubg.copy()
         if extra_upper is not None and self.n_extra:
             ubg[len(ubg) - self.n_extra :] = extra_upper
-        x0 = np.clip(self.variables(Q0), self.lbx, self.ubx)
+        x0 = np.clip(self.variables(Q0, timing), self.lbx, self.ubx)
         p = self.x_ref.reshape(-1, order="F")
         sol, stats = self._call_solver(x0=x0, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg,
                                        ubg=ubg)  # fmt: skip
@@ -546,7 +557,12 @@ class Transcription:
             time=time.perf_counter() - start,
             extra_values=extra,
             lam_g=sol["lam_g"],
+            timing=self.path_parameters(x),
         )
+
+    def path_parameters(self, x: np.ndarray) -> np.ndarray | None:
+        """The path parameters s_k (nodes,) in a decision vector: none on the task's own law."""
+        return None
 
     def _call_solver(self, **inputs: np.ndarray) -> tuple[dict[str, np.ndarray], dict]:
         """One Ipopt call through a function buffer of the solver (one per thread): numpy in,

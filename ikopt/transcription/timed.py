@@ -1,0 +1,173 @@
+"""The free-timing transcription: the duration fixed, the path parameter free at every node.
+
+:class:`TimedTranscription` is the :class:`~ikopt.transcription.nlp.Transcription` of a problem
+with one more decision variable per node, the path parameter s_k (the problem's
+:class:`~ikopt.problem.timing.FreeTiming`). The task's reference at node k is no longer the
+given x_ref(t_k) but the path's value p(s_k) (:class:`~ikopt.task.path.GeometricPath`, a CasADi
+function of s with exact derivatives), composed into the tracking rows e(q_k, p(s_k)) = 0.
+Costs and path constraints do not see s (they depend on the joints alone), so the per-node
+function is the fixed law's; the objective is minimised over the redundancy and the timing
+together.
+
+Variables: positions, the lifted clips' slacks (as in the parent), then s_0..s_N. Bounds:
+0 <= s_k <= L, s_0 = 0 and s_N = L (the path's ends), s_{N-1} = L for a rest at the end.
+Rows after the path constraints (and before the integral constraints, which stay last): the
+path speed r_k = (s_k - s_{k-1}) / dt >= 0 (monotone; <= max_speed when given), k = 1..N, and,
+with max_acceleration, |(r_k - r_{k-1}) / dt| <= max_acceleration, k = 1..N (r_0 = 0 at a rest
+start, r_0 = r_N for a cyclic problem, else r_0 = r_1).
+
+Derivatives: CasADi differentiates the whole mapped graph (IpoptOptions.derivatives "casadi";
+the "structured" assembly of the parent takes the reference as a parameter, not a variable).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import casadi as ca
+import numpy as np
+
+from ikopt.costs import Cost
+from ikopt.errors import ProblemError
+from ikopt.problem.problem import InitialKind, Problem
+from ikopt.problem.timing import FreeTiming
+from ikopt.task.path import GeometricPath
+from ikopt.transcription.nlp import IpoptOptions, Transcription
+
+
+class TimedTranscription(Transcription):
+    """The NLP of ``problem`` with free timing (module docstring); ``timing`` overrides the
+    problem's own (a :class:`FreeTiming`)."""
+
+    def __init__(
+        self,
+        problem: Problem,
+        intervals: int,
+        cost: Cost | None = None,
+        extra: Sequence[Cost] = (),
+        options: IpoptOptions = IpoptOptions(),
+        timing: FreeTiming | None = None,
+    ) -> None:
+        timing = problem.timing if timing is None else timing
+        if not isinstance(timing, FreeTiming):
+            raise ProblemError(problem.where, "timing", timing, "a timed transcription needs "
+                               "FreeTiming(...)")  # fmt: skip
+        self.timing = timing
+        self.path = GeometricPath(problem.task)
+        cyclic = problem.initial.kind is InitialKind.CYCLIC
+        self.rest = timing.at_rest(cyclic)
+        if cyclic and self.rest:
+            raise ProblemError(problem.where, "timing.rest", True,
+                               "a cyclic problem has no ends to rest at")  # fmt: skip
+        options = dataclasses.replace(options, derivatives="casadi")
+        super().__init__(problem, intervals, cost=cost, extra=extra, options=options)
+        self.fixed_timing = self.fixed_law()
+
+    # -- the decision vector ---------------------------------------------------------------------
+    @property
+    def n_base(self) -> int:
+        """Positions and slacks: the parent's decision variables."""
+        return super().n_variables
+
+    @property
+    def n_variables(self) -> int:
+        return self.n_base + self.nodes
+
+    def fixed_law(self) -> np.ndarray:
+        """The task's own law on the grid, s(t_k) (nodes,), made feasible for the bounds: s_N = L,
+        and s_{N-1} = L at a rest end (the smooth profile's is L - O(dt^4) there)."""
+        s = self.path.fixed_law(self.t)[0].copy()
+        s[0], s[-1] = 0.0, self.path.length
+        if self.rest:
+            s[-2] = self.path.length
+        return s
+
+    def variables(self, Q: np.ndarray, timing: np.ndarray | None = None) -> np.ndarray:
+        """Decision vector from positions Q (nodes, nq) [rad] and path parameters ``timing``
+        (nodes,) (None: the task's own law, :meth:`fixed_law`)."""
+        s = self.fixed_law() if timing is None else np.asarray(timing, dtype=float).reshape(-1)
+        if s.shape != (self.nodes,):
+            raise ValueError(f"timing: expected {self.nodes} path parameters, got {s.shape}")
+        return np.concatenate([super().variables(Q), s])
+
+    def path_parameters(self, x: np.ndarray) -> np.ndarray:
+        return np.asarray(x, dtype=float).reshape(-1)[self.n_base : self.n_base + self.nodes].copy()
+
+    # -- the NLP ---------------------------------------------------------------------------------
+    def _mapped(self, X: ca.MX, P: ca.MX) -> tuple[ca.MX, ca.MX]:
+        """The parent's objective and rows with the reference p(s_k), and the timing rows."""
+        S = X[self.n_base :]
+        reference = self.path.function.map(self.nodes)(S.T)
+        f, g = super()._mapped(X[: self.n_base], reference)
+        split = self.n_track + self.n_path
+        return f, ca.vertcat(g[:split], self._timing_rows(S), g[split:])
+
+    def rates(self, s):
+        """Path speed r (nodes,) of path parameters s (numpy or CasADi column): the backward
+        differences, r_0 = 0 at a rest start (r_N for a cyclic problem, r_1 otherwise)."""
+        r = (s[1:] - s[:-1]) / self.dt
+        if self.cyclic:
+            first = r[-1]
+        elif self.rest or self.problem.initial.zero_velocity:
+            first = 0 * s[0]
+        else:
+            first = r[0]
+        if isinstance(s, np.ndarray):
+            return np.concatenate([[first], r])
+        return ca.vertcat(first, r)
+
+    def _timing_rows(self, S):
+        r = self.rates(S)
+        rows = [r[1:]]
+        if self.timing.max_acceleration is not None:
+            rows.append((r[1:] - r[:-1]) / self.dt)
+        return ca.vertcat(*rows)
+
+    def _bounds(self) -> None:
+        super()._bounds()
+        L, N = self.path.length, self.nodes
+        lo, hi = np.zeros(N), np.full(N, L)
+        hi[0] = 0.0
+        lo[-1] = L
+        if self.rest:
+            lo[-2] = L
+        self.lbx = np.concatenate([self.lbx, lo])
+        self.ubx = np.concatenate([self.ubx, hi])
+        speed = self.timing.max_speed
+        row_lo = [np.zeros(N - 1)]
+        row_hi = [np.full(N - 1, np.inf if speed is None else speed)]
+        if self.timing.max_acceleration is not None:
+            a = self.timing.max_acceleration
+            row_lo.append(np.full(N - 1, -a))
+            row_hi.append(np.full(N - 1, a))
+        split = self.n_track + self.n_path
+        self.lbg = np.concatenate([self.lbg[:split], *row_lo, self.lbg[split:]])
+        self.ubg = np.concatenate([self.ubg[:split], *row_hi, self.ubg[split:]])
+        self.n_timing_rows = sum(len(r) for r in row_lo)
+
+    def objective(self, Q: np.ndarray, timing: np.ndarray | None = None) -> float:
+        """The transcribed objective at positions Q (nodes, nq) (it does not depend on the
+        timing, which only moves the reference)."""
+        f, _ = self.evaluate_fn(self.variables(Q, timing), self.x_ref.reshape(-1, order="F"))
+        return float(f)
+
+    def describe_timing(self, s: np.ndarray) -> dict:
+        """The timing of a solution's path parameters s (nodes,): node times [s], s, its rate and
+        acceleration (backward differences), the duration T [s], the parameter's unit."""
+        s = np.asarray(s, dtype=float)
+        r = self.rates(s)
+        acc = np.concatenate([[(r[1] - r[0]) / self.dt], np.diff(r) / self.dt])
+        return {
+            "kind": "free",
+            "duration_s": float(self.problem.task.duration),
+            "path_length": self.path.length,
+            "parameter_unit": self.path.unit,
+            "t_s": self.t.tolist(),
+            "s": s.tolist(),
+            "rate": r.tolist(),
+            "acceleration": acc.tolist(),
+            "rest": self.rest,
+            "max_speed": self.timing.max_speed,
+            "max_acceleration": self.timing.max_acceleration,
+        }
