@@ -46,7 +46,7 @@ class TimedTranscription(Transcription):
         intervals: int,
         cost: Cost | None = None,
         extra: Sequence[Cost] = (),
-        options: IpoptOptions = IpoptOptions(),
+        options: IpoptOptions | None = None,
         timing: FreeTiming | None = None,
     ) -> None:
         timing = problem.timing if timing is None else timing
@@ -60,7 +60,7 @@ class TimedTranscription(Transcription):
         if cyclic and self.rest:
             raise ProblemError(problem.where, "timing.rest", True,
                                "a cyclic problem has no ends to rest at")  # fmt: skip
-        options = dataclasses.replace(options, derivatives="casadi")
+        options = dataclasses.replace(options or IpoptOptions(), derivatives="casadi")
         super().__init__(problem, intervals, cost=cost, extra=extra, options=options)
         self.fixed_timing = self.fixed_law()
 
