@@ -16,12 +16,15 @@ from ikopt.transcription import differences
 @dataclass(frozen=True)
 class JointTrajectory:
     """Joint motion on a uniform grid: ``t`` (N+1,) [s], ``q`` (N+1, nq) [rad],
-    ``qd`` and ``qdd`` (N+1, nv) [rad/s], [rad/s^2]."""
+    ``qd`` and ``qdd`` (N+1, nv) [rad/s], [rad/s^2]; ``path_parameter`` (N+1,): where on the
+    path each node is (a free-timing plan's s_k, :mod:`ikopt.problem.timing`; None: the task's
+    own time law)."""
 
     t: np.ndarray
     q: np.ndarray
     qd: np.ndarray
     qdd: np.ndarray
+    path_parameter: np.ndarray | None = None
 
     @property
     def dt(self) -> float:
@@ -165,9 +168,9 @@ def evaluate(problem: Problem, traj: JointTrajectory) -> Evaluation:
         )
     cyclic = problem.initial.kind is InitialKind.CYCLIC
     task = problem.task
-    ref = task.reference(traj.t)
+    ref_value = reference_values(problem, traj)
     x = task.values(robot, traj.q)
-    error = task.difference(ref.value, x)
+    error = task.difference(ref_value, x)
     grid = (traj.dt, problem.initial.zero_velocity and not cyclic, cyclic)
     series = NodeSeries(robot, traj.q, traj.qd, traj.qdd, grid)
     weights = differences.integral_weights(len(traj.t), traj.dt, cyclic)
@@ -179,7 +182,7 @@ def evaluate(problem: Problem, traj: JointTrajectory) -> Evaluation:
     return Evaluation(
         trajectory=traj,
         x=x,
-        x_ref=ref.value,
+        x_ref=ref_value,
         error=error,
         tracking_error=task.tracking_norm(error),
         tracking_errors=parts,
@@ -194,6 +197,16 @@ def evaluate(problem: Problem, traj: JointTrajectory) -> Evaluation:
         series=series,
         clearance=clearance_report(problem, traj),
     )
+
+
+def reference_values(problem: Problem, traj: JointTrajectory) -> np.ndarray:
+    """The reference's task values at the trajectory's nodes: at its path parameters when it
+    has them (free timing), else at its times on the task's own law."""
+    if traj.path_parameter is None:
+        return problem.task.reference(traj.t).value
+    from ikopt.task.path import GeometricPath
+
+    return GeometricPath(problem.task).values(traj.path_parameter)
 
 
 #: How much finer than the grid the exact clearance check samples the trajectory.

@@ -37,6 +37,7 @@ from ikopt.problem.problem import (
     distance_phrase,
     reachable,
 )
+from ikopt.problem.timing import FixedTiming, FreeTiming, Timing
 from ikopt.task import (
     Circle,
     ConstantOrientation,
@@ -107,6 +108,7 @@ def build_problem(spec: schema.ProblemYaml, reader: Reader, base_dir: Path) -> P
         constraints=constraints,
         initial=initial,
         final=_final(spec.final),
+        timing=_timing(spec.timing, reader),
         source=reader.source,
         check_reach=spec.task.check_reach,
         description=spec.description,
@@ -376,6 +378,20 @@ def _final(spec: schema.FinalYaml) -> FinalCondition:
     path's end and the joint box, its errors naming ``final.configuration`` in this file)."""
     q = spec.configuration
     return FinalCondition(None if q is None else np.array(q, dtype=float))
+
+
+def _timing(spec: schema.TimingYaml, reader: Reader) -> Timing:
+    """The time law: fixed (the task's own) or free (:class:`FreeTiming`); the free kind's keys
+    are refused with a fixed one. The problem checks the rest against the path."""
+    if spec.kind is schema.TimingKind.FIXED:
+        for key in ("rest", "max_speed", "max_acceleration"):
+            value = getattr(spec, key)
+            if value is not None:
+                reader.fail(f"timing.{key}", value, "only with timing.kind: free")
+        return FixedTiming()
+    return FreeTiming(
+        rest=spec.rest, max_speed=spec.max_speed, max_acceleration=spec.max_acceleration
+    )
 
 
 def _task(spec: schema.TaskYaml, robot: Robot, reader: Reader, initial, base_dir: Path) -> Task:

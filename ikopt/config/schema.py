@@ -287,6 +287,31 @@ class FinalYaml:
     )  # fmt: skip
 
 
+class TimingKind(Enum):
+    FIXED = "fixed"
+    FREE = "free"
+
+
+@dataclass(frozen=True)
+class TimingYaml:
+    kind: TimingKind = field(
+        TimingKind.FIXED,
+        doc="fixed: the task's own time law; free: the path parameter at every node optimised "
+        "with the task's duration",
+    )
+    rest: bool | None = field(
+        None, doc="free: path speed zero at both ends (default: unless the problem is cyclic)"
+    )
+    max_speed: float | None = field(
+        None, unit="[m/s]", check=positive, reason="must be positive",
+        doc="free: path speed bound (arc length per second; [-] for waypoint splines)",
+    )  # fmt: skip
+    max_acceleration: float | None = field(
+        None, unit="[m/s^2]", check=positive, reason="must be positive",
+        doc="free: path acceleration bound",
+    )  # fmt: skip
+
+
 @dataclass(frozen=True)
 class ProblemYaml:
     name: str = field(doc="problem label")
@@ -298,6 +323,7 @@ class ProblemYaml:
     constraints: ConstraintsYaml = field(ConstraintsYaml())
     initial: InitialYaml = field(InitialYaml())
     final: FinalYaml = field(FinalYaml())
+    timing: TimingYaml = field(TimingYaml(), doc="the time law along the path")
     scene: SceneYaml | None = field(None, doc="obstacles and the robot's collision primitives")
     description: str = field("")
 

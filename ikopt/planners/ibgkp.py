@@ -28,6 +28,7 @@ import os
 import time
 from dataclasses import dataclass
 from dataclasses import field as dc_field
+from dataclasses import replace as dc_replace
 from enum import Enum
 from typing import Any
 
@@ -59,6 +60,7 @@ from ikopt.problem.problem import InitialKind, Problem
 from ikopt.settings import Settings, field, non_negative, positive
 from ikopt.transcription.nlp import IpoptOptions, SolveOutcome, Transcription
 from ikopt.transcription.spline import cubic_spline
+from ikopt.transcription.timed import TimedTranscription
 
 
 class EndGuess(Enum):
@@ -366,6 +368,13 @@ class IbgkpPlanner(Planner):
             timings[f"level_{li}"] = time.perf_counter() - t0
             trans = nxt
         keep = self._final_optima(optima)
+        if problem.timing.free:  # the timing freed on the final grid, from the fixed-law optima
+            t0 = time.perf_counter()
+            trans = self._build_timed(problem, levels[-1])
+            timings["build_free_timing"] = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            keep = self._free_timing(trans, keep)
+            timings["free_timing"] = time.perf_counter() - t0
         reports, trajectories, evaluations = self._optimum_reports(problem, trans, keep, cyclic)
         timings["total"] = sum(v for k, v in timings.items())
         details = {
@@ -388,6 +397,9 @@ class IbgkpPlanner(Planner):
             "optima": reports,
         }
         head = keep[0].outcome
+        if head.timing is not None:
+            details["timing"] = {**trans.describe_timing(head.timing),
+                                 "fixed_law_objective": reports[0]["fixed_law_objective"]}  # fmt: skip
         return Result(
             planner=self.kind,
             status=_status(head),
@@ -407,6 +419,26 @@ class IbgkpPlanner(Planner):
         s: IbgkpSettings = self.settings
         options = IpoptOptions(tol=s.tol, max_iter=s.max_iter)
         return Transcription(problem, intervals, cost=self.cost, extra=self.extra, options=options)
+
+    def _build_timed(self, problem: Problem, intervals: int) -> TimedTranscription:
+        """The final grid's transcription with the problem's free timing
+        (:mod:`ikopt.transcription.timed`), Ipopt as on the levels."""
+        s: IbgkpSettings = self.settings
+        options = IpoptOptions(tol=s.tol, max_iter=s.max_iter)
+        return TimedTranscription(
+            problem, intervals, cost=self.cost, extra=self.extra, options=options
+        )
+
+    def _free_timing(self, timed: TimedTranscription, keep: list[Optimum]) -> list[Optimum]:
+        """Each final optimum solved again with the timing free, warm-started from its
+        fixed-law solution (s_k = the task's own law s(t_k)); best first again."""
+        for opt in keep:
+            fixed = opt.outcome
+            opt.outcome = timed.solve(fixed.Q, self.extra_upper)
+            opt.history.append({**self._record(timed.intervals, opt.outcome), "timing": "free",
+                                "fixed_law_objective": fixed.objective})  # fmt: skip
+        keep.sort(key=lambda o: (not o.outcome.converged, o.outcome.objective))
+        return keep
 
     def _candidates(self, problem: Problem, first: Transcription, intervals: int, rng):
         """Step 1, GKP candidates: start configurations (the fixed one, or spread over the
@@ -562,6 +594,8 @@ class IbgkpPlanner(Planner):
             traj = JointTrajectory.from_positions(
                 trans.t, opt.outcome.Q, problem.initial.zero_velocity, cyclic
             )
+            if opt.outcome.timing is not None:  # free timing: where on the path each node is
+                traj = dc_replace(traj, path_parameter=opt.outcome.timing)
             ev = evaluate(problem, traj)
             trajectories.append(traj)
             evaluations.append(ev)
@@ -583,6 +617,11 @@ class IbgkpPlanner(Planner):
                     "extra_values": list(opt.outcome.extra_values),
                     "start_configuration": opt.outcome.Q[0].tolist(),
                     "levels": opt.history,
+                    **(
+                        {"fixed_law_objective": opt.history[-1]["fixed_law_objective"]}
+                        if opt.outcome.timing is not None
+                        else {}
+                    ),
                 }
             )
         return reports, trajectories, evaluations
