@@ -79,11 +79,14 @@ def result_document(result, problem: Problem, inputs: dict[str, Any]) -> dict:
 def write_trajectory(folder: Path, result, problem: Problem) -> None:
     traj = result.trajectory
     names = problem.robot.joint_names
-    np.savez(folder / "trajectory.npz", t=traj.t, q=traj.q, qd=traj.qd, qdd=traj.qdd)
+    timed = {} if traj.path_parameter is None else {"s": traj.path_parameter}  # free timing
+    np.savez(folder / "trajectory.npz", t=traj.t, q=traj.q, qd=traj.qd, qdd=traj.qdd, **timed)
     if result.optima:
         arrays = {"t": result.optima[0].t}
         for k, opt in enumerate(result.optima, start=1):
             arrays.update({f"q_{k}": opt.q, f"qd_{k}": opt.qd, f"qdd_{k}": opt.qdd})
+            if opt.path_parameter is not None:
+                arrays[f"s_{k}"] = opt.path_parameter
         np.savez(folder / "optima.npz", **arrays)
     vnames = names if len(names) == traj.qd.shape[1] else [f"v{k}" for k in range(traj.qd.shape[1])]
     header = ["t", *[f"q_{n}" for n in names], *[f"qd_{n}" for n in vnames]]

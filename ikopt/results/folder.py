@@ -107,7 +107,8 @@ def _read_trajectories(folder: Path, document: dict):
             for key in keys:
                 if key not in arrays:
                     raise ConfigError(str(optima_path), key, None, "missing array")
-            trajectories.append(JointTrajectory(arrays["t"], *(arrays[key] for key in keys)))
+            trajectories.append(JointTrajectory(arrays["t"], *(arrays[key] for key in keys),
+                                                path_parameter=arrays.get(f"s_{k}")))  # fmt: skip
         objectives = [
             reports[k].get("objective") if k < len(reports) else None for k in range(count)
         ]
@@ -120,7 +121,8 @@ def _read_trajectories(folder: Path, document: dict):
     for key in ("t", "q", "qd", "qdd"):
         if key not in arrays:
             raise ConfigError(str(traj_path), key, None, "missing array")
-    traj = JointTrajectory(arrays["t"], arrays["q"], arrays["qd"], arrays["qdd"])
+    traj = JointTrajectory(arrays["t"], arrays["q"], arrays["qd"], arrays["qdd"],
+                           path_parameter=arrays.get("s"))  # fmt: skip
     objective = document.get("metrics", {}).get("objective")
     return (traj,), (objective,), False
 
