@@ -115,6 +115,15 @@ def ibgkp_table() -> str:
     return "\n".join(lines)
 
 
+def kinetic_spread(problem, trans, out) -> str:
+    """The smallest and largest kinetic energy [J] of the nodes 2..N-2 (away from the ends)."""
+    traj = JointTrajectory.from_positions(trans.t, out.Q, problem.initial.zero_velocity)
+    if out.timing is not None:
+        traj = dataclasses.replace(traj, path_parameter=out.timing)
+    ke = evaluate(problem, traj).kinetic_energy[2:-2]
+    return f"{ke.min():.4f} / {ke.max():.4f}"
+
+
 def acceleration_table() -> str:
     _, path, n = LINES[0]
     problem = load_problem(ROOT / path)
@@ -123,10 +132,11 @@ def acceleration_table() -> str:
     law = fixed_trans.problem.task.trajectory.profile(fixed_trans.t)
     lines = [
         "| timing | objective [J s] | path speed at t = dt [m/s] | peak path speed [m/s] | "
-        "largest path acceleration [m/s^2] |",
-        "|---|---|---|---|---|",
+        "largest path acceleration [m/s^2] | kinetic energy over the inner nodes, min / max [J] |",
+        "|---|---|---|---|---|---|",
         f"| fixed law (smooth profile) | {fixed.objective:.6f} | {law[1][1]:.4f} | "
-        f"{law[1].max():.4f} | {np.abs(law[2]).max():.3f} |",
+        f"{law[1].max():.4f} | {np.abs(law[2]).max():.3f} | "
+        f"{kinetic_spread(problem, fixed_trans, fixed)} |",
     ]
     for a in ACCELERATIONS:
         trans = TimedTranscription(problem, n, timing=FreeTiming(max_acceleration=a))
@@ -134,7 +144,8 @@ def acceleration_table() -> str:
         r = trans.rates(out.timing)
         name = "free, at rest" + ("" if a is None else f", max_acceleration {a:g}")
         lines.append(f"| {name} | {out.objective:.6f} | {r[1]:.4f} | {r.max():.4f} | "
-                     f"{np.abs(np.diff(r) / trans.dt).max():.3f} |")  # fmt: skip
+                     f"{np.abs(np.diff(r) / trans.dt).max():.3f} | "
+                     f"{kinetic_spread(problem, trans, out)} |")  # fmt: skip
     return "\n".join(lines)
 
 
@@ -172,7 +183,10 @@ the timing freed in the final refinement from each fixed-law optimum:
 
 **What kinetic energy does with the timing free.** With T fixed the problem is well posed:
 every solve above converged, and the optimum spreads the path more evenly over T than the smooth
-profile's bell (peak 2 L / T), faster where the arm's inertia along the path is low. It does not
+profile's bell (peak 2 L / T): its kinetic energy is nearly constant in time away from the ends
+(the last column below), as the continuous problem's first integral says it must (the
+integrand does not depend on time, so the kinetic energy is conserved along an optimum; the path
+speed is then higher where the arm's inertia along the path is lower). It does not
 price how the motion starts and stops: at rest the path speed still jumps in the first step (the
 path speed at t = dt below) and drops to zero in the last one (the largest path acceleration
 below; the zero last step is also why the smallest step of s in the first table is 0); only a

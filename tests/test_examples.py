@@ -20,7 +20,7 @@ def test_every_example_has_a_test():
     tested = {
         "planar_ibgkp", "planar_local", "planar_pmke", "planar_variational", "planar_replay",
         "planar_pareto", "planar_campaign", "planar_workspace", "panda_ibgkp", "panda_local",
-        "custom_cost", "ur5_torch", "planar_electrical",
+        "custom_cost", "ur5_torch", "planar_electrical", "planar_free_timing",
     }  # fmt: skip
     assert {p.stem for p in EXAMPLES.glob("*.py")} == tested
 
@@ -127,3 +127,15 @@ def test_planar_electrical_plan_draws_fewer_joules_within_the_current_limit(tmp_
         assert result.success
         assert result.evaluation.violations["motor_current"] <= 1e-6
         assert (tmp_path / name / "result.json").is_file()
+
+
+def test_planar_free_timing_lowers_the_energy_and_saves_the_timing(tmp_path):
+    """Free timing (duration fixed) at most the smooth profile's optimum, by more than 10 % on
+    the validation line; the saved folder carries s."""
+    result = run("planar_free_timing", str(tmp_path / "out"))
+    assert result.success
+    timing = result.details["timing"]
+    assert result.evaluation.objective < 0.9 * timing["fixed_law_objective"]
+    assert max(abs(a) for a in timing["acceleration"][1:]) <= 5.0 + 1e-8  # [m/s^2] the bound
+    saved = np.load(tmp_path / "out" / "trajectory.npz")
+    np.testing.assert_allclose(saved["s"], timing["s"], atol=0)
