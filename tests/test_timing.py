@@ -226,11 +226,16 @@ def test_yaml_free_timing(tmp_path):
 
 
 # -- IBGKP --------------------------------------------------------------------------------------
+@functools.cache
+def ibgkp_free():
+    return IbgkpPlanner(SMALL, seed=0).solve(dataclasses.replace(problem(VALID),
+                                                                 timing=FreeTiming()))  # fmt: skip
+
+
 def test_ibgkp_frees_the_timing_in_the_final_refinement():
     """IBGKP on the validation line with free timing: the best optimum at most its own fixed-law
     optimum, the reported timing monotone on the final grid, tracked to 1e-8 (the evaluation)."""
-    p = dataclasses.replace(problem(VALID), timing=FreeTiming())
-    result = IbgkpPlanner(SMALL, seed=0).solve(p)
+    result = ibgkp_free()
     timing = result.details["timing"]
     assert result.evaluation.objective <= timing["fixed_law_objective"] + COST_TOL
     assert result.evaluation.objective < 0.9 * timing["fixed_law_objective"]
@@ -240,3 +245,19 @@ def test_ibgkp_frees_the_timing_in_the_final_refinement():
     assert np.min(np.diff(s)) >= -MONOTONE_TOL
     np.testing.assert_allclose(result.trajectory.path_parameter, s, atol=0)
     assert timing["duration_s"] == 1.0 and timing["parameter_unit"] == "m"
+
+
+def test_result_folder_keeps_the_timing(tmp_path):
+    """A free-timing result folder: timing.png written, result.json's timing, and the optima
+    read back with their path parameters, so that re-evaluating them tracks to 1e-8 again."""
+    from ikopt.report.writer import write_result
+    from ikopt.results.folder import load_result_folder
+
+    result = ibgkp_free()
+    out = write_result(tmp_path / "out", result, result.problem, {}, with_figures=True)
+    assert (out / "timing.png").is_file() and (out / "energy.png").is_file()
+    folder = load_result_folder(out, rebuild=False)
+    assert folder.document["details"]["timing"]["s"] == result.details["timing"]["s"]
+    for saved, kept in zip(folder.trajectories, result.optima, strict=True):
+        np.testing.assert_array_equal(saved.path_parameter, kept.path_parameter)
+        assert evaluate(result.problem, saved).tracking_error.max() <= TRACK_TOL

@@ -20,7 +20,27 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ikopt.errors import ProblemError
+
+
+def path_rates(s, dt: float, cyclic: bool = False, rest_start: bool = True):
+    """Path speed r (nodes,) [m/s] of path parameters s (nodes,) on a grid of step ``dt`` [s]
+    (numpy or a CasADi column): backward differences, r_0 = 0 at a start at rest, r_N for a
+    cyclic problem (the step across the seam), r_1 otherwise."""
+    r = (s[1:] - s[:-1]) / dt
+    if cyclic:
+        first = r[-1]
+    elif rest_start:
+        first = 0 * s[0]
+    else:
+        first = r[0]
+    if isinstance(s, np.ndarray):
+        return np.concatenate([[first], r])
+    import casadi as ca
+
+    return ca.vertcat(first, r)
 
 
 class Timing:

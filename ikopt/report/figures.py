@@ -5,6 +5,7 @@
 * joint figure: stroboscopic plot of the arm over the path (projected on the task plane for
   spatial arms), then joint positions, velocities, torques and powers per joint
   (joint 1 blue, 2 red, 3 yellow, further joints from the tab10 cycle);
+* timing figure (free timing): the path parameter s(t) and its rate against the task's own law;
 * motor figure (robots with actuators): per motor the current [A] and voltage [V] with the
   problem's limits, the power drawn from the supply [W], and the running electrical energy [J],
   all on the central scheme the motor costs integrate on.
@@ -140,6 +141,34 @@ def obstacle_figure(problem: Problem, runs: dict, strobes: int = 12, title: str 
         ax.set_ylabel("y [m]")
         ax.grid(alpha=0.3)
     fig.suptitle(title or f"{problem.name}: stroboscopic plots with the obstacle")
+    fig.tight_layout()
+    return fig
+
+
+def timing_figure(problem: Problem, ev: Evaluation, title: str = ""):
+    """A free-timing plan's path parameter s(t) and its rate (backward differences) over time,
+    the task's own law dashed (:mod:`ikopt.problem.timing`)."""
+    from ikopt.problem.problem import InitialKind
+    from ikopt.problem.timing import path_rates
+    from ikopt.task.path import GeometricPath
+
+    traj = ev.trajectory
+    path = GeometricPath(problem.task)
+    law = path.fixed_law(traj.t)
+    cyclic = problem.initial.kind is InitialKind.CYCLIC
+    rest = problem.timing.at_rest(cyclic) or problem.initial.zero_velocity
+    rate = path_rates(np.asarray(traj.path_parameter), traj.dt, cyclic, rest)
+    unit = "m" if path.unit == "m" else "s"
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    for ax, free, fixed, label in ((axes[0], traj.path_parameter, law[0], f"s [{unit}]"),
+                                   (axes[1], rate, law[1], f"ds/dt [{unit}/s]")):  # fmt: skip
+        ax.plot(traj.t, free, color="k", lw=1.2, label="free timing")
+        ax.plot(traj.t, fixed, color="tab:blue", lw=1.0, ls="--", label="the task's own law")
+        ax.set_ylabel(label, fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    axes[-1].set_xlabel(f"time [s] (T = {traj.t[-1]:g} s)")
+    fig.suptitle(title or "timing")
     fig.tight_layout()
     return fig
 

@@ -53,6 +53,10 @@ def write_result(
             figures.save(
                 figures.joint_figure(problem, result.evaluation, title), staging / "joints.png"
             )
+            if result.trajectory.path_parameter is not None:  # free timing
+                figures.save(
+                    figures.timing_figure(problem, result.evaluation, title), staging / "timing.png"
+                )
             if problem.robot.actuators is not None:
                 figures.save(
                     figures.motor_figure(problem, result.evaluation, title), staging / "motors.png"

@@ -31,7 +31,7 @@ import numpy as np
 from ikopt.costs import Cost
 from ikopt.errors import ProblemError
 from ikopt.problem.problem import InitialKind, Problem
-from ikopt.problem.timing import FreeTiming
+from ikopt.problem.timing import FreeTiming, path_rates
 from ikopt.task.path import GeometricPath
 from ikopt.transcription.nlp import IpoptOptions, Transcription
 
@@ -104,18 +104,11 @@ class TimedTranscription(Transcription):
         return f, ca.vertcat(g[:split], self._timing_rows(S), g[split:])
 
     def rates(self, s):
-        """Path speed r (nodes,) of path parameters s (numpy or CasADi column): the backward
-        differences, r_0 = 0 at a rest start (r_N for a cyclic problem, r_1 otherwise)."""
-        r = (s[1:] - s[:-1]) / self.dt
-        if self.cyclic:
-            first = r[-1]
-        elif self.rest or self.problem.initial.zero_velocity:
-            first = 0 * s[0]
-        else:
-            first = r[0]
-        if isinstance(s, np.ndarray):
-            return np.concatenate([[first], r])
-        return ca.vertcat(first, r)
+        """Path speed r (nodes,) of path parameters s (numpy or CasADi column)
+        (:func:`~ikopt.problem.timing.path_rates`; at rest at the start when the timing or the
+        problem's qd(0) = 0 says so)."""
+        rest_start = self.rest or self.problem.initial.zero_velocity
+        return path_rates(s, self.dt, self.cyclic, rest_start)
 
     def _timing_rows(self, S):
         r = self.rates(S)
