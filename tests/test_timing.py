@@ -261,3 +261,17 @@ def test_result_folder_keeps_the_timing(tmp_path):
     for saved, kept in zip(folder.trajectories, result.optima, strict=True):
         np.testing.assert_array_equal(saved.path_parameter, kept.path_parameter)
         assert evaluate(result.problem, saved).tracking_error.max() <= TRACK_TOL
+
+
+@pytest.mark.parametrize("kind", ["local", "variational"])
+def test_planners_on_the_fixed_law_refuse_free_timing(kind):
+    """A planner that follows the task's own law refuses a free timing in one line, naming the
+    problem's file and the key, before any work."""
+    from ikopt.planners import make_planner
+    from ikopt.planners.local import LocalSettings
+
+    settings = LocalSettings(method="lsv") if kind == "local" else None
+    p = dataclasses.replace(problem(VALID), timing=FreeTiming())
+    with pytest.raises(ProblemError, match=rf"validation_line\.yaml: timing\.kind = 'free': "
+                       rf"planner {kind} follows the task's own time law"):  # fmt: skip
+        make_planner(kind, settings).solve(p)

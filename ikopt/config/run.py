@@ -92,10 +92,10 @@ def _run_executor(spec, kind: str, settings, reader: Reader, scheduler: str | No
 
 
 def check_planner(planner, problem: Problem, reader: Reader, key: str) -> None:
-    """``planner.check(problem)``; a setting too large for the problem is named as the key
+    """``planner.check_problem(problem)``; a setting too large for the problem is named as the key
     under ``key`` in this file (a mismatch of the problem itself names the problem's file)."""
     try:
-        planner.check(problem)
+        planner.check_problem(problem)
     except SettingsError as exc:
         reader.fail(f"{key}.{exc.key}", exc.value, exc.reason)
 

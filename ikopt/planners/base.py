@@ -115,13 +115,23 @@ class Planner(ABC):
             )
         self.seed = seed
 
+    #: Whether the planner optimises a problem's free timing (:mod:`ikopt.problem.timing`).
+    free_timing: bool = False
+
     def check(self, problem: Problem) -> None:  # noqa: B027 - optional hook
         """Raise :class:`~ikopt.errors.ProblemError` if the planner cannot solve ``problem``."""
 
-    def solve(self, problem: Problem, progress=None) -> Result:
-        """Check ``problem``, then plan for it; ``progress``, if given, is called as
-        ``progress(done, total)``."""
+    def check_problem(self, problem: Problem) -> None:
+        """:meth:`check`, after refusing a free timing the planner would not optimise."""
+        if problem.timing.free and not self.free_timing:
+            problem.fail("timing.kind", "free", f"planner {self.kind} follows the task's own "
+                         "time law; free timing is planned by ibgkp")  # fmt: skip
         self.check(problem)
+
+    def solve(self, problem: Problem, progress=None) -> Result:
+        """Check ``problem`` (:meth:`check_problem`), then plan for it; ``progress``, if given,
+        is called as ``progress(done, total)``."""
+        self.check_problem(problem)
         result = self.plan(problem, progress)
         result.problem = problem
         return result

@@ -303,6 +303,7 @@ class IbgkpPlanner(Planner):
 
     kind = "ibgkp"
     settings_class = IbgkpSettings
+    free_timing = True  # the final refinement frees it (:meth:`_free_timing`)
 
     def check(self, problem: Problem) -> None:
         """Refuse grids and candidate sets too large to allocate, naming the setting."""
