@@ -275,3 +275,27 @@ def test_planners_on_the_fixed_law_refuse_free_timing(kind):
     with pytest.raises(ProblemError, match=rf"validation_line\.yaml: timing\.kind = 'free': "
                        rf"planner {kind} follows the task's own time law"):  # fmt: skip
         make_planner(kind, settings).solve(p)
+
+
+def test_export_checks_the_tracking_against_the_optimised_timing(tmp_path):
+    """`ikopt export` of a free-timing folder compares the resampled motion with p(s(t)), s(t)
+    the monotone cubic through the nodes' s_k: at the nodes (every 8th sample at 320 Hz on the
+    0.025 s grid) the error is the plan's own (<= 1e-8); against the task's own law it would be
+    centimetres."""
+    from ikopt.report.writer import write_result
+    from ikopt.results.export import export_result
+
+    result = ibgkp_free()
+    out = write_result(tmp_path / "out", result, result.problem, {}, with_figures=False)
+    exported = export_result(out, rate=320.0, problem=result.problem)
+    nodes = exported.t[::8][: len(result.trajectory.t)]
+    np.testing.assert_allclose(nodes, result.trajectory.t, atol=1e-12)
+    task, robot = result.problem.task, result.problem.robot
+    line = task.trajectory
+    s = result.trajectory.path_parameter
+    x = task.values(robot, exported.q[::8][: len(s)])
+    assert np.max(np.linalg.norm(x - (line.start + s[:, None] * line.direction), axis=1)) <= 1e-8
+    check = next(c for c in exported.checks if c.quantity == "tracking_error")
+    fixed_law = task.tracking_norm(task.difference(task.reference(exported.t).value,
+                                                   task.values(robot, exported.q)))  # fmt: skip
+    assert check.value < 0.1 * fixed_law.max()

@@ -236,7 +236,8 @@ def export_result(
     q, qd, qdd = fit(t), fit(t, 1), fit(t, 2)
     node_error = float(np.max(np.abs(fit(traj.t) - traj.q)))
     tau = np.array([robot.inverse_dynamics(a, b, c, friction=True) for a, b, c in zip(q, qd, qdd)])
-    checks = _checks(problem, t, q, qd, tau, limit_tolerance, tracking_tolerance)
+    reference = _reference_values(problem, traj, t)
+    checks = _checks(problem, t, q, qd, tau, limit_tolerance, tracking_tolerance, reference)
     return ExportedTrajectory(
         source=loaded.path,
         problem_name=problem.name,
@@ -282,7 +283,21 @@ class _Limits:
                                                            "joint_power")))  # fmt: skip
 
 
-def _checks(problem: Problem, t, q, qd, tau, limit_tol: float, track_tol: float):
+def _reference_values(problem: Problem, traj, t) -> np.ndarray:
+    """The reference's task values at the resampled times ``t`` [s]: the task's own law, or for
+    a free-timing optimum p(s(t)) with s(t) the monotone cubic (PCHIP) through its nodes' path
+    parameters (:mod:`ikopt.problem.timing`)."""
+    if traj.path_parameter is None:
+        return problem.task.reference(t).value
+    from scipy.interpolate import PchipInterpolator
+
+    from ikopt.task.path import GeometricPath
+
+    s = PchipInterpolator(traj.t, traj.path_parameter)(t)
+    return GeometricPath(problem.task).values(s)
+
+
+def _checks(problem: Problem, t, q, qd, tau, limit_tol: float, track_tol: float, reference):
     robot, lim = problem.robot, _Limits.of(problem)
     names = robot.joint_names
     out = []
@@ -313,7 +328,7 @@ def _checks(problem: Problem, t, q, qd, tau, limit_tol: float, track_tol: float)
         else:
             out.append(_worst(quantity, series, t, names))
     task = problem.task
-    error = task.tracking_norm(task.difference(task.reference(t).value, task.values(robot, q)))
+    error = task.tracking_norm(task.difference(reference, task.values(robot, q)))
     k = int(np.argmax(error))
     out.append(Check("tracking_error", float(error[k]), track_tol, float(error[k] - track_tol),
                      float(t[k]), None, bool(error[k] > track_tol)))  # fmt: skip
