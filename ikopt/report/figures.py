@@ -156,7 +156,8 @@ def timing_figure(problem: Problem, ev: Evaluation, title: str = ""):
     path = GeometricPath(problem.task)
     law = path.fixed_law(traj.t)
     cyclic = problem.initial.kind is InitialKind.CYCLIC
-    rest = problem.timing.at_rest(cyclic) or problem.initial.zero_velocity
+    timing = problem.timing
+    rest = problem.initial.zero_velocity or (timing.free and timing.at_rest(cyclic))
     rate = path_rates(np.asarray(traj.path_parameter), traj.dt, cyclic, rest)
     unit = "m" if path.unit == "m" else "s"
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)

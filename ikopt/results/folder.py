@@ -171,11 +171,12 @@ def _rebuild_problem(folder: Path, document: dict) -> Problem:
 
 def _check_same(problem: Problem, recorded: dict, folder: Path, origin: str) -> None:
     """The rebuilt problem must describe itself as result.json recorded (the task, the limits,
-    the cost and the initial condition), else exports would check against another problem."""
+    the cost, the initial condition and a free timing), else exports would check against
+    another problem."""
     from ikopt.report.writer import jsonable
 
     now = jsonable(problem.describe())
-    for key in ("robot", "task", "cost", "limits", "initial"):
+    for key in ("robot", "task", "cost", "limits", "initial", "timing"):
         if not _same(now.get(key), recorded.get(key)):
             raise ConfigError(
                 str(folder / "result.json"), f"problem.{key}", recorded.get(key),
