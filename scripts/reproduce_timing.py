@@ -177,8 +177,8 @@ along the path (Gauss-Newton projection, then Ipopt), then the free-timing NLP w
 it (s_k = the smooth profile's s(t_k)). "At rest": path speed zero at both ends (the last node's
 step is zero); "free end speed": only the joints' own qd(0) = 0. On the waypoint path the
 parameter is the spline's own time. Tracking: Pinocchio's forward
-kinematics against p(s_k) at every node. Solve times: the fixed law with the structured
-derivatives, free timing with CasADi's on the whole graph.
+kinematics against p(s_k) at every node. Solve times: both with the per-node structured
+derivatives (the node functions compiled and cached by an earlier run).
 
 {same}
 

@@ -126,7 +126,7 @@ def test_free_timing_at_most_fixed_law_validation_line(rest):
 
 @pytest.mark.parametrize(
     "path, intervals",
-    [(VALID, 100), pytest.param(PANDA_POSE, 40, marks=pytest.mark.slow)],  # Panda: 5-15 s
+    [(VALID, 100), pytest.param(PANDA_POSE, 40, marks=pytest.mark.slow)],  # Panda: see below
 )
 def test_free_timing_tracks_the_curve_and_is_monotone(path, intervals):
     """Every node on p(s_k) to 1e-8 (Pinocchio's forward kinematics against the line's own
@@ -152,7 +152,7 @@ def test_free_timing_tracks_the_curve_and_is_monotone(path, intervals):
     assert ev.objective == pytest.approx(free.objective, rel=1e-9)
 
 
-@pytest.mark.slow  # 5-15 s: the free-timing NLP's derivatives are CasADi's on the whole graph
+@pytest.mark.slow  # a cold cache compiles the Panda's free-timing node function (about 9 s)
 def test_free_timing_at_most_fixed_law_panda_pose_line():
     """The Panda pose line (one degree of redundancy, velocity and torque limits): free timing's
     optimum at most the fixed law's from the same start, within the limits."""
@@ -299,3 +299,19 @@ def test_export_checks_the_tracking_against_the_optimised_timing(tmp_path):
     fixed_law = task.tracking_norm(task.difference(task.reference(exported.t).value,
                                                    task.values(robot, exported.q)))  # fmt: skip
     assert check.value < 0.1 * fixed_law.max()
+
+
+@pytest.mark.parametrize("timing", [FreeTiming(), FreeTiming(rest=False),
+                                    FreeTiming(max_speed=0.6, max_acceleration=5.0)])  # fmt: skip
+def test_structured_derivatives_match_casadi(timing):
+    """The per-node assembled derivatives (the default) and CasADi's of the whole graph reach the
+    same free-timing optimum from the same start (objective to 1e-10 relative, s to 1e-7 m)."""
+    from ikopt.transcription.nlp import IpoptOptions
+
+    start = fixed_optimum(VALID, 100).Q
+    outs = [TimedTranscription(problem(VALID), 100, timing=timing,
+                               options=IpoptOptions(derivatives=d)).solve(start)
+            for d in ("structured", "casadi")]  # fmt: skip
+    assert all(o.converged for o in outs)
+    assert outs[0].objective == pytest.approx(outs[1].objective, rel=1e-10)
+    np.testing.assert_allclose(outs[0].timing, outs[1].timing, atol=1e-7)

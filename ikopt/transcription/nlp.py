@@ -163,6 +163,7 @@ class Transcription:
         q, qd, qdd = ca.SX.sym("q", nq), ca.SX.sym("qd", nv), ca.SX.sym("qdd", nv)
         qdc, qddc = ca.SX.sym("qd_central", nv), ca.SX.sym("qdd_central", nv)
         xr = ca.SX.sym("x_ref", p)
+        timing_in = self._node_timing_symbols()  # none on the task's own law
 
         # each cost's (backward, central) parts; their clipped entries get the slacks s
         pieces = [part for c in (self.cost, *self.extra)
@@ -181,24 +182,28 @@ class Transcription:
                 integrands.append(part.smooth)
             start += part.size
         clipped = ca.vertcat(ca.SX(0, 1), *(part.clipped for part in pieces))
-        outs = [task.functions(robot).error(q, xr), *integrands]
+        ref = self._node_reference(xr, timing_in)
+        outs = [task.functions(robot).error(q, ref), *integrands]
         path = [c.expression(robot, q, *((qdc, qddc) if c.scheme == "central" else (qd, qdd)))
                 for c in self.constraints]  # fmt: skip
         if self.n_slack:
             path.append(s + self.dt * clipped)  # the lifted clips: s >= -p dt [J]
+        path += self._node_timing_rows(timing_in)
         outs.append(ca.vertcat(*path) if path else ca.SX(0, 1))
         extra_names = [f"extra{i}_{part}" for i in range(len(self.extra)) for part in "bc"]
         slack_in = [s] if self.n_slack else []  # problems without clips keep their node function
         self.node_fn = ca.Function(
-            "node", [q, qd, qdd, qdc, qddc, *slack_in, xr], outs,
+            "node", [q, qd, qdd, qdc, qddc, *slack_in, *timing_in, xr], outs,
             ["q", "qd", "qdd", "qd_central", "qdd_central", *(["s"] if self.n_slack else []),
-             "x_ref"],
+             *(v.name() for v in timing_in), "x_ref"],
             ["track", "G", "G_central", *extra_names, "path"],
         )  # fmt: skip
         if self.n_slack:
             self._clipped_fn = ca.Function("clipped", [q, qd, qdd, qdc, qddc], [clipped])
-        lo = [c.bounds()[0] for c in self.constraints] + [np.zeros(self.n_slack)]
-        hi = [c.bounds()[1] for c in self.constraints] + [np.full(self.n_slack, np.inf)]
+        timing_lo, timing_hi = self._node_timing_bounds()
+        lo = [c.bounds()[0] for c in self.constraints] + [np.zeros(self.n_slack), timing_lo]
+        hi = [c.bounds()[1] for c in self.constraints] + [np.full(self.n_slack, np.inf),
+                                                          timing_hi]  # fmt: skip
         self.path_lo = np.concatenate(lo) if lo else np.zeros(0)
         self.path_hi = np.concatenate(hi) if hi else np.zeros(0)
 
@@ -244,18 +249,45 @@ class Transcription:
         self.x_ref = task.reference(self.t).value.T
         self._bounds()
 
+    # -- the timing hooks: none on the task's own law (:mod:`ikopt.transcription.timed`) --------
+    def _node_timing_symbols(self) -> list:
+        """Per-node timing inputs of the node function (SX scalars), after the slacks."""
+        return []
+
+    def _node_reference(self, xr, timing_in):
+        """The reference the node's tracking row meets: the given x_ref."""
+        return xr
+
+    def _node_timing_rows(self, timing_in) -> list:
+        """Per-node path rows of the timing (after the lifted clips' rows)."""
+        return []
+
+    def _node_timing_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of :meth:`_node_timing_rows`."""
+        return np.zeros(0), np.zeros(0)
+
+    def _node_timing_maps(self) -> list[np.ndarray]:
+        """Per timing input, its (nodes x timing variables) linear map of the timing variables
+        (they follow the positions and the slacks in the decision vector)."""
+        return []
+
+    def _node_timing_inputs(self, x) -> list:
+        """The timing inputs over the grid (rows of nodes) from the decision vector x."""
+        return []
+
     def _unpack(self, x):
         """(positions (nq, free nodes), slacks (n_slack, nodes)) of a decision vector x."""
         nq, n = self.problem.robot.nq, self.n_positions
         X = ca.reshape(x[:n], nq, self.free_nodes)
-        return X, ca.reshape(x[n:], self.n_slack, self.nodes)
+        return X, ca.reshape(x[n : n + self.n_slack * self.nodes], self.n_slack, self.nodes)
 
     def _node_inputs(self, x) -> list:
         """The node function's inputs but x_ref, over the grid (each nodes as columns), from
         the decision vector x."""
         X, S = self._unpack(x)
         Qfull, QD, QDD, QDC, QDDC = self._differences(X)
-        return [Qfull, QD.T, QDD.T, QDC.T, QDDC.T, *([S] if self.n_slack else [])]
+        return [Qfull, QD.T, QDD.T, QDC.T, QDDC.T, *([S] if self.n_slack else []),
+                *self._node_timing_inputs(x)]  # fmt: skip
 
     def _differences(self, X):
         """(Qfull, QD, QDD, QDC, QDDC) of the decision variables X (nq, free nodes): positions on
@@ -294,7 +326,8 @@ class Transcription:
         nq, N, F = self.problem.robot.nq, self.nodes, self.free_nodes
         blocks = [np.asarray(D, dtype=float) for D in self._differences(ca.DM.eye(F))]
         blocks[0] = blocks[0].T  # Qfull (F x N) -> (N x F) like the others
-        nz = 5 * nq + self.n_slack
+        timing = self._node_timing_maps()
+        nz = 5 * nq + self.n_slack + len(timing)
         rows, cols, vals = [], [], []
         joint = np.arange(nq)
         for b, D in enumerate(blocks):  # D[k, j]: the coefficient of free node j at node k
@@ -307,6 +340,11 @@ class Transcription:
             rows.append(k * nz + 5 * nq + slot)
             cols.append(self.n_positions + np.arange(N * self.n_slack))
             vals.append(np.ones(N * self.n_slack))
+        for b, D in enumerate(timing):  # D[k, j]: the coefficient of timing variable j at node k
+            k, j = np.nonzero(D)
+            rows.append(k * nz + 5 * nq + self.n_slack + b)
+            cols.append(self.n_positions + self.n_slack * N + j)
+            vals.append(D[k, j])
         A = sp.coo_matrix(
             (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
             shape=(nz * N, self.n_variables),

@@ -11,22 +11,26 @@ together.
 
 Variables: positions, the lifted clips' slacks (as in the parent), then s_0..s_N. Bounds:
 0 <= s_k <= L, s_0 = 0 and s_N = L (the path's ends), s_{N-1} = L for a rest at the end.
-Rows after the path constraints (and before the integral constraints, which stay last): the
-path speed r_k = (s_k - s_{k-1}) / dt >= 0 (monotone; <= max_speed when given), k = 1..N, and,
-with max_acceleration, |(r_k - r_{k-1}) / dt| <= max_acceleration, k = 1..N (r_0 = 0 at a rest
-start, r_0 = r_N for a cyclic problem, else r_0 = r_1).
+Every timing quantity is a node variable of the parent's node function, linear in s like the
+joints' differences: s_k, the path speed r_k = (s_k - s_{k-1}) / dt and the path acceleration
+(r_k - r_{k-1}) / dt (:meth:`TimedTranscription._node_timing_maps`; r_0 = 0 at a rest start,
+r_N for a cyclic problem, else r_1). Its path rows: r_k >= 0 (monotone; <= max_speed when
+given) and, with max_acceleration, |(r_k - r_{k-1}) / dt| <= max_acceleration, k = 1..N (node
+0's rows are constant zeros).
 
-Derivatives: CasADi differentiates the whole mapped graph (IpoptOptions.derivatives "casadi";
-the "structured" assembly of the parent takes the reference as a parameter, not a variable).
+Derivatives: both of the parent's modes apply, since everything stays per node. With the
+"structured" default, one solve on the Panda pose line (40 intervals) took 0.21-0.27 s against
+2.3 s with "casadi" (the same optimum to 1e-15 relative; the first build compiles the node
+function, 8.8 s, then it comes from the cache in 0.4 s).
 """
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 
 import casadi as ca
 import numpy as np
+import scipy.sparse as sp
 
 from ikopt.costs import Cost
 from ikopt.errors import ProblemError
@@ -60,8 +64,8 @@ class TimedTranscription(Transcription):
         if cyclic and self.rest:
             raise ProblemError(problem.where, "timing.rest", True,
                                "a cyclic problem has no ends to rest at")  # fmt: skip
-        options = dataclasses.replace(options or IpoptOptions(), derivatives="casadi")
-        super().__init__(problem, intervals, cost=cost, extra=extra, options=options)
+        super().__init__(problem, intervals, cost=cost, extra=extra,
+                         options=options or IpoptOptions())  # fmt: skip
         self.fixed_timing = self.fixed_law()
 
     # -- the decision vector ---------------------------------------------------------------------
@@ -94,14 +98,42 @@ class TimedTranscription(Transcription):
     def path_parameters(self, x: np.ndarray) -> np.ndarray:
         return np.asarray(x, dtype=float).reshape(-1)[self.n_base : self.n_base + self.nodes].copy()
 
-    # -- the NLP ---------------------------------------------------------------------------------
-    def _mapped(self, X: ca.MX, P: ca.MX) -> tuple[ca.MX, ca.MX]:
-        """The parent's objective and rows with the reference p(s_k), and the timing rows."""
-        S = X[self.n_base :]
-        reference = self.path.function.map(self.nodes)(S.T)
-        f, g = super()._mapped(X[: self.n_base], reference)
-        split = self.n_track + self.n_path
-        return f, ca.vertcat(g[:split], self._timing_rows(S), g[split:])
+    # -- the NLP: the parent's node hooks ----------------------------------------------------------
+    def _node_timing_symbols(self) -> list:
+        return [ca.SX.sym("path_s"), ca.SX.sym("path_rate"), ca.SX.sym("path_acceleration")]
+
+    def _node_reference(self, xr, timing_in):
+        return self.path.function(timing_in[0])  # p(s_k): the given x_ref is not used
+
+    def _node_timing_rows(self, timing_in) -> list:
+        rows = [timing_in[1]]
+        if self.timing.max_acceleration is not None:
+            rows.append(timing_in[2])
+        return rows
+
+    def _node_timing_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        speed, acc = self.timing.max_speed, self.timing.max_acceleration
+        lo, hi = [0.0], [np.inf if speed is None else speed]
+        if acc is not None:
+            lo.append(-acc)
+            hi.append(acc)
+        return np.array(lo), np.array(hi)
+
+    def _node_timing_maps(self) -> list[np.ndarray]:
+        """s_k, the rate r_k and the acceleration (r_k - r_{k-1}) / dt per node as linear maps
+        of s (nodes x nodes); node 0's rate and acceleration rows are zero (its rate is r_1's,
+        r_N's or 0, constrained at that node already)."""
+        N = self.nodes
+        S = np.eye(N)
+        R = np.column_stack([self.rates(S[:, j]) for j in range(N)])
+        A = np.zeros((N, N))
+        A[1:] = (R[1:] - R[:-1]) / self.dt
+        R[0] = 0.0
+        return [S, R, A]
+
+    def _node_timing_inputs(self, x) -> list:
+        s = x[self.n_base : self.n_base + self.nodes]
+        return [ca.mtimes(ca.DM(sp.csr_matrix(M)), s).T for M in self._node_timing_maps()]
 
     def rates(self, s):
         """Path speed r (nodes,) of path parameters s (numpy or CasADi column)
@@ -109,13 +141,6 @@ class TimedTranscription(Transcription):
         problem's qd(0) = 0 says so)."""
         rest_start = self.rest or self.problem.initial.zero_velocity
         return path_rates(s, self.dt, self.cyclic, rest_start)
-
-    def _timing_rows(self, S):
-        r = self.rates(S)
-        rows = [r[1:]]
-        if self.timing.max_acceleration is not None:
-            rows.append((r[1:] - r[:-1]) / self.dt)
-        return ca.vertcat(*rows)
 
     def _bounds(self) -> None:
         super()._bounds()
@@ -127,17 +152,6 @@ class TimedTranscription(Transcription):
             lo[-2] = L
         self.lbx = np.concatenate([self.lbx, lo])
         self.ubx = np.concatenate([self.ubx, hi])
-        speed = self.timing.max_speed
-        row_lo = [np.zeros(N - 1)]
-        row_hi = [np.full(N - 1, np.inf if speed is None else speed)]
-        if self.timing.max_acceleration is not None:
-            a = self.timing.max_acceleration
-            row_lo.append(np.full(N - 1, -a))
-            row_hi.append(np.full(N - 1, a))
-        split = self.n_track + self.n_path
-        self.lbg = np.concatenate([self.lbg[:split], *row_lo, self.lbg[split:]])
-        self.ubg = np.concatenate([self.ubg[:split], *row_hi, self.ubg[split:]])
-        self.n_timing_rows = sum(len(r) for r in row_lo)
 
     def objective(self, Q: np.ndarray, timing: np.ndarray | None = None) -> float:
         """The transcribed objective at positions Q (nodes, nq) (it does not depend on the
