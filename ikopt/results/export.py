@@ -315,7 +315,9 @@ def export_result(
     node_error = float(np.max(np.abs(fit(traj.t) - traj.q)))
     rigid = np.array([robot.inverse_dynamics(a, b, c) for a, b, c in zip(q, qd, qdd)])
     friction = robot.friction * qd
-    checks = _checks(problem, t, q, qd, rigid + friction, limit_tolerance, tracking_tolerance)
+    reference = _reference_values(problem, traj, t)
+    checks = _checks(problem, t, q, qd, rigid + friction, limit_tolerance, tracking_tolerance,
+                     reference)
     return ExportedTrajectory(
         source=loaded.path,
         problem_name=problem.name,
@@ -377,8 +379,27 @@ class _Limits:
                                                            "joint_power")))  # fmt: skip
 
 
-def _checks(problem: Problem, t, q, qd, tau, limit_tol: float, track_tol: float):
+def _reference_values(problem: Problem, traj, t) -> np.ndarray:
+    """The reference's task values at the resampled times ``t`` [s]: the task's own law, or for
+    a free-timing optimum p(s(t)) with s(t) the monotone cubic (PCHIP) through its nodes' path
+    parameters (:mod:`ikopt.problem.timing`)."""
+    if traj.path_parameter is None:
+        return problem.task.reference(t).value
+    from scipy.interpolate import PchipInterpolator
+
+    from ikopt.task.path import GeometricPath
+
+    s = PchipInterpolator(traj.t, traj.path_parameter)(t)
+    return GeometricPath(problem.task).values(s)
+
+
+def _checks(problem: Problem, t, q, qd, tau, limit_tol: float, track_tol: float,
+            reference=None):
+    """Every limit and the tracking checked at the samples t [s]; ``reference``: the task's
+    reference values at t (None: the task's own time law)."""
     robot, lim = problem.robot, _Limits.of(problem)
+    if reference is None:
+        reference = problem.task.reference(t).value
     names = robot.joint_names
     out = []
     lower = np.full(robot.nq, -np.inf) if lim.lower is None else np.asarray(lim.lower, float)
@@ -408,7 +429,7 @@ def _checks(problem: Problem, t, q, qd, tau, limit_tol: float, track_tol: float)
         else:
             out.append(_worst(quantity, series, t, names))
     task = problem.task
-    parts = task.tracking_errors(task.difference(task.reference(t).value, task.values(robot, q)))
+    parts = task.tracking_errors(task.difference(reference, task.values(robot, q)))
     for part, quantity in (("position_m", "tracking_position"),
                            ("orientation_rad", "tracking_orientation")):  # fmt: skip
         if part in parts:

@@ -107,7 +107,8 @@ def _read_trajectories(folder: Path, document: dict):
             for key in keys:
                 if key not in arrays:
                     raise ConfigError(str(optima_path), key, None, "missing array")
-            trajectories.append(JointTrajectory(arrays["t"], *(arrays[key] for key in keys)))
+            trajectories.append(JointTrajectory(arrays["t"], *(arrays[key] for key in keys),
+                                                path_parameter=arrays.get(f"s_{k}")))  # fmt: skip
         objectives = [
             reports[k].get("objective") if k < len(reports) else None for k in range(count)
         ]
@@ -120,7 +121,8 @@ def _read_trajectories(folder: Path, document: dict):
     for key in ("t", "q", "qd", "qdd"):
         if key not in arrays:
             raise ConfigError(str(traj_path), key, None, "missing array")
-    traj = JointTrajectory(arrays["t"], arrays["q"], arrays["qd"], arrays["qdd"])
+    traj = JointTrajectory(arrays["t"], arrays["q"], arrays["qd"], arrays["qdd"],
+                           path_parameter=arrays.get("s"))  # fmt: skip
     objective = document.get("metrics", {}).get("objective")
     return (traj,), (objective,), False
 
@@ -169,11 +171,12 @@ def _rebuild_problem(folder: Path, document: dict) -> Problem:
 
 def _check_same(problem: Problem, recorded: dict, folder: Path, origin: str) -> None:
     """The rebuilt problem must describe itself as result.json recorded (the task, the limits,
-    the cost and the initial condition), else exports would check against another problem."""
+    the cost, the initial condition and a free timing), else exports would check against
+    another problem."""
     from ikopt.report.writer import jsonable
 
     now = jsonable(problem.describe())
-    for key in ("robot", "task", "cost", "limits", "initial"):
+    for key in ("robot", "task", "cost", "limits", "initial", "timing"):
         if not _same(now.get(key), recorded.get(key)):
             raise ConfigError(
                 str(folder / "result.json"), f"problem.{key}", recorded.get(key),
