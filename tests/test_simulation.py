@@ -428,3 +428,25 @@ def test_model_error_on_dask_equals_in_process(planar_result, tmp_path):
         with make_executor(spec) as executor:
             remote = model_error_study(problem, plan, "pd", error, 2, seed=5, executor=executor)
     assert remote == serial
+
+
+def test_a_free_timing_plan_is_refused_in_one_line():
+    """The replay measures tracking against the task's own law: a free-timing plan is refused,
+    not reported off its path."""
+    import dataclasses
+
+    import ikopt
+    from ikopt.errors import ConfigError
+    from ikopt.simulation.api import exported_plan
+
+    problem = ikopt.load_problem("validation_line")
+    free = dataclasses.replace(problem, timing=ikopt.FreeTiming())
+
+    class Planned:  # what exported_plan reads of a Result before any work
+        problem = free
+
+        def save(self, folder):
+            raise AssertionError("nothing is written before the refusal")
+
+    with pytest.raises(ConfigError, match="timing.kind = 'free'"):
+        exported_plan(Planned(), 1000.0)

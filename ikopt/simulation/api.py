@@ -15,6 +15,14 @@ from ikopt.simulation.replay import Simulation, replay
 DEFAULT_RATE = 1000.0
 
 
+def _check_timing(problem, where: str) -> None:
+    """The replay measures the tracking against the task's own time law: a free-timing plan
+    (its reference p(s(t))) is refused in one line rather than reported off its path."""
+    if problem.timing.free:
+        raise ConfigError(where, "timing.kind", "free", "ikopt simulate replays plans on the "
+                          "task's own time law only (not yet free-timing plans)")  # fmt: skip
+
+
 def exported_plan(result, rate: float, optimum: int = 1):
     """(problem, the optimum resampled at ``rate`` [Hz]) of ``result``: a result folder, or a
     :class:`~ikopt.planners.base.Result` with its problem (saved to a temporary folder and read
@@ -23,11 +31,13 @@ def exported_plan(result, rate: float, optimum: int = 1):
 
     if isinstance(result, (str, Path)):
         problem = load_result_folder(result).problem
+        _check_timing(problem, str(result))
         return problem, export.export_result(result, rate, optimum, problem=problem)
     problem = getattr(result, "problem", None)
     if problem is None or not hasattr(result, "save"):
         raise ConfigError("simulate", "result", type(result).__name__,
                           "expected a result folder or an ikopt Result with its problem")  # fmt: skip
+    _check_timing(problem, "simulate")
     with tempfile.TemporaryDirectory(prefix="ikopt-simulate-") as tmp:
         folder = result.save(Path(tmp) / "result")
         return problem, export.export_result(folder, rate, optimum, problem=problem)
