@@ -448,5 +448,5 @@ def test_a_free_timing_plan_is_refused_in_one_line():
         def save(self, folder):
             raise AssertionError("nothing is written before the refusal")
 
-    with pytest.raises(ConfigError, match="timing.kind = 'free'"):
+    with pytest.raises(ConfigError, match=r"timing\.kind = 'free'"):
         exported_plan(Planned(), 1000.0)
