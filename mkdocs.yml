@@ -72,7 +72,7 @@ nav:
   - Home: index.md
   - Getting started:
       - getting-started/index.md
-      # the integrator links installation.md here
+      - Installation: installation.md
   - Concepts:
       - concepts/index.md
       - Robot: concepts/robot.md
@@ -102,12 +102,13 @@ nav:
       - Electrical energy: how-to/electrical-energy.md
       - A Dask cluster: how-to/dask-cluster.md
       - Export to ROS 2: how-to/ros2-export.md
+      - Export for a controller: export.md
+      - Free timing along the path: timing.md
+      - Replay a plan in MuJoCo: simulate.md
+      - Audit a recorded program: improve.md
       - Add a cost: how-to/add-cost.md
       - Add a constraint: how-to/add-constraint.md
-      - Add a task space: how-to/add-task-space.md
-      - Add a planner: how-to/add-planner.md
-      # the integrator links export.md, simulate.md, improve.md, bad-input.md,
-      # output-safety.md and extending*.md here
+      - Extend ikopt (task space, planner, local method, checkers): extending.md
   - Examples: gallery/index.md   # the gallery hook lists every examples/*.py page under it
   - Reference:
       - reference/index.md
@@ -122,7 +123,7 @@ nav:
           - Files and errors: reference/api/files-errors.md
       - Command line: reference/cli.md
       - YAML files: reference/yaml.md
-      # the integrator links mutation-testing.md (contributors) here
+      - Output folders and your files: output-safety.md
   - Thesis reproduction: reproduction.md
   - Benchmarks: benchmarks.md
   - Errata: errata.md
