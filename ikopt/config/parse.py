@@ -39,32 +39,153 @@ __all__ = [
 ]
 
 
+#: The largest config file read [bytes]: ikopt's configs are a few kB; a larger file is not one.
+MAX_CONFIG_BYTES = 2**20
+#: The deepest nesting of mappings and lists in a config [levels].
+MAX_DEPTH = 32
+#: The most values a config may hold once its aliases (``*name``) are expanded.
+MAX_NODES = 100_000
+
+#: libyaml's safe loader when PyYAML is built with it (its wheels are), else the Python one.
+_BaseLoader = yaml.CSafeLoader if getattr(yaml, "__with_libyaml__", False) else yaml.SafeLoader
+
+
+class SafeLoader(_BaseLoader):
+    """PyYAML's safe loader (libyaml's when built with it): plain data only, no Python objects."""
+
+
 def read_yaml(path: Path) -> dict:
-    """Read a YAML mapping with ``safe_load``; errors name the file."""
+    """Read a YAML mapping with a safe loader; errors name the file. Refused before it is
+    built: a file over :data:`MAX_CONFIG_BYTES`, nesting deeper than :data:`MAX_DEPTH`, more
+    than :data:`MAX_NODES` values once aliases are expanded, and a key given twice in one
+    mapping (YAML would keep the last silently)."""
+    where = str(path)
     if not path.is_file():
-        raise ConfigError(str(path), "<file>", str(path), "no such file")
+        raise ConfigError(where, "<file>", where, "no such file")
     try:
-        with path.open(encoding="utf-8") as stream:
-            data = yaml.safe_load(stream)
+        with path.open("rb") as stream:
+            raw = stream.read(MAX_CONFIG_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(where, "<file>", where, f"cannot be read ({exc.strerror})") from None
+    if len(raw) > MAX_CONFIG_BYTES:
+        raise ConfigError(
+            where, "<file>", f"over {MAX_CONFIG_BYTES} bytes",
+            f"larger than a config may be (at most {MAX_CONFIG_BYTES // 2**10} KiB)",
+        )  # fmt: skip
+    try:
+        text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError(
-            str(path), "<file>", f"byte {exc.start}", "not UTF-8 text (is it a YAML file?)"
+            where, "<file>", f"byte {exc.start}", "not UTF-8 text (is it a YAML file?)"
         ) from None
-    except OSError as exc:
-        raise ConfigError(
-            str(path), "<file>", str(path), f"cannot be read ({exc.strerror})"
-        ) from None
+    if "\x00" in text:
+        raise ConfigError(where, "<file>", f"byte {raw.index(0)}", "holds a NUL byte (is it a "
+                          "YAML file?)")  # fmt: skip
+    _check_flow_depth(text, where)
+    try:
+        _check_structure(text, where)
+        data = yaml.load(text, Loader=SafeLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else "?"
+        at = f"line {mark.line + 1}" if mark is not None else "?"
         raise ConfigError(
-            str(path), "<yaml>", where, f"not valid YAML ({exc.__class__.__name__})"
+            where, "<yaml>", at, f"not valid YAML ({exc.__class__.__name__})"
         ) from None
     if data is None:
         data = {}
     if not isinstance(data, dict):
-        raise ConfigError(str(path), "<top>", type(data).__name__, "the file must hold a mapping")
+        raise ConfigError(where, "<top>", type(data).__name__, "the file must hold a mapping")
     return data
+
+
+def _check_flow_depth(text: str, where: str) -> None:
+    """Refuse flow nesting (``[[[...`` or ``{{{...``) deeper than :data:`MAX_DEPTH` before the
+    parser sees it (its time grows with the square of that depth). A bound from the brackets
+    alone: one inside a quoted string counts too, so it may only refuse earlier."""
+    depth = 0
+    for line_no, line in enumerate(text.splitlines(), start=1):
+        for char in line:
+            if char in "[{":
+                depth += 1
+                if depth > MAX_DEPTH:
+                    raise ConfigError(where, "<yaml>", f"line {line_no}",
+                                      f"nested deeper than {MAX_DEPTH} levels")  # fmt: skip
+            elif char in "]}":
+                depth = max(0, depth - 1)
+
+
+def _check_structure(text: str, where: str) -> None:
+    """One pass over the parser's events: the nesting depth, the number of values with the
+    aliases expanded (a "billion laughs" file is a few lines) and keys given twice in one
+    mapping, each refused with its line (and the dotted key)."""
+    # one frame per open collection: [is_mapping, size, anchor, {key seen: its line},
+    # expecting a key, the dotted key of the collection, the key just read]
+    stack: list[list] = []
+    sizes: dict[str, int] = {}
+    total = 0
+
+    def line(event) -> str:
+        return f"line {event.start_mark.line + 1}"
+
+    def close(size: int, anchor) -> None:
+        nonlocal total
+        if anchor is not None:
+            sizes[anchor] = size
+        if stack:
+            stack[-1][1] += size
+        else:
+            total += size
+        if total + sum(f[1] for f in stack) > MAX_NODES:
+            raise ConfigError(where, "<yaml>", f"over {MAX_NODES} values",
+                              "too many values once its aliases are expanded")  # fmt: skip
+
+    def child_key() -> str:
+        frame = stack[-1] if stack else None
+        if frame is None:
+            return ""
+        if frame[0]:
+            return _join(frame[5], str(frame[6]))
+        return f"{frame[5]}[]"
+
+    def value_read() -> None:
+        """A complete node was read in the collection on top: a mapping alternates keys and
+        values."""
+        if stack and stack[-1][0]:
+            stack[-1][4] = not stack[-1][4]
+
+    for event in yaml.parse(text, Loader=SafeLoader):
+        if isinstance(event, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+            if stack and stack[-1][0] and stack[-1][4]:
+                stack[-1][6] = "<key>"  # a collection as a key
+            key = child_key()
+            if len(stack) >= MAX_DEPTH:
+                raise ConfigError(where, key or "<yaml>", line(event),
+                                  f"nested deeper than {MAX_DEPTH} levels")  # fmt: skip
+            mapping = isinstance(event, yaml.MappingStartEvent)
+            stack.append([mapping, 1, event.anchor, {}, True, key, None])
+        elif isinstance(event, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+            frame = stack.pop()
+            close(frame[1], frame[2])
+            value_read()
+        elif isinstance(event, (yaml.ScalarEvent, yaml.AliasEvent)):
+            frame = stack[-1] if stack else None
+            if frame is not None and frame[0] and frame[4]:  # a key
+                name = event.value if isinstance(event, yaml.ScalarEvent) else f"*{event.anchor}"
+                if name != "<<":
+                    if name in frame[3]:
+                        dotted = _join(frame[5], str(name))
+                        raise ConfigError(
+                            where, dotted, line(event),
+                            f"duplicate key (first at line {frame[3][name]}; YAML would keep "
+                            "only the last)",
+                        )  # fmt: skip
+                    frame[3][name] = event.start_mark.line + 1
+                frame[6] = name
+            if isinstance(event, yaml.AliasEvent):
+                close(sizes.get(event.anchor, 1), None)
+            else:
+                close(1, event.anchor)
+            value_read()
 
 
 class Reader:
@@ -161,9 +282,13 @@ class Reader:
                 return math.inf
             if isinstance(raw, bool) or not isinstance(raw, (int, float)):
                 self.fail(key, raw, "expected a number")
-            if math.isnan(raw):
+            try:
+                number = float(raw)
+            except OverflowError:  # an integer beyond the floats
+                self.fail(key, raw, "too large a number")
+            if math.isnan(number):
                 self.fail(key, raw, "expected a number, not NaN")
-            return float(raw)
+            return number
         if tp is str:
             if not isinstance(raw, str):
                 self.fail(key, raw, "expected a string")

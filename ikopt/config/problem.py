@@ -517,25 +517,59 @@ def _waypoint_task(spec, robot: Robot, reader: Reader, initial, base_dir: Path, 
     return task
 
 
+#: Waypoints followed one after another by the reach check; the others are projected in one
+#: batch from the nearest of those before them.
+REACH_ANCHORS = 200
+#: Configurations per batched projection of the reach check.
+REACH_BATCH = 4096
+
+
 def _check_waypoints(task: Task, robot: Robot, waypoints, source: str, guess) -> None:
-    """Every waypoint's task value must be reachable: followed from the previous waypoint's
-    configuration by Gauss-Newton, else searched for from random configurations; the first that
-    is not reachable is reported as ``FILE: row K = [x, y, z]: out of reach``."""
+    """Every waypoint's task value must be reachable, reported for the first that is not as
+    ``FILE: row K = [x, y, z]: out of reach``. Up to :data:`REACH_ANCHORS` evenly spaced
+    waypoints are followed in order (Gauss-Newton from the previous one's configuration, else
+    a search from random configurations); every other waypoint is projected in batches from
+    its anchor's configuration, and one that does not converge so is followed from its own
+    predecessor like an anchor (the work stays bounded for a dense file of many rows)."""
     values = task.reference(waypoints.t).value
-    follow = BatchProjector(robot, task, 1)
+    count = len(values)
+    anchors = np.unique(np.linspace(0, count - 1, min(count, REACH_ANCHORS)).round().astype(int))
     q = None if guess is None else np.asarray(guess, dtype=float)
-    for k, target in enumerate(values, start=1):
-        if q is not None:
-            q_next, err = follow(q[None], target, iterations=30, regularization=1e-9, max_step=0.5)
+    follow = BatchProjector(robot, task, 1)
+    options = {"regularization": 1e-9, "max_step": 0.5, "tol": START_TOLERANCE * 1e-3}
+
+    def reached(k: int, q_from) -> np.ndarray:
+        if q_from is not None:
+            q_next, err = follow(q_from[None], values[k], iterations=30, **options)
             if err[0] <= START_TOLERANCE:
-                q = q_next[0]
-                continue
-        q, closest = reachable(robot, task, target)
-        if q is None:
+                return q_next[0]
+        found, closest = reachable(robot, task, values[k])
+        if found is None:
             raise ConfigError(
-                source, f"row {k}", np.round(target[:3], 6).tolist(),
+                source, f"row {k + 1}", np.round(values[k][:3], 6).tolist(),
                 f"out of reach of {robot.name} ({distance_phrase(task, closest)})",
             )  # fmt: skip
+        return found
+
+    configs = np.empty((count, robot.nq))
+    for k in anchors:
+        q = configs[k] = reached(int(k), q)
+    rest = np.setdiff1d(np.arange(count), anchors)
+    if not rest.size:
+        return
+    owner = anchors[np.searchsorted(anchors, rest, side="right") - 1]
+    batch = BatchProjector(robot, task, min(REACH_BATCH, rest.size))
+    failed: list[int] = []
+    for lo in range(0, rest.size, batch.batch):
+        rows = rest[lo : lo + batch.batch]
+        pad = batch.batch - len(rows)  # the last batch padded with its last row
+        take = np.concatenate([rows, np.repeat(rows[-1:], pad)])
+        start = configs[np.concatenate([owner[lo : lo + batch.batch], np.repeat(owner[-1:], pad)])]
+        Q, err = batch(start, values[take], iterations=30, **options)
+        configs[rows] = Q[: len(rows)]
+        failed += rows[err[: len(rows)] > START_TOLERANCE].tolist()
+    for k in failed:  # in row order: the first unreachable waypoint is the one reported
+        configs[k] = reached(k, configs[k - 1])
 
 
 def _trajectory(spec: schema.TaskYaml, robot: Robot, axes, reader: Reader, initial) -> Trajectory:

@@ -167,6 +167,44 @@ def quaternion_matrix(quat, tol: float = 1e-6) -> np.ndarray:
     return pin.Quaternion(w, x, y, z).toRotationMatrix()
 
 
+def quaternion_matrices(quat: np.ndarray, tol: float = 1e-6) -> tuple[np.ndarray, int | None]:
+    """Rotation matrices (N, 3, 3) of N quaternions (N, 4) (x, y, z, w) at once, and the index
+    of the first whose norm is more than ``tol`` from 1 (None when every one is a unit
+    quaternion; each is normalised within that)."""
+    quat = np.asarray(quat, dtype=float)
+    norm = np.linalg.norm(quat, axis=1)
+    bad = np.flatnonzero(np.abs(norm - 1.0) > tol)
+    x, y, z, w = (quat / norm[:, None]).T
+    R = np.empty((len(quat), 3, 3))
+    R[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    R[:, 0, 1] = 2 * (x * y - z * w)
+    R[:, 0, 2] = 2 * (x * z + y * w)
+    R[:, 1, 0] = 2 * (x * y + z * w)
+    R[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    R[:, 1, 2] = 2 * (y * z - x * w)
+    R[:, 2, 0] = 2 * (x * z - y * w)
+    R[:, 2, 1] = 2 * (y * z + x * w)
+    R[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    return R, (int(bad[0]) if bad.size else None)
+
+
+def rpy_matrices(rpy: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N, 3, 3) R = Rz(yaw) Ry(pitch) Rx(roll) of N angle triples (N, 3)."""
+    r, p, y = np.asarray(rpy, dtype=float).T
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    R = np.empty((len(r), 3, 3))
+    R[:, 0, 0] = cy * cp
+    R[:, 0, 1] = cy * sp * sr - sy * cr
+    R[:, 0, 2] = cy * sp * cr + sy * sr
+    R[:, 1, 0] = sy * cp
+    R[:, 1, 1] = sy * sp * sr + cy * cr
+    R[:, 1, 2] = sy * sp * cr - cy * sr
+    R[:, 2, 0] = -sp
+    R[:, 2, 1] = cp * sr
+    R[:, 2, 2] = cp * cr
+    return R
+
+
 def rpy_matrix(rpy) -> np.ndarray:
     """Rotation matrix R = Rz(yaw) Ry(pitch) Rx(roll) of roll, pitch, yaw [rad] (URDF's)."""
     r = np.asarray(rpy, dtype=float)

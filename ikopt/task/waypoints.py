@@ -27,6 +27,7 @@ Interpolation (the path starts and ends at rest, as the thesis's profiles do):
 
 from __future__ import annotations
 
+import contextlib
 import csv
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -47,6 +48,11 @@ if TYPE_CHECKING:  # scipy.interpolate is imported on use: start-up stays short
 MIN_WAYPOINTS = 3
 QUATERNION_COLUMNS = ("t", "x", "y", "z", "qx", "qy", "qz", "qw")
 RPY_COLUMNS = ("t", "x", "y", "z", "roll", "pitch", "yaw")
+#: The most waypoints a file may hold [rows]: the reach check of every waypoint, the splines and
+#: their dense chart check stay within seconds (scripts/bench_waypoints.py).
+MAX_WAYPOINTS = 20_000
+#: The largest waypoint file read [bytes] (a row of eight 15-digit numbers is about 140).
+MAX_WAYPOINT_BYTES = 8 * 2**20
 #: Margin [rad] below pi that the tangent-space spline must keep from its base.
 CHART_MARGIN = 1e-3
 
@@ -62,29 +68,81 @@ class Waypoints:
 
 
 def read_waypoints(path: str | Path) -> Waypoints:
-    """Read and check a waypoint CSV file (module docstring)."""
+    """Read and check a waypoint CSV file (module docstring): at most :data:`MAX_WAYPOINTS`
+    rows (and :data:`MAX_WAYPOINT_BYTES`), refused before they are parsed; parsed in one
+    vectorised pass (a file with a bad cell is parsed again row by row to name it)."""
     path = Path(path)
     where = str(path)
     if not path.is_file():
         raise ConfigError(where, "<file>", where, "no such file")
-    with path.open(encoding="utf-8", newline="") as stream:
-        rows = [[c.strip() for c in r] for r in csv.reader(stream) if any(c.strip() for c in r)]
-    if not rows:
+    try:
+        with path.open("rb") as stream:
+            raw = stream.read(MAX_WAYPOINT_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(where, "<file>", where, f"cannot be read ({exc.strerror})") from None
+    if len(raw) > MAX_WAYPOINT_BYTES:
+        raise ConfigError(
+            where, "<file>", f"over {MAX_WAYPOINT_BYTES} bytes",
+            f"larger than a waypoint file may be (at most {MAX_WAYPOINT_BYTES // 2**20} MiB; "
+            f"at most {MAX_WAYPOINTS:,} waypoints)",
+        )  # fmt: skip
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(where, "<file>", f"byte {exc.start}", "not UTF-8 text") from None
+    lines = [line for line in text.splitlines() if line.strip(" \t,")]
+    if not lines:
         raise ConfigError(where, "<header>", "", "the file is empty")
-    header = tuple(c.lower() for c in rows[0])
+    header_cells = [c.strip() for c in next(csv.reader(lines[:1]))]
+    header = tuple(c.lower() for c in header_cells)
     if header not in (QUATERNION_COLUMNS, RPY_COLUMNS):
         raise ConfigError(
-            where, "<header>", ", ".join(rows[0]),
+            where, "<header>", ", ".join(header_cells),
             f"expected columns {', '.join(QUATERNION_COLUMNS)} or {', '.join(RPY_COLUMNS)}",
         )  # fmt: skip
-    data = rows[1:]
+    data = lines[1:]
     if len(data) < MIN_WAYPOINTS:
         raise ConfigError(
             where, "<rows>", len(data),
             f"the cubic splines need at least {MIN_WAYPOINTS} waypoints",
         )  # fmt: skip
+    if len(data) > MAX_WAYPOINTS:
+        raise ConfigError(
+            where, "<rows>", len(data),
+            f"more waypoints than a path may have (at most {MAX_WAYPOINTS:,}; resample it)",
+        )  # fmt: skip
+    values = _parse(data, header, where)
+    t = values[:, 0]
+    if t[0] != 0.0:
+        raise ConfigError(where, "row 1.t", float(t[0]), "times start at 0")
+    for k in np.flatnonzero(np.diff(t) <= 0):
+        raise ConfigError(
+            where, f"row {k + 2}.t", float(t[k + 1]),
+            f"times must increase (row {k + 1} has t = {t[k]:g})",
+        )  # fmt: skip
+    if header == QUATERNION_COLUMNS:
+        R, bad = rotation.quaternion_matrices(values[:, 4:8])
+        if bad is not None:
+            norm = float(np.linalg.norm(values[bad, 4:8]))
+            raise ConfigError(
+                where, f"row {bad + 1}.quaternion", values[bad, 4:].tolist(),
+                f"not a unit quaternion (norm {norm:.6g})",
+            )  # fmt: skip
+    else:
+        R = rotation.rpy_matrices(values[:, 4:7])
+    return Waypoints(t=t, p=values[:, 1:4].copy(), R=R, source=where)
+
+
+def _parse(data: list[str], header: tuple[str, ...], where: str) -> np.ndarray:
+    """The rows as an (N, columns) array of finite numbers: one vectorised parse, and, when it
+    fails or finds a number that is not finite, the row-by-row reading that names the cell."""
+    with contextlib.suppress(ValueError):
+        values = np.loadtxt(data, delimiter=",", ndmin=2, dtype=float, comments=None)
+        if values.shape == (len(data), len(header)) and np.all(np.isfinite(values)):
+            return values
     values = np.empty((len(data), len(header)))
-    for k, row in enumerate(data, start=1):
+    for k, row in enumerate(csv.reader(data), start=1):
+        row = [c.strip() for c in row]
         if len(row) != len(header):
             raise ConfigError(where, f"row {k}", row, f"expected {len(header)} values")
         for j, cell in enumerate(row):
@@ -94,25 +152,7 @@ def read_waypoints(path: str | Path) -> Waypoints:
                 raise ConfigError(where, f"row {k}.{header[j]}", cell, "not a number") from None
             if not np.isfinite(values[k - 1, j]):
                 raise ConfigError(where, f"row {k}.{header[j]}", cell, "not a finite number")
-    t = values[:, 0]
-    if t[0] != 0.0:
-        raise ConfigError(where, "row 1.t", float(t[0]), "times start at 0")
-    for k in np.flatnonzero(np.diff(t) <= 0):
-        raise ConfigError(
-            where, f"row {k + 2}.t", float(t[k + 1]),
-            f"times must increase (row {k + 1} has t = {t[k]:g})",
-        )  # fmt: skip
-    R = np.empty((len(t), 3, 3))
-    for k, v in enumerate(values, start=1):
-        try:
-            if header == QUATERNION_COLUMNS:
-                R[k - 1] = rotation.quaternion_matrix(v[4:8])
-            else:
-                R[k - 1] = rotation.rpy_matrix(v[4:7])
-        except ValueError as exc:
-            name = "quaternion" if header == QUATERNION_COLUMNS else "rpy"
-            raise ConfigError(where, f"row {k}.{name}", v[4:].tolist(), str(exc)) from None
-    return Waypoints(t=t, p=values[:, 1:4].copy(), R=R, source=where)
+    return values
 
 
 def _clamped(t: np.ndarray, y: np.ndarray) -> CubicSpline:

@@ -1,0 +1,71 @@
+"""How long a large waypoint file takes to be read and checked: the xArm7 pose path of
+problems/spatial/xarm7_waypoints.yaml resampled to N rows (its own C2 splines sampled at N
+uniform times), written to a temporary CSV, then (1) ``read_waypoints`` and (2)
+``load_problem`` of the shipped problem pointed at that file (reading, the splines and the
+reach check of every waypoint), each timed once per N. Files over the row limit are refused
+before they are read (the refusal is timed too).
+
+    python scripts/bench_waypoints.py [N ...]     # default: 1000 20000 1000000
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEM = ROOT / "problems" / "spatial" / "xarm7_waypoints.yaml"
+CSV = ROOT / "problems" / "spatial" / "data" / "xarm7_waypoints.csv"
+
+
+def resampled_csv(n: int, folder: Path) -> Path:
+    """The shipped path's splines sampled at ``n`` uniform times, as a quaternion CSV."""
+    from ikopt.task import rotation
+    from ikopt.task.waypoints import SplineOrientation, SplinePath, read_waypoints
+
+    w = read_waypoints(CSV)
+    t = np.linspace(0.0, float(w.t[-1]), n)
+    p = SplinePath(w).sample(t).x
+    R = SplineOrientation(w).sample(t).R
+    q = np.array([rotation.matrix_quaternion(r) for r in R]) if n <= 20_000 else np.tile(
+        rotation.matrix_quaternion(R[0]), (n, 1)
+    )  # fmt: skip
+    path = folder / f"waypoints_{n}.csv"
+    np.savetxt(path, np.column_stack([t, p, q]), delimiter=",", fmt="%.12f",
+               header="t,x,y,z,qx,qy,qz,qw", comments="")  # fmt: skip
+    return path
+
+
+def main(sizes: list[int]) -> None:
+    import yaml
+
+    from ikopt.config.loader import load_problem
+    from ikopt.errors import IkoptError
+    from ikopt.task.waypoints import read_waypoints
+
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        for n in sizes:
+            csv = resampled_csv(n, folder)
+            spec = yaml.safe_load(PROBLEM.read_text())
+            spec["task"]["waypoints"] = str(csv)
+            problem = folder / f"problem_{n}.yaml"
+            problem.write_text(yaml.safe_dump(spec))
+            for label, step, arg in (("read_waypoints", read_waypoints, csv),
+                                     ("load_problem", load_problem, problem)):  # fmt: skip
+                start = time.perf_counter()
+                try:
+                    step(arg)
+                    outcome = "ok"
+                except IkoptError as exc:
+                    outcome = f"refused: {exc}"
+                wall = time.perf_counter() - start
+                print(f"{n:>9} rows  {label:<15} {wall:8.2f} s  {outcome[:150]}", flush=True)
+
+
+if __name__ == "__main__":
+    main([int(a) for a in sys.argv[1:]] or [1000, 20000, 1000000])
