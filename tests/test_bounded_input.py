@@ -166,3 +166,74 @@ def test_the_first_unreachable_row_of_a_dense_file_is_reported(tmp_path):
         load_problem(problem)
     assert info.value.source == str(path) and info.value.key == "row 333"
     assert "out of reach of xarm7" in info.value.reason
+
+
+# -- the Python API's boundary -------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def base():
+    return load_problem(VALIDATION)
+
+
+def _problem_error(base, **changes) -> str:
+    import ikopt
+
+    kwargs = {"name": "p", "robot": base.robot, "task": base.task,
+              "costs": [ikopt.KineticEnergy()], **changes}  # fmt: skip
+    with pytest.raises(ikopt.ProblemError) as info:
+        ikopt.Problem(**kwargs)
+    return str(info.value)
+
+
+def test_a_velocity_limit_of_the_wrong_length_names_both_lengths(base):
+    import ikopt
+
+    # two limits on the 3-joint arm: joint 3 would otherwise go unbounded
+    message = _problem_error(base, constraints=[ikopt.JointVelocityLimit([0.5, 0.5])])
+    assert message == ("problem 'p': constraints[0] = JointVelocityLimit([0.5, 0.5]): "
+                       "joint_velocity: expected 3 limits [rad/s] (one per joint of planar3r), "
+                       "got 2")  # fmt: skip
+
+
+def test_a_position_box_of_the_wrong_length_is_refused(base):
+    import ikopt
+
+    message = _problem_error(base, constraints=[ikopt.JointPositionLimit([-1] * 4, [1] * 4)])
+    assert message.endswith("joint_position: expected 3 bounds [rad] (one per coordinate of "
+                            "planar3r), got 4")  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "changes, expected",
+    [
+        ({"robot": "planar3r"},
+         "robot = 'planar3r': expected a Robot (ikopt.load_robot('planar3r') gives it)"),
+        ({"costs": "kinetic_energy"}, "costs = 'kinetic_energy': expected a Cost or (weight, "
+         "Cost) pairs, not a name (e.g. ikopt.KineticEnergy())"),
+        ({"task": "line"}, "task = 'line': expected a Task"),
+        ({"constraints": "joint_velocity"}, "constraints = 'joint_velocity': expected a list"),
+    ],
+)  # fmt: skip
+def test_a_name_where_an_object_is_expected(base, changes, expected):
+    assert _problem_error(base, **changes).startswith(f"problem 'p': {expected}")
+
+
+def test_a_weight_given_as_a_string(base):
+    import ikopt
+
+    message = _problem_error(base, costs=[("2", ikopt.KineticEnergy())])
+    assert message == "problem 'p': costs[0].weight = '2': must be a positive number [-]"
+
+
+@pytest.mark.parametrize(
+    "limit, reason",
+    [("fast", "expected numbers [rad/s], one per joint"),
+     ([np.nan, 1.0, 1.0], "expected numbers, not NaN"),
+     ([-1.0, 1.0, 1.0], "cannot be negative")],
+)  # fmt: skip
+def test_a_limit_that_is_not_numbers_is_refused_on_construction(limit, reason):
+    import ikopt
+
+    with pytest.raises(ikopt.ProblemError) as info:
+        ikopt.JointVelocityLimit(limit)
+    assert str(info.value).startswith("JointVelocityLimit: limit = ")
+    assert info.value.reason == reason

@@ -7,6 +7,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from ikopt.errors import ProblemError
 from ikopt.model.robot import Robot
 from ikopt.model.series import NodeSeries
 
@@ -52,6 +53,11 @@ class Constraint(ABC):
         """(lower, upper) [rad] when the constraint is a box on q alone, else None."""
         return None
 
+    def mismatch(self, robot: Robot) -> str | None:
+        """Why this constraint does not fit ``robot`` (a bound vector of another length than
+        the robot's coordinates), or None when it does; the problem refuses it with this."""
+        return None
+
     def violation(self, series: NodeSeries) -> float:
         """The largest violation of the bounds along a trajectory (0 when kept)."""
         v = self.values(self.on_scheme(series))
@@ -63,6 +69,23 @@ class Constraint(ABC):
         return {"kind": self.name, "unit": self.unit, "lower": _finite(lo), "upper": _finite(hi)}
 
 
+def bound_vector(owner: str, key: str, values, unit: str) -> np.ndarray:
+    """A constraint's bounds as a 1-D float array: numbers (inf allowed), not NaN; anything
+    else is the one-line :class:`~ikopt.errors.ProblemError` ``OWNER: KEY = VALUE: reason``."""
+    if isinstance(values, (str, bytes)):
+        raise ProblemError(owner, key, values, f"expected numbers [{unit}], one per joint")
+    try:
+        array = np.array(values, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise ProblemError(owner, key, values, f"expected numbers [{unit}], one per joint") from None
+    if array.ndim != 1:
+        raise ProblemError(owner, key, values, f"expected a list of numbers [{unit}], one per "
+                           "joint")  # fmt: skip
+    if np.any(np.isnan(array)):
+        raise ProblemError(owner, key, array.tolist(), "expected numbers, not NaN")
+    return array
+
+
 def _finite(a: np.ndarray) -> list:
     return np.where(np.isfinite(a), a, None).tolist()
 
@@ -71,13 +94,18 @@ class JointBound(Constraint):
     """|h_i| <= limit_i per velocity coordinate; joints without a finite limit are dropped."""
 
     def __init__(self, limit, friction: bool = False) -> None:
-        self.limit = np.asarray(limit, dtype=float)
+        self.limit = bound_vector(type(self).__name__, "limit", limit, self.unit)
         if np.any(self.limit < 0):
-            from ikopt.errors import TaskError
-
-            raise TaskError(f"{self.name}: limit = {self.limit.tolist()}: cannot be negative")
+            raise ProblemError(type(self).__name__, "limit", self.limit.tolist(),
+                               "cannot be negative")  # fmt: skip
         self.rows = np.flatnonzero(np.isfinite(self.limit))
         self.friction = bool(friction)
+
+    def mismatch(self, robot: Robot) -> str | None:
+        if self.limit.size == robot.nv:
+            return None
+        return (f"{self.name}: expected {robot.nv} limits [{self.unit}] (one per joint of "
+                f"{robot.name}), got {self.limit.size}")  # fmt: skip
 
     def bounds(self):
         lim = self.limit[self.rows]

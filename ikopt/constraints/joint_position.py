@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ikopt.constraints.base import Constraint
+from ikopt.constraints.base import Constraint, bound_vector
+from ikopt.errors import ProblemError
 
 
 class JointPositionLimit(Constraint):
@@ -14,12 +15,20 @@ class JointPositionLimit(Constraint):
     unit = "rad"
 
     def __init__(self, lower, upper) -> None:
-        self.lower = np.asarray(lower, dtype=float)
-        self.upper = np.asarray(upper, dtype=float)
+        self.lower = bound_vector("JointPositionLimit", "lower", lower, self.unit)
+        self.upper = bound_vector("JointPositionLimit", "upper", upper, self.unit)
+        if self.lower.shape != self.upper.shape:
+            raise ProblemError("JointPositionLimit", "upper", self.upper.tolist(),
+                               f"expected {self.lower.size} values, as lower has")  # fmt: skip
         if np.any(self.lower > self.upper):
-            from ikopt.errors import TaskError
+            raise ProblemError("JointPositionLimit", "lower", self.lower.tolist(),
+                               f"above upper {self.upper.tolist()}")  # fmt: skip
 
-            raise TaskError(f"joint_position: lower = {self.lower.tolist()}: above upper")
+    def mismatch(self, robot):
+        if self.lower.size == robot.nq:
+            return None
+        return (f"{self.name}: expected {robot.nq} bounds [{self.unit}] (one per coordinate of "
+                f"{robot.name}), got {self.lower.size}")  # fmt: skip
 
     def expression(self, robot, q, qd, qdd):
         return q

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import Enum
+from numbers import Real
 
 import numpy as np
 
@@ -149,14 +150,19 @@ class Problem:
     check_reach: bool = True
 
     def __post_init__(self) -> None:
+        self._check_types()
         costs = self.costs if isinstance(self.costs, Sequence) else (self.costs,)
         pairs = []
         for k, c in enumerate(costs):
-            w, c = (1.0, c) if isinstance(c, Cost) else c
+            if isinstance(c, Cost):
+                c = (1.0, c)
+            if not isinstance(c, Sequence) or isinstance(c, str) or len(c) != 2:
+                self.fail(f"costs[{k}]", c, "expected a Cost or a (weight, Cost) pair")
+            w, c = c
             if not isinstance(c, Cost):
                 self.fail(f"costs[{k}]", c, "expected a Cost or a (weight, Cost) pair")
-            if not np.isfinite(w) or w <= 0:
-                self.fail(f"costs[{k}].weight", w, "must be a positive number")
+            if isinstance(w, bool) or not isinstance(w, Real) or not np.isfinite(w) or w <= 0:
+                self.fail(f"costs[{k}].weight", w, "must be a positive number [-]")
             pairs.append((float(w), c))
         if not pairs:
             self.fail("costs", [], "a problem needs at least one cost")
@@ -164,6 +170,9 @@ class Problem:
         for k, c in enumerate(self.constraints):
             if not isinstance(c, Constraint):
                 self.fail(f"constraints[{k}]", c, "expected a Constraint")
+            reason = c.mismatch(self.robot)
+            if reason is not None:
+                self.fail(f"constraints[{k}]", c, reason)
         object.__setattr__(self, "constraints", tuple(self.constraints))
         self._check_actuators()
         if self.initial.kind is InitialKind.FIXED and self.initial.configuration is None:
@@ -183,6 +192,54 @@ class Problem:
             if seed is None:
                 seed = reach(self.robot, self.task, self.task.start_value, self.fail)
             object.__setattr__(self, "seed_configuration", np.asarray(seed, dtype=float))
+
+    def _check_types(self) -> None:
+        """The arguments' types, checked before anything uses them (a robot's name where a
+        :class:`Robot` is expected, a cost's name where a :class:`Cost` is)."""
+        if not isinstance(self.name, str):
+            self.fail("name", self.name, "expected a string")
+        if not isinstance(self.robot, Robot):
+            hint = (f" (ikopt.load_robot({self.robot!r}) gives it)"
+                    if isinstance(self.robot, str) else "")  # fmt: skip
+            self.fail("robot", self.robot, f"expected a Robot{hint}")
+        if not isinstance(self.task, Task):
+            self.fail("task", self.task, "expected a Task (ikopt.PositionTask, ikopt.PoseTask, ...)")
+        if isinstance(self.costs, str):
+            self.fail("costs", self.costs,
+                      "expected a Cost or (weight, Cost) pairs, not a name (e.g. "
+                      "ikopt.KineticEnergy())")  # fmt: skip
+        if isinstance(self.constraints, (str, Constraint)) or not isinstance(
+            self.constraints, Sequence
+        ):
+            self.fail("constraints", self.constraints, "expected a list of Constraints")
+        for key, value, cls in (("initial", self.initial, InitialCondition),
+                                ("final", self.final, FinalCondition)):  # fmt: skip
+            if not isinstance(value, cls):
+                self.fail(key, value, f"expected an {cls.__name__}" if key == "initial"
+                          else f"expected a {cls.__name__}")  # fmt: skip
+        if not isinstance(self.initial.kind, InitialKind):
+            self.fail("initial.kind", self.initial.kind, "expected an InitialKind")
+        q0 = self.initial.configuration
+        if q0 is not None:
+            try:
+                q0 = np.array(q0, dtype=float)
+            except (TypeError, ValueError):
+                self.fail("initial.configuration", q0, f"expected {self.robot.nq} numbers [rad]")
+            if q0.shape != (self.robot.nq,) or not np.all(np.isfinite(q0)):
+                self.fail("initial.configuration", q0.tolist(),
+                          f"expected {self.robot.nq} finite numbers [rad]")  # fmt: skip
+            object.__setattr__(self, "initial", InitialCondition(
+                self.initial.kind, q0, self.initial.zero_velocity))  # fmt: skip
+        seed = self.seed_configuration
+        if seed is not None:
+            try:
+                seed = np.array(seed, dtype=float)
+            except (TypeError, ValueError):
+                self.fail("seed_configuration", seed, f"expected {self.robot.nq} numbers [rad]")
+            if seed.shape != (self.robot.nq,) or not np.all(np.isfinite(seed)):
+                self.fail("seed_configuration", seed.tolist(),
+                          f"expected {self.robot.nq} finite numbers [rad]")  # fmt: skip
+            object.__setattr__(self, "seed_configuration", seed)
 
     def _check_actuators(self) -> None:
         """Costs and constraints on the motors need the robot's actuator model."""
