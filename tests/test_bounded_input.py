@@ -237,3 +237,141 @@ def test_a_limit_that_is_not_numbers_is_refused_on_construction(limit, reason):
         ikopt.JointVelocityLimit(limit)
     assert str(info.value).startswith("JointVelocityLimit: limit = ")
     assert info.value.reason == reason
+
+
+# -- grid steps that do not fit the duration -----------------------------------------------------
+def _run_config(tmp_path: Path, planner: dict) -> Path:
+    path = tmp_path / "run.yaml"
+    path.write_text(yaml.safe_dump({"problem": str(VALIDATION), "planner": planner}))
+    return path
+
+
+@pytest.mark.parametrize(
+    "planner, key, reason",
+    [
+        ({"kind": "ibgkp", "final_dt": 2.0, "first_dt": 2.0}, "planner.final_dt = 2.0",
+         "the grid step must be at most the task's duration 1 s / 2 (it would give 0.5 intervals)"),
+        ({"kind": "ibgkp", "final_dt": 0.3, "first_dt": 0.5}, "planner.final_dt = 0.3",
+         "the grid step must divide the task's duration 1 s (it gives 3.33333 intervals; e.g. "
+         "0.25 or 0.333333 s)"),
+        ({"kind": "local", "method": "lsv", "dt": 0.0007}, "planner.dt = 0.0007",
+         "the grid step must divide the task's duration 1 s (it gives 1428.57 intervals; e.g. "
+         "0.00069979 or 0.00070028 s)"),
+    ],
+)  # fmt: skip
+def test_a_grid_step_that_does_not_fit_the_duration_is_refused(tmp_path, capsys, planner, key,
+                                                               reason):  # fmt: skip
+    path = _run_config(tmp_path, planner)
+    status, err = validate(path, capsys)
+    assert status == 2
+    assert err == [f"ikopt: error: {path}: {key}: {reason}"]
+
+
+def test_a_grid_step_that_divides_the_duration_is_taken(tmp_path, capsys):
+    path = _run_config(tmp_path, {"kind": "ibgkp", "final_dt": 0.02, "first_dt": 0.1})
+    status, err = validate(path, capsys)
+    assert (status, err) == (0, [])
+
+
+# -- URDF features ikopt does not model ---------------------------------------------------------
+LINK = ('<link name="{0}"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" '
+        'ixy="0" ixz="0" iyz="0"/></inertial></link>')  # fmt: skip
+
+
+def _urdf(tmp_path: Path, j1: str, j2: str) -> Path:
+    text = ("<robot name='two'>" + LINK.format("base") + LINK.format("l1") + LINK.format("l2")
+            + LINK.format("tip")
+            + f'<joint name="j1" {j1}><parent link="base"/><child link="l1"/>'
+              '<axis xyz="0 0 1"/></joint>'
+            + f'<joint name="j2" {j2}><parent link="l1"/><child link="l2"/>'
+              '<origin xyz="0.5 0 0"/><axis xyz="0 0 1"/></joint>'
+            + '<joint name="tip_joint" type="fixed"><parent link="l2"/><child link="tip"/>'
+              '<origin xyz="0.5 0 0"/></joint></robot>')  # fmt: skip
+    path = tmp_path / "two.urdf"
+    path.write_text(text)
+    return path
+
+
+def test_a_continuous_joint_is_a_revolute_joint_without_position_limits(tmp_path):
+    from ikopt.model.urdf import load_urdf
+
+    path = _urdf(tmp_path, 'type="continuous"', 'type="revolute"')
+    text = path.read_text().replace('<joint name="j2" type="revolute">',
+                                    '<joint name="j2" type="revolute"><limit lower="-2" '
+                                    'upper="2" effort="5" velocity="3"/>')  # fmt: skip
+    text = text.replace('<joint name="j1" type="continuous">',
+                        '<joint name="j1" type="continuous"><limit effort="7" velocity="4"/>')
+    path.write_text(text)
+    robot = load_urdf(path, "tip", locked=())
+    # Pinocchio's continuous joint has nq = 2 (cos, sin) for nv = 1; ikopt's angle is one
+    assert (robot.nq, robot.nv) == (2, 2)
+    assert robot.limits.lower.tolist() == [-np.inf, -2.0]
+    assert robot.limits.upper.tolist() == [np.inf, 2.0]
+    assert robot.limits.velocity.tolist() == [4.0, 3.0]
+    assert robot.limits.torque.tolist() == [7.0, 5.0]
+    # the kinematics of the angle equal Pinocchio's of the original continuous joint
+    original = pin.buildModelFromUrdf(str(path))
+    q = np.array([0.7, -0.4])
+    data = original.createData()
+    pin.framesForwardKinematics(original, data, np.array([np.cos(0.7), np.sin(0.7), -0.4]))
+    expected = data.oMf[original.getFrameId("tip")].translation
+    assert np.allclose(robot.frame_placement(q, "tip").translation, expected, atol=1e-12)
+
+
+def test_a_mimic_joint_is_refused_with_the_way_out(tmp_path, capsys):
+    path = _urdf(tmp_path, 'type="revolute"', 'type="revolute"')
+    text = path.read_text().replace(
+        '<joint name="j2" type="revolute">',
+        '<joint name="j2" type="revolute"><mimic joint="j1" multiplier="1"/>',
+    )
+    text = text.replace('type="revolute">', 'type="revolute"><limit lower="-2" upper="2" '
+                        'effort="5" velocity="3"/>')  # fmt: skip
+    path.write_text(text)
+    problem = tmp_path / "p.yaml"
+    problem.write_text(yaml.safe_dump({
+        "name": "m", "robot": {"urdf": str(path), "ee_frame": "tip", "task_space": "xy"},
+        "task": {"kind": "line", "start": [1.0, 0.0], "end": [0.9, 0.1], "duration": 1.0}}))
+    status, err = validate(problem, capsys)
+    assert status == 2 and len(err) == 1
+    assert err[0].startswith(f"ikopt: error: {problem}: robot.urdf = '{path}': URDF file {path}: "
+                             "joint 'j2' mimics joint 'j1'; ikopt does not model mimic joints")
+    assert "lock it (robot.locked_joints)" in err[0]
+
+
+def test_a_floating_joint_is_refused(tmp_path):
+    from ikopt.errors import ModelError
+    from ikopt.model.urdf import load_urdf
+
+    path = _urdf(tmp_path, 'type="floating"', 'type="revolute"')
+    with pytest.raises(ModelError, match="joint 'j1' is floating; ikopt loads URDF robots as "
+                       "fixed-base arms"):  # fmt: skip
+        load_urdf(path, "tip")
+
+
+# -- angles implausible in radians ---------------------------------------------------------------
+def test_urdf_limits_that_can_only_be_degrees_warn_once(tmp_path, caplog):
+    from ikopt.model.urdf import load_urdf
+
+    path = _urdf(tmp_path, 'type="revolute"', 'type="revolute"')
+    path.write_text(path.read_text().replace('type="revolute">', 'type="revolute"><limit '
+                                             'lower="-90" upper="90" effort="5" velocity="3"/>'))
+    with caplog.at_level("WARNING"):
+        robot = load_urdf(path, "tip")
+    assert robot.limits.upper.tolist() == [90.0, 90.0]  # taken as given
+    assert [r.getMessage() for r in caplog.records] == [
+        f"URDF file {path}: joint 'j1' limits = [-90, 90] rad: more than two turns, in degrees? "
+        "(taken as radians)"]  # fmt: skip
+
+
+def test_a_joint_box_in_degrees_warns_with_one_line(tmp_path, caplog):
+    data = yaml.safe_load(VALIDATION.read_text())
+    data["constraints"] = {"joint_position": {"lower": [-90, -90, -90], "upper": [90, 90, 90]}}
+    path = tmp_path / "deg.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with caplog.at_level("WARNING"):
+        load_problem(path)
+    assert [r.getMessage() for r in caplog.records] == [
+        f"{path}: constraints.joint_position.lower = [-90.0, -90.0, -90.0]: -90 rad is more "
+        "than two turns: in degrees? (taken as radians)",
+        f"{path}: constraints.joint_position.upper = [90.0, 90.0, 90.0]: 90 rad is more than "
+        "two turns: in degrees? (taken as radians)"]  # fmt: skip

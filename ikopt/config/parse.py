@@ -9,6 +9,7 @@ and the value. Field metadata may carry ``unit`` (shown in messages and docs) an
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import types
 import typing
@@ -16,6 +17,7 @@ from enum import Enum
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from ikopt.errors import ConfigError
@@ -38,6 +40,11 @@ __all__ = [
     "read_yaml",
 ]
 
+
+log = logging.getLogger("ikopt.config")
+
+#: An angle beyond this [rad] (two turns either way) in a config is warned of as degrees.
+PLAUSIBLE_ANGLE = 4 * math.pi
 
 #: The largest config file read [bytes]: ikopt's configs are a few kB; a larger file is not one.
 MAX_CONFIG_BYTES = 2**20
@@ -199,6 +206,20 @@ class Reader:
         if self._rename is not None and (key + ".").startswith(self._rename[0] + "."):
             key = self._rename[1] + key[len(self._rename[0]) :]
         raise ConfigError(self.source, key, value, reason)
+
+    def warn(self, key: str, value: Any, reason: str) -> None:
+        """Log the one-line warning ``FILE: KEY = VALUE: reason`` (the value is taken as given)."""
+        log.warning("%s", ConfigError(self.source, key, value, reason))
+
+    def check_angles(self, key: str, values: Any) -> None:
+        """Warn when an angle given in [rad] is more than :data:`PLAUSIBLE_ANGLE` (two turns):
+        ±90 "rad" is almost surely a value in degrees."""
+        array = np.atleast_1d(np.asarray(values, dtype=float))
+        big = np.isfinite(array) & (np.abs(array) > PLAUSIBLE_ANGLE)
+        if np.any(big):
+            self.warn(key, array.tolist() if array.size > 1 else float(array[0]),
+                      f"{float(array[big][0]):g} rad is more than two turns: in degrees? "
+                      "(taken as radians)")  # fmt: skip
 
     def renamed(self, old: str, new: str) -> Reader:
         """A reader whose messages name keys under ``old`` (e.g. ``planner``) as under ``new``:

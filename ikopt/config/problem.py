@@ -99,6 +99,8 @@ def build_problem(spec: schema.ProblemYaml, reader: Reader, base_dir: Path) -> P
         rot = lambda o, key: _rotation(o, key, reader)  # noqa: E731
         scene = read_scene(spec.scene, robot, task, start_q, reader, rot)
         constraints = (*constraints, ObstacleClearance(scene))
+    if spec.final.configuration is not None:
+        reader.check_angles("final.configuration", list(spec.final.configuration))
     return Problem(
         name=spec.name,
         robot=robot,
@@ -155,6 +157,9 @@ def _chain(spec: schema.ChainYaml, reader: Reader) -> ChainSpec:
             reader.fail(key, dataclasses.asdict(link), "give exactly one of length and offset")
         if link.lower > link.upper:
             reader.fail(f"{key}.lower", link.lower, f"lower limit above upper limit {link.upper}")
+        if link.joint.value.startswith("revolute"):
+            reader.check_angles(f"{key}.lower", link.lower)
+            reader.check_angles(f"{key}.upper", link.upper)
         offset = (link.length, 0.0, 0.0) if link.length is not None else link.offset
         links.append(
             LinkSpec(
@@ -346,6 +351,7 @@ def _position_box(spec: schema.ConstraintsYaml, robot: Robot, reader: Reader):
                 arr[~act] = -np.inf if name == "lower" else np.inf
             else:
                 reader.fail(key, list(values), f"expected {robot.nq} values")
+            reader.check_angles(key, list(values))
             (lower if name == "lower" else upper).append(arr)
         lower, upper = lower[0], upper[0]
         bad = np.flatnonzero(lower > upper)
@@ -366,6 +372,7 @@ def _initial(spec: schema.InitialYaml, robot: Robot, reader: Reader) -> InitialC
                 "initial.configuration", list(spec.configuration), f"expected {robot.nq} values"
             )
         q0 = np.array(spec.configuration, dtype=float)
+        reader.check_angles("initial.configuration", list(spec.configuration))
     if spec.kind is InitialKind.FIXED and q0 is None:
         reader.fail("initial.configuration", None, "a fixed initial condition needs it")
     return InitialCondition(kind=spec.kind, configuration=q0, zero_velocity=spec.zero_velocity)
@@ -441,6 +448,8 @@ def _rotation(spec: schema.OrientationYaml, key: str, reader: Reader) -> np.ndar
         if spec.quaternion is not None:
             return rotation.quaternion_matrix(spec.quaternion)
         rpy = np.array(spec.rpy, dtype=float)
+        if spec.unit is schema.AngleUnit.RAD:
+            reader.check_angles(f"{key}.rpy", list(spec.rpy))
         return rotation.rpy_matrix(np.radians(rpy) if spec.unit is schema.AngleUnit.DEG else rpy)
     except ValueError as exc:
         name = "quaternion" if spec.quaternion is not None else "rpy"
@@ -590,6 +599,7 @@ def _trajectory(spec: schema.TaskYaml, robot: Robot, axes, reader: Reader, initi
                 "task.start_configuration", list(spec.start_configuration),
                 f"expected {robot.nq} values",
             )  # fmt: skip
+        reader.check_angles("task.start_configuration", list(spec.start_configuration))
         start = fk(np.array(spec.start_configuration, dtype=float))
     elif initial.configuration is not None:
         start = fk(initial.configuration)

@@ -54,6 +54,7 @@ from ikopt.planners.sizes import (
     MAX_STARTS,
     check_bytes,
     check_count,
+    check_grid,
 )
 from ikopt.problem.problem import InitialKind, Problem
 from ikopt.settings import Settings, field, non_negative, positive
@@ -305,6 +306,8 @@ class IbgkpPlanner(Planner):
     def check(self, problem: Problem) -> None:
         """Refuse grids and candidate sets too large to allocate, naming the setting."""
         s, robot = self.settings, problem.robot
+        if s.levels is None:
+            check_grid(s, "final_dt", problem.task.duration, minimum=2)
         levels = s.level_intervals(problem.task.duration)
         grid_key = "levels" if s.levels is not None else "final_dt"
         nodes = levels[-1] + 1

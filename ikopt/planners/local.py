@@ -14,7 +14,7 @@ from ikopt.local.engine import EngineSettings, RuleKind, StopRule, run_batch
 from ikopt.local.indices import INDEX_NAMES
 from ikopt.local.methods import METHODS
 from ikopt.planners.base import Planner, Result, Status
-from ikopt.planners.sizes import MAX_STEPS, check_bytes, check_count
+from ikopt.planners.sizes import MAX_STEPS, check_bytes, check_count, check_grid
 from ikopt.problem.problem import Problem
 from ikopt.settings import Settings, field, non_negative, positive
 
@@ -217,7 +217,7 @@ class LocalPlanner(Planner):
 
     def check(self, problem: Problem) -> None:
         s = self.settings
-        steps = round(problem.task.duration / s.dt)
+        steps = check_grid(s, "dt", problem.task.duration)
         check_count(s, "dt", steps, MAX_STEPS, "steps of the run")
         # logs: q, qd, qdd, tau and about eight per-node series, float64
         check_bytes(s, "dt", (steps + 1) * (4 * problem.robot.nv + 8) * 8.0, "the run's logs")

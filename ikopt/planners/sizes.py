@@ -4,6 +4,8 @@ that causes it, with the size it would have needed."""
 
 from __future__ import annotations
 
+import math
+
 from ikopt.settings import SettingsError
 
 #: Grid nodes of one NLP (IBGKP level, variational check) [-].
@@ -34,3 +36,32 @@ def check_bytes(settings, key: str, nbytes: float, what: str) -> None:
             type(settings).__name__, key, getattr(settings, key),
             f"{what} would need {nbytes / 2**30:.3g} GiB (at most {MAX_BATCH_BYTES / 2**30:g} GiB)",
         )  # fmt: skip
+
+
+#: How far duration / step may be from a whole number of intervals [-] (relative).
+GRID_RTOL = 1e-6
+
+
+def check_grid(settings, key: str, duration: float, minimum: int = 1) -> int:
+    """The number of intervals of the uniform grid of step ``settings.key`` [s] on
+    ``duration`` [s]; :class:`SettingsError` on ``key`` when the step does not divide the
+    duration (it would be rounded to another step, silently) or leaves fewer than ``minimum``
+    intervals."""
+    step = float(getattr(settings, key))
+    count = duration / step
+    whole = round(count)
+    if whole < minimum:
+        raise SettingsError(
+            type(settings).__name__, key, step,
+            f"the grid step must be at most the task's duration {duration:g} s / {minimum} "
+            f"(it would give {count:.4g} intervals)",
+        )  # fmt: skip
+    if abs(count - whole) > GRID_RTOL * max(1.0, count):
+        fewer, more = max(1, math.floor(count)), math.ceil(count)
+        near = sorted({round(duration / more, 12), round(duration / fewer, 12)})
+        raise SettingsError(
+            type(settings).__name__, key, step,
+            f"the grid step must divide the task's duration {duration:g} s (it gives "
+            f"{count:.6g} intervals; e.g. {' or '.join(f'{v:.6g}' for v in near)} s)",
+        )  # fmt: skip
+    return whole

@@ -38,7 +38,7 @@ from ikopt.costs import KineticEnergy
 from ikopt.evaluation import JointTrajectory, evaluate
 from ikopt.planners.base import Planner, Result, Status
 from ikopt.planners.candidates import start_configurations
-from ikopt.planners.sizes import MAX_NLP_NODES, MAX_STARTS, MAX_STEPS, check_count
+from ikopt.planners.sizes import MAX_NLP_NODES, MAX_STARTS, MAX_STEPS, check_count, check_grid
 from ikopt.problem.problem import InitialKind, Problem
 from ikopt.settings import Settings, field, positive
 from ikopt.task.projection import gauss_newton
@@ -156,7 +156,7 @@ class VariationalPlanner(Planner):
 
     def check(self, problem: Problem) -> None:
         s = self.settings
-        check_count(s, "dt", round(problem.task.duration / s.dt) + 1, MAX_STEPS,
+        check_count(s, "dt", check_grid(s, "dt", problem.task.duration) + 1, MAX_STEPS,
                     "nodes of the output grid")  # fmt: skip
         check_count(s, "check_intervals", s.check_intervals + 1, MAX_NLP_NODES,
                     "nodes of the classifying NLP")  # fmt: skip
