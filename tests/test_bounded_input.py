@@ -375,3 +375,86 @@ def test_a_joint_box_in_degrees_warns_with_one_line(tmp_path, caplog):
         "than two turns: in degrees? (taken as radians)",
         f"{path}: constraints.joint_position.upper = [90.0, 90.0, 90.0]: 90 rad is more than "
         "two turns: in degrees? (taken as radians)"]  # fmt: skip
+
+
+# -- a Dask connection has one deadline ----------------------------------------------------------
+def _serve(reply: bytes | None):
+    """A TCP server on 127.0.0.1 that accepts every connection and then says nothing (reply
+    None) or answers ``reply`` to whatever it is sent; its address and a stop function."""
+    import socket
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(8)
+    server.settimeout(0.2)
+    held, stop = [], threading.Event()
+
+    def loop():
+        while not stop.is_set():
+            try:
+                conn, _ = server.accept()
+            except OSError:
+                continue
+            held.append(conn)
+            if reply is not None:
+                conn.recv(4096)
+                conn.sendall(reply)
+
+    thread = threading.Thread(target=loop, daemon=True)
+    thread.start()
+
+    def close():
+        stop.set()
+        thread.join(5)
+        for c in held:
+            c.close()
+        server.close()
+
+    return f"tcp://127.0.0.1:{server.getsockname()[1]}", close
+
+
+def _connect_error(address: str) -> str:
+    """The ExecutionError of connecting within 1 s, asserting that it comes at all (the call
+    runs in a thread given a generous 60 s: without the deadline it hangs for ever)."""
+    import threading
+
+    from ikopt.execution import ExecutionError, ExecutorKind, ExecutorSpec, make_executor
+
+    outcome: list = []
+
+    def connect():
+        try:
+            make_executor(ExecutorSpec(ExecutorKind.DASK, address=address, timeout=1.0)).close()
+            outcome.append("connected")
+        except ExecutionError as exc:
+            outcome.append(str(exc))
+        except BaseException as exc:
+            outcome.append(exc)
+
+    thread = threading.Thread(target=connect, daemon=True)
+    thread.start()
+    thread.join(60)
+    assert outcome, "the connection did not end within 60 s"
+    assert isinstance(outcome[0], str), outcome[0]
+    return outcome[0]
+
+
+def test_a_server_that_never_answers_fails_within_the_deadline():
+    address, close = _serve(None)
+    try:
+        message = _connect_error(address)
+    finally:
+        close()
+    assert message == (f"executor.address = {address!r}: no Dask scheduler reached within 1 s "
+                       "(no answer to the handshake)")  # fmt: skip
+
+
+def test_a_server_that_is_not_dask_is_one_error():
+    address, close = _serve(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n" * 4)
+    try:
+        message = _connect_error(address)
+    finally:
+        close()
+    assert message.startswith(f"executor.address = {address!r}: ")
+    assert "not a Dask scheduler" in message or "no Dask scheduler reached within 1 s" in message

@@ -20,6 +20,7 @@ is scattered again and the tasks still unfinished are submitted again, up to
 from __future__ import annotations
 
 import logging
+import time
 import uuid
 from collections.abc import Iterator, Mapping
 from typing import Any
@@ -48,6 +49,53 @@ def _import_distributed():
     return distributed
 
 
+def _probe(address: str, timeout: float) -> None:
+    """Ask the server at ``address`` who it is, all within ``timeout`` [s] (the connection and
+    the handshake: a server that accepts the connection and never answers, or answers in
+    another protocol, would otherwise hang the client or crash it on a garbage frame length);
+    an :class:`ExecutionError` unless a Dask scheduler answers. Runs in its own thread and
+    event loop, so a caller's running loop (a notebook) is no obstacle."""
+    import asyncio
+    import concurrent.futures
+
+    from distributed.comm import connect
+
+    async def identity():
+        comm = await connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    def ask():
+        return asyncio.run(asyncio.wait_for(identity(), timeout))
+
+    where = f"executor.address = {address!r}"
+    pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="ikopt-dask-probe")
+    try:
+        reply = pool.submit(ask).result(timeout + 5.0)  # wait_for ends it at the deadline
+    except (TimeoutError, asyncio.TimeoutError, concurrent.futures.TimeoutError):
+        raise ExecutionError(
+            f"{where}: no Dask scheduler reached within {timeout:g} s (no answer to the "
+            "handshake)"
+        ) from None
+    except OSError as exc:
+        raise ExecutionError(
+            f"{where}: no Dask scheduler reached within {timeout:g} s ({type(exc).__name__})"
+        ) from None
+    except Exception as exc:  # a server speaking another protocol: any parse failure
+        raise ExecutionError(
+            f"{where}: the server there is not a Dask scheduler (its answer does not parse: "
+            f"{type(exc).__name__})"
+        ) from None
+    finally:
+        pool.shutdown(wait=False)
+    if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
+        shown = reply.get("type") if isinstance(reply, dict) else type(reply).__name__
+        raise ExecutionError(f"{where}: the server there is not a Dask scheduler ({shown!r})")
+
+
 class DaskExecutor(Executor):
     """A client of the scheduler at ``address`` (``tcp://HOST:PORT``), reached within
     ``timeout`` [s]."""
@@ -57,9 +105,12 @@ class DaskExecutor(Executor):
     def __init__(self, address: str, timeout: float = 10.0) -> None:
         distributed = _import_distributed()
         self.address = check_address(address)
+        deadline = time.monotonic() + timeout
+        _probe(self.address, timeout)
+        left = max(deadline - time.monotonic(), 0.1)
         try:
             self.client = distributed.Client(
-                self.address, timeout=f"{timeout}s", set_as_default=False
+                self.address, timeout=f"{left}s", set_as_default=False
             )
         except (OSError, TimeoutError) as exc:
             raise ExecutionError(
