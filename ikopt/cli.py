@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ikopt.errors import IkoptError
+from ikopt.errors import IkoptError, one_line
 from ikopt.results import commands as result_commands
 
 EXIT_SUCCESS = 0
@@ -376,7 +376,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return COMMANDS[args.command](args)
     except IkoptError as exc:
-        print(f"ikopt: error: {exc}", file=sys.stderr)
+        print(f"ikopt: error: {one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("ikopt: interrupted", file=sys.stderr)

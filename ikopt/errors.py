@@ -4,6 +4,16 @@ from __future__ import annotations
 
 from typing import Any
 
+#: The characters Python's ``str.splitlines`` breaks lines at.
+_LINE_BREAKS = "\n\r\v\f\x1c\x1d\x1e\x85\u2028\u2029"
+_ESCAPED = {ord(c): c.encode("unicode_escape").decode("ascii") for c in _LINE_BREAKS}
+
+
+def one_line(text: str) -> str:
+    """``text`` with every line break escaped (``\\n``, ``\\x1e``, ...): an error stays one line
+    whatever file name, key or value it quotes."""
+    return str(text).translate(_ESCAPED)
+
 
 class IkoptError(Exception):
     """Base class of every error ikopt raises on purpose."""
@@ -23,7 +33,7 @@ class ConfigError(IkoptError):
         shown = repr(value)
         if len(shown) > 120:
             shown = shown[:117] + "..."
-        super().__init__(f"{self.source}: {key} = {shown}: {reason}")
+        super().__init__(one_line(f"{self.source}: {key} = {shown}: {reason}"))
 
 
 class ProblemError(ConfigError):

@@ -18,6 +18,21 @@ import yaml
 
 from tests.helpers import PROBLEMS
 
+try:  # the property tests' profiles (tests/test_property_inputs.py): a few examples per test by
+    # default; `--hypothesis-profile=fuzz`: 700 per test, 2,100 in all. Each example has a
+    # 5 s deadline (they take 0.01 to 0.5 s); no example database written into the checkout.
+    from datetime import timedelta
+
+    from hypothesis import HealthCheck, settings
+
+    _PROPERTY = {"deadline": timedelta(seconds=5), "database": None, "derandomize": False,
+                 "suppress_health_check": [HealthCheck.too_slow, HealthCheck.filter_too_much]}
+    settings.register_profile("default", max_examples=12, **_PROPERTY)
+    settings.register_profile("fuzz", max_examples=700, **_PROPERTY)
+    settings.load_profile("default")
+except ImportError:  # hypothesis is a dev dependency
+    pass
+
 #: IBGKP on short grids (intervals per level), few starts: several distinct optima on both
 #: problems in a few seconds. The Panda's final step, 0.1 s, puts its nodes on a 1 kHz grid.
 LEVELS = {"panda_line": [5, 10], "validation_line": [8, 16]}

@@ -458,3 +458,14 @@ def test_a_server_that_is_not_dask_is_one_error():
         close()
     assert message.startswith(f"executor.address = {address!r}: ")
     assert "not a Dask scheduler" in message or "no Dask scheduler reached within 1 s" in message
+
+
+def test_a_key_with_a_line_break_character_stays_one_line(tmp_path, capsys):
+    # found by tests/test_property_inputs.py: "\x1e" is a line break to str.splitlines
+    data = yaml.safe_load(VALIDATION.read_text())
+    data["\x1e"] = None
+    path = tmp_path / "sep.yaml"
+    path.write_text(yaml.safe_dump(data))
+    status, err = validate(path, capsys)
+    assert status == 2 and len(err) == 1
+    assert err[0].startswith(f"ikopt: error: {path}: \\x1e = None: unknown key (known: ")
