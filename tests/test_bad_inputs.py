@@ -116,10 +116,11 @@ def test_grids_too_large_are_refused_before_allocation(tmp_path, planner, key, w
 def test_info_takes_a_urdf_with_its_end_effector_frame():
     from ikopt.model.builtin import example_robot_data_path
 
-    urdf = example_robot_data_path("panda_description/urdf/panda.urdf")
-    out = ikopt_cli("info", str(urdf), "--ee-frame", "panda_hand")
+    # (the Panda's own URDF has a mimic finger joint: refused unless locked in a robot YAML)
+    urdf = example_robot_data_path("ur_description/urdf/ur5_robot.urdf")
+    out = ikopt_cli("info", str(urdf), "--ee-frame", "tool0")
     assert out.returncode == 0, out.stderr
-    assert "end effector: panda_hand" in out.stdout
+    assert "end effector: tool0" in out.stdout
     out = ikopt_cli("info", str(urdf))
     assert out.returncode == 2
     assert "a URDF robot needs its end-effector frame" in one_line(out)

@@ -41,6 +41,10 @@ def reach(robot: Robot, task: Task, target: np.ndarray, fail) -> np.ndarray:
     return sol.q
 
 
+#: A start whose closest configuration found by the batched projections is farther than this
+#: (its error norm, m or rad) is out of reach without the slower inverse kinematics.
+OUT_OF_REACH = 1e-3
+
 #: Reference samples the reach check of the whole path takes.
 REACH_SAMPLES = 64
 
@@ -181,10 +185,17 @@ class Problem:
         start = self.seed_configuration
         if start is None:
             start = self.initial.configuration
-        if start is None and self.check_reach:
+        if start is None:
             # a quick start on the path (batched projections) so that a path out of reach is
-            # refused before the slower inverse kinematics of the seed below
-            start, _ = reachable(self.robot, self.task, self.task.start_value)
+            # refused before the slower inverse kinematics of the seed below; a start clearly
+            # out of reach is refused here (the inverse kinematics' 96 restarts took 15-30 s
+            # to find the same)
+            start, closest = reachable(self.robot, self.task, self.task.start_value)
+            if start is None and closest > OUT_OF_REACH:
+                self.fail(
+                    "task.start", np.asarray(self.task.start_value).tolist(),
+                    f"out of reach of {self.robot.name} ({distance_phrase(self.task, closest)})",
+                )  # fmt: skip
         if self.check_reach and start is not None:
             check_path_reach(self.robot, self.task, start, self.fail)
         if self.seed_configuration is None:
