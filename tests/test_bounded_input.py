@@ -469,3 +469,24 @@ def test_a_key_with_a_line_break_character_stays_one_line(tmp_path, capsys):
     status, err = validate(path, capsys)
     assert status == 2 and len(err) == 1
     assert err[0].startswith(f"ikopt: error: {path}: \\x1e = None: unknown key (known: ")
+
+
+def test_a_duration_beyond_a_day_is_refused(tmp_path, capsys):
+    # 1e308 s overflowed the profile's T**2 (a traceback)
+    data = yaml.safe_load(VALIDATION.read_text())
+    data["task"]["duration"] = 1e308
+    path = tmp_path / "long.yaml"
+    path.write_text(yaml.safe_dump(data))
+    status, err = validate(path, capsys)
+    assert (status, err) == (2, [f"ikopt: error: {path}: task.duration = 1e+308: must be "
+                                 "positive and at most 86400 s"])  # fmt: skip
+
+
+def test_a_grid_of_more_intervals_than_can_be_counted_is_refused():
+    from ikopt.planners.ibgkp import IbgkpSettings
+    from ikopt.planners.sizes import check_grid
+    from ikopt.settings import SettingsError
+
+    with pytest.raises(SettingsError, match=r"final_dt = 1e-300: intervals of the grid on the "
+                       r"task's duration 1 s: 1e\+300 \(far more than any grid may have\)"):  # fmt: skip
+        check_grid(IbgkpSettings(final_dt=1e-300, first_dt=1.0), "final_dt", 1.0)

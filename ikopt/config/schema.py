@@ -22,6 +22,9 @@ Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
 Vector = tuple[float, ...]
 inf = math.inf
+#: The longest task [s] a config may give: a day; beyond it a profile's accelerations underflow
+#: and its squares overflow (1e308 s), and no grid fits.
+MAX_DURATION = 86_400.0
 
 
 @dataclass(frozen=True)
@@ -140,7 +143,8 @@ class SpaceKind(Enum):
 class TaskYaml:
     kind: TaskKind = field(doc="line, circle, constant_speed_line or waypoints")
     duration: float | None = field(
-        None, unit="[s]", check=positive, reason="must be positive",
+        None, unit="[s]", check=lambda T: 0 < T <= MAX_DURATION,
+        reason=f"must be positive and at most {MAX_DURATION:g} s",
         doc="required except for waypoints (their file gives the times)",
     )  # fmt: skip
     start: Vector | None = field(None, unit="[m]", doc="start point (or give start_configuration)")

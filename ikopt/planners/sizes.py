@@ -49,6 +49,12 @@ def check_grid(settings, key: str, duration: float, minimum: int = 1) -> int:
     intervals."""
     step = float(getattr(settings, key))
     count = duration / step
+    if not math.isfinite(count) or count > 2**53:  # beyond the whole numbers floats hold
+        raise SettingsError(
+            type(settings).__name__, key, step,
+            f"intervals of the grid on the task's duration {duration:g} s: {count:.3g} (far "
+            "more than any grid may have)",
+        )  # fmt: skip
     whole = round(count)
     if whole < minimum:
         raise SettingsError(
