@@ -490,3 +490,12 @@ def test_a_grid_of_more_intervals_than_can_be_counted_is_refused():
     with pytest.raises(SettingsError, match=r"final_dt = 1e-300: intervals of the grid on the "
                        r"task's duration 1 s: 1e\+300 \(far more than any grid may have\)"):  # fmt: skip
         check_grid(IbgkpSettings(final_dt=1e-300, first_dt=1.0), "final_dt", 1.0)
+
+
+def test_a_planner_kind_that_is_not_a_name(tmp_path, capsys):
+    # found by tests/test_property_inputs.py: `kind: []` was a TypeError (unhashable list)
+    path = _run_config(tmp_path, {"kind": []})
+    status, err = validate(path, capsys)
+    assert status == 2
+    assert err == [f"ikopt: error: {path}: planner.kind = []: unknown planner (known: ibgkp, "
+                   "local, replay, variational)"]  # fmt: skip

@@ -57,7 +57,7 @@ def load_run(
     spec = reader.dataclass(schema.RunYaml, read_yaml(path), "")
     problem = load_named_problem(spec.problem, path, reader)
     kind = spec.planner.get("kind")
-    if kind not in PLANNERS:
+    if not isinstance(kind, str) or kind not in PLANNERS:
         known = ", ".join(sorted(PLANNERS))
         reader.fail("planner.kind", kind, f"unknown planner (known: {known})")
     raw = {k: v for k, v in spec.planner.items() if k != "kind"}

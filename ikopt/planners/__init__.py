@@ -32,7 +32,7 @@ for _cls in (ReplayPlanner, LocalPlanner, IbgkpPlanner, VariationalPlanner):
 def make_planner(kind: str, settings: Any = None, seed: int = 0, executor=None) -> Planner:
     """The planner of ``kind`` with its ``settings`` (its settings class's defaults if None);
     ``executor`` (an :class:`~ikopt.execution.Executor`) runs IBGKP's multi-start."""
-    if kind not in PLANNERS:
+    if not isinstance(kind, str) or kind not in PLANNERS:
         raise IkoptError(f"planner = {kind!r}: unknown planner (known: {', '.join(PLANNERS)})")
     if executor is None:
         return PLANNERS[kind](settings, seed=seed)
