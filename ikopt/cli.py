@@ -14,6 +14,7 @@ import contextlib
 import logging
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -367,6 +368,11 @@ COMMANDS = {
 }
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A Python warning (numpy's, a library's) as one line on stderr, without its source line."""
+    print(f"ikopt: warning: {one_line(f'{category.__name__}: {message}')}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     logging.basicConfig(
@@ -374,7 +380,9 @@ def main(argv: list[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
     )
     try:
-        return COMMANDS[args.command](args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _one_line_warning
+            return COMMANDS[args.command](args)
     except IkoptError as exc:
         print(f"ikopt: error: {one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT

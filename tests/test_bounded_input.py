@@ -499,3 +499,37 @@ def test_a_planner_kind_that_is_not_a_name(tmp_path, capsys):
     assert status == 2
     assert err == [f"ikopt: error: {path}: planner.kind = []: unknown planner (known: ibgkp, "
                    "local, replay, variational)"]  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "task, key",
+    [({"end": [1e308, 1e308]}, "task.end"),
+     ({"start": [1e308, 0.0]}, "task.start"),
+     ({"end": None, "direction": [1e308, 1e308], "length": 0.1}, "task.direction")],
+)  # fmt: skip
+def test_task_geometry_beyond_any_arm_is_refused(tmp_path, capsys, task, key):
+    # 1e308 m overflowed the profile into NaN starts and numpy warnings; a direction of
+    # [1e308, 1e308] normalised to [0, 0] and was a valid line that does not move
+    data = yaml.safe_load(VALIDATION.read_text())
+    data["task"].update(task)
+    data["task"] = {k: v for k, v in data["task"].items() if v is not None}
+    path = tmp_path / "huge.yaml"
+    path.write_text(yaml.safe_dump(data))
+    status, err = validate(path, capsys)
+    assert status == 2 and len(err) == 1
+    assert err[0].startswith(f"ikopt: error: {path}: {key} = ")
+    assert err[0].endswith(": expected finite values within ±1e+06")
+
+
+def test_a_python_warning_is_one_line_at_the_command_line(capsys, monkeypatch):
+    import warnings
+
+    from ikopt import cli
+
+    def warn(args):
+        warnings.warn("overflow\nin cos", RuntimeWarning, stacklevel=1)
+        return 0
+
+    monkeypatch.setitem(cli.COMMANDS, "validate", warn)
+    assert main(["validate", "x"]) == 0
+    assert capsys.readouterr().err == "ikopt: warning: RuntimeWarning: overflow\\nin cos\n"

@@ -116,6 +116,22 @@ def build_problem(spec: schema.ProblemYaml, reader: Reader, base_dir: Path) -> P
     )
 
 
+#: The largest magnitude of a geometric value of a task or a chain ([m], [m/s], [rad], [kg],
+#: [kg m^2]): beyond it a profile's or a model's numbers overflow (1e308 m gave NaN starts).
+MAX_GEOMETRY = 1e6
+
+
+def _bounded(reader: Reader, key: str, value) -> None:
+    """Refuse a geometric value (a number or nested lists of them) that is not finite or
+    beyond :data:`MAX_GEOMETRY`."""
+    if value is None:
+        return
+    array = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(array)) or np.any(np.abs(array) > MAX_GEOMETRY):
+        shown = array.tolist() if array.ndim else float(array)
+        reader.fail(key, shown, f"expected finite values within ±{MAX_GEOMETRY:g}")
+
+
 def _vec3(value, key: str, reader: Reader, along_x: bool = True) -> tuple[float, float, float]:
     if isinstance(value, float):
         return (value, 0.0, 0.0) if along_x else (value, value, value)
@@ -155,6 +171,8 @@ def _chain(spec: schema.ChainYaml, reader: Reader) -> ChainSpec:
         key = f"robot.chain.links[{k}]"
         if (link.length is None) == (link.offset is None):
             reader.fail(key, dataclasses.asdict(link), "give exactly one of length and offset")
+        for name in ("mass", "length", "offset", "rpy", "com", "inertia"):
+            _bounded(reader, f"{key}.{name}", getattr(link, name))
         if link.lower > link.upper:
             reader.fail(f"{key}.lower", link.lower, f"lower limit above upper limit {link.upper}")
         if link.joint.value.startswith("revolute"):
@@ -168,6 +186,9 @@ def _chain(spec: schema.ChainYaml, reader: Reader) -> ChainSpec:
                 power=link.power, friction=link.friction, name=link.name,
             )
         )  # fmt: skip
+    if spec.base_body is not None:
+        for name in ("mass", "com", "inertia"):
+            _bounded(reader, f"robot.chain.base_body.{name}", getattr(spec.base_body, name))
     if spec.base is BaseKind.PLANAR_FLOATING and spec.base_body is None:
         reader.fail("robot.chain.base_body", None, "a floating base needs its body")
     return ChainSpec(
@@ -389,6 +410,9 @@ def _task(spec: schema.TaskYaml, robot: Robot, reader: Reader, initial, base_dir
     """The task the YAML describes: its space (the robot's default position axes unless
     ``space`` says otherwise), its frame (the end effector unless ``frame`` names another) and
     its reference."""
+    for name in ("start", "start_configuration", "end", "direction", "length", "diameter",
+                 "centre_direction", "normal", "speed", "axis"):  # fmt: skip
+        _bounded(reader, f"task.{name}", getattr(spec, name))
     frame = spec.frame
     if frame is not None and not robot.model.existFrame(frame):
         reader.fail("task.frame", frame, f"no frame named {frame!r} in the model of {robot.name}")

@@ -191,7 +191,7 @@ class Problem:
             # out of reach is refused here (the inverse kinematics' 96 restarts took 15-30 s
             # to find the same)
             start, closest = reachable(self.robot, self.task, self.task.start_value)
-            if start is None and closest > OUT_OF_REACH:
+            if start is None and not closest <= OUT_OF_REACH:  # NaN: not reached either
                 self.fail(
                     "task.start", np.asarray(self.task.start_value).tolist(),
                     f"out of reach of {self.robot.name} ({distance_phrase(self.task, closest)})",
