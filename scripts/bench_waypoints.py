@@ -5,7 +5,9 @@ uniform times), written to a temporary CSV, then (1) ``read_waypoints`` and (2)
 reach check of every waypoint), each timed once per N. Files over the row limit are refused
 before they are read (the refusal is timed too).
 
-    python scripts/bench_waypoints.py [N ...]     # default: 1000 20000 1000000
+    python scripts/bench_waypoints.py [--write] [N ...]   # default: 1000 20000 1000000
+
+``--write`` puts the table into BENCHMARKS.md (its ``bench-waypoints`` section).
 """
 
 from __future__ import annotations
@@ -40,13 +42,14 @@ def resampled_csv(n: int, folder: Path) -> Path:
     return path
 
 
-def main(sizes: list[int]) -> None:
+def main(sizes: list[int], write: bool = False) -> None:
     import yaml
 
     from ikopt.config.loader import load_problem
     from ikopt.errors import IkoptError
     from ikopt.task.waypoints import read_waypoints
 
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         for n in sizes:
@@ -65,7 +68,29 @@ def main(sizes: list[int]) -> None:
                     outcome = f"refused: {exc}"
                 wall = time.perf_counter() - start
                 print(f"{n:>9} rows  {label:<15} {wall:8.2f} s  {outcome[:150]}", flush=True)
+                short = "read and checked" if outcome == "ok" else "refused: " + (
+                    outcome.split(": ", 3)[-1].split(" (")[0])  # fmt: skip
+                rows.append(f"| {n:,} | `{label}` | {wall:.2f} | {short} |")
+    if write:
+        from _report import commit, machine, write_section
+
+        body = "\n".join([
+            "## Large waypoint files",
+            "",
+            "`python scripts/bench_waypoints.py --write`: the xArm7 pose path of "
+            "`problems/spatial/xarm7_waypoints.yaml` resampled to N rows, read "
+            "(`read_waypoints`: one vectorised parse) and loaded as a problem (`load_problem`: "
+            "the splines and the reach check of every waypoint, 200 followed in order and the "
+            "rest projected in batches). Files over 20,000 rows or 8 MiB are refused before "
+            f"they are parsed. Wall times of one run each, {commit()}, {machine()}:",
+            "",
+            "| rows | step | wall [s] | outcome |",
+            "|---:|---|---:|---|",
+            *rows,
+        ])
+        write_section(ROOT / "BENCHMARKS.md", "bench-waypoints", body)
 
 
 if __name__ == "__main__":
-    main([int(a) for a in sys.argv[1:]] or [1000, 20000, 1000000])
+    args = sys.argv[1:]
+    main([int(a) for a in args if a != "--write"] or [1000, 20000, 1000000], "--write" in args)
