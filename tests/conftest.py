@@ -25,10 +25,13 @@ try:  # the property tests' profiles (tests/test_property_inputs.py): a few exam
 
     from hypothesis import HealthCheck, settings
 
-    _PROPERTY = {"deadline": timedelta(seconds=5), "database": None, "derandomize": False,
+    # The default profile draws the same examples every run (derandomized: the suite stays
+    # deterministic); the fuzz profile draws new ones each run (a failure prints its seed).
+    _PROPERTY = {"deadline": timedelta(seconds=5), "database": None,
                  "suppress_health_check": [HealthCheck.too_slow, HealthCheck.filter_too_much]}
-    settings.register_profile("default", max_examples=12, **_PROPERTY)
-    settings.register_profile("fuzz", max_examples=700, **_PROPERTY)
+    settings.register_profile("default", max_examples=12, derandomize=True, **_PROPERTY)
+    settings.register_profile("fuzz", max_examples=700, derandomize=False, print_blob=True,
+                              **_PROPERTY)
     settings.load_profile("default")
 except ImportError:  # hypothesis is a dev dependency
     pass

@@ -83,8 +83,14 @@ def _paths(data, prefix=()) -> list[tuple]:
     return out
 
 
+#: Numbers at the edges: where overflow, underflow and rounding live.
+EXTREMES = st.sampled_from([1e308, -1e308, float("inf"), float("-inf"), float("nan"), 0.0, -0.0,
+                            5e-324, 1e-300, 10**400, 2**63, -(2**63), 1e6, 1e-6])  # fmt: skip
+
+
 def _mutate(doc: dict, draw) -> dict:
-    """One to three mutations: replace a value, drop a key, add an unknown key."""
+    """One to three mutations: replace a value (by any value, or a number by an extreme one),
+    drop a key, add an unknown key."""
     doc = copy.deepcopy(doc)
     for _ in range(draw(st.integers(1, 3))):
         paths = [p for p in _paths(doc) if p]
@@ -94,8 +100,12 @@ def _mutate(doc: dict, draw) -> dict:
         parent = doc
         for part in path[:-1]:
             parent = parent[part]
-        op = draw(st.sampled_from(["replace", "replace", "drop", "add"]))
-        if op == "replace":
+        numeric = isinstance(parent[path[-1]], (int, float))
+        op = draw(st.sampled_from(["replace", "replace", "drop", "add"]
+                                  + ["extreme"] * 3 * numeric))  # fmt: skip
+        if op == "extreme":
+            parent[path[-1]] = draw(EXTREMES)
+        elif op == "replace":
             parent[path[-1]] = draw(values)
         elif op == "drop":
             del parent[path[-1]]
