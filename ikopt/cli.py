@@ -18,11 +18,12 @@ import os
 import signal
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
 
-from ikopt.errors import ConfigError, IkoptError
+from ikopt.errors import ConfigError, IkoptError, one_line
 from ikopt.results import commands as result_commands
 from ikopt.simulation import commands as simulation_commands
 
@@ -542,6 +543,11 @@ def _import_plugins(modules: list[str]) -> None:
             raise ConfigError("command line", "--plugin", name, f"cannot import ({exc})") from None
 
 
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A Python warning (numpy's, a library's) as one line on stderr, without its source line."""
+    print(f"ikopt: warning: {one_line(f'{category.__name__}: {message}')}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     logging.basicConfig(
@@ -568,6 +574,18 @@ def main(argv: list[str] | None = None) -> int:
             print(f"ikopt: error: {_os_error(exc)}", file=sys.stderr)
             return EXIT_BAD_INPUT
         # a bug, not bad input: the traceback, then status 1
+
+
+        with warnings.catch_warnings():
+            warnings.showwarning = _one_line_warning
+            return COMMANDS[args.command](args)
+    except IkoptError as exc:
+        print(f"ikopt: error: {one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("ikopt: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception:  # a bug, not bad input: the traceback, then status 1
         import traceback
 
         traceback.print_exc()

@@ -99,6 +99,8 @@ def build_problem(spec: schema.ProblemYaml, reader: Reader, base_dir: Path) -> P
         rot = lambda o, key: _rotation(o, key, reader)  # noqa: E731
         scene = read_scene(spec.scene, robot, task, start_q, reader, rot)
         constraints = (*constraints, ObstacleClearance(scene))
+    if spec.final.configuration is not None:
+        reader.check_angles("final.configuration", list(spec.final.configuration))
     return Problem(
         name=spec.name,
         robot=robot,
@@ -113,6 +115,22 @@ def build_problem(spec: schema.ProblemYaml, reader: Reader, base_dir: Path) -> P
         description=spec.description,
         seed_configuration=seed,
     )
+
+
+#: The largest magnitude of a geometric value of a task or a chain ([m], [m/s], [rad], [kg],
+#: [kg m^2]): beyond it a profile's or a model's numbers overflow (1e308 m gave NaN starts).
+MAX_GEOMETRY = 1e6
+
+
+def _bounded(reader: Reader, key: str, value) -> None:
+    """Refuse a geometric value (a number or nested lists of them) that is not finite or
+    beyond :data:`MAX_GEOMETRY`."""
+    if value is None:
+        return
+    array = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(array)) or np.any(np.abs(array) > MAX_GEOMETRY):
+        shown = array.tolist() if array.ndim else float(array)
+        reader.fail(key, shown, f"expected finite values within ±{MAX_GEOMETRY:g}")
 
 
 def _vec3(value, key: str, reader: Reader, along_x: bool = True) -> tuple[float, float, float]:
@@ -154,8 +172,13 @@ def _chain(spec: schema.ChainYaml, reader: Reader) -> ChainSpec:
         key = f"robot.chain.links[{k}]"
         if (link.length is None) == (link.offset is None):
             reader.fail(key, dataclasses.asdict(link), "give exactly one of length and offset")
+        for name in ("mass", "length", "offset", "rpy", "com", "inertia"):
+            _bounded(reader, f"{key}.{name}", getattr(link, name))
         if link.lower > link.upper:
             reader.fail(f"{key}.lower", link.lower, f"lower limit above upper limit {link.upper}")
+        if link.joint.value.startswith("revolute"):
+            reader.check_angles(f"{key}.lower", link.lower)
+            reader.check_angles(f"{key}.upper", link.upper)
         offset = (link.length, 0.0, 0.0) if link.length is not None else link.offset
         links.append(
             LinkSpec(
@@ -164,6 +187,9 @@ def _chain(spec: schema.ChainYaml, reader: Reader) -> ChainSpec:
                 power=link.power, friction=link.friction, name=link.name,
             )
         )  # fmt: skip
+    if spec.base_body is not None:
+        for name in ("mass", "com", "inertia"):
+            _bounded(reader, f"robot.chain.base_body.{name}", getattr(spec.base_body, name))
     if spec.base is BaseKind.PLANAR_FLOATING and spec.base_body is None:
         reader.fail("robot.chain.base_body", None, "a floating base needs its body")
     return ChainSpec(
@@ -347,6 +373,7 @@ def _position_box(spec: schema.ConstraintsYaml, robot: Robot, reader: Reader):
                 arr[~act] = -np.inf if name == "lower" else np.inf
             else:
                 reader.fail(key, list(values), f"expected {robot.nq} values")
+            reader.check_angles(key, list(values))
             (lower if name == "lower" else upper).append(arr)
         lower, upper = lower[0], upper[0]
         bad = np.flatnonzero(lower > upper)
@@ -367,6 +394,7 @@ def _initial(spec: schema.InitialYaml, robot: Robot, reader: Reader) -> InitialC
                 "initial.configuration", list(spec.configuration), f"expected {robot.nq} values"
             )
         q0 = np.array(spec.configuration, dtype=float)
+        reader.check_angles("initial.configuration", list(spec.configuration))
     if spec.kind is InitialKind.FIXED and q0 is None:
         reader.fail("initial.configuration", None, "a fixed initial condition needs it")
     return InitialCondition(kind=spec.kind, configuration=q0, zero_velocity=spec.zero_velocity)
@@ -398,6 +426,9 @@ def _task(spec: schema.TaskYaml, robot: Robot, reader: Reader, initial, base_dir
     :data:`~ikopt.config.task_spaces.TASK_SPACES`: the robot's default position axes unless it
     says otherwise), its frame (the end effector unless ``frame`` names another) and its
     reference."""
+    for name in ("start", "start_configuration", "end", "direction", "length", "diameter",
+                 "centre_direction", "normal", "speed", "axis"):  # fmt: skip
+        _bounded(reader, f"task.{name}", getattr(spec, name))
     frame = spec.frame
     if frame is not None and not robot.model.existFrame(frame):
         reader.fail("task.frame", frame, f"no frame named {frame!r} in the model of {robot.name}")
@@ -435,6 +466,8 @@ def _rotation(spec: schema.OrientationYaml, key: str, reader: Reader) -> np.ndar
         if spec.quaternion is not None:
             return rotation.quaternion_matrix(spec.quaternion)
         rpy = np.array(spec.rpy, dtype=float)
+        if spec.unit is schema.AngleUnit.RAD:
+            reader.check_angles(f"{key}.rpy", list(spec.rpy))
         return rotation.rpy_matrix(np.radians(rpy) if spec.unit is schema.AngleUnit.DEG else rpy)
     except ValueError as exc:
         name = "quaternion" if spec.quaternion is not None else "rpy"
@@ -504,25 +537,59 @@ def _waypoint_task(
     return task
 
 
+#: Waypoints followed one after another by the reach check; the others are projected in one
+#: batch from the nearest of those before them.
+REACH_ANCHORS = 200
+#: Configurations per batched projection of the reach check.
+REACH_BATCH = 4096
+
+
 def _check_waypoints(task: Task, robot: Robot, waypoints, source: str, guess) -> None:
-    """Every waypoint's task value must be reachable: followed from the previous waypoint's
-    configuration by Gauss-Newton, else searched for from random configurations; the first that
-    is not reachable is reported as ``FILE: row K = [x, y, z]: out of reach``."""
+    """Every waypoint's task value must be reachable, reported for the first that is not as
+    ``FILE: row K = [x, y, z]: out of reach``. Up to :data:`REACH_ANCHORS` evenly spaced
+    waypoints are followed in order (Gauss-Newton from the previous one's configuration, else
+    a search from random configurations); every other waypoint is projected in batches from
+    its anchor's configuration, and one that does not converge so is followed from its own
+    predecessor like an anchor (the work stays bounded for a dense file of many rows)."""
     values = task.reference(waypoints.t).value
-    follow = BatchProjector(robot, task, 1)
+    count = len(values)
+    anchors = np.unique(np.linspace(0, count - 1, min(count, REACH_ANCHORS)).round().astype(int))
     q = None if guess is None else np.asarray(guess, dtype=float)
-    for k, target in enumerate(values, start=1):
-        if q is not None:
-            q_next, err = follow(q[None], target, iterations=30, regularization=1e-9, max_step=0.5)
+    follow = BatchProjector(robot, task, 1)
+    options = {"regularization": 1e-9, "max_step": 0.5, "tol": START_TOLERANCE * 1e-3}
+
+    def reached(k: int, q_from) -> np.ndarray:
+        if q_from is not None:
+            q_next, err = follow(q_from[None], values[k], iterations=30, **options)
             if err[0] <= START_TOLERANCE:
-                q = q_next[0]
-                continue
-        q, closest = reachable(robot, task, target)
-        if q is None:
+                return q_next[0]
+        found, closest = reachable(robot, task, values[k])
+        if found is None:
             raise ConfigError(
-                source, f"row {k}", np.round(target[:3], 6).tolist(),
+                source, f"row {k + 1}", np.round(values[k][:3], 6).tolist(),
                 f"out of reach of {robot.name} ({distance_phrase(task, closest)})",
             )  # fmt: skip
+        return found
+
+    configs = np.empty((count, robot.nq))
+    for k in anchors:
+        q = configs[k] = reached(int(k), q)
+    rest = np.setdiff1d(np.arange(count), anchors)
+    if not rest.size:
+        return
+    owner = anchors[np.searchsorted(anchors, rest, side="right") - 1]
+    batch = BatchProjector(robot, task, min(REACH_BATCH, rest.size))
+    failed: list[int] = []
+    for lo in range(0, rest.size, batch.batch):
+        rows = rest[lo : lo + batch.batch]
+        pad = batch.batch - len(rows)  # the last batch padded with its last row
+        take = np.concatenate([rows, np.repeat(rows[-1:], pad)])
+        start = configs[np.concatenate([owner[lo : lo + batch.batch], np.repeat(owner[-1:], pad)])]
+        Q, err = batch(start, values[take], iterations=30, **options)
+        configs[rows] = Q[: len(rows)]
+        failed += rows[err[: len(rows)] > START_TOLERANCE].tolist()
+    for k in failed:  # in row order: the first unreachable waypoint is the one reported
+        configs[k] = reached(k, configs[k - 1])
 
 
 def _trajectory(spec: schema.TaskYaml, robot: Robot, axes, reader: Reader, initial) -> Trajectory:
@@ -543,6 +610,7 @@ def _trajectory(spec: schema.TaskYaml, robot: Robot, axes, reader: Reader, initi
                 "task.start_configuration", list(spec.start_configuration),
                 f"expected {robot.nq} values",
             )  # fmt: skip
+        reader.check_angles("task.start_configuration", list(spec.start_configuration))
         start = fk(np.array(spec.start_configuration, dtype=float))
     elif initial.configuration is not None:
         start = fk(initial.configuration)
