@@ -557,7 +557,8 @@ def main(argv: list[str] | None = None) -> int:
     received: list[int] = []
     try:
         _import_plugins(args.plugin)
-        with _signals_as_interrupts(received):
+        with _signals_as_interrupts(received), warnings.catch_warnings():
+            warnings.showwarning = _one_line_warning
             return COMMANDS[args.command](args)
     except KeyboardInterrupt as exc:
         return _interrupted(received[0] if received else getattr(exc, "signum", signal.SIGINT))
@@ -565,27 +566,15 @@ def main(argv: list[str] | None = None) -> int:
         if received:  # the interruption surfaced as another error (raised inside a C call)
             return _interrupted(received[0])
         if isinstance(exc, IkoptError):
-            print(f"ikopt: error: {exc}", file=sys.stderr)
+            print(f"ikopt: error: {one_line(exc)}", file=sys.stderr)
             return EXIT_BAD_INPUT
         if isinstance(exc, BrokenPipeError):  # the output's reader has gone (ikopt configs | head)
             sys.stdout = open(os.devnull, "w")  # noqa: SIM115 (no flush error at exit)
             return EXIT_SUCCESS
         if isinstance(exc, OSError):  # the file system refused: full, read-only, missing
-            print(f"ikopt: error: {_os_error(exc)}", file=sys.stderr)
+            print(f"ikopt: error: {one_line(_os_error(exc))}", file=sys.stderr)
             return EXIT_BAD_INPUT
         # a bug, not bad input: the traceback, then status 1
-
-
-        with warnings.catch_warnings():
-            warnings.showwarning = _one_line_warning
-            return COMMANDS[args.command](args)
-    except IkoptError as exc:
-        print(f"ikopt: error: {one_line(exc)}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("ikopt: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except Exception:  # a bug, not bad input: the traceback, then status 1
         import traceback
 
         traceback.print_exc()
