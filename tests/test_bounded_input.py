@@ -498,7 +498,7 @@ def test_a_planner_kind_that_is_not_a_name(tmp_path, capsys):
     status, err = validate(path, capsys)
     assert status == 2
     assert err == [f"ikopt: error: {path}: planner.kind = []: unknown planner (known: ibgkp, "
-                   "local, replay, variational)"]  # fmt: skip
+                   "local, nlp, replay, variational)"]  # fmt: skip
 
 
 @pytest.mark.parametrize(
