@@ -124,6 +124,7 @@ nav:
       - Command line: reference/cli.md
       - YAML files: reference/yaml.md
       - Output folders and your files: output-safety.md
+      - Bad input: bad-input.md
   - Thesis reproduction: reproduction.md
   - Benchmarks: benchmarks.md
   - Errata: errata.md

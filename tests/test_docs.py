@@ -106,7 +106,10 @@ def _written_sections() -> list[tuple[str, str, str]]:
             if not (isinstance(node, ast.Call) and getattr(node.func, "id", "") == "write_section"):
                 continue
             target, name = node.args[0], node.args[1]
-            report = next((r for r in REPORTS if r in ast.unparse(target)), None)
+            # the file it writes: ROOT / "REPRODUCTION.md", ROOT / "docs" / "improve.md", ...
+            parts = [n.value for n in sorted(ast.walk(target), key=lambda n: getattr(n, "col_offset", 0))
+                     if isinstance(n, ast.Constant) and isinstance(n.value, str)]  # fmt: skip
+            report = next((r for r in REPORTS if r in ast.unparse(target)), "/".join(parts))
             if isinstance(name, ast.Constant):
                 out.append((script.name, report, name.value))
             elif isinstance(name, ast.JoinedStr) and isinstance(name.values[0], ast.Constant):
