@@ -69,7 +69,7 @@ def add_parsers(sub) -> None:
                      help="--space axis: the tool axis in the tool frame [-]")  # fmt: skip
     imp.add_argument("--dt", type=_number, default=0.01, help="plan grid step [s] (0.01)")
     imp.add_argument("--tolerance", type=_number, nargs=2, default=None, metavar=("M", "RAD"),
-                     help="path fit tolerance [m] [rad] (1e-4 1e-3)")  # fmt: skip
+                     help="path fit tolerance: position [m], then orientation [rad] (default 1e-4 1e-3)")  # fmt: skip
     imp.add_argument("--runs", type=_integer, default=None, help="IBGKP multi-start runs (48)")
     imp.add_argument("--rate", type=_number, default=None,
                      help="export rate [Hz] (default the recording's)")  # fmt: skip

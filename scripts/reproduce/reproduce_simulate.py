@@ -183,8 +183,8 @@ def model_error(ibgkp: Path, lsv: Path, samples: int, processes: int):
 
 
 def model_error_table(study) -> str:
-    rows = ["| plan | nominal plant KE integral [J s] | perturbed: median [min, max] [J s] | "
-            "positive work median [min, max] [J] | position error max: median [max] [m] | "
+    rows = ["| plan | nominal plant KE integral [J s] | perturbed: median (min, max) [J s] | "
+            "positive work median (min, max) [J] | position error max: median (max) [m] | "
             "diverged | wall [s] |", "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]  # fmt: skip
     for label, (rows_, nominal, wall) in study.items():
         ke = distribution(rows_, "kinetic_energy_integral_Js")
