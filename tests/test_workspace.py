@@ -253,3 +253,67 @@ def test_bad_ki_file_is_refused(tmp_path, capsys, content):
     assert main(["validate", str(run)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and ("ki_file" in err[0] or str(ki) in err[0])
+
+
+# -- the reached area against an independent computation ----------------------------------------
+def shoelace(points: np.ndarray) -> float:
+    """Area [m^2] of the simple polygon through ``points`` (K, 2) [m] in order (Gauss's
+    shoelace formula, the absolute value of half the summed cross products)."""
+    x, y = points[:, 0], points[:, 1]
+    return 0.5 * abs(float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)))
+
+
+def _run_with_lengths(lengths, start=(0.0, 0.0)):
+    """A planar WorkspaceRun whose line k (of D) reaches ``lengths[k]`` [m] at angle 2 pi k / D,
+    its lines listed out of angle order (reached_area must sort them)."""
+    from ikopt.studies.workspace import LineRecord, WorkspaceRun
+
+    D = len(lengths)
+    dirs = line_directions(D, 2)
+    x0 = np.asarray(start, dtype=float)
+    lines = [
+        LineRecord(configuration="1", method="lse", line=k, angle=float(dirs.azimuth[k]),
+                   rule="max_duration", rule_time=None, duration=1.0, length=float(lengths[k]),
+                   end=tuple(x0 + lengths[k] * dirs.vectors[k]), total_energy=0.0,
+                   kinetic_energy_integral=0.0, max_kinetic_energy=0.0, nodes=1)
+        for k in np.random.default_rng(3).permutation(D)
+    ]  # fmt: skip
+    return WorkspaceRun("1", "lse", np.zeros(3), lines, {}, start=x0)
+
+
+def test_reached_area_is_the_shoelace_area_of_the_reach_points():
+    """Uneven reaches on 24 lines: the area is the polygon of the end points by the shoelace
+    formula (relative 1e-12)."""
+    from ikopt.studies.workspace import reached_area
+
+    lengths = np.random.default_rng(7).uniform(0.05, 0.6, 24)
+    run = _run_with_lengths(lengths, start=(0.4678, 0.0))
+    expected = shoelace(run.boundary())
+    assert abs(reached_area(run) - expected) <= 1e-12 * expected
+
+
+def test_reached_area_of_a_disc_is_the_inscribed_regular_polygon():
+    """Every line reaching R = 0.3 m: the regular D-gon inscribed in the disc, D/2 R^2 sin(2 pi/D)
+    exactly (1e-12), within 3e-5 of pi R^2 for D = 512."""
+    from ikopt.studies.workspace import reached_area
+
+    R, D = 0.3, 512
+    area = reached_area(_run_with_lengths(np.full(D, R)))
+    assert abs(area - 0.5 * D * R**2 * np.sin(2 * np.pi / D)) <= 1e-12 * R**2
+    assert abs(area - np.pi * R**2) <= 3e-5 * np.pi * R**2
+
+
+def test_workspaces_csv_area_is_the_shoelace_area_of_lines_csv_end_points(study):
+    """The study's reached_area_m2 of each workspace is the shoelace area of the end points in
+    lines.csv taken in angle order (relative 1e-9)."""
+    _, out, lines = study
+    with (out / "workspaces.csv").open(encoding="utf-8") as stream:
+        rows = list(csv.DictReader(stream))
+    assert len(rows) == 4
+    for row in rows:
+        own = [r for r in lines if (r["configuration"], r["method"])
+               == (row["configuration"], row["method"])]  # fmt: skip
+        own.sort(key=lambda r: float(r["angle"]))
+        points = np.array([[float(r["end_x"]), float(r["end_y"])] for r in own])
+        expected = shoelace(points)
+        assert abs(float(row["reached_area_m2"]) - expected) <= 1e-9 * expected, row["workspace"]
