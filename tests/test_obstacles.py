@@ -394,3 +394,92 @@ def test_self_collision_key_reaches_the_scene(tmp_path):
     problem = ikopt.load_problem(path)
     scene = problem.constraint("clearance").scene
     assert scene.self_collision and scene.describe()["self_collision"] is True
+
+
+# -- a post on the obstacle-free optimum's path: the clearance bound binds ---------------------
+VALIDATION = ROOT / "problems" / "validation_line.yaml"
+POST_CENTRE = [0.25, -0.15, 0.0]  # [m] beside link 2's sweep of the free optimum
+POST_SHORT = 0.005  # [m] the free optimum's clearance to the post: between 0 and the margin
+POST_MARGIN = 0.01  # [m]
+
+
+def _post_scene(radius: float, margin: float) -> Scene:
+    prims = [LinkPrimitive(f"link{i}", [0, 0, 0], 0.015, b=[b, 0, 0])
+             for i, b in ((1, 0.176), (2, 0.176), (3, 0.1375))]  # fmt: skip
+    return Scene([Sphere(POST_CENTRE, radius, name="post")], prims, margin=margin,
+                 tolerance=0.005)  # fmt: skip
+
+
+@functools.cache
+def post():
+    """The validation line (KE integral) and its IBGKP optimum, then a post whose radius leaves
+    that optimum exactly POST_SHORT from it (coal's node distance to a point post, minus
+    POST_SHORT), and the problem with the post and POST_MARGIN: the free optimum is infeasible
+    by POST_MARGIN - POST_SHORT, so the constrained optimum must hold the bound."""
+    from ikopt.constraints.clearance import ObstacleClearance
+
+    free = ikopt.load_problem(VALIDATION)
+    free_result = IbgkpPlanner(IbgkpSettings(**SHORT)).plan(free)
+    probe = ExactChecker(free.robot, _post_scene(1e-9, 0.0))
+    reach = min(probe.distances(q).min() for q in free_result.trajectory.q)
+    scene = _post_scene(reach - POST_SHORT, POST_MARGIN)
+    held = Problem("validation_line_post", free.robot, free.task, free.costs,
+                   (ObstacleClearance(scene),), free.initial, source=free.source)  # fmt: skip
+    return free, free_result, held, scene, ExactChecker(free.robot, scene)
+
+
+@functools.cache
+def post_result():
+    return IbgkpPlanner(IbgkpSettings(**SHORT)).plan(post()[2])
+
+
+def test_post_leaves_the_free_optimum_short_of_the_margin():
+    """Coal's node clearance of the free optimum to the post is POST_SHORT (1e-9 m)."""
+    _, free_result, _, _, checker = post()
+    nodes = min(checker.distances(q).min() for q in free_result.trajectory.q)
+    assert abs(nodes - POST_SHORT) <= 1e-9
+
+
+def test_post_constrained_optimum_holds_the_clearance_at_the_margin():
+    """The clearance constraint is active at the optimum: coal's smallest node clearance equals
+    the margin (1e-6 m), and the optimum costs more than the free one."""
+    _, free_result, _, _, checker = post()
+    r = post_result()
+    assert r.status.name == "SUCCESS"
+    nodes = min(checker.distances(q).min() for q in r.trajectory.q)
+    assert abs(nodes - POST_MARGIN) <= 1e-6
+    assert r.evaluation.objective > free_result.evaluation.objective
+
+
+def test_evaluation_reports_a_clearance_between_0_and_the_margin_as_a_violation():
+    """The free optimum on the post problem: its clearance violation is the margin minus coal's
+    node clearance (1e-9 m), and the clearance report gives that clearance."""
+    from ikopt.evaluation import evaluate
+
+    _, free_result, held, _, checker = post()
+    ev = evaluate(held, free_result.trajectory)
+    nodes = min(checker.distances(q).min() for q in free_result.trajectory.q)
+    assert abs(ev.violations["clearance"] - (POST_MARGIN - nodes)) <= 1e-9
+    summary = ev.summary()
+    assert summary["max_limit_violation"] >= POST_MARGIN - POST_SHORT - 1e-9
+    assert abs(summary["clearance"]["nodes"]["min_clearance_m"] - nodes) <= 1e-9
+
+
+def test_export_reports_a_clearance_between_0_and_the_margin_as_violated(tmp_path):
+    """The free optimum written as a result folder and exported against the post problem at
+    100 Hz: its clearance check is violated, its value coal's smallest clearance over the
+    resampled points (1e-9 m), between 0 and the margin."""
+    from ikopt.report.writer import write_result
+    from ikopt.results import export
+
+    free, free_result, held, _, checker = post()
+    folder = write_result(tmp_path / "free", free_result, free, {}, with_figures=False,
+                          with_view=False)  # fmt: skip
+    exported = export.export_result(folder, 100.0, problem=held)
+    check = next(c for c in exported.checks if c.quantity == "clearance")
+    sampled = min(checker.distances(q).min() for q in exported.q)
+    assert abs(check.value - sampled) <= 1e-9
+    assert 0.0 < check.value < POST_MARGIN
+    assert check.limit == POST_MARGIN and check.violated and not exported.ok
+    assert any("clearance" in line and "VIOLATED" in line
+               for line in export.summary_lines(exported))  # fmt: skip

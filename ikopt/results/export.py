@@ -16,9 +16,9 @@ tau(q, qd, qdd) plus the robot's viscous friction ``friction * qd``; torque and 
 checked on it (stricter than the planner's check when its cost ignores friction).
 
 The problem is rebuilt from the result folder (see :mod:`ikopt.results.folder`); every limit it
-enforces (joint position, velocity, torque, power) and the end-effector tracking error
-(Pinocchio forward kinematics against the task's reference) are re-checked at every resampled
-point; the worst value of each, when and at which joint, go to ``report.json``.
+enforces (joint position, velocity, torque, power, obstacle clearance) and the end-effector
+tracking error (Pinocchio forward kinematics against the task's reference) are re-checked at
+every resampled point; the worst value of each, when and at which joint, go to ``report.json``.
 
 Files written by :func:`write_export`: ``trajectory.csv`` (t, q, qd, qdd, tau per joint),
 ``joint_trajectory.json`` (the fields of a ROS ``trajectory_msgs/JointTrajectory``: ``header``
@@ -66,12 +66,15 @@ class Check:
     """The worst point of one checked quantity over the resampled trajectory.
 
     quantity: ``joint_position`` [rad], ``joint_velocity`` [rad/s], ``joint_torque`` [N m],
-    ``joint_power`` [W] or ``tracking_error`` [m]; value: the quantity there (signed, in its
-    unit; the error norm for tracking); limit: the bound it is compared with (signed: the
-    nearer position bound, or the bound with the value's sign), ``None`` when the problem does
-    not limit it; excess: value beyond the limit (``|value| - |limit|``, or the distance past
-    the position bound; negative = margin left), ``None`` without a limit; time [s] and joint of
-    the worst point (``joint`` is ``None`` for tracking); violated: excess above the tolerance.
+    ``joint_power`` [W], ``tracking_error`` [m] or, with obstacles, ``clearance`` [m]; value:
+    the quantity there (signed, in its unit; the error norm for tracking; the smallest
+    distance for clearance); limit: the bound it is compared with (signed: the nearer
+    position bound, or the bound with the value's sign; the scene's margin for clearance),
+    ``None`` when the problem does not limit it; excess: value beyond the limit (``|value| -
+    |limit|``, the distance past the position bound, or ``margin - clearance``; negative =
+    margin left), ``None`` without a limit; time [s] and joint of the worst point (``joint`` is
+    ``None`` for tracking, ``robot geometry/obstacle`` for clearance); violated: excess above
+    the tolerance.
     """
 
     quantity: str
@@ -317,7 +320,21 @@ def _checks(problem: Problem, t, q, qd, tau, limit_tol: float, track_tol: float)
     k = int(np.argmax(error))
     out.append(Check("tracking_error", float(error[k]), track_tol, float(error[k] - track_tol),
                      float(t[k]), None, bool(error[k] > track_tol)))  # fmt: skip
+    clearance = problem.constraint("clearance")
+    if clearance is not None:
+        out.append(_clearance_check(clearance, robot, t, q, limit_tol))
     return tuple(out)
+
+
+def _clearance_check(clearance, robot, t, q, tol) -> Check:
+    """The smallest clearance [m] of the constraint's rows over the resampled points against
+    their lower bound (the scene's margin): a clearance between 0 and the margin is violated."""
+    D = clearance.configuration_values(robot, q)
+    excess = clearance.bounds()[0] - D
+    k, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+    prim, obs = clearance.scene.pairs()[j]
+    return _check("clearance", D[k, j], clearance.bounds()[0][j], excess[k, j], t[k],
+                  f"{prim}/{obs}", tol)  # fmt: skip
 
 
 def _check(quantity, value, limit, excess, time, joint, tol) -> Check:
@@ -392,7 +409,7 @@ def write_export(exported: ExportedTrajectory, out_dir: str | Path | None = None
 def summary_lines(exported: ExportedTrajectory) -> list[str]:
     """Human-readable lines of the checks (what ``ikopt export`` prints)."""
     units = {"joint_position": "rad", "joint_velocity": "rad/s", "joint_torque": "N m",
-             "joint_power": "W", "tracking_error": "m"}  # fmt: skip
+             "joint_power": "W", "tracking_error": "m", "clearance": "m"}  # fmt: skip
     lines = [
         f"{exported.problem_name}: optimum {exported.optimum} of {exported.count} resampled at "
         f"{exported.rate:g} Hz ({len(exported.t)} points over {exported.t[-1]:g} s), cubic "
