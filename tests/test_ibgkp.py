@@ -290,6 +290,63 @@ def test_validation_line_best_agrees_across_seeds():
     assert (max(best) - min(best)) / min(best) <= SEED_RTOL, best
 
 
+# -- the final level: its grid, and every optimum below its coarse-level parent ---------------------
+@pytest.mark.parametrize("case", ["1a", "2a"])
+def test_returned_optima_are_on_the_final_levels_grid(case):
+    """Every returned trajectory has the final level's nodes: levels[-1] + 1 of them, a uniform
+    step duration / levels[-1] [s] (1e-12 s) ending at the duration, and every optimum's last
+    level record is the final level."""
+    cfg, res = solved(case)
+    levels = res.details["levels_intervals"]
+    n, duration = levels[-1], cfg.problem.task.duration
+    assert len(levels) >= 2
+    for traj in (res.trajectory, *res.optima):
+        assert len(traj.t) == n + 1, (len(traj.t), n + 1)
+        assert traj.q.shape[0] == n + 1
+        assert np.max(np.abs(np.diff(traj.t) - duration / n)) <= 1e-12
+        assert abs(traj.t[-1] - duration) <= 1e-12
+    for report in res.details["optima"]:
+        assert report["levels"][-1]["intervals"] == n
+
+
+@functools.cache
+def parents(case: str):
+    """The same IBGKP run stopped one level earlier (same settings and seed): the coarse-level
+    optima the final level refines, as (objective, trajectory)."""
+    cfg, res = solved(case)
+    levels = tuple(res.details["levels_intervals"][:-1])
+    settings = dataclasses.replace(cfg.settings, **REDUCED.get(case, {}), levels=levels)
+    coarse = make_planner(cfg.planner, settings, seed=cfg.seed).solve(cfg.problem)
+    return [(o["objective"], t) for o, t in zip(coarse.details["optima"], coarse.optima)]
+
+
+@pytest.mark.parametrize("case", ["1a", "2a"])
+def test_final_optima_are_below_their_coarse_level_parents(case):
+    """Each converged final optimum's objective is no greater than its coarse-level parent's
+    (the optimum its level history came from, found in the run stopped one level earlier by its
+    objective, 1e-9 relative), the parent interpolated onto the final grid as IBGKP's warm start
+    and evaluated by Pinocchio on the same problem; each final optimum has a parent."""
+    from ikopt.evaluation import JointTrajectory, evaluate
+    from ikopt.planners.ibgkp import interpolate
+
+    cfg, res = solved(case)
+    problem = cfg.problem
+    cyclic = problem.initial.kind is InitialKind.CYCLIC
+    candidates = parents(case)
+    for report, traj in converged_optima(res):
+        assert report["levels"][-1]["intervals"] == res.details["levels_intervals"][-1]
+        was = report["levels"][-2]["objective"]
+        match = [t for obj, t in candidates if abs(obj - was) <= 1e-9 * abs(was)]
+        assert match, f"optimum {report['rank']}: no coarse parent of objective {was}"
+        parent = match[0]
+        assert len(parent.t) < len(traj.t)
+        guess = interpolate(parent.q, parent.t, traj.t, cyclic)
+        on_final = evaluate(problem, JointTrajectory.from_positions(
+            traj.t, guess, problem.initial.zero_velocity, cyclic)).objective  # fmt: skip
+        final = evaluate(problem, traj).objective
+        assert final <= on_final, (report["rank"], final, on_final)
+
+
 # -- dense reference (slow: 14-27 s of CPU per case) -----------------------------------------------
 @pytest.mark.slow
 @pytest.mark.parametrize("case", DENSE_CASES)
