@@ -116,3 +116,163 @@ def test_orientation_inputs():
     assert_close(rotation.quaternion_matrix(q), R, 1e-14, "quaternion round trip")
     with pytest.raises(ValueError, match="not a unit quaternion"):
         rotation.quaternion_matrix([0.0, 0.0, 0.0, 2.0])
+
+
+# -- gaps found by mutation testing (docs/mutation-testing.md) ----------------------------------
+RJ_ANGLES = (0.0, 3e-6, 9e-6, 0.3, 0.9, 2.5)  # [rad]: zero, the series branch, the closed form
+
+
+def _axis_vectors(angles, seed: int = 8) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    axes = rng.normal(size=(len(angles), 3))
+    return np.asarray(angles)[:, None] * axes / np.linalg.norm(axes, axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize("angle", RJ_ANGLES)
+def test_right_jacobian_equals_pinocchio_at_every_angle(angle):
+    """Jr(w) is Pinocchio's Jexp3 (1e-12) from zero through the series branch (< 1e-5 rad) to
+    large angles."""
+    w = _axis_vectors([angle])[0]
+    assert_close(rotation.right_jacobian(w), pin.Jexp3(w), 1e-12, f"Jr at {angle} rad")
+
+
+def test_right_jacobian_series_branch_is_the_taylor_expansion():
+    """Below 1e-5 rad, Jr = I - b K + c K^2 with b, c the Taylor series of (1 - cos t)/t^2 and
+    (t - sin t)/t^3 to the next order (1e-15: the branch's coefficients are right)."""
+    w = _axis_vectors([9e-6])[0]
+    t2 = float(w @ w)
+    b = 0.5 - t2 / 24 + t2**2 / 720
+    c = 1 / 6 - t2 / 120 + t2**2 / 5040
+    K = rotation.skew(w)
+    assert_close(rotation.right_jacobian(w), np.eye(3) - b * K + c * K @ K, 1e-15, "Jr series")
+
+
+def test_right_jacobian_and_vee_are_batched_over_leading_axes():
+    """A (2, 3, 3) batch of rotation vectors: Jr and vee of each equal the one-at-a-time values
+    (1e-15)."""
+    W = _axis_vectors(RJ_ANGLES).reshape(2, 3, 3)
+    J = rotation.right_jacobian(W)
+    A = np.random.default_rng(2).normal(size=(2, 3, 3, 3))
+    V = rotation.vee(A)
+    assert J.shape == (2, 3, 3, 3) and V.shape == (2, 3, 3)
+    for i in range(2):
+        for j in range(3):
+            assert_close(J[i, j], rotation.right_jacobian(W[i, j]), 1e-15, "batched Jr")
+            a = A[i, j]
+            assert_close(V[i, j], [a[2, 1] - a[1, 2], a[0, 2] - a[2, 0], a[1, 0] - a[0, 1]],
+                         1e-15, "batched vee")  # fmt: skip
+
+
+@pytest.mark.parametrize("angle", RJ_ANGLES)
+def test_symbolic_exp3_equals_pinocchio(angle):
+    """sx_exp3 is Pinocchio's exp3 (1e-15) at zero, on the series branch (< 1e-5 rad) and on the
+    closed form."""
+    w = _axis_vectors([angle], seed=9)[0]
+    W = ca.SX.sym("w", 3)
+    f = ca.Function("exp3", [W], [rotation.sx_exp3(W)])
+    assert_close(np.asarray(f(w)), pin.exp3(w), 1e-15, f"sx_exp3 at {angle} rad")
+
+
+@pytest.mark.parametrize("x", [2.0, 2.0 + 4e-16])
+def test_symbolic_theta_over_sin_is_finite_at_pi(x):
+    """At theta = pi (x = 1 - cos theta = 2, and a rounding past it) g is finite: the closed
+    form's argument is clipped below 2."""
+    X = ca.SX.sym("x")
+    g = float(ca.Function("g", [X], [rotation.sx_theta_over_sin(X)])(x))
+    assert np.isfinite(g) and g > 1e5
+
+
+@pytest.mark.parametrize("bad", [[0.0, 0.0, 1.0], [0.0, 0.0, np.nan, 1.0]])
+def test_quaternion_of_the_wrong_shape_or_not_finite_is_refused_by_name(bad):
+    with pytest.raises(ValueError, match=r"^expected 4 finite numbers \(qx, qy, qz, qw\)$"):
+        rotation.quaternion_matrix(bad)
+
+
+@pytest.mark.parametrize("bad", [[0.0, 1.0], [0.0, np.inf, 1.0]])
+def test_rpy_of_the_wrong_shape_or_not_finite_is_refused_by_name(bad):
+    with pytest.raises(ValueError, match=r"^expected 3 finite angles \(roll, pitch, yaw\)$"):
+        rotation.rpy_matrix(bad)
+
+
+def test_rpy_accepts_integer_angles():
+    """Integer roll, pitch, yaw [rad] give the rotation of the same floats (1e-15)."""
+    assert_close(rotation.rpy_matrix([1, 0, -1]), pin.rpy.rpyToMatrix(1.0, 0.0, -1.0), 1e-15,
+                 "integer rpy")  # fmt: skip
+
+
+def test_quaternion_within_tolerance_of_unit_norm_is_normalised():
+    """A quaternion of norm 1 + 5e-7 (within the 1e-6 tolerance) gives the rotation of its
+    normalised self: orthonormal to 1e-14; a norm exactly the tolerance from 1 is accepted."""
+    unit = np.array([0.0, 0.0, 0.6, 0.8])
+    R = rotation.quaternion_matrix(unit * (1 + 5e-7))
+    assert_close(R.T @ R, np.eye(3), 1e-14, "orthonormal")
+    assert_close(R, pin.Quaternion(0.8, 0.0, 0.0, 0.6).toRotationMatrix(), 1e-14, "rotation")
+    rotation.quaternion_matrix([0.0, 0.0, 0.0, 1.5], tol=0.5)
+
+
+def test_matrix_quaternion_has_a_nonnegative_scalar_part():
+    """40 random rotations (Pinocchio's own quaternion has w < 0 for about a third): the
+    quaternion has w >= 0 and gives back the rotation (1e-14)."""
+    rng = np.random.default_rng(6)
+    negative = 0
+    for w in 2.0 * rng.normal(size=(40, 3)):
+        R = pin.exp3(w)
+        negative += pin.Quaternion(R).coeffs()[3] < 0
+        q = rotation.matrix_quaternion(R)
+        assert q[3] >= 0
+        x, y, z, s = q
+        assert_close(pin.Quaternion(s, x, y, z).toRotationMatrix(), R, 1e-14, "round trip")
+    assert negative > 0
+
+
+@pytest.mark.parametrize("angle", [0.0, 3e-7, 9e-7, 2e-6, 1.3])
+def test_exp3_equals_pinocchio_at_zero_and_on_the_series_branch(angle):
+    """exp3 is Pinocchio's exp3 (1e-15) at zero, on its series branch (< 1e-6 rad) and beyond,
+    one vector and a (2, 2, 3) batch of it."""
+    w = _axis_vectors([angle], seed=11)[0]
+    assert_close(rotation.exp3(w), pin.exp3(w), 1e-15, f"exp3 at {angle} rad")
+    batch = rotation.exp3(np.tile(w, (2, 2, 1)))
+    assert batch.shape == (2, 2, 3, 3)
+    assert_close(batch[1, 0], pin.exp3(w), 1e-15, "batched exp3")
+
+
+def _half_turns(count: int, seed: int = 1) -> np.ndarray:
+    """Rotations by exactly pi, R = 2 n n^T - I, about random unit axes n."""
+    rng = np.random.default_rng(seed)
+    n = rng.normal(size=(count, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    return 2 * n[:, :, None] * n[:, None, :] - np.eye(3)
+
+
+def test_batched_log3_at_half_turns_equals_pinocchio():
+    """Half turns whose trace rounds below -1 (x = (3 - tr R)/2 past 2) and near-pi rotations
+    in a (2, 3, 3, 3) batch: every rotation vector equals Pinocchio's log3 (1e-12 rad)."""
+    R = _half_turns(6)
+    assert np.any(np.trace(R, axis1=1, axis2=2) < -1.0)  # the rounding the clip is there for
+    near = np.array([pin.exp3(w) for w in _axis_vectors([np.pi - 1e-3, np.pi - 0.05, 1.0,
+                                                          0.2, np.pi - 1e-6, 3.0], seed=4)])  # fmt: skip
+    batch = np.concatenate([R, near]).reshape(2, 3, 2, 3, 3)[:, :, 0]
+    W = rotation.log3(batch)
+    assert W.shape == (2, 3, 3)
+    for i in range(2):
+        for j in range(3):
+            expected = pin.log3(batch[i, j])
+            got = W[i, j]
+            if np.linalg.norm(expected) > np.pi - 1e-9:  # a half turn: w and -w are both right
+                got = got if got @ expected > 0 else -got
+            assert_close(got, expected, 1e-12, f"log3 [{i}, {j}]")
+
+
+def test_log3_of_an_integer_matrix():
+    """An integer rotation matrix (a quarter turn about z) has the rotation vector (0, 0, pi/2)
+    (1e-15 rad)."""
+    R = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1]])
+    assert_close(rotation.log3(R), [0.0, 0.0, np.pi / 2], 1e-15, "log3 of ints")
+
+
+@pytest.mark.parametrize("x", [2.0, 2.0 + 4e-16])
+def test_theta_over_sin_is_finite_at_pi(x):
+    """g(x) at theta = pi (x = 2, and a rounding past it) is finite and large (the closed
+    form's argument is kept below 2)."""
+    g = float(rotation.theta_over_sin(np.array(x)))
+    assert np.isfinite(g) and g > 1e6

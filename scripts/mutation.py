@@ -1,0 +1,289 @@
+"""Mutation testing of the numerical core with mutmut, one module at a time.
+
+Each module of :data:`MODULES` is its source files and the fast test files that exercise them
+(the default selection, ``-m 'not slow'``). For every module this script copies the source tree
+into a scratch folder (the work tree is never written into), writes the module's mutmut settings
+into that copy's ``pyproject.toml`` (the ``[tool.mutmut]`` section of the repository with
+``only_mutate`` and the test files of the module), runs ``mutmut run`` there and reads back every
+mutant's status. Mutants listed in ``tests/mutation_equivalents.txt`` (name, then the reason)
+are counted as equivalent. The table by module goes into ``docs/mutation-testing.md`` and the
+counts of every module run so far into ``scripts/mutation_results.json`` (a module not run this
+time keeps its last row).
+
+    python scripts/mutation.py                      # every module (hours on 2 cores)
+    python scripts/mutation.py costs constraints    # some modules
+    python scripts/mutation.py --ci                 # the fixed CI sample: fails on a survivor
+    python scripts/mutation.py --list               # the modules and their test files
+    python scripts/mutation.py --rerun costs        # costs' survivors again, on the current tests
+
+Score = (killed + timeout) / (mutants - equivalent); mutants no selected test reaches ("no
+tests") count as not killed. Exit status 1 when a module scores below ``--target`` (90 %) or,
+with ``--ci``, when a sampled mutant survives.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from _report import ROOT, commit, machine, write_section
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+EQUIVALENTS = ROOT / "tests" / "mutation_equivalents.txt"
+RESULTS = ROOT / "scripts" / "mutation_results.json"
+DOC = ROOT / "docs" / "mutation-testing.md"
+COPY = ("ikopt", "tests", "problems", "configs", "examples", "pyproject.toml")
+
+
+@dataclass(frozen=True)
+class Module:
+    """Source files to mutate (globs relative to the root) and the test files run on them."""
+
+    sources: tuple[str, ...]
+    tests: tuple[str, ...]
+
+
+MODULES: dict[str, Module] = {
+    "costs": Module(("ikopt/costs/*",),
+                    ("tests/test_costs.py", "tests/test_actuators.py")),
+    "constraints": Module(("ikopt/constraints/*",),
+                          ("tests/test_constraints.py", "tests/test_actuators.py",
+                           "tests/test_obstacles.py")),
+    "rotation": Module(("ikopt/task/rotation.py",),
+                       ("tests/test_rotation.py", "tests/test_spatial_tasks.py")),
+    "evaluation": Module(("ikopt/evaluation.py",),
+                         ("tests/test_evaluation.py", "tests/test_obstacles.py")),
+    "export": Module(("ikopt/results/export.py",),
+                     ("tests/test_export.py", "tests/test_obstacles.py")),
+    "workspace": Module(("ikopt/studies/workspace.py",), ("tests/test_workspace.py",)),
+    "tasks": Module(("ikopt/task/base.py", "ikopt/task/orientation.py", "ikopt/task/planar_task.py",
+                     "ikopt/task/pose_task.py", "ikopt/task/position_axis_task.py",
+                     "ikopt/task/position_task.py", "ikopt/task/profile.py",
+                     "ikopt/task/projection.py", "ikopt/task/trajectory.py",
+                     "ikopt/task/waypoints.py"),
+                    ("tests/test_spatial_tasks.py", "tests/test_trajectory.py",
+                     "tests/test_waypoints.py", "tests/test_projection.py")),
+    "model": Module(("ikopt/model/*",),
+                    ("tests/test_symbolic.py", "tests/test_actuators.py", "tests/test_batch.py",
+                     "tests/test_cache.py", "tests/test_floating.py")),
+    "transcription": Module(("ikopt/transcription/*",),
+                            ("tests/test_transcription.py", "tests/test_spline.py",
+                             "tests/test_final_condition.py")),
+    "planners": Module(("ikopt/planners/*",),
+                       ("tests/test_ibgkp.py", "tests/test_variational.py",
+                        "tests/test_planner_local.py")),
+    "studies": Module(("ikopt/studies/pareto.py", "ikopt/studies/campaign.py",
+                       "ikopt/studies/correlation.py"),
+                      ("tests/test_pareto.py", "tests/test_campaign.py",
+                       "tests/test_correlation.py")),
+}  # fmt: skip
+
+#: The CI sample: small modules whose mutants and tests take about three minutes on one core.
+CI_MODULES = ("rotation",)
+
+
+def mutmut_section(module: Module) -> str:
+    """The ``[tool.mutmut]`` section of the repository with this module's files and tests."""
+    base = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    cfg = dict(base.get("tool", {}).get("mutmut", {}))
+    cfg["only_mutate"] = list(module.sources)
+    cfg["pytest_add_cli_args_test_selection"] = list(module.tests)
+    lines = ["[tool.mutmut]"] + [f"{k} = {json.dumps(v)}" for k, v in cfg.items()]
+    return "\n".join(lines) + "\n"
+
+
+def prepare(name: str, module: Module, work: Path) -> Path:
+    """A scratch copy of the tree for one module, its pyproject holding the module's section."""
+    scratch = work / name
+    if scratch.exists():
+        shutil.rmtree(scratch)
+    scratch.mkdir(parents=True)
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
+    for item in COPY:
+        src = ROOT / item
+        if src.is_dir():
+            shutil.copytree(src, scratch / item, ignore=ignore)
+        else:
+            shutil.copy2(src, scratch / item)
+    text = (scratch / "pyproject.toml").read_text(encoding="utf-8")
+    text = re.sub(r"\n\[tool\.mutmut\]\n(?:(?!\n\[).)*", "\n", text, flags=re.S)
+    (scratch / "pyproject.toml").write_text(text.rstrip() + "\n\n" + mutmut_section(module),
+                                            encoding="utf-8")  # fmt: skip
+    return scratch
+
+
+def mutmut_env() -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["OPENBLAS_NUM_THREADS"] = "1"
+    return env
+
+
+def mutmut(scratch: Path, *args: str, log: Path | None = None) -> subprocess.CompletedProcess:
+    exe = [sys.executable, "-m", "mutmut", *args]
+    if log is None:
+        return subprocess.run(exe, cwd=scratch, env=mutmut_env(), capture_output=True, text=True)
+    with log.open("w", encoding="utf-8") as out:
+        return subprocess.run(exe, cwd=scratch, env=mutmut_env(), stdout=out,
+                              stderr=subprocess.STDOUT, text=True)  # fmt: skip
+
+
+def statuses(scratch: Path) -> dict[str, str]:
+    """Every mutant's status (killed, survived, timeout, no tests, ...) from ``mutmut results``."""
+    out = mutmut(scratch, "results", "--all", "true").stdout
+    found = {}
+    for line in out.splitlines():
+        name, sep, status = line.strip().rpartition(": ")
+        if sep and "__mutmut_" in name:
+            found[name] = status
+    return found
+
+
+def equivalents() -> dict[str, str]:
+    """Listed equivalent mutants: name -> reason (``name  # reason`` per line)."""
+    out = {}
+    if EQUIVALENTS.exists():
+        for line in EQUIVALENTS.read_text(encoding="utf-8").splitlines():
+            name, _, reason = line.partition("#")
+            if name.strip():
+                out[name.strip()] = reason.strip()
+    return out
+
+
+@dataclass
+class Row:
+    module: str
+    mutants: int
+    killed: int
+    survived: int
+    no_tests: int
+    timeout: int
+    equivalent: int
+    score: float  # [%]
+    seconds: float
+    survivors: list[str]
+
+    @staticmethod
+    def of(name: str, found: dict[str, str], equiv: dict[str, str], seconds: float) -> Row:
+        count = {}
+        survivors = []
+        for mutant, status in found.items():
+            key = "equivalent" if mutant in equiv and status != "killed" else status
+            count[key] = count.get(key, 0) + 1
+            if key in ("survived", "no tests", "suspicious"):
+                survivors.append(f"{mutant}: {status}")
+        killed, timeout = count.get("killed", 0), count.get("timeout", 0)
+        eq = count.get("equivalent", 0)
+        scored = len(found) - eq
+        score = 100.0 * (killed + timeout) / scored if scored else 100.0
+        return Row(name, len(found), killed, count.get("survived", 0) + count.get("suspicious", 0),
+                   count.get("no tests", 0), timeout, eq, round(score, 1), round(seconds),
+                   sorted(survivors))  # fmt: skip
+
+
+def rerun_names(scratch: Path) -> list[str]:
+    """The mutants of an earlier run in ``scratch`` that were not killed (survived, no tests,
+    suspicious, timeout), with the current tests copied into it first."""
+    shutil.copytree(ROOT / "tests", scratch / "tests", dirs_exist_ok=True,
+                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))  # fmt: skip
+    return [m for m, status in statuses(scratch).items() if status != "killed"]
+
+
+def run_module(name: str, work: Path, jobs: int, rerun: bool = False, before: float = 0.0) -> Row:
+    """One module's mutmut run; ``rerun``: only its mutants not killed last time (the scratch
+    copy of that run kept, the current tests copied in), its time added to ``before`` [s]."""
+    module = MODULES[name]
+    scratch = work / name
+    names = rerun_names(scratch) if rerun and (scratch / "mutants").is_dir() else None
+    if names is None:
+        scratch, before = prepare(name, module, work), 0.0
+    start = time.perf_counter()
+    if names != []:
+        mutmut(scratch, "run", "--max-children", str(jobs), *(names or ()),
+               log=scratch / ("rerun.log" if names else "run.log"))  # fmt: skip
+    seconds = before + time.perf_counter() - start
+    found = statuses(scratch)
+    if not found:
+        raise SystemExit(f"{name}: mutmut produced no results; see {scratch / 'run.log'}")
+    return Row.of(name, found, equivalents(), seconds)
+
+
+def table(rows: dict[str, dict]) -> str:
+    head = ("| module | source files | test files | mutants | killed | survived | no tests | "
+            "timeout | equivalent | score | time [s] |\n"
+            "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")  # fmt: skip
+    body = []
+    for name in MODULES:
+        r = rows.get(name)
+        m = MODULES[name]
+        files = ", ".join(f"`{s}`" for s in m.sources)
+        tests = ", ".join(f"`{Path(t).name}`" for t in m.tests)
+        if r is None:
+            body.append(f"| {name} | {files} | {tests} | not run | | | | | | | |")
+            continue
+        body.append(f"| {name} | {files} | {tests} | {r['mutants']} | {r['killed']} | "
+                    f"{r['survived']} | {r['no_tests']} | {r['timeout']} | {r['equivalent']} | "
+                    f"{r['score']:.1f} % | {r['seconds']} |")  # fmt: skip
+    return head + "\n" + "\n".join(body)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("modules", nargs="*", help=f"modules to run (default: all of {list(MODULES)})")
+    ap.add_argument("--ci", action="store_true", help=f"the CI sample {CI_MODULES}; no report")
+    ap.add_argument("--list", action="store_true", help="print the modules and exit")
+    ap.add_argument("--rerun", action="store_true",
+                    help="only the mutants a module's last run did not kill, on the current tests")
+    ap.add_argument("--jobs", type=int, default=1, help="mutants tested at once (default 1)")
+    ap.add_argument("--target", type=float, default=90.0, help="lowest score [%%] that passes")
+    ap.add_argument("--work", type=Path, default=Path("/tmp/ikopt-mutation"),
+                    help="scratch folder (one copy of the tree per module)")  # fmt: skip
+    args = ap.parse_args(argv)
+    if args.list:
+        for name, m in MODULES.items():
+            print(f"{name}: {' '.join(m.sources)} <- {' '.join(m.tests)}")
+        return 0
+    chosen = list(CI_MODULES) if args.ci else (args.modules or list(MODULES))
+    unknown = [m for m in chosen if m not in MODULES]
+    if unknown:
+        print(f"command line: modules = {unknown}: unknown (one of {list(MODULES)})",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    rows = json.loads(RESULTS.read_text(encoding="utf-8")) if RESULTS.exists() else {}
+    failed = []
+    for name in chosen:
+        before = rows.get(name, {}).get("seconds", 0.0)
+        row = run_module(name, args.work, args.jobs, args.rerun and not args.ci, before)
+        print(f"{name}: {row.mutants} mutants, {row.killed} killed, {row.survived} survived, "
+              f"{row.no_tests} no tests, {row.timeout} timeout, {row.equivalent} equivalent: "
+              f"{row.score:.1f} % in {row.seconds} s", flush=True)  # fmt: skip
+        for s in row.survivors:
+            print(f"  {s}")
+        if (args.ci and row.survivors) or row.score < args.target:
+            failed.append(name)
+        if not args.ci:  # read again: another run may have written its module meanwhile
+            rows = json.loads(RESULTS.read_text(encoding="utf-8")) if RESULTS.exists() else {}
+            rows[name] = asdict(row)
+            RESULTS.write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
+    if not args.ci:
+        body = (f"Generated by `python scripts/mutation.py` (mutmut) at commit {commit()} on "
+                f"{machine()}.\n\n{table(rows)}")  # fmt: skip
+        write_section(DOC, "mutation-table", body)
+    if failed:
+        print(f"below target or with survivors: {failed}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
