@@ -32,6 +32,7 @@ import subprocess
 import sys
 import time
 from dataclasses import asdict, dataclass
+from fnmatch import fnmatch
 from pathlib import Path
 
 from _report import ROOT, commit, machine, write_section
@@ -90,8 +91,12 @@ MODULES: dict[str, Module] = {
                        "tests/test_correlation.py")),
 }  # fmt: skip
 
-#: The CI sample: small modules whose mutants and tests take about three minutes on one core.
-CI_MODULES = ("rotation",)
+#: The CI sample: every mutant of a few functions of the rotation numerics (the right Jacobian
+#: of exp3, exp3 and vee, numeric and symbolic), tested by tests/test_rotation.py alone: about
+#: 120 mutants, a few minutes on one core. Any survivor not listed as equivalent fails it.
+CI_MODULE = Module(("ikopt/task/rotation.py",), ("tests/test_rotation.py",))
+CI_SAMPLE = ("ikopt.task.rotation.x_right_jacobian__mutmut_*", "ikopt.task.rotation.x_exp3__mutmut_*",
+             "ikopt.task.rotation.x_vee__mutmut_*", "ikopt.task.rotation.x_sx_exp3__mutmut_*")
 
 
 def mutmut_section(module: Module) -> str:
@@ -200,12 +205,15 @@ def rerun_names(scratch: Path) -> list[str]:
     return [m for m, status in statuses(scratch).items() if status != "killed"]
 
 
-def run_module(name: str, work: Path, jobs: int, rerun: bool = False, before: float = 0.0) -> Row:
+def run_module(name: str, work: Path, jobs: int, rerun: bool = False, before: float = 0.0,
+               module: Module | None = None, names: list[str] | None = None) -> Row:
     """One module's mutmut run; ``rerun``: only its mutants not killed last time (the scratch
-    copy of that run kept, the current tests copied in), its time added to ``before`` [s]."""
-    module = MODULES[name]
+    copy of that run kept, the current tests copied in), its time added to ``before`` [s];
+    ``names``: only the mutants matching these patterns."""
+    module = module or MODULES[name]
     scratch = work / name
-    names = rerun_names(scratch) if rerun and (scratch / "mutants").is_dir() else None
+    if rerun and (scratch / "mutants").is_dir():
+        names = rerun_names(scratch)
     if names is None:
         scratch, before = prepare(name, module, work), 0.0
     start = time.perf_counter()
@@ -214,6 +222,8 @@ def run_module(name: str, work: Path, jobs: int, rerun: bool = False, before: fl
                log=scratch / ("rerun.log" if names else "run.log"))  # fmt: skip
     seconds = before + time.perf_counter() - start
     found = statuses(scratch)
+    if names:
+        found = {m: v for m, v in found.items() if any(fnmatch(m, p) for p in names)}
     if not found:
         raise SystemExit(f"{name}: mutmut produced no results; see {scratch / 'run.log'}")
     return Row.of(name, found, equivalents(), seconds)
@@ -241,7 +251,7 @@ def table(rows: dict[str, dict]) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("modules", nargs="*", help=f"modules to run (default: all of {list(MODULES)})")
-    ap.add_argument("--ci", action="store_true", help=f"the CI sample {CI_MODULES}; no report")
+    ap.add_argument("--ci", action="store_true", help="the fixed CI sample; no report")
     ap.add_argument("--list", action="store_true", help="print the modules and exit")
     ap.add_argument("--rerun", action="store_true",
                     help="only the mutants a module's last run did not kill, on the current tests")
@@ -254,7 +264,14 @@ def main(argv: list[str] | None = None) -> int:
         for name, m in MODULES.items():
             print(f"{name}: {' '.join(m.sources)} <- {' '.join(m.tests)}")
         return 0
-    chosen = list(CI_MODULES) if args.ci else (args.modules or list(MODULES))
+    if args.ci:
+        row = run_module("ci", args.work, args.jobs, module=CI_MODULE, names=list(CI_SAMPLE))
+        print(f"CI sample: {row.mutants} mutants, {row.killed} killed, {row.survived} survived, "
+              f"{row.equivalent} equivalent: {row.score:.1f} % in {row.seconds} s")  # fmt: skip
+        for s in row.survivors:
+            print(f"  {s}")
+        return 1 if row.survivors else 0
+    chosen = args.modules or list(MODULES)
     unknown = [m for m in chosen if m not in MODULES]
     if unknown:
         print(f"command line: modules = {unknown}: unknown (one of {list(MODULES)})",
@@ -264,19 +281,19 @@ def main(argv: list[str] | None = None) -> int:
     failed = []
     for name in chosen:
         before = rows.get(name, {}).get("seconds", 0.0)
-        row = run_module(name, args.work, args.jobs, args.rerun and not args.ci, before)
+        row = run_module(name, args.work, args.jobs, args.rerun, before)
         print(f"{name}: {row.mutants} mutants, {row.killed} killed, {row.survived} survived, "
               f"{row.no_tests} no tests, {row.timeout} timeout, {row.equivalent} equivalent: "
               f"{row.score:.1f} % in {row.seconds} s", flush=True)  # fmt: skip
         for s in row.survivors:
             print(f"  {s}")
-        if (args.ci and row.survivors) or row.score < args.target:
+        if row.score < args.target:
             failed.append(name)
-        if not args.ci:  # read again: another run may have written its module meanwhile
-            rows = json.loads(RESULTS.read_text(encoding="utf-8")) if RESULTS.exists() else {}
-            rows[name] = asdict(row)
-            RESULTS.write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
-    if not args.ci:
+        # read again: another run may have written its module meanwhile
+        rows = json.loads(RESULTS.read_text(encoding="utf-8")) if RESULTS.exists() else {}
+        rows[name] = asdict(row)
+        RESULTS.write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
+    if chosen:
         body = (f"Generated by `python scripts/mutation.py` (mutmut) at commit {commit()} on "
                 f"{machine()}.\n\n{table(rows)}")  # fmt: skip
         write_section(DOC, "mutation-table", body)

@@ -158,3 +158,70 @@ def test_case_3c_torque_constraint_includes_friction_numerically():
 def test_unconstrained_cases_have_no_path_constraints(case):
     """Cases without velocity, torque or power limits get an empty list (exact)."""
     assert load_problem(GLOBAL / f"{case}.yaml").path_constraints() == []
+
+
+# -- gaps found by mutation testing (docs/mutation-testing.md) ----------------------------------
+@pytest.mark.parametrize("friction", (False, True))
+def test_power_limit_values_are_rnea_times_qd_numerically(friction):
+    """The evaluation's values of JointPowerLimit: (rnea [+ friction qd]) * qd per finite row,
+    from Pinocchio (1e-10), and its violation the largest excess over the limit."""
+    from ikopt.model.series import NodeSeries
+
+    robot = friction_robot()
+    c = JointPowerLimit(PLANAR_LIMIT, friction)
+    q, qd, qdd = states(robot, 5)
+    tau = rnea(robot, q, qd, qdd) + (robot.friction * qd if friction else 0.0)
+    series = NodeSeries(robot, q, qd, qdd)
+    expected = (tau * qd)[:, [0, 2]]
+    assert_close(c.values(series), expected, TOL, "power values")
+    excess = np.abs(expected) - PLANAR_LIMIT[[0, 2]]
+    assert abs(c.violation(series) - max(excess.max(), 0.0)) <= 1e-10
+
+
+def test_joint_bound_describes_kind_unit_limit_and_friction():
+    """describe(): kind, unit, the limit per joint with None where unlimited, friction; repr
+    names the class and the limits."""
+    c = JointTorqueLimit(PLANAR_LIMIT, friction=True)
+    assert c.describe() == {"kind": "joint_torque", "unit": "N m", "limit": [1.5, None, 0.25],
+                            "friction": True}  # fmt: skip
+    assert JointVelocityLimit([2.0, 3.0]).describe() == {
+        "kind": "joint_velocity", "unit": "rad/s", "limit": [2.0, 3.0], "friction": False}  # fmt: skip
+    assert repr(c) == "JointTorqueLimit([1.5, inf, 0.25])"
+
+
+def test_constraint_describes_its_finite_bounds():
+    """The base describe(): kind, unit, lower and upper bounds with None where infinite."""
+    from ikopt.constraints import JointPositionLimit
+
+    c = JointPositionLimit([-1.0, -np.inf], [2.0, np.inf])
+    assert c.describe() == {"kind": "joint_position", "unit": "rad", "lower": [-1.0, None],
+                            "upper": [2.0, None]}  # fmt: skip
+
+
+def test_motor_bound_describes_its_smoothing_and_scheme():
+    """A motor limit's describe(): kind, unit, limit, the smoothing velocity [rad/s] and the
+    central scheme, and no friction key (the motor model has its own)."""
+    from ikopt.constraints import MotorCurrentLimit, MotorVoltageLimit
+    from ikopt.model.actuators import Smoothing
+
+    c = MotorCurrentLimit([4.0, np.inf, 2.5], Smoothing(velocity=0.02))
+    assert c.describe() == {"kind": "motor_current", "unit": "A", "limit": [4.0, None, 2.5],
+                            "smoothing_velocity_rad_s": 0.02, "scheme": "central"}  # fmt: skip
+    v = MotorVoltageLimit([24.0, 24.0, 24.0]).describe()
+    assert (v["kind"], v["unit"], v["smoothing_velocity_rad_s"]) == ("motor_voltage", "V", 1e-2)
+
+
+def test_clearance_describes_its_rows_and_scene():
+    """ObstacleClearance.describe(): kind, unit, one row per primitive-obstacle pair and the
+    scene's own description; repr counts obstacles and primitives and gives the margin."""
+    from ikopt.constraints import ObstacleClearance
+    from ikopt.scene import LinkPrimitive, Scene, Sphere
+
+    prims = [LinkPrimitive("link1", [0, 0, 0], 0.02, b=[0.176, 0, 0]),
+             LinkPrimitive("link2", [0, 0, 0], 0.02, b=[0.176, 0, 0])]  # fmt: skip
+    obstacles = [Sphere([0.3, 0.3, 0.0], 0.05, name="a"), Sphere([-0.3, 0.3, 0.0], 0.05, name="b")]
+    scene = Scene(obstacles, prims, margin=0.01, tolerance=0.005)
+    c = ObstacleClearance(scene)
+    assert c.describe() == {"kind": "clearance", "unit": "m", "rows": 4,
+                            "scene": scene.describe()}  # fmt: skip
+    assert repr(c) == "ObstacleClearance(2 obstacles, 2 primitives, margin 0.01 m)"
