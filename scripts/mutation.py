@@ -57,8 +57,12 @@ class Module:
 
 
 MODULES: dict[str, Module] = {
-    "costs": Module(("ikopt/costs/*",),
-                    ("tests/test_costs.py", "tests/test_actuators.py")),
+    "costs": Module(("ikopt/costs/base.py", "ikopt/costs/kinetic_energy.py",
+                     "ikopt/costs/squared_torque.py", "ikopt/costs/positive_work.py",
+                     "ikopt/costs/copper_losses.py"),
+                    ("tests/test_costs.py",)),
+    "motor-costs": Module(("ikopt/costs/motor.py", "ikopt/costs/electrical_energy.py"),
+                          ("tests/test_costs.py", "tests/test_actuators.py")),
     "constraints": Module(("ikopt/constraints/*",),
                           ("tests/test_constraints.py", "tests/test_actuators.py",
                            "tests/test_obstacles.py")),
@@ -177,12 +181,14 @@ class Row:
     equivalent: int
     score: float  # [%]
     seconds: float
-    survivors: list[str]
+    survivors: list[str]  # not killed and not listed as equivalent: "name: status"
+    not_killed: list[str]  # every mutant not killed, equivalents too: "name: status"
 
     @staticmethod
     def of(name: str, found: dict[str, str], equiv: dict[str, str], seconds: float) -> Row:
         count = {}
         survivors = []
+        not_killed = sorted(f"{m}: {v}" for m, v in found.items() if v != "killed")
         for mutant, status in found.items():
             key = "equivalent" if mutant in equiv and status != "killed" else status
             count[key] = count.get(key, 0) + 1
@@ -194,35 +200,34 @@ class Row:
         score = 100.0 * (killed + timeout) / scored if scored else 100.0
         return Row(name, len(found), killed, count.get("survived", 0) + count.get("suspicious", 0),
                    count.get("no tests", 0), timeout, eq, round(score, 1), round(seconds),
-                   sorted(survivors))  # fmt: skip
+                   sorted(survivors), not_killed)  # fmt: skip
 
 
-def rerun_names(scratch: Path) -> list[str]:
-    """The mutants of an earlier run in ``scratch`` that were not killed (survived, no tests,
-    suspicious, timeout), with the current tests copied into it first."""
-    shutil.copytree(ROOT / "tests", scratch / "tests", dirs_exist_ok=True,
-                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))  # fmt: skip
-    return [m for m, status in statuses(scratch).items() if status != "killed"]
-
-
-def run_module(name: str, work: Path, jobs: int, rerun: bool = False, before: float = 0.0,
+def run_module(name: str, work: Path, jobs: int, last: dict | None = None,
                module: Module | None = None, names: list[str] | None = None) -> Row:
-    """One module's mutmut run; ``rerun``: only its mutants not killed last time (the scratch
-    copy of that run kept, the current tests copied in), its time added to ``before`` [s];
-    ``names``: only the mutants matching these patterns."""
+    """One module's mutmut run in a fresh scratch copy (``names``: only the mutants matching
+    these patterns). With ``last`` (the module's row of the previous run, whose scratch copy is
+    kept): only the mutants that run did not kill, on the current tests copied in; the others
+    keep their verdict (killed: tests are added to, not weakened), and the time adds up."""
     module = module or MODULES[name]
     scratch = work / name
-    if rerun and (scratch / "mutants").is_dir():
-        names = rerun_names(scratch)
-    if names is None:
-        scratch, before = prepare(name, module, work), 0.0
+    before, earlier = 0.0, None
+    if last is not None and (scratch / "mutants").is_dir():
+        earlier = dict(s.rsplit(": ", 1) for s in last["not_killed"])
+        names, before = list(earlier), last["seconds"]
+        shutil.copytree(ROOT / "tests", scratch / "tests", dirs_exist_ok=True,
+                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))  # fmt: skip
+    else:
+        scratch = prepare(name, module, work)
     start = time.perf_counter()
     if names != []:
         mutmut(scratch, "run", "--max-children", str(jobs), *(names or ()),
-               log=scratch / ("rerun.log" if names else "run.log"))  # fmt: skip
+               log=scratch / ("rerun.log" if earlier is not None else "run.log"))  # fmt: skip
     seconds = before + time.perf_counter() - start
     found = statuses(scratch)
-    if names:
+    if earlier is not None:  # mutmut marks "not checked" what the changed tests reach
+        found = {m: v if m in earlier else "killed" for m, v in found.items()}
+    elif names:
         found = {m: v for m, v in found.items() if any(fnmatch(m, p) for p in names)}
     if not found:
         raise SystemExit(f"{name}: mutmut produced no results; see {scratch / 'run.log'}")
@@ -280,8 +285,8 @@ def main(argv: list[str] | None = None) -> int:
     rows = json.loads(RESULTS.read_text(encoding="utf-8")) if RESULTS.exists() else {}
     failed = []
     for name in chosen:
-        before = rows.get(name, {}).get("seconds", 0.0)
-        row = run_module(name, args.work, args.jobs, args.rerun, before)
+        last = rows.get(name) if args.rerun else None
+        row = run_module(name, args.work, args.jobs, last)
         print(f"{name}: {row.mutants} mutants, {row.killed} killed, {row.survived} survived, "
               f"{row.no_tests} no tests, {row.timeout} timeout, {row.equivalent} equivalent: "
               f"{row.score:.1f} % in {row.seconds} s", flush=True)  # fmt: skip

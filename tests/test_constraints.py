@@ -225,3 +225,29 @@ def test_clearance_describes_its_rows_and_scene():
     assert c.describe() == {"kind": "clearance", "unit": "m", "rows": 4,
                             "scene": scene.describe()}  # fmt: skip
     assert repr(c) == "ObstacleClearance(2 obstacles, 2 primitives, margin 0.01 m)"
+
+
+def test_torque_limit_values_include_friction_numerically():
+    """JointTorqueLimit(friction=True).values: rnea + friction qd from Pinocchio (1e-10)."""
+    from ikopt.model.series import NodeSeries
+
+    robot = friction_robot()
+    assert np.any(robot.friction != 0)
+    q, qd, qdd = states(robot, 6)
+    series = NodeSeries(robot, q, qd, qdd)
+    expected = (rnea(robot, q, qd, qdd) + robot.friction * qd)[:, [0, 2]]
+    assert_close(JointTorqueLimit(PLANAR_LIMIT, True).values(series), expected, TOL, "torque")
+
+
+def test_position_limit_refuses_lower_above_upper_and_accepts_equal_bounds():
+    """lower > upper on a joint is a TaskError naming the lower bounds; lower == upper (a locked
+    joint) is accepted; integer bounds are kept as floats [rad]."""
+    from ikopt.constraints import JointPositionLimit
+    from ikopt.errors import TaskError
+
+    with pytest.raises(TaskError, match=r"^joint_position: lower = \[0\.0, 2\.0\]: above upper$"):
+        JointPositionLimit([0.0, 2.0], [1.0, 1.0])
+    locked = JointPositionLimit([0.5, -1.0], [0.5, 1.0])
+    assert locked.bounds()[0].tolist() == [0.5, -1.0]
+    ints = JointPositionLimit([-1, 0], [2, 3])
+    assert ints.lower.dtype == np.float64 and ints.upper.dtype == np.float64

@@ -246,16 +246,16 @@ def _half_turns(count: int, seed: int = 1) -> np.ndarray:
 
 def test_batched_log3_at_half_turns_equals_pinocchio():
     """Half turns whose trace rounds below -1 (x = (3 - tr R)/2 past 2) and near-pi rotations
-    in a (2, 3, 3, 3) batch: every rotation vector equals Pinocchio's log3 (1e-12 rad)."""
+    in a (2, 6, 3, 3) batch: every rotation vector equals Pinocchio's log3 (1e-12 rad)."""
     R = _half_turns(6)
     assert np.any(np.trace(R, axis1=1, axis2=2) < -1.0)  # the rounding the clip is there for
     near = np.array([pin.exp3(w) for w in _axis_vectors([np.pi - 1e-3, np.pi - 0.05, 1.0,
                                                           0.2, np.pi - 1e-6, 3.0], seed=4)])  # fmt: skip
-    batch = np.concatenate([R, near]).reshape(2, 3, 2, 3, 3)[:, :, 0]
+    batch = np.concatenate([R, near]).reshape(2, 6, 3, 3)
     W = rotation.log3(batch)
-    assert W.shape == (2, 3, 3)
+    assert W.shape == (2, 6, 3)
     for i in range(2):
-        for j in range(3):
+        for j in range(6):
             expected = pin.log3(batch[i, j])
             got = W[i, j]
             if np.linalg.norm(expected) > np.pi - 1e-9:  # a half turn: w and -w are both right
