@@ -198,3 +198,83 @@ def test_kinetic_energy_of_floating_robot_counts_the_base():
     qd = rng.uniform(-2.0, 2.0, size=(SAMPLES, robot.nv))
     got = integrand_values(KineticEnergy(), robot, q, qd, np.zeros_like(qd))
     assert_close(got, pin_kinetic(robot, q, qd), TOL, "floating")
+
+
+# -- gaps found by mutation testing (docs/mutation-testing.md) ----------------------------------
+def _pinocchio_ke_and_torque(robot, q, qd, qdd, friction: bool):
+    """Per node: 0.5 qd^T M qd [J] (CRBA) and ||rnea (+ friction qd)||^2 [N^2 m^2] (Pinocchio)."""
+    model, data = robot.model, robot.model.createData()
+    ke, tau2 = [], []
+    for a, b, c in zip(q, qd, qdd):
+        M = pin.crba(model, data, a)
+        M = np.triu(M) + np.triu(M, 1).T
+        ke.append(0.5 * b @ M @ b)
+        tau = pin.rnea(model, data, a, b, c) + (robot.friction * b if friction else 0.0)
+        tau2.append(float(np.sum(tau**2)))
+    return np.array(ke), np.array(tau2)
+
+
+@pytest.mark.parametrize("friction", (False, True))
+def test_numeric_values_and_integral_against_pinocchio(friction):
+    """values() of the kinetic energy and squared torque (with and without friction) are
+    Pinocchio's per node, and integral(weights) is weights @ those (1e-10)."""
+    from ikopt.model.series import NodeSeries
+
+    robot = case_3a_robot()
+    q, qd, qdd = states("planar3r_friction")
+    series = NodeSeries(robot, q, qd, qdd)
+    ke, tau2 = _pinocchio_ke_and_torque(robot, q, qd, qdd, friction)
+    torque = SquaredTorqueFriction() if friction else SquaredTorque()
+    weights = np.linspace(0.01, 0.03, len(q))
+    assert_close(torque.values(series), tau2, TOL, "torque values")
+    assert_close(KineticEnergy().values(series), ke, TOL, "KE values")
+    assert abs(torque.integral(series, weights) - weights @ tau2) <= TOL * abs(weights @ tau2)
+    assert abs(KineticEnergy().integral(series, weights) - weights @ ke) <= TOL * (weights @ ke)
+
+
+def test_weighted_sum_values_integral_and_identity():
+    """0.7 KE + 0.3 torque: values, integral and integrand are the weighted sums of the terms'
+    (1e-12), name, unit ("mixed"), friction and describe() follow the terms."""
+    from ikopt.model.series import NodeSeries
+
+    robot = case_3a_robot()
+    q, qd, qdd = states("planar3r_friction")
+    series = NodeSeries(robot, q, qd, qdd)
+    ke, tq = KineticEnergy(), SquaredTorqueFriction()
+    s = WeightedSum([(0.7, ke), (0.3, tq)])
+    weights = np.full(len(q), 0.02)
+    assert_close(s.values(series), 0.7 * ke.values(series) + 0.3 * tq.values(series), 1e-12, "v")
+    expected = 0.7 * ke.integral(series, weights) + 0.3 * tq.integral(series, weights)
+    assert abs(s.integral(series, weights) - expected) <= 1e-12 * abs(expected)
+    direct = integrand_values(s, robot, q, qd, qdd)
+    terms = 0.7 * integrand_values(ke, robot, q, qd, qdd) + 0.3 * integrand_values(tq, robot, q, qd, qdd)
+    assert_close(direct, terms, 1e-12, "integrand")
+    assert s.name == "0.7*kinetic_energy+0.3*torque_friction" and s.unit == "mixed"
+    assert s.friction and not s.requires_actuators
+    assert s.describe() == {"kind": "weighted_sum", "terms": [
+        {"weight": 0.7, "kind": "kinetic_energy", "unit": "J s"},
+        {"weight": 0.3, "kind": "torque_friction", "unit": "N^2 m^2 s"}]}  # fmt: skip
+    same = WeightedSum([(2.0, SquaredTorque()), (1.0, SquaredTorque())])
+    assert same.unit == "N^2 m^2 s" and not same.friction
+
+
+def test_objective_keeps_a_single_unit_term_and_sums_the_others():
+    ke = KineticEnergy()
+    assert objective([(1.0, ke)]) is ke
+    assert isinstance(objective([(2.0, ke)]), WeightedSum)
+    assert objective([(2.0, ke)]).name == "2*kinetic_energy"
+
+
+def test_cost_lifted_has_no_clips_and_is_the_integrand():
+    """A cost without clipped parts lifts to its integrand, no weights and an empty clip
+    column; describe() and repr name it."""
+    robot = get_robot("planar3r")
+    q, qd, qdd = states("planar3r")
+    sq, sqd, sqdd = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("qdd", 3)
+    lifted = KineticEnergy().lifted(robot, sq, sqd, sqdd)
+    assert lifted.size == 0 and lifted.clipped.shape == (0, 1)
+    fn = ca.Function("smooth", [sq, sqd, sqdd], [lifted.smooth])
+    assert_close(evaluate_fn(fn, q, qd, qdd), integrand_values(KineticEnergy(), robot, q, qd, qdd),
+                 1e-12, "lifted")  # fmt: skip
+    assert KineticEnergy().describe() == {"kind": "kinetic_energy", "unit": "J s"}
+    assert repr(SquaredTorque()) == "SquaredTorque()"
