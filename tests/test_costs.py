@@ -250,7 +250,7 @@ def test_weighted_sum_values_integral_and_identity():
     terms = 0.7 * integrand_values(ke, robot, q, qd, qdd) + 0.3 * integrand_values(tq, robot, q, qd, qdd)
     assert_close(direct, terms, 1e-12, "integrand")
     assert s.name == "0.7*kinetic_energy+0.3*torque_friction" and s.unit == "mixed"
-    assert s.friction and not s.requires_actuators
+    assert s.friction is True and s.requires_actuators is False
     assert s.describe() == {"kind": "weighted_sum", "terms": [
         {"weight": 0.7, "kind": "kinetic_energy", "unit": "J s"},
         {"weight": 0.3, "kind": "torque_friction", "unit": "N^2 m^2 s"}]}  # fmt: skip
@@ -278,3 +278,13 @@ def test_cost_lifted_has_no_clips_and_is_the_integrand():
                  1e-12, "lifted")  # fmt: skip
     assert KineticEnergy().describe() == {"kind": "kinetic_energy", "unit": "J s"}
     assert repr(SquaredTorque()) == "SquaredTorque()"
+
+
+def test_integrand_function_is_named_with_named_inputs_and_output():
+    """cost.function(robot): a CasADi function named integrand_<cost name, non-word characters
+    as _>, inputs q, qd, qdd and output G."""
+    robot = get_robot("planar3r")
+    f = WeightedSum([(0.7, KineticEnergy()), (0.3, SquaredTorque())]).function(robot)
+    assert f.name() == "integrand_0_7_kinetic_energy_0_3_torque"
+    assert f.name_in() == ["q", "qd", "qdd"] and f.name_out() == ["G"]
+    assert KineticEnergy().function(robot).name() == "integrand_kinetic_energy"
