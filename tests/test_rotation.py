@@ -248,7 +248,9 @@ def test_batched_log3_at_half_turns_equals_pinocchio():
     """Half turns whose trace rounds below -1 (x = (3 - tr R)/2 past 2) and near-pi rotations
     in a (2, 6, 3, 3) batch: every rotation vector equals Pinocchio's log3 (1e-12 rad)."""
     R = _half_turns(6)
-    assert np.any(np.trace(R, axis1=1, axis2=2) < -1.0)  # the rounding the clip is there for
+    R[::2] *= 1.0 + 1e-15  # rounding as a product of rotations leaves it: trace -1 - 1e-15
+    x = (3.0 - np.trace(R, axis1=1, axis2=2)) / 2.0
+    assert np.any(x > 2.0)  # the rounding the clip of x is there for
     near = np.array([pin.exp3(w) for w in _axis_vectors([np.pi - 1e-3, np.pi - 0.05, 1.0,
                                                           0.2, np.pi - 1e-6, 3.0], seed=4)])  # fmt: skip
     batch = np.concatenate([R, near]).reshape(2, 6, 3, 3)
