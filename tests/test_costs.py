@@ -271,11 +271,12 @@ def test_cost_lifted_has_no_clips_and_is_the_integrand():
     robot = get_robot("planar3r")
     q, qd, qdd = states("planar3r")
     sq, sqd, sqdd = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("qdd", 3)
-    lifted = KineticEnergy().lifted(robot, sq, sqd, sqdd)
-    assert lifted.size == 0 and lifted.clipped.shape == (0, 1)
-    fn = ca.Function("smooth", [sq, sqd, sqdd], [lifted.smooth])
-    assert_close(evaluate_fn(fn, q, qd, qdd), integrand_values(KineticEnergy(), robot, q, qd, qdd),
-                 1e-12, "lifted")  # fmt: skip
+    for cost in (KineticEnergy(), SquaredTorque()):  # the torque's integrand needs qdd
+        lifted = cost.lifted(robot, sq, sqd, sqdd)
+        assert lifted.size == 0 and lifted.clipped.shape == (0, 1)
+        fn = ca.Function("smooth", [sq, sqd, sqdd], [lifted.smooth])
+        assert_close(evaluate_fn(fn, q, qd, qdd), integrand_values(cost, robot, q, qd, qdd),
+                     1e-12, "lifted")  # fmt: skip
     assert KineticEnergy().describe() == {"kind": "kinetic_energy", "unit": "J s"}
     assert repr(SquaredTorque()) == "SquaredTorque()"
 
@@ -288,3 +289,16 @@ def test_integrand_function_is_named_with_named_inputs_and_output():
     assert f.name() == "integrand_0_7_kinetic_energy_0_3_torque"
     assert f.name_in() == ["q", "qd", "qdd"] and f.name_out() == ["G"]
     assert KineticEnergy().function(robot).name() == "integrand_kinetic_energy"
+
+
+def test_positive_work_clips_the_mechanical_power_with_unit_weights():
+    """PositiveWork's lifted parts: no smooth part (0 * p), weight 1 per joint, clipped p = the
+    mechanical power tau_m qd [W] (the integrand sum max(p, 0))."""
+    from types import SimpleNamespace
+
+    from ikopt.costs import PositiveWork
+
+    p = np.array([1.5, -2.0, 0.25])
+    smooth, weights, clipped = PositiveWork().clip_parts([object()] * 3, SimpleNamespace(mechanical=p))
+    assert np.all(smooth == 0.0) and weights.tolist() == [1.0, 1.0, 1.0]
+    assert clipped is p
