@@ -298,7 +298,7 @@ def test_positive_work_clips_the_mechanical_power_with_unit_weights():
 
     from ikopt.costs import PositiveWork
 
-    p = np.array([1.5, -2.0, 0.25])
+    p = np.array([1.5, -2.0, 0.0])  # a joint at rest: p = 0
     smooth, weights, clipped = PositiveWork().clip_parts([object()] * 3, SimpleNamespace(mechanical=p))
     assert np.all(smooth == 0.0) and weights.tolist() == [1.0, 1.0, 1.0]
     assert clipped is p

@@ -225,7 +225,7 @@ def test_matrix_quaternion_has_a_nonnegative_scalar_part():
     assert negative > 0
 
 
-@pytest.mark.parametrize("angle", [0.0, 3e-7, 9e-7, 2e-6, 1.3])
+@pytest.mark.parametrize("angle", [0.0, 3e-7, 9e-7, 2e-6, 0.5, 1.3])
 def test_exp3_equals_pinocchio_at_zero_and_on_the_series_branch(angle):
     """exp3 is Pinocchio's exp3 (1e-15) at zero, on its series branch (< 1e-6 rad) and beyond,
     one vector and a (2, 2, 3) batch of it."""
