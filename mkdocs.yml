@@ -125,6 +125,7 @@ nav:
       - YAML files: reference/yaml.md
       - Output folders and your files: output-safety.md
       - Bad input: bad-input.md
+      - Mutation testing (contributors): mutation-testing.md
   - Thesis reproduction: reproduction.md
   - Benchmarks: benchmarks.md
   - Errata: errata.md

@@ -23,9 +23,9 @@ limits are checked on it (stricter than the planner's check when its cost ignore
 JointTrajectory ``effort`` is the rigid-body torque.
 
 The problem is rebuilt from the result folder (see :mod:`ikopt.results.folder`); every limit it
-enforces (joint position, velocity, torque, power) and the end-effector tracking error
-(Pinocchio forward kinematics against the task's reference) are re-checked at every resampled
-point; the worst value of each, when and at which joint, go to ``report.json``.
+enforces (joint position, velocity, torque, power, obstacle clearance) and the end-effector
+tracking error (Pinocchio forward kinematics against the task's reference) are re-checked at
+every resampled point; the worst value of each, when and at which joint, go to ``report.json``.
 
 Files written by :func:`write_export`: ``trajectory.csv`` (``t [s]``, then per joint
 ``q_J [rad]``, ``qd_J [rad/s]``, ``qdd_J [rad/s^2]``, ``tau_rigid_body_J [N m]`` and
@@ -85,7 +85,9 @@ class Check:
     quantity: ``joint_position`` [rad], ``joint_velocity`` [rad/s], ``joint_torque`` [N m]
     (rigid-body plus friction), ``joint_power`` [W], ``tracking_position`` [m] (the norm of the
     position error) or, for tasks with an orientation, ``tracking_orientation`` [rad] (the
-    rotation angle of the orientation error); value: the quantity there (signed, in its
+    rotation angle of the orientation error) or, with obstacles, ``clearance`` [m] (the smallest
+    distance; its limit the scene's margin, its excess ``margin - clearance``, its joint
+    ``robot geometry/obstacle``); value: the quantity there (signed, in its
     unit; the error norm for tracking); limit: the bound it is compared with (signed: the
     nearer position bound, or the bound with the value's sign), ``None`` when the problem does
     not limit it; excess: value beyond the limit (``|value| - |limit|``, or the distance past
@@ -437,7 +439,21 @@ def _checks(problem: Problem, t, q, qd, tau, limit_tol: float, track_tol: float,
             k = int(np.argmax(error))
             out.append(Check(quantity, float(error[k]), track_tol, float(error[k] - track_tol),
                              float(t[k]), None, bool(error[k] > track_tol)))  # fmt: skip
+    clearance = problem.constraint("clearance")
+    if clearance is not None:
+        out.append(_clearance_check(clearance, robot, t, q, limit_tol))
     return tuple(out)
+
+
+def _clearance_check(clearance, robot, t, q, tol) -> Check:
+    """The smallest clearance [m] of the constraint's rows over the resampled points against
+    their lower bound (the scene's margin): a clearance between 0 and the margin is violated."""
+    D = clearance.configuration_values(robot, q)
+    excess = clearance.bounds()[0] - D
+    k, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+    prim, obs = clearance.scene.pairs()[j]
+    return _check("clearance", D[k, j], clearance.bounds()[0][j], excess[k, j], t[k],
+                  f"{prim}/{obs}", tol)  # fmt: skip
 
 
 def _check(quantity, value, limit, excess, time, joint, tol) -> Check:
@@ -531,7 +547,8 @@ def write_export(
 def summary_lines(exported: ExportedTrajectory) -> list[str]:
     """Human-readable lines of the checks (what ``ikopt export`` prints)."""
     units = {"joint_position": "rad", "joint_velocity": "rad/s", "joint_torque": "N m",
-             "joint_power": "W", "tracking_position": "m", "tracking_orientation": "rad"}  # fmt: skip
+             "joint_power": "W", "tracking_position": "m", "tracking_orientation": "rad",
+             "clearance": "m"}  # fmt: skip
     lines = [
         f"{exported.problem_name}: optimum {exported.optimum} of {exported.count} resampled at "
         f"{exported.rate:g} Hz ({len(exported.t)} points over {exported.t[-1]:g} s), cubic "
