@@ -181,7 +181,8 @@ def test_plan_and_the_api_are_documented():
 def test_result_save_writes_the_folder_and_typed_solutions(base, free_optimum, tmp_path):
     folder = free_optimum.save(tmp_path / "r")
     assert {p.name for p in folder.iterdir()} == {
-        "result.json", "trajectory.npz", "trajectory.csv", "optima.npz"
+        "result.json", "trajectory.npz", "trajectory.csv", "optima.npz",
+        ".ikopt-output.json",  # the marker: an ikopt run output (ikopt.files)
     }  # fmt: skip
     solutions = free_optimum.solutions
     assert len(solutions) == len(free_optimum.optima) >= 2
