@@ -201,7 +201,7 @@ def evaluate(problem: Problem, traj: JointTrajectory) -> Evaluation:
         violations=viol,
         series=series,
         clearance=clearance_report(problem, traj),
-        continuity=continuity(problem, traj.t, traj.q),
+        continuity=continuity(problem, traj.t, traj.q, traj.path_parameter),
     )
 
 
@@ -302,8 +302,13 @@ def joint_steps(robot, q: np.ndarray) -> np.ndarray:
     return np.array([pin.difference(robot.model, a, b) for a, b in itertools.pairwise(q)])
 
 
-def continuity(problem: Problem, t: np.ndarray, q: np.ndarray) -> Continuity:
-    """The :class:`Continuity` of the motion through (t (nodes,) [s], q (nodes, nq) [rad])."""
+def continuity(
+    problem: Problem, t: np.ndarray, q: np.ndarray, path_parameter: np.ndarray | None = None
+) -> Continuity:
+    """The :class:`Continuity` of the motion through (t (nodes,) [s], q (nodes, nq) [rad]);
+    ``path_parameter`` (nodes,): where on the path each node is (free timing; the reference
+    between the nodes is then p(s(t)), s(t) the monotone cubic through them, as the export
+    resamples it), None: the task's own time law."""
     from ikopt.transcription.spline import cubic_spline
 
     robot, task = problem.robot, problem.task
@@ -327,7 +332,8 @@ def continuity(problem: Problem, t: np.ndarray, q: np.ndarray) -> Continuity:
         import pinocchio as pin
 
         Qs = np.array([pin.normalize(robot.model, x) for x in Qs])
-    err = task.tracking_norm(task.difference(task.reference(ts).value, task.values(robot, Qs)))
+    reference = reference_between(problem, t, path_parameter, ts)
+    err = task.tracking_norm(task.difference(reference, task.values(robot, Qs)))
     i = int(np.argmax(err))
     return Continuity(
         max_step=max_step,
@@ -338,6 +344,21 @@ def continuity(problem: Problem, t: np.ndarray, q: np.ndarray) -> Continuity:
         between_error=float(err[i]),
         between_time=float(ts[i]),
     )
+
+
+def reference_between(
+    problem: Problem, t: np.ndarray, path_parameter: np.ndarray | None, ts: np.ndarray
+) -> np.ndarray:
+    """The reference's task values at times ``ts`` [s] of a motion with nodes at ``t`` [s]: the
+    task's own law, or with free timing p(s(ts)), s(t) the monotone cubic (PCHIP) through the
+    nodes' path parameters ``path_parameter``."""
+    if path_parameter is None:
+        return problem.task.reference(ts).value
+    from scipy.interpolate import PchipInterpolator
+
+    from ikopt.task.path import GeometricPath
+
+    return GeometricPath(problem.task).values(PchipInterpolator(t, path_parameter)(ts))
 
 
 def reference_values(problem: Problem, traj: JointTrajectory) -> np.ndarray:

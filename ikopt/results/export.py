@@ -50,6 +50,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ikopt.errors import ConfigError, IkoptError
+from ikopt.evaluation import reference_between
 from ikopt.problem.problem import InitialKind, Problem
 
 if TYPE_CHECKING:  # scipy.interpolate is imported on use: start-up stays short
@@ -382,17 +383,9 @@ class _Limits:
 
 
 def _reference_values(problem: Problem, traj, t) -> np.ndarray:
-    """The reference's task values at the resampled times ``t`` [s]: the task's own law, or for
-    a free-timing optimum p(s(t)) with s(t) the monotone cubic (PCHIP) through its nodes' path
-    parameters (:mod:`ikopt.problem.timing`)."""
-    if traj.path_parameter is None:
-        return problem.task.reference(t).value
-    from scipy.interpolate import PchipInterpolator
-
-    from ikopt.task.path import GeometricPath
-
-    s = PchipInterpolator(traj.t, traj.path_parameter)(t)
-    return GeometricPath(problem.task).values(s)
+    """The reference's task values at the resampled times ``t`` [s] (the task's own law, or for
+    a free-timing optimum p(s(t)): :func:`ikopt.evaluation.reference_between`)."""
+    return reference_between(problem, traj.t, traj.path_parameter, t)
 
 
 def _checks(problem: Problem, t, q, qd, tau, limit_tol: float, track_tol: float,
