@@ -295,7 +295,7 @@ def test_export_checks_the_tracking_against_the_optimised_timing(tmp_path):
     s = result.trajectory.path_parameter
     x = task.values(robot, exported.q[::8][: len(s)])
     assert np.max(np.linalg.norm(x - (line.start + s[:, None] * line.direction), axis=1)) <= 1e-8
-    check = next(c for c in exported.checks if c.quantity == "tracking_error")
+    check = next(c for c in exported.checks if c.quantity == "tracking_position")
     fixed_law = task.tracking_norm(task.difference(task.reference(exported.t).value,
                                                    task.values(robot, exported.q)))  # fmt: skip
     assert check.value < 0.1 * fixed_law.max()

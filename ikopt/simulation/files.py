@@ -130,7 +130,7 @@ def summary_lines(sim: Simulation) -> list[str]:
             rel_text = "" if rel is None else f" ({100 * rel:+.3g} %)"
             lines.append(f"  {label:<23} {v['simulated']:.6g} {unit} simulated, "
                          f"{v['planned']:.6g} {unit} planned{rel_text}")  # fmt: skip
-    violated = [c for c in sim.checks if c.violated and c.quantity != "tracking_error"]
+    violated = [c for c in sim.checks if c.violated and not c.quantity.startswith("tracking_")]
     if violated:
         for c in violated:
             lines.append(f"  limit VIOLATED in simulation: {c.quantity} {c.value:.6g} at "
