@@ -240,12 +240,14 @@ def test_torque_limit_values_include_friction_numerically():
 
 
 def test_position_limit_refuses_lower_above_upper_and_accepts_equal_bounds():
-    """lower > upper on a joint is a TaskError naming the lower bounds; lower == upper (a locked
-    joint) is accepted; integer bounds are kept as floats [rad]."""
+    """lower > upper on a joint is a ProblemError naming the constraint, the lower and the upper
+    bounds; lower == upper (a locked joint) is accepted; integer bounds are kept as floats
+    [rad]."""
     from ikopt.constraints import JointPositionLimit
-    from ikopt.errors import TaskError
+    from ikopt.errors import ProblemError
 
-    with pytest.raises(TaskError, match=r"^joint_position: lower = \[0\.0, 2\.0\]: above upper$"):
+    with pytest.raises(ProblemError, match=r"^JointPositionLimit: lower = \[0\.0, 2\.0\]: above "
+                       r"upper \[1\.0, 1\.0\]$"):  # fmt: skip
         JointPositionLimit([0.0, 2.0], [1.0, 1.0])
     locked = JointPositionLimit([0.5, -1.0], [0.5, 1.0])
     assert locked.bounds()[0].tolist() == [0.5, -1.0]
