@@ -497,8 +497,11 @@ def test_a_planner_kind_that_is_not_a_name(tmp_path, capsys):
     path = _run_config(tmp_path, {"kind": []})
     status, err = validate(path, capsys)
     assert status == 2
-    assert err == [f"ikopt: error: {path}: planner.kind = []: unknown planner (known: ibgkp, "
-                   "local, nlp, replay, variational)"]  # fmt: skip
+    from ikopt.planners import PLANNERS  # the built-in ones and any a test module registered
+
+    assert "ibgkp" in PLANNERS and "local" in PLANNERS
+    assert err == [f"ikopt: error: {path}: planner.kind = []: unknown planner (known: "
+                   f"{', '.join(sorted(PLANNERS))})"]  # fmt: skip
 
 
 @pytest.mark.parametrize(
