@@ -28,8 +28,8 @@ def add_parsers(sub) -> None:
         "rigid-body and friction torques"
     )
     exp.add_argument("result", type=Path, help="a result folder written by ikopt run")
-    exp.add_argument("--rate", type=_number, required=True, help="samples per second [Hz]")
-    exp.add_argument("--optimum", type=_integer, default=1, help="which optimum (1 = best)")
+    exp.add_argument("--rate", type=number_argument, required=True, help="samples per second [Hz]")
+    exp.add_argument("--optimum", type=integer_argument, default=1, help="which optimum (1 = best)")
     exp.add_argument("--out", type=Path, default=None,
                      help="output folder (default: inside the result folder)")  # fmt: skip
     exp.add_argument(
@@ -38,12 +38,12 @@ def add_parsers(sub) -> None:
         "folder, a file, the working or home folder)",
     )  # fmt: skip
     exp.add_argument(
-        "--limit-tolerance", type=_number, default=None,
+        "--limit-tolerance", type=number_argument, default=None,
         help="a limit counts as violated when exceeded by more than this, in the limit's unit "
         "(default 1e-6)",
     )  # fmt: skip
     exp.add_argument(
-        "--tracking-tolerance", type=_number, default=None,
+        "--tracking-tolerance", type=number_argument, default=None,
         help="the tracking counts as violated when its position error [m] or orientation "
         "error [rad] exceeds this (default 1e-4)",
     )  # fmt: skip
@@ -65,27 +65,29 @@ def add_parsers(sub) -> None:
     imp.add_argument("--frame", default=None, help="tool frame (default the end effector)")
     imp.add_argument("--space", default="pose", choices=("pose", "position", "axis"),
                      help="task space of the fitted tool path (default pose)")  # fmt: skip
-    imp.add_argument("--axis", type=_number, nargs=3, default=(0.0, 0.0, 1.0),
+    imp.add_argument("--axis", type=number_argument, nargs=3, default=(0.0, 0.0, 1.0),
                      help="--space axis: the tool axis in the tool frame [-]")  # fmt: skip
-    imp.add_argument("--dt", type=_number, default=0.01, help="plan grid step [s] (0.01)")
-    imp.add_argument("--tolerance", type=_number, nargs=2, default=None, metavar=("M", "RAD"),
+    imp.add_argument("--dt", type=number_argument, default=0.01, help="plan grid step [s] (0.01)")
+    imp.add_argument("--tolerance", type=number_argument, nargs=2, default=None, metavar=("M", "RAD"),
                      help="path fit tolerance: position [m], then orientation [rad] (default 1e-4 1e-3)")  # fmt: skip
-    imp.add_argument("--runs", type=_integer, default=None, help="IBGKP multi-start runs (48)")
-    imp.add_argument("--rate", type=_number, default=None,
+    imp.add_argument("--runs", type=integer_argument, default=None, help="IBGKP multi-start runs (48)")
+    imp.add_argument("--rate", type=number_argument, default=None,
                      help="export rate [Hz] (default the recording's)")  # fmt: skip
-    imp.add_argument("--seed", type=_integer, default=0, help="IBGKP's seed")
+    imp.add_argument("--seed", type=integer_argument, default=0, help="IBGKP's seed")
     imp.add_argument("--out", type=Path, default=None,
                      help="new output folder (default improve_<recording name>)")  # fmt: skip
 
 
-def _number(text: str) -> float:
+def number_argument(text: str) -> float:
+    """An argparse type: a number, or one line naming the argument."""
     try:
         return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
 
 
-def _integer(text: str) -> int:
+def integer_argument(text: str) -> int:
+    """An argparse type: a whole number, or one line naming the argument."""
     try:
         return int(text)
     except ValueError:

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
+from ikopt.results.commands import integer_argument, number_argument
 from ikopt.simulation.controllers import CONTROLLERS
 
 
@@ -14,11 +14,11 @@ def add_parser(sub) -> None:
         "simulate", help="replay an optimum in MuJoCo under a controller (pip install 'ikopt[sim]')"
     )
     sim.add_argument("result", type=Path, help="a result folder written by ikopt run")
-    sim.add_argument("--optimum", type=_integer, default=1, help="which optimum (1 = best)")
+    sim.add_argument("--optimum", type=integer_argument, default=1, help="which optimum (1 = best)")
     sim.add_argument("--controller", choices=CONTROLLERS, default="pd",
                      help="feedforward (planned torques only), pd (planned torques plus a PD "
                           "scaled by M(q)) or computed_torque (default: pd)")  # fmt: skip
-    sim.add_argument("--rate", type=_number, default=1000.0,
+    sim.add_argument("--rate", type=number_argument, default=1000.0,
                      help="control rate = MuJoCo step rate [Hz] (default 1000)")  # fmt: skip
     sim.add_argument(
         "--contacts",
@@ -40,14 +40,14 @@ def add_parser(sub) -> None:
     )
     sim.add_argument(
         "--samples",
-        type=_integer,
+        type=integer_argument,
         default=200,
         help="perturbed plants with --model-error (default 200)",
     )
-    sim.add_argument("--seed", type=_integer, default=0, help="seed of the perturbed plants")
+    sim.add_argument("--seed", type=integer_argument, default=0, help="seed of the perturbed plants")
     sim.add_argument(
         "--processes",
-        type=_integer,
+        type=integer_argument,
         default=1,
         help="local processes for --model-error (default 1)",
     )
@@ -64,20 +64,6 @@ def add_parser(sub) -> None:
         help="output folder (default: simulation/ in the result folder)",
     )
     sim.add_argument("--no-figures", action="store_true", help="skip simulation.png")
-
-
-def _number(text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-
-
-def _integer(text: str) -> int:
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
 
 
 def _executor(args):
