@@ -32,6 +32,10 @@ try:  # the property tests' profiles (tests/test_property_inputs.py): a few exam
     settings.register_profile("default", max_examples=12, derandomize=True, **_PROPERTY)
     settings.register_profile("fuzz", max_examples=700, derandomize=False, print_blob=True,
                               **_PROPERTY)
+    # CI's run: as many examples as "fuzz", the same ones every run, so that CI's verdict
+    # depends on the code alone; "fuzz" draws new ones each run to look further
+    settings.register_profile("ci", max_examples=700, derandomize=True, print_blob=True,
+                              **_PROPERTY)
     settings.load_profile("default")
 except ImportError:  # hypothesis is a dev dependency
     pass

@@ -536,3 +536,21 @@ def test_a_python_warning_is_one_line_at_the_command_line(capsys, monkeypatch):
     monkeypatch.setitem(cli.COMMANDS, "validate", warn)
     assert main(["validate", "x"]) == 0
     assert capsys.readouterr().err == "ikopt: warning: RuntimeWarning: overflow\\nin cos\n"
+
+
+def test_a_duration_too_short_to_square_is_one_line(tmp_path, capsys):
+    """Found by the fuzz run: duration 5e-324 s passed 'positive', then T^2 underflowed to zero
+    and the profile divided by it (a traceback). Refused at the key in YAML, and by the profile
+    in Python."""
+    from ikopt.errors import TaskError
+    from ikopt.task import SmoothProfile
+
+    problem = yaml.safe_load(VALIDATION.read_text(encoding="utf-8"))
+    problem["task"]["duration"] = 5e-324
+    path = tmp_path / "short.yaml"
+    path.write_text(yaml.safe_dump(problem), encoding="utf-8")
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "task.duration = 5e-324: must be at least 1e-06 s" in err[0], err
+    with pytest.raises(TaskError, match=r"duration = 5e-324: must be a finite time of at least"):
+        SmoothProfile(length=0.4, duration=5e-324)

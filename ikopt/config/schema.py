@@ -25,6 +25,8 @@ inf = math.inf
 #: The longest task [s] a config may give: a day; beyond it a profile's accelerations underflow
 #: and its squares overflow (1e308 s), and no grid fits.
 MAX_DURATION = 86_400.0
+#: The shortest task [s] a config may give (below it a profile's T^2 underflows to zero).
+MIN_DURATION = 1e-6
 
 
 @dataclass(frozen=True)
@@ -136,8 +138,8 @@ class TaskKind(Enum):
 class TaskYaml:
     kind: TaskKind = field(doc="line, circle, constant_speed_line or waypoints")
     duration: float | None = field(
-        None, unit="[s]", check=lambda T: 0 < T <= MAX_DURATION,
-        reason=f"must be positive and at most {MAX_DURATION:g} s",
+        None, unit="[s]", check=lambda T: MIN_DURATION <= T <= MAX_DURATION,
+        reason=f"must be at least {MIN_DURATION:g} s and at most {MAX_DURATION:g} s",
         doc="required except for waypoints (their file gives the times)",
     )  # fmt: skip
     start: Vector | None = field(None, unit="[m]", doc="start point (or give start_configuration)")

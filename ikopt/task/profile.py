@@ -8,6 +8,20 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ikopt.errors import TaskError
+
+#: The shortest profile [s]: below it T^2 underflows (5e-324 s gave a division by zero).
+MIN_DURATION = 1e-6
+
+
+def _check(name: str, duration: float, size_name: str, size: float) -> None:
+    """A profile's duration [s] finite and at least :data:`MIN_DURATION`, its size finite."""
+    if not (np.isfinite(duration) and duration >= MIN_DURATION):
+        raise TaskError(f"{name}: duration = {duration!r}: must be a finite time of at least "
+                        f"{MIN_DURATION:g} s")  # fmt: skip
+    if not np.isfinite(size):
+        raise TaskError(f"{name}: {size_name} = {size!r}: must be finite")
+
 
 class Profile(ABC):
     """Arc length along a path as a function of time; ``length`` [m], ``duration`` [s]."""
@@ -35,6 +49,9 @@ class SmoothProfile(Profile):
 
     length: float
     duration: float
+
+    def __post_init__(self) -> None:
+        _check("SmoothProfile", self.duration, "length", self.length)
 
     def __call__(self, t):
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
@@ -69,6 +86,9 @@ class ConstantSpeedProfile(Profile):
 
     speed: float
     duration: float
+
+    def __post_init__(self) -> None:
+        _check("ConstantSpeedProfile", self.duration, "speed", self.speed)
 
     @property
     def length(self) -> float:
