@@ -479,7 +479,7 @@ def test_a_duration_beyond_a_day_is_refused(tmp_path, capsys):
     path.write_text(yaml.safe_dump(data))
     status, err = validate(path, capsys)
     assert (status, err) == (2, [f"ikopt: error: {path}: task.duration = 1e+308: must be "
-                                 "positive and at most 86400 s"])  # fmt: skip
+                                 "at least 1e-06 s and at most 86400 s"])  # fmt: skip
 
 
 def test_a_grid_of_more_intervals_than_can_be_counted_is_refused():
