@@ -298,7 +298,7 @@ def prediction_case(hard_tracking: bool):
     s = PredictionSettings(hard_tracking=hard_tracking)
     x_ref = task.reference(0.3 + s.step * np.arange(1, s.horizon + 1)).value
     sec = PredictiveSecondary(r, [task], s, DT)
-    guess = sec._onto_path(q0, np.repeat(q0[None], s.horizon, axis=0), x_ref)
+    guess = sec.onto_path(q0, np.repeat(q0[None], s.horizon, axis=0), x_ref)
     Q, _, ok = PredictionNlp(r, task, s).solve(q0, x_ref, s.step, guess)
     return r, s, q0, x_ref, guess, Q, ok
 
@@ -441,7 +441,7 @@ def test_sample_hessian_solve_equals_graph_hessian_solve(name):
             for hs in ("graph", "samples")]  # fmt: skip
     x_ref = task.reference(0.1 * np.arange(1, 7)).value
     sec = PredictiveSecondary(r, [task], PredictionSettings(horizon=6), DT)
-    guess = sec._onto_path(q0, np.repeat(q0[None], 6, axis=0), x_ref)
+    guess = sec.onto_path(q0, np.repeat(q0[None], 6, axis=0), x_ref)
     pv = np.concatenate([q0, x_ref.reshape(-1), [0.1]])
     ipopt = ca.nlpsol("reference", "ipopt", nlps[0].problem,
                       {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes"}})  # fmt: skip

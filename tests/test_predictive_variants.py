@@ -143,7 +143,7 @@ def test_update_equals_independent_solve():
     times = t + dT2 * np.arange(1, h + 1)
     x2 = p.task.reference(times).value
     q1 = sec.spline.basis_at([t / dT])[0] @ coef  # the arm on the plan at t
-    guess = sec._onto_path(q1, sec.spline.basis_at(times / dT) @ coef, x2)
+    guess = sec.onto_path(q1, sec.spline.basis_at(times / dT) @ coef, x2)
     Q2, _, ok = sec.nlp.solve(q1, x2, dT2, guess)
     assert ok
     ref, _ = scratch_solve(p.robot, sec.s.tracking_weight, q1, x2, dT2, guess)

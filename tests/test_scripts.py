@@ -3,8 +3,8 @@ reproduction (``scripts/reproduce``), the independent reference solvers
 (``scripts/reference``) and the generators of inputs (``scripts/generate``). Each script (a
 module with a ``__main__`` entry) answers ``python -m scripts.GROUP.NAME --help`` from the
 repository root: it imports (so a renamed name it uses fails here, not in a long reproduction
-run) and parses its arguments, exit 0 with its usage. None edits ``sys.path`` or imports a
-private name; no function but the listed ones is over 60 lines."""
+run), parses its arguments and exits 0 with its usage. None edits ``sys.path`` or uses a
+private name; no function is over 60 lines."""
 
 from __future__ import annotations
 
@@ -48,46 +48,60 @@ def _private(name: str) -> bool:
     return name.startswith("_") and not name.startswith("__")
 
 
-def test_no_script_edits_sys_path_or_imports_a_private_name():
-    """No ``sys.path`` edit and no import of a private module or name in scripts/."""
+def _misuses(tree: ast.AST) -> list[str]:
+    """Each private import, private attribute (``x._name`` on anything but ``self``/``cls``:
+    the scripts' own private state is reached through ``self``, so any other is ikopt's) and
+    ``sys.path`` use in a parsed script, as ``line: what``."""
+    bad = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            names = [*node.module.split("."), *(a.name for a in node.names)]
+            bad += [f"{node.lineno}: from {node.module} import {n}" for n in names if _private(n)]
+        elif isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+            bad += [f"{node.lineno}: import {n}" for n in names if any(map(_private, n.split(".")))]
+        elif isinstance(node, ast.Attribute):
+            base = ast.unparse(node.value)
+            if _private(node.attr) and base not in ("self", "cls"):
+                bad.append(f"{node.lineno}: {base}.{node.attr}")
+            if node.attr == "path" and base == "sys":
+                bad.append(f"{node.lineno}: sys.path")
+        elif isinstance(node, ast.Call) and ast.unparse(node.func) in ("getattr", "setattr"):
+            names = [a.value for a in node.args[1:2] if isinstance(a, ast.Constant)]
+            bad += [f"{node.lineno}: {ast.unparse(node.func)} {n!r}"
+                    for n in names if isinstance(n, str) and _private(n)]  # fmt: skip
+    return bad
+
+
+def test_the_private_name_check_finds_each_kind():
+    """The check below flags a private import, a private attribute, getattr of a private name
+    and a ``sys.path`` edit, and passes public code and ``self._x``."""
+    code = (
+        "import sys\nfrom ikopt.local import _x\nfrom ikopt._y import z\nimport ikopt._w\n"
+        "a = t._node_map()\nsys.path.insert(0, 'x')\ngetattr(t, '_q')\n"
+        "self._ok = t.public(); cls._ok2 = 1; super().__init__()\n"
+    )
+    found = sorted(b.split(": ", 1)[1] for b in _misuses(ast.parse(code)))
+    assert found == sorted(["from ikopt.local import _x", "from ikopt._y import _y",
+                            "import ikopt._w", "t._node_map", "sys.path", "getattr '_q'"])
+
+
+def test_no_script_edits_sys_path_or_uses_a_private_name():
+    """No ``sys.path`` edit and no private ikopt name (imported, or as an attribute) in
+    scripts/."""
     bad = []
     for path in sorted((ROOT / "scripts").rglob("*.py")):
-        text = path.read_text("utf-8")
-        if "sys.path.insert" in text or "sys.path.append" in text:
-            bad.append(f"{path.name}: sys.path")
-        for node in ast.walk(ast.parse(text)):
-            if isinstance(node, ast.ImportFrom) and node.module:
-                names = [*node.module.split("."), *(a.name for a in node.names)]
-                bad += [f"{path.name}: from {node.module} {n}" for n in names if _private(n)]
+        rel = path.relative_to(ROOT)
+        bad += [f"{rel}:{b}" for b in _misuses(ast.parse(path.read_text("utf-8")))]
     assert not bad, bad
 
 
-#: The functions over 60 lines the scripts still have (script, function): to be split; a new
-#: one fails the test below, and so does a listed one once it is short (remove it here).
-LONG_FUNCTIONS = {
-    ("bench_global.py", "main"),
-    ("bench_ibgkp_profile.py", "case_1a_choices"),
-    ("bench_ibgkp_profile.py", "main"),
-    ("bench_ibgkp_speed.py", "main"),
-    ("bench_peers.py", "main"),
-    ("bench_peers.py", "__init__"),
-    ("bench_pmke.py", "main"),
-    ("reference_dense.py", "main"),
-    ("reproduce_floating.py", "main"),
-    ("reproduce_global.py", "main"),
-    ("reproduce_local.py", "main"),
-    ("reproduce_validation.py", "main"),
-    ("reproduce_workspace.py", "notes"),
-    ("reproduce_workspace.py", "main"),
-}
-
-
-def test_no_new_function_over_60_lines():
-    """Functions in scripts/ stay within 60 lines, but for the listed ones."""
-    long = set()
+def test_no_function_over_60_lines():
+    """Every function in scripts/ is within 60 lines (a long one is split into named steps)."""
+    long = []
     for path in sorted((ROOT / "scripts").rglob("*.py")):
         for node in ast.walk(ast.parse(path.read_text("utf-8"))):
             is_function = isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
             if is_function and node.end_lineno - node.lineno + 1 > 60:
-                long.add((path.name, node.name))
-    assert long == LONG_FUNCTIONS, (sorted(long - LONG_FUNCTIONS), sorted(LONG_FUNCTIONS - long))
+                long.append(f"{path.relative_to(ROOT)}: {node.name}")
+    assert not long, long

@@ -116,10 +116,10 @@ def test_node_map_is_the_derivative_of_the_node_variables(name):
 
     tr = Transcription(load_problem(PROBLEMS / f"{name}.yaml"), 13)
     xs = ca.SX.sym("x", tr.n_variables)
-    Z = ca.vec(ca.vertcat(*tr._node_inputs(xs)))
+    Z = ca.vec(ca.vertcat(*tr.node_inputs(xs)))
     ref = ca.Function("node_map", [xs], [ca.jacobian(Z, xs)])(np.zeros(tr.n_variables))
     ref = ref.sparse().tocsr()
-    A = tr._node_map()
+    A = tr.node_map()
     A.sort_indices(), ref.sort_indices()
     np.testing.assert_array_equal(A.toarray(), ref.toarray())
     np.testing.assert_array_equal(A.indices, ref.indices)

@@ -33,8 +33,10 @@ def batched_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
         return out
 
 
-def _gram_solve(J, Winv_JT, v, damping: float):
-    """W^-1 J^T (J W^-1 J^T + damping^2 I)^-1 v, given W^-1 J^T."""
+def gram_solve(J, Winv_JT, v, damping: float):
+    """The weighted minimum-norm solution W^-1 J^T (J W^-1 J^T + damping^2 I)^-1 v of J qd = v
+    for a batch (B, m, n) of Jacobians J, given W^-1 J^T (B, n, m) and the task rates v (B, m)
+    (e.g. [m/s]); ``damping`` [m/rad] (0: exact). A singular Gram matrix gives NaN rows."""
     G = J @ Winv_JT
     if damping:
         G = G + damping**2 * np.eye(J.shape[1])
@@ -75,7 +77,7 @@ class LSV(VelocityMethod):
     def joint_velocity(self, terms, v, secondary=None):
         J = terms.J
         JT = np.swapaxes(J, 1, 2)
-        qd = _gram_solve(J, JT, v, self.damping)
+        qd = gram_solve(J, JT, v, self.damping)
         if secondary is not None:
             qd = qd + self.null_space(J, secondary)
         return qd
@@ -100,7 +102,7 @@ class WeightedPseudoinverse(VelocityMethod):
     def joint_velocity(self, terms, v, secondary=None):
         J = terms.J
         Winv_JT = self.W_inv @ terms.transposed_jacobian()
-        return _gram_solve(J, Winv_JT, v, self.damping)
+        return gram_solve(J, Winv_JT, v, self.damping)
 
 
 class LMKE(VelocityMethod):
@@ -111,7 +113,7 @@ class LMKE(VelocityMethod):
     def joint_velocity(self, terms, v, secondary=None):
         J = terms.J
         Minv_JT = np.linalg.solve(terms.M, np.swapaxes(J, 1, 2))
-        return _gram_solve(J, Minv_JT, v, self.damping)
+        return gram_solve(J, Minv_JT, v, self.damping)
 
 
 class LSE(LocalMethod):

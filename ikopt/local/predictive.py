@@ -442,7 +442,7 @@ class PredictiveSecondary:
         self.qd_prev = qd.copy()
         if k % self.interval_steps == 0:
             for b in range(B):
-                self._update(b, t, q[b], qd[b], qdd[b])
+                self.replan(b, t, q[b], qd[b], qdd[b])
         out = np.zeros_like(q)
         for b in range(B):
             if self.coef[b] is None:
@@ -452,8 +452,9 @@ class PredictiveSecondary:
             out[b] = (q_pred - q[b]) / self.dt
         return out
 
-    def _onto_path(self, q, seed, x_ref, iterations: int = 3) -> np.ndarray:
-        """The seed configurations moved onto the reference samples by minimum-norm
+    def onto_path(self, q, seed, x_ref, iterations: int = 3) -> np.ndarray:
+        """The seed configurations (h, n) [rad] moved onto the reference samples x_ref (h, m)
+        from the current configuration q (n,) [rad] by ``iterations`` minimum-norm
         Gauss-Newton steps, each sample starting from the previous one's null-space offset: a
         pseudoinverse rollout that keeps the seed's self-motion (SQP needs a guess near the
         path: from far away it can converge to spinning-joint solutions)."""
@@ -466,7 +467,11 @@ class PredictiveSecondary:
             prev_seed, prev = qs, qi
         return out
 
-    def _update(self, b, t, q, qd, qdd) -> None:
+    def replan(self, b, t, q, qd, qdd) -> None:
+        """Problem b's prediction made again at time t [s] from its configuration q [rad],
+        velocity qd [rad/s] and acceleration qdd [rad/s^2] (a subclass may record or replace
+        it); none when too little time is left, and none with ``freeze`` once the window
+        would shrink."""
         s, T = self.s, self.tasks[b].duration
         remaining = T - t
         if remaining <= s.min_step * s.horizon:
@@ -486,7 +491,7 @@ class PredictiveSecondary:
             seed = np.repeat(q[None], s.horizon, axis=0)
         else:  # warm start: the previous prediction's spline at the new sample times
             seed = self.spline.basis_at((times - self.t0[b]) / self.dT[b]) @ self.coef[b]
-        guess = self._onto_path(q, seed, x_ref)
+        guess = self.onto_path(q, seed, x_ref)
         Q, iters, ok = self.nlp.solve(q, x_ref, dT, guess)
         self.update_times.append(self._clock() - start)
         self.iterations.append(iters)

@@ -88,9 +88,9 @@ class GlobalPredictiveSecondary(PredictiveSecondary):
         self.ipopt = ca.nlpsol("prediction_start", "ipopt", self.nlp.problem, opts)
         self.first_times: list[float] = []
 
-    def _update(self, b, t, q, qd, qdd) -> None:
+    def replan(self, b, t, q, qd, qdd) -> None:
         if self.coef[b] is not None:
-            super()._update(b, t, q, qd, qdd)
+            super().replan(b, t, q, qd, qdd)
             return
         s = self.s
         dT = min(s.step, (self.tasks[b].duration - t) / s.horizon)  # PMKE's first window
@@ -103,12 +103,12 @@ class GlobalPredictiveSecondary(PredictiveSecondary):
         self.first_times.append(elapsed)
         self._adopt(b, t, q, qd, qdd, Q, dT)
 
-    def _onto_path(self, q, seed, x_ref, iterations: int | None = None) -> np.ndarray:
-        """PMKE's warm-start projection (:meth:`PredictiveSecondary._onto_path`) with
+    def onto_path(self, q, seed, x_ref, iterations: int | None = None) -> np.ndarray:
+        """PMKE's warm-start projection (:meth:`PredictiveSecondary.onto_path`) with
         ``iterations`` Gauss-Newton iterations (default: the settings' ``projection``; 0: the
         seed as it is)."""
         k = self.start.projection if iterations is None else iterations
-        return np.array(seed, dtype=float) if k == 0 else super()._onto_path(q, seed, x_ref, k)
+        return np.array(seed, dtype=float) if k == 0 else super().onto_path(q, seed, x_ref, k)
 
     def guesses(self, b: int, q: np.ndarray, x_ref: np.ndarray, dT: float) -> np.ndarray:
         """The candidate first predictions (C + 1, h, n) [rad]: PMKE's own guess (a
@@ -116,7 +116,7 @@ class GlobalPredictiveSecondary(PredictiveSecondary):
         h, st = self.s.horizon, self.start
         rng = np.random.default_rng(st.seed)
         W = random_spd(st.candidates, self.n, rng)
-        own = self._onto_path(q, np.repeat(q[None], h, axis=0), x_ref, 3)  # PMKE's first guess
+        own = self.onto_path(q, np.repeat(q[None], h, axis=0), x_ref, 3)  # PMKE's first guess
         return np.concatenate([own[None], rollouts(self.robot, self.tasks[b], q, W, dT, h,
                                                    st.substeps)])  # fmt: skip
 

@@ -35,7 +35,13 @@ class BatchFunction:
         self.batch = batch
         self.sizes_in = tuple(self.single.numel_in(i) for i in range(self.single.n_in()))
         self.sizes_out = tuple(self.single.numel_out(i) for i in range(self.single.n_out()))
-        self._buffer, self._eval = self.fn.buffer()
+        self.use(self.fn)
+
+    def use(self, fn: ca.Function) -> None:
+        """Evaluate through ``fn`` from now on: a function mapped over the same batch with the
+        same inputs and outputs as the one built (e.g. to compare two ways of mapping it)."""
+        self.fn = fn
+        self._buffer, self._eval = fn.buffer()
 
     def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
         """The outputs (B, size_out) at the inputs (B, size_in) (each a numpy array)."""

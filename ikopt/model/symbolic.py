@@ -227,7 +227,8 @@ class SymbolicFunctions:
     built on first use (a cost or a method needs one or two of them: building all five took
     0.10 s of IBGKP's 0.35 s on planar3r, where the kinetic-energy cost needs one)."""
 
-    _NAMES = ("mass_matrix", "nonlinear", "gravity", "inverse_dynamics", "kinetic_energy")
+    #: The functions it builds on first use (each an attribute of the same name).
+    NAMES = ("mass_matrix", "nonlinear", "gravity", "inverse_dynamics", "kinetic_energy")
 
     def __init__(self, model: pin.Model) -> None:
         self._model = model
@@ -235,7 +236,7 @@ class SymbolicFunctions:
         self.backend = active_backend_name()
 
     def __getattr__(self, name: str) -> ca.Function:
-        if name not in SymbolicFunctions._NAMES:
+        if name not in SymbolicFunctions.NAMES:
             raise AttributeError(name)
         built = self.__dict__.setdefault("_built", {})
         if name not in built:

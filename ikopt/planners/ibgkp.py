@@ -353,10 +353,10 @@ class IbgkpPlanner(Planner):
         cyclic = problem.initial.kind is InitialKind.CYCLIC
         self._same = same_motion(problem, s.cluster_joint_tol)  # one optimum seen twice
         t0 = time.perf_counter()
-        first = self._build(problem, levels[0])
+        first = self.level_transcription(problem, levels[0])
         timings["build_level_0"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        candidates = self._candidates(problem, first, levels[0], rng)
+        candidates = self.gkp_candidates(problem, first, levels[0], rng)
         timings["candidates"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         processes = s.processes or os.cpu_count() or 1
@@ -367,7 +367,7 @@ class IbgkpPlanner(Planner):
         trans = first
         for li, n in enumerate(levels[1:], start=1):
             t0 = time.perf_counter()
-            nxt = self._build(problem, n)
+            nxt = self.level_transcription(problem, n)
             timings[f"build_level_{li}"] = time.perf_counter() - t0
             t0 = time.perf_counter()
             resolve = s.refine_from_first and li >= 2 and li == len(levels) - 1
@@ -423,7 +423,7 @@ class IbgkpPlanner(Planner):
             optima=trajectories,
         )
 
-    def _build(self, problem: Problem, intervals: int) -> Transcription:
+    def level_transcription(self, problem: Problem, intervals: int) -> Transcription:
         """The transcription of one level: ``intervals`` steps over the task's duration, this
         planner's cost and extra integrals, Ipopt at the settings' tol and max_iter."""
         s: IbgkpSettings = self.settings
@@ -450,7 +450,7 @@ class IbgkpPlanner(Planner):
         keep.sort(key=lambda o: (not o.outcome.converged, o.outcome.objective))
         return keep
 
-    def _candidates(self, problem: Problem, first: Transcription, intervals: int, rng):
+    def gkp_candidates(self, problem: Problem, first: Transcription, intervals: int, rng):
         """Step 1, GKP candidates: start configurations (the fixed one, or spread over the
         self-motion manifold), random SPD weights, weighted-pseudoinverse trajectories on the
         first grid (``intervals`` steps) [rad], scored and the multi-start's picked. With a

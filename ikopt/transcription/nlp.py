@@ -287,17 +287,20 @@ class Transcription:
         X = ca.reshape(x[:n], nq, self.free_nodes)
         return X, ca.reshape(x[n : n + self.n_slack * self.nodes], self.n_slack, self.nodes)
 
-    def _node_inputs(self, x) -> list:
+    def node_inputs(self, x) -> list:
         """The node function's inputs but x_ref, over the grid (each nodes as columns), from
-        the decision vector x."""
+        the decision vector x: positions [rad], backward and central velocities [rad/s] and
+        accelerations [rad/s^2], the slacks and the timing inputs."""
         X, S = self._unpack(x)
-        Qfull, QD, QDD, QDC, QDDC = self._differences(X)
+        Qfull, QD, QDD, QDC, QDDC = self.node_differences(X)
         return [Qfull, QD.T, QDD.T, QDC.T, QDDC.T, *([S] if self.n_slack else []),
                 *self._node_timing_inputs(x)]  # fmt: skip
 
-    def _differences(self, X):
-        """(Qfull, QD, QDD, QDC, QDDC) of the decision variables X (nq, free nodes): positions on
-        the full grid, backward and central velocities and accelerations (nodes, nv)."""
+    def node_differences(self, X):
+        """(Qfull, QD, QDD, QDC, QDDC) of the decision variables X (nq, free nodes) [rad]: the
+        positions on the full grid [rad], the backward and central velocities [rad/s] and
+        accelerations [rad/s^2] (nodes, nv), by the transcription's difference schemes (symbolic
+        or numeric X alike)."""
         zero = self.problem.initial.zero_velocity
         Qfull = ca.horzcat(X, X[:, 0]) if self.cyclic else X
         QD = differences.velocities(Qfull.T, self.dt, zero, self.cyclic)
@@ -308,7 +311,7 @@ class Transcription:
     def _mapped(self, X: ca.MX, P: ca.MX) -> tuple[ca.MX, ca.MX]:
         """Objective and constraints as the node function mapped over the grid (CasADi
         differentiates the whole graph)."""
-        res = self.node_fn.map(self.nodes)(*self._node_inputs(X), P)
+        res = self.node_fn.map(self.nodes)(*self.node_inputs(X), P)
         w, wc = ca.DM(self.weights).T, ca.DM(self.trapezoid).T
 
         def integral(back, cent):
@@ -323,14 +326,14 @@ class Transcription:
         g_parts += extras
         return f, ca.vertcat(*g_parts)
 
-    def _node_map(self) -> sp.csr_matrix:
+    def node_map(self) -> sp.csr_matrix:
         """A ((nq + 4 nv + n_slack) nodes x n_variables): the node variables z_k = (q_k, qd_k,
         qdd_k, qd_central_k, qdd_central_k, s_k), stacked node after node, as a linear map of
         the decision vector. The difference schemes act on each joint alike, so their
-        coefficients are those of :meth:`_differences` applied to unit impulses at the free
+        coefficients are those of :meth:`node_differences` applied to unit impulses at the free
         nodes (numeric, the same arithmetic as the SX graph's derivative; 7x faster to build)."""
         nq, N, F = self.problem.robot.nq, self.nodes, self.free_nodes
-        blocks = [np.asarray(D, dtype=float) for D in self._differences(ca.DM.eye(F))]
+        blocks = [np.asarray(D, dtype=float) for D in self.node_differences(ca.DM.eye(F))]
         blocks[0] = blocks[0].T  # Qfull (F x N) -> (N x F) like the others
         timing = self._node_timing_maps()
         nz = 5 * nq + self.n_slack + len(timing)
@@ -409,7 +412,7 @@ class Transcription:
         nd = structured.NodeDerivatives(*(native or fns), objective_rows=(m, m + 1))
         self.node_derivatives = nd
         R = nd.value.size1_out(0)
-        A = self._node_map()
+        A = self.node_map()
         kf, kg = self._combination(R)
         x, p = X, ca.vec(P)
         Z = ca.reshape(ca.mtimes(structured.casadi_sparse(A), x), A.shape[0] // N, N)
@@ -503,7 +506,7 @@ class Transcription:
         if not hasattr(self, "_slack_start"):
             xs = ca.MX.sym("xq", self.n_positions)
             X = ca.reshape(xs, self.problem.robot.nq, self.free_nodes)
-            Qfull, QD, QDD, QDC, QDDC = self._differences(X)
+            Qfull, QD, QDD, QDC, QDDC = self.node_differences(X)
             p = self._clipped_fn.map(self.nodes)(Qfull, QD.T, QDD.T, QDC.T, QDDC.T)
             self._slack_start = ca.Function("slack_start", [xs], [self.dt * ca.fmax(-p, 0)])
         S = np.asarray(self._slack_start(xq))
@@ -526,15 +529,17 @@ class Transcription:
         ``options.compiled`` is False, :class:`ikopt.model.batch.BatchFunction`)."""
         C = Qs.shape[0]
         X = np.ascontiguousarray(Qs[:, : self.free_nodes]).reshape(C, -1)
-        fn = self._integrals_fn()
+        fn = self.integrals_function()
         if C not in self._integrals_batch:
             compiled = self.options.compiled is not False
             self._integrals_batch[C] = BatchFunction(fn, C, compiled=compiled)
         out = self._integrals_batch[C](X)[0]
         return out[:, 0], out[:, 1:]
 
-    def _integrals_fn(self) -> ca.Function:
-        """x -> [f; extra integrals], from the integrands alone (built on first use)."""
+    def integrals_function(self) -> ca.Function:
+        """The named function ``integrals``: x (the free nodes' positions, column-stacked [rad])
+        -> [f; extra integrals] (the cost's and the extra integrals' units, e.g. [J s]), from the
+        integrands alone (built on first use; :meth:`objectives` evaluates it in batches)."""
         if not hasattr(self, "_integrals"):
             robot = self.problem.robot
             q, qd = ca.SX.sym("q", robot.nq), ca.SX.sym("qd", robot.nv)
@@ -549,12 +554,19 @@ class Transcription:
                 {"cse": True},
             )  # fmt: skip
             X = ca.MX.sym("Q", robot.nq, self.free_nodes)
-            Qfull, QD, QDD, QDC, QDDC = self._differences(X)
+            Qfull, QD, QDD, QDC, QDDC = self.node_differences(X)
             Gb, Gc = node.map(self.nodes)(Qfull, QD.T, QDD.T, QDC.T, QDDC.T)
             values = ca.mtimes(Gb, ca.DM(self.weights)) + ca.mtimes(Gc, ca.DM(self.trapezoid))
             self._integrals = ca.Function("integrals", [ca.vec(X)], [values], ["x"], ["values"])
             self._integrals_batch: dict[int, BatchFunction] = {}
         return self._integrals
+
+    def clear_integrals(self) -> None:
+        """Drop the ``integrals`` function and its batch evaluators built on first use: the
+        next :meth:`objectives` builds them again under the options then (e.g. after
+        ``options.compiled`` changed)."""
+        self.__dict__.pop("_integrals", None)
+        self.__dict__.pop("_integrals_batch", None)
 
     def violation(self, x: np.ndarray, g: np.ndarray) -> tuple[float, float]:
         """Largest violation of bounds and constraints, and the largest node tracking error (the

@@ -48,13 +48,9 @@ def slsqp(trans: Transcription, Q0: np.ndarray):
     return time.perf_counter() - start, res
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--slsqp-starts", type=int, default=48)
-    parser.add_argument("--write", action="store_true")
-    args = parser.parse_args()
-    cfg = load_run(ROOT / "configs/global/case_1a.yaml")
+def planner_runs(cfg, args):
+    """IBGKP on case 1a with two processes and one, args.repeats times each: {processes: (walls
+    [s], last result, last planner)}."""
     runs = {}
     for processes in (2, 1):
         walls, last = [], None
@@ -64,6 +60,12 @@ def main() -> None:
             last = (result, planner)
         runs[processes] = (walls, *last)
         print(f"processes={processes}: median {statistics.median(walls):.3f} s over {walls}")
+    return runs
+
+
+def first_level_solvers(cfg, args, runs):
+    """The first level solved from the multi-start's guesses by Ipopt and by SLSQP with finite
+    differences (times [s], objectives, SLSQP successes)."""
     result, planner = runs[1][1], runs[1][2]
     trans = Transcription(cfg.problem, result.details["levels_intervals"][0])
     starts = planner.multi_start_guesses[: args.slsqp_starts]
@@ -78,12 +80,22 @@ def main() -> None:
         sq_ok += bool(res.success)
     ratio = sq_time / ip_time
     print(f"first level from {len(starts)} starts: Ipopt {ip_time:.3f} s, SLSQP+FD {sq_time:.3f} s")
+    return ip_obj, ip_time, ratio, sq_obj, sq_ok, sq_time, starts, trans
+
+
+def case_walls():
+    """One IBGKP solve of each validation case: (case, wall [s], status, best objective)."""
     case_rows = []
     for case in CASES:
         c = load_run(ROOT / f"configs/global/case_{case}.yaml")
         wall, res, _ = timed_run(c, c.settings.processes, seed=0)
         case_rows.append((case, wall, res.status.value, res.details["optima"][0]["objective"]))
         print(f"{case}: {wall:.2f} s {res.status.value}")
+    return case_rows
+
+
+def table_lines(starts, ratio, trans, args, runs, ip_obj, sq_ok, sq_time, sq_obj, ip_time, case_rows):
+    """The section's lines from the measurements."""
     med2, med1 = statistics.median(runs[2][0]), statistics.median(runs[1][0])
     timings = runs[2][1].timings
     lines = [
@@ -124,6 +136,20 @@ def main() -> None:
         "| --- | ---: | --- | ---: |",
     ]
     lines += [f"| {c} | {w:.2f} | {s} | {o:.6g} |" for c, w, s, o in case_rows]
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--slsqp-starts", type=int, default=48)
+    parser.add_argument("--write", action="store_true")
+    args = parser.parse_args()
+    cfg = load_run(ROOT / "configs/global/case_1a.yaml")
+    runs = planner_runs(cfg, args)
+    ip_obj, ip_time, ratio, sq_obj, sq_ok, sq_time, starts, trans = first_level_solvers(cfg, args, runs)
+    case_rows = case_walls()
+    lines = table_lines(starts, ratio, trans, args, runs, ip_obj, sq_ok, sq_time, sq_obj, ip_time, case_rows)
     text = "\n".join(lines)
     print(text)
     if args.write:

@@ -34,9 +34,13 @@ import numpy as np
 from ikopt.config import load_run
 from ikopt.local import engine, methods
 from ikopt.local.methods import random_spd
+from ikopt.local.terms import BatchTerms
 from ikopt.model import cache
+from ikopt.model.batch import BatchFunction
+from ikopt.model.symbolic import SymbolicFunctions
 from ikopt.planners.candidates import start_configurations, weighted_trajectories
 from ikopt.planners.ibgkp import IbgkpPlanner
+from ikopt.task.projection import BatchProjector
 from ikopt.transcription.nlp import IpoptOptions, Transcription
 from scripts.report import ROOT, commit, machine, write_section
 
@@ -117,7 +121,7 @@ class _SolveEveryStep(methods.WeightedPseudoinverse):
         J = terms.J
         W = np.broadcast_to(self.W, (J.shape[0], *self.W.shape[-2:]))
         Winv_JT = np.linalg.solve(W, np.swapaxes(J, 1, 2))
-        return methods._gram_solve(J, Winv_JT, v, self.damping)
+        return methods.gram_solve(J, Winv_JT, v, self.damping)
 
 
 def candidates(problem, first: Transcription, rounds: int):
@@ -143,7 +147,7 @@ def candidates(problem, first: Transcription, rounds: int):
                 if key.startswith("rollouts"):
                     Qc = weighted_trajectories(problem, starts, W, first.intervals, 4)
                 else:
-                    first.__dict__.pop("_integrals", None)
+                    first.clear_integrals()
                     compiled = False if "interpreted" in key else None
                     first.options = dataclasses.replace(first.options, compiled=compiled)
                     first.objectives(Qc)
@@ -172,7 +176,7 @@ def _best_of(fns: dict, rounds: int) -> dict:
 def _old_scoring(first: Transcription, C: int):
     """The previous scoring: the MX graph mapping the compiled node integrands, itself mapped
     over the candidates and called with DM conversions."""
-    fn = first._integrals_fn()  # the interpreted graph; rebuilt with the compiled node inside
+    fn = first.integrals_function()  # the interpreted graph; rebuilt with the compiled node inside
     X = ca.MX.sym("x", fn.size1_in(0))
     robot = first.problem.robot
     q, qd = ca.SX.sym("q", robot.nq), ca.SX.sym("qd", robot.nv)
@@ -190,7 +194,7 @@ def _old_scoring(first: Transcription, C: int):
         )
     )
     Xm = ca.reshape(X, robot.nq, first.free_nodes)
-    Qfull, QD, QDD, QDC, QDDC = first._differences(Xm)
+    Qfull, QD, QDD, QDC, QDDC = first.node_differences(Xm)
     Gb, Gc = node.map(first.nodes)(Qfull, QD.T, QDD.T, QDC.T, QDDC.T)
     values = ca.mtimes(Gb, ca.DM(first.weights)) + ca.mtimes(Gc, ca.DM(first.trapezoid))
     mapped = ca.Function("integrals", [X], [values]).map(C)
@@ -220,40 +224,14 @@ def _old_solve(trans: Transcription):
 def _sx_node_map(trans: Transcription):
     """The previous node map: the SX Jacobian of the stacked node variables."""
     xs = ca.SX.sym("x", trans.n_variables)
-    Z = ca.vec(ca.vertcat(*trans._node_inputs(xs)))
+    Z = ca.vec(ca.vertcat(*trans.node_inputs(xs)))
     A = ca.Function("node_map", [xs], [ca.jacobian(Z, xs)])
     return A(np.zeros(trans.n_variables)).sparse().tocsr()
 
 
-def case_1a_choices(rounds: int) -> list[tuple[str, str, str, float, float, str]]:
-    """(choice, A, B, A [ms], B [ms], same numbers?) of each kept change on case 1a."""
-    from ikopt.local.terms import BatchTerms
-    from ikopt.model.batch import BatchFunction
-    from ikopt.model.symbolic import SymbolicFunctions
-    from ikopt.task.projection import BatchProjector
-
-    cfg = load_run(ROOT / "configs/global/case_1a.yaml")
-    problem, s = cfg.problem, cfg.settings
-    planner = IbgkpPlanner(s, seed=cfg.seed)
-    n0 = s.level_intervals(problem.task.duration)[0]
-    first = planner._build(problem, n0)
-    rng = np.random.default_rng(0)
-    starts = start_configurations(problem, s.initial_configurations, rng)
-    C = first.n_positions**2
-    W = random_spd(C, problem.robot.nv, rng)
-    q0 = starts[rng.permutation(C) % len(starts)]
-    dt = problem.task.duration / (n0 * s.candidate_substeps)
-    tasks = [problem.task] * C
-    settings = engine.EngineSettings(dt=dt, feedback_gain=1 / dt, rules=(), indices=False,
-                                     log_every=s.candidate_substeps, dynamics=False,
-                                     compiled=True)  # fmt: skip
-    rows = []
-
-    def ab(choice, a_name, b_name, a, b, same):
-        t = _best_of({"a": a, "b": b}, rounds)
-        rows.append((choice, a_name, b_name, t["a"] * 1e3, t["b"] * 1e3, same))
-        print(rows[-1])
-
+def rollout_choices(s, W, C, first, settings, problem, starts, ab, n0, q0, dt, tasks):
+    """Case 1a's candidate rollouts, rollout terms and candidate scoring, each against what it
+    replaced."""
     lean = engine.weighted_rollouts(
         problem.robot, tasks, q0, W, dt, s.candidate_substeps, compiled=True
     )
@@ -273,8 +251,7 @@ def case_1a_choices(rounds: int) -> list[tuple[str, str, str, float, float, str]
     single = BatchTerms(problem.robot, problem.task, C, dynamics=False).single
     qs, qds = q0, np.zeros_like(q0)
     loop, calls = BatchFunction(single, C, compiled=True), BatchFunction(single, C)
-    calls.fn = cache.compiled(single, cache.EVALUATION_FLAGS).map(C, "serial")
-    calls._buffer, calls._eval = calls.fn.buffer()
+    calls.use(cache.compiled(single, cache.EVALUATION_FLAGS).map(C, "serial"))
     same = all(np.array_equal(x, y) for x, y in zip(loop(qs, qds), calls(qs, qds), strict=True))
     ab(
         "rollout terms, one call for 1,521 configurations",
@@ -295,6 +272,11 @@ def case_1a_choices(rounds: int) -> list[tuple[str, str, str, float, float, str]
         lambda: old(Qc),
         "bit for bit" if same else "DIFFERENT",
     )
+
+
+def solve_choices(s, first, planner, problem, starts, ab, cfg, n0):
+    """Case 1a's start configurations, first-level solves and node maps, each against what it
+    replaced."""
     proj = {c: BatchProjector(problem.robot, problem.task, len(starts) * 20, compiled=c)
             for c in (True, False)}  # fmt: skip
     Q = np.random.default_rng(1).uniform(-np.pi, np.pi, (len(starts) * 20, problem.robot.nq))
@@ -308,7 +290,7 @@ def case_1a_choices(rounds: int) -> list[tuple[str, str, str, float, float, str]
         lambda: proj[False](Q, problem.task.start_value, iterations=30, max_step=0.5),
         f"{diff:.1e} rad",
     )
-    picked = planner._candidates(problem, first, n0, np.random.default_rng(cfg.seed))
+    picked = planner.gkp_candidates(problem, first, n0, np.random.default_rng(cfg.seed))
     guesses = [picked.Q[i] for i in picked.best]  # the multi-start's
     old_solve = _old_solve(first)
     same = all(np.array_equal(first.solve(g).Q, old_solve(g)[0]) for g in guesses[:8])
@@ -320,23 +302,28 @@ def case_1a_choices(rounds: int) -> list[tuple[str, str, str, float, float, str]
         lambda: [old_solve(g) for g in guesses],
         "bit for bit" if same else "DIFFERENT",
     )
-    levels = [planner._build(problem, n) for n in s.level_intervals(problem.task.duration)]
-    same = all(np.array_equal(t._node_map().toarray(), _sx_node_map(t).toarray()) for t in levels)
+    levels = [planner.level_transcription(problem, n) for n in s.level_intervals(problem.task.duration)]
+    same = all(np.array_equal(t.node_map().toarray(), _sx_node_map(t).toarray()) for t in levels)
     ab(
         "node maps of the four levels",
         "difference coefficients (numpy)",
         "SX Jacobian",
-        lambda: [t._node_map() for t in levels],
+        lambda: [t.node_map() for t in levels],
         lambda: [_sx_node_map(t) for t in levels],
         "bit for bit" if same else "DIFFERENT",
     )
+
+
+def small_choices(W, C, first, problem, ab):
+    """Case 1a's symbolic functions, W^-1 J^T and the scoring map's cache key, each against what
+    it replaced."""
     model = problem.robot.model
     ab(
         "the robot's symbolic functions a kinetic-energy plan needs",
         "kinetic energy only",
         "all five",
         lambda: SymbolicFunctions(model).kinetic_energy,
-        lambda: [getattr(SymbolicFunctions(model), n) for n in SymbolicFunctions._NAMES],
+        lambda: [getattr(SymbolicFunctions(model), n) for n in SymbolicFunctions.NAMES],
         "same",
     )
     J = np.ascontiguousarray(np.random.default_rng(2).standard_normal((C, 2, 3)))
@@ -351,7 +338,7 @@ def case_1a_choices(rounds: int) -> list[tuple[str, str, str, float, float, str]
         lambda: Winv @ np.swapaxes(J, 1, 2),
         "bit for bit" if same else "DIFFERENT",
     )
-    fn = first._integrals_fn()
+    fn = first.integrals_function()
     ab(
         "cache key of the compiled scoring map",
         "serialise the function, add the batch size",
@@ -360,6 +347,35 @@ def case_1a_choices(rounds: int) -> list[tuple[str, str, str, float, float, str]
         lambda: fn.map(C, "serial").serialize(),
         "-",
     )
+
+
+def case_1a_choices(rounds: int) -> list[tuple[str, str, str, float, float, str]]:
+    """(choice, A, B, A [ms], B [ms], same numbers?) of each kept change on case 1a."""
+    cfg = load_run(ROOT / "configs/global/case_1a.yaml")
+    problem, s = cfg.problem, cfg.settings
+    planner = IbgkpPlanner(s, seed=cfg.seed)
+    n0 = s.level_intervals(problem.task.duration)[0]
+    first = planner.level_transcription(problem, n0)
+    rng = np.random.default_rng(0)
+    starts = start_configurations(problem, s.initial_configurations, rng)
+    C = first.n_positions**2
+    W = random_spd(C, problem.robot.nv, rng)
+    q0 = starts[rng.permutation(C) % len(starts)]
+    dt = problem.task.duration / (n0 * s.candidate_substeps)
+    tasks = [problem.task] * C
+    settings = engine.EngineSettings(dt=dt, feedback_gain=1 / dt, rules=(), indices=False,
+                                     log_every=s.candidate_substeps, dynamics=False,
+                                     compiled=True)  # fmt: skip
+    rows = []
+
+    def ab(choice, a_name, b_name, a, b, same):
+        t = _best_of({"a": a, "b": b}, rounds)
+        rows.append((choice, a_name, b_name, t["a"] * 1e3, t["b"] * 1e3, same))
+        print(rows[-1])
+
+    rollout_choices(s, W, C, first, settings, problem, starts, ab, n0, q0, dt, tasks)
+    solve_choices(s, first, planner, problem, starts, ab, cfg, n0)
+    small_choices(W, C, first, problem, ab)
     return rows
 
 
@@ -382,7 +398,7 @@ def evaluation_flags(rounds: int) -> list[tuple[str, float, float, float, float,
         "projection terms (1,320)": (BatchProjector(problem.robot, problem.task, 1320).fn.single,
                                      1320, (rng.uniform(-1, 1, (1320, 7)),
                                             np.tile(problem.task.start_value, (1320, 1)))),
-        "scoring integrals (9,604)": (first._integrals_fn(), C,
+        "scoring integrals (9,604)": (first.integrals_function(), C,
                                       (0.1 * rng.uniform(-1, 1, (C, first.n_positions)),)),
     }  # fmt: skip
     out = []
@@ -428,13 +444,9 @@ def refinement(cfg):
     return out
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--intervals", type=int, default=100)
-    ap.add_argument("--rounds", type=int, default=2)
-    ap.add_argument("--write", action="store_true")
-    args = ap.parse_args()
-    text = []
+def panda_sections(args, text):
+    """Each Panda line: the derivative paths of the final-level NLP, the candidate phase, the
+    refinement and (position line) the compiler flags, as lines of text."""
     for label, path in CONFIGS.items():
         cfg = load_run(path)
         rows = nlp_paths(cfg.problem, args.intervals, args.rounds)
@@ -482,6 +494,16 @@ def main() -> None:
                             f"{k} {c:.1f} s, {e * 1e3:.2f} ms, {interp / e:.1f}x"
                             for k, c, e in flags))  # fmt: skip
             print(text[-1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--intervals", type=int, default=100)
+    ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--write", action="store_true")
+    args = ap.parse_args()
+    text = []
+    panda_sections(args, text)
     text.append(
         f"\nCase 1a (thesis settings): each speed choice against "
         f"what it replaced, best of {max(args.rounds, 3)} interleaved rounds:\n"

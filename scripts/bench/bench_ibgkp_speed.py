@@ -61,14 +61,8 @@ def run(config: str, out: Path, env: dict, src: Path | None = None) -> dict:
     return {"wall": wall, "timings": result.get("timings_s", {}), "best": best}
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--baseline-src", type=Path, default=None,
-                    help="another ikopt source tree run in the same session (empty cache only)")  # fmt: skip
-    ap.add_argument("--pairs", type=int, default=5,
-                    help="rounds of case 1a (this commit, baseline) and the Panda lines (filled)")  # fmt: skip
-    ap.add_argument("--write", action="store_true", help="write the table into BENCHMARKS.md")
-    args = ap.parse_args()
+def measure(args):
+    """Each case timed with this tree and with the baseline tree, warm and cold cache."""
     rows, caches = [], {}
     with tempfile.TemporaryDirectory(prefix="ikopt-bench-speed-") as tmp:
         tmp = Path(tmp)
@@ -96,6 +90,11 @@ def main() -> None:
             rounds.append(runs)
             print(f"round {k + 1}: " + ", ".join(f"{a} {b}: {w:.2f} s (planner {p:.3f} s)"
                                                   for (a, b), (w, p) in runs.items()))  # fmt: skip
+    return rounds, rows
+
+
+def table_lines(rounds, args, rows):
+    """The section's table and notes from the measured rows."""
     ref = {(r["code"], r["cache"]): r["wall"] for r in rows if r["case"] == "case 1a (planar)"}
     lines = [
         "| case | code | cache | wall [s] | ratio to case 1a (same code and cache) | planner [s] "
@@ -143,6 +142,19 @@ def main() -> None:
             + "\n".join(f"* {r}" for r in ratios)
             + "\n"
         )
+    return base, lines, paired
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--baseline-src", type=Path, default=None,
+                    help="another ikopt source tree run in the same session (empty cache only)")  # fmt: skip
+    ap.add_argument("--pairs", type=int, default=5,
+                    help="rounds of case 1a (this commit, baseline) and the Panda lines (filled)")  # fmt: skip
+    ap.add_argument("--write", action="store_true", help="write the table into BENCHMARKS.md")
+    args = ap.parse_args()
+    rounds, rows = measure(args)
+    base, lines, paired = table_lines(rounds, args, rows)
     body = (
         "### IBGKP end to end on the Panda\n\n"
         f"Command: `python -m scripts.bench.bench_ibgkp_speed{base} --write` — commit {commit()}, "

@@ -72,6 +72,38 @@ def urdf_from_model(model: pin.Model) -> str:
 class DrakeNlp:
     """The transcribed NLP of ``problem`` on ``intervals`` steps as a Drake MathematicalProgram."""
 
+    def _add_tracking_and_limits(self, N, Q, ref, rows, problem, ref_positions, prog):
+        """The kinetic-energy cost, the tracking constraints at every node and the path
+        constraints (joint velocity and torque limits) of the program."""
+        dt = self.dt
+        for k in range(1, N + 1):  # KE_0 = 0: qd_0 = 0
+            prog.AddCost(lambda x, k=k: dt * self._ke(x), np.concatenate([Q[k], Q[k - 1]]))
+        for k in range(N + 1):
+            xr = ref_positions[k]
+            if self.pose:
+                Rr = ref[k, 3:].reshape(3, 3)
+                prog.AddConstraint(lambda x, xr=xr, Rr=Rr: self._pose_error(x, xr, Rr),
+                                   np.zeros(6), np.zeros(6), Q[k])  # fmt: skip
+            else:
+                prog.AddConstraint(lambda x, xr=xr: self._position(x)[rows] - xr,
+                                   np.zeros(len(rows)), np.zeros(len(rows)), Q[k])  # fmt: skip
+        for c in problem.path_constraints():
+            lo, hi = c.bounds()
+            name = type(c).__name__
+            for k in range(1, N + 1):
+                if name == "JointVelocityLimit":  # qd_k = (q_k - q_{k-1}) / dt
+                    A = np.hstack([np.eye(self.nq), -np.eye(self.nq)]) / dt
+                    prog.AddLinearConstraint(A, lo, hi, np.concatenate([Q[k], Q[k - 1]]))
+                elif name == "JointTorqueLimit":
+                    if k == 1:  # node 0: qd_0 = 0, qdd_0 = qdd_1 = (q_1 - q_0) / dt^2
+                        v = np.concatenate([Q[1], Q[0]])
+                        prog.AddConstraint(lambda x: self._torque(x, 0), lo, hi, v)
+                    v = np.concatenate([Q[j] for j in range(k, max(k - 3, -1), -1)])
+                    prog.AddConstraint(lambda x, k=k: self._torque(x, k), lo, hi, v)
+                else:
+                    raise ValueError(f"{name} is not written by this script")
+
+
     def __init__(self, problem, intervals: int) -> None:
         from pydrake.all import (
             AutoDiffXd,
@@ -112,33 +144,7 @@ class DrakeNlp:
         if box is not None:
             for k in range(N + 1):
                 prog.AddBoundingBoxConstraint(box[0], box[1], Q[k])
-        dt = self.dt
-        for k in range(1, N + 1):  # KE_0 = 0: qd_0 = 0
-            prog.AddCost(lambda x, k=k: dt * self._ke(x), np.concatenate([Q[k], Q[k - 1]]))
-        for k in range(N + 1):
-            xr = ref_positions[k]
-            if self.pose:
-                Rr = ref[k, 3:].reshape(3, 3)
-                prog.AddConstraint(lambda x, xr=xr, Rr=Rr: self._pose_error(x, xr, Rr),
-                                   np.zeros(6), np.zeros(6), Q[k])  # fmt: skip
-            else:
-                prog.AddConstraint(lambda x, xr=xr: self._position(x)[rows] - xr,
-                                   np.zeros(len(rows)), np.zeros(len(rows)), Q[k])  # fmt: skip
-        for c in problem.path_constraints():
-            lo, hi = c.bounds()
-            name = type(c).__name__
-            for k in range(1, N + 1):
-                if name == "JointVelocityLimit":  # qd_k = (q_k - q_{k-1}) / dt
-                    A = np.hstack([np.eye(self.nq), -np.eye(self.nq)]) / dt
-                    prog.AddLinearConstraint(A, lo, hi, np.concatenate([Q[k], Q[k - 1]]))
-                elif name == "JointTorqueLimit":
-                    if k == 1:  # node 0: qd_0 = 0, qdd_0 = qdd_1 = (q_1 - q_0) / dt^2
-                        v = np.concatenate([Q[1], Q[0]])
-                        prog.AddConstraint(lambda x: self._torque(x, 0), lo, hi, v)
-                    v = np.concatenate([Q[j] for j in range(k, max(k - 3, -1), -1)])
-                    prog.AddConstraint(lambda x, k=k: self._torque(x, k), lo, hi, v)
-                else:
-                    raise ValueError(f"{name} is not written by this script")
+        self._add_tracking_and_limits(N, Q, ref, rows, problem, ref_positions, prog)
         self.t = t
 
     def _kind(self, x):
@@ -240,14 +246,8 @@ def starts(problem, count: int, intervals: int) -> list[np.ndarray]:
     return list(weighted_trajectories(problem, S, W, intervals, 4))
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--intervals", type=int, default=100)
-    ap.add_argument("--starts", type=int, default=6, help="starts on the validation line")
-    ap.add_argument("--panda-starts", type=int, default=2, help="starts on the Panda pose line")
-    ap.add_argument("--time-limit", type=float, default=120.0, help="per Drake solve [s]")
-    ap.add_argument("--write", action="store_true")
-    args = ap.parse_args()
+def measure(args):
+    """Every peer solver and IBGKP on each case: one row each."""
     rows = []
     for label, path in CASES.items():
         problem = load_problem(path)
@@ -279,12 +279,30 @@ def main() -> None:
             ok = [a for a in r if a[1] and a[3] <= 1e-6]
             best = min((a[2] for a in ok), default=float("nan"))
             rows.append((label, name, np.median(times), len(ok), len(r), best, check))
+    return rows
+
+
+def table_lines(rows):
+    """The section's table and checks from the rows."""
     lines = [
         "| problem | solver | median per solve [s] | successes | best objective [J s] |",
         "| --- | --- | ---: | ---: | ---: |",
     ]
     lines += [f"| {a} | {b} | {c:.3g} | {d}/{e} | {f:.6g} |" for a, b, c, d, e, f, _ in rows]
     checks = {a: g for a, *_, g in rows}
+    return checks, lines
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--intervals", type=int, default=100)
+    ap.add_argument("--starts", type=int, default=6, help="starts on the validation line")
+    ap.add_argument("--panda-starts", type=int, default=2, help="starts on the Panda pose line")
+    ap.add_argument("--time-limit", type=float, default=120.0, help="per Drake solve [s]")
+    ap.add_argument("--write", action="store_true")
+    args = ap.parse_args()
+    rows = measure(args)
+    checks, lines = table_lines(rows)
     body = (
         "### The same NLP solved by peers\n\n"
         f"Command: `python -m scripts.bench.bench_peers --starts {args.starts} --panda-starts "

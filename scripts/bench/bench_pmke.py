@@ -140,7 +140,7 @@ MODES = ("compiled", "interpreted")
 def timed(sec: PredictiveSecondary, into: dict) -> None:
     """Wrap the secondary's guess and solve calls with timers appending to ``into``, and each
     update (its guess and solve, as ``update_times``) with the thread's CPU clock."""
-    onto, solve = sec._onto_path, sec.nlp.solve
+    onto, solve = sec.onto_path, sec.nlp.solve
     cpu = {}
 
     def cpu_onto(*args):
@@ -165,16 +165,12 @@ def timed(sec: PredictiveSecondary, into: dict) -> None:
         into["solve"].append(time.perf_counter() - t0)
         return out
 
-    sec._onto_path, sec.nlp.solve = cpu_onto, cpu_solve
+    sec.onto_path, sec.nlp.solve = cpu_onto, cpu_solve
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--write", action="store_true")
-    args = parser.parse_args()
-    from ikopt.local import prediction_solver
-
+def measure(args):
+    """Each method's update latency on each robot, compiled and interpreted, and the solve by
+    parts."""
     rows, parts, inputs = [], [], {}
     for robot_name, (q0, direction, length) in CASES.items():
         robot = load_builtin(robot_name)
@@ -230,6 +226,39 @@ def main() -> None:
                               1e3 * np.median(g["solve"]), 1e3 * np.median(u),
                               1e3 * np.median(g["cpu"])))  # fmt: skip
                 print(*rows[-1], sep=" | ", flush=True)
+    return inputs, parts, rows
+
+
+def parts_lines(prediction_solver, parts, inputs, lines):
+    """The Panda pmke_global solve by part, and the head of the latency targets."""
+    solve_ms = {(r, label): sv for r, label, mode, _, sv, _, _ in parts if mode == "compiled"}
+    lines += ["", "The Panda's pmke_global solve (h = 20) by part: each part compiled alone "
+              f"({prediction_solver.FLAGS}) and timed through a function buffer at the first "
+              "update's guess (CPU time per call), times its calls per update (median of the "
+              "interpreted solver's counts over the run's updates, plus the compiled solve's "
+              "checks: one f, grad f, g, jac g at the returned point and one f at the guess); "
+              "the sum beside the same run's median compiled solve (the rest: sqpmethod's own "
+              "steps and the limit check):", "",
+              "| Hessian | part | per call [ms] | calls per update | per update [ms] |",
+              "| --- | --- | ---: | ---: | ---: |"]  # fmt: skip
+    for label, (nlp, updates) in inputs.items():
+        kind = "whole graph" if label == GRAPH else "per sample"
+        total = 0.0
+        for part, per_call, calls in solve_parts(nlp, updates):
+            total += per_call * calls
+            lines.append(f"| {kind} | {part} | {per_call:.4f} | {calls:g} | "
+                         f"{per_call * calls:.3f} |")  # fmt: skip
+        lines.append(f"| {kind} | sum of the parts (measured compiled solve, median: "
+                     f"{solve_ms[('panda', label)]:.3f}) | | | {total:.3f} |")  # fmt: skip
+    lines += ["", "The latency targets for pmke_global (median update, this run; its p99 is "
+              "the t = 0 multi-start, counted as an update; the machine is shared, so the ratio "
+              "to the same run's LSV step and to Table 6-2's PMKE update is the stable "
+              "measure):", ""]  # fmt: skip
+    return lines
+
+
+def latency_tables(prediction_solver, parts, args, inputs, rows):
+    """The latency tables and the solve by parts."""
     lines = [
         "### PMKE / PMCI / pmke_global prediction latency",
         "",
@@ -265,29 +294,12 @@ def main() -> None:
     ]
     lines += [f"| {r} | {label} | {mode} | {g:.3f} | {sv:.3f} | {u:.3f} | {c:.3f} |"
               for r, label, mode, g, sv, u, c in parts]  # fmt: skip
-    solve_ms = {(r, label): sv for r, label, mode, _, sv, _, _ in parts if mode == "compiled"}
-    lines += ["", "The Panda's pmke_global solve (h = 20) by part: each part compiled alone "
-              f"({prediction_solver.FLAGS}) and timed through a function buffer at the first "
-              "update's guess (CPU time per call), times its calls per update (median of the "
-              "interpreted solver's counts over the run's updates, plus the compiled solve's "
-              "checks: one f, grad f, g, jac g at the returned point and one f at the guess); "
-              "the sum beside the same run's median compiled solve (the rest: sqpmethod's own "
-              "steps and the limit check):", "",
-              "| Hessian | part | per call [ms] | calls per update | per update [ms] |",
-              "| --- | --- | ---: | ---: | ---: |"]  # fmt: skip
-    for label, (nlp, updates) in inputs.items():
-        kind = "whole graph" if label == GRAPH else "per sample"
-        total = 0.0
-        for part, per_call, calls in solve_parts(nlp, updates):
-            total += per_call * calls
-            lines.append(f"| {kind} | {part} | {per_call:.4f} | {calls:g} | "
-                         f"{per_call * calls:.3f} |")  # fmt: skip
-        lines.append(f"| {kind} | sum of the parts (measured compiled solve, median: "
-                     f"{solve_ms[('panda', label)]:.3f}) | | | {total:.3f} |")  # fmt: skip
-    lines += ["", "The latency targets for pmke_global (median update, this run; its p99 is "
-              "the t = 0 multi-start, counted as an update; the machine is shared, so the ratio "
-              "to the same run's LSV step and to Table 6-2's PMKE update is the stable "
-              "measure):", ""]  # fmt: skip
+    lines = parts_lines(prediction_solver, parts, inputs, lines)
+    return lines
+
+
+def target_lines(lines, rows):
+    """The latency targets for pmke_global against this run."""
     pmke = {(r[0], r[2]): r[4] for r in rows if r[1].startswith("PMKE (Table 6-2")}
     for robot_name, label, mode, _, med, _, _, _, _, ratio, first in rows:
         if not label.startswith("pmke_global"):
@@ -299,6 +311,18 @@ def main() -> None:
                      "(target "
                      f"<= {limit:g} ms: {verdict}); the t = 0 multi-start {first:.0f} ms, once, "
                      "before the arm moves.")  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--write", action="store_true")
+    args = parser.parse_args()
+    from ikopt.local import prediction_solver
+
+    inputs, parts, rows = measure(args)
+    lines = latency_tables(prediction_solver, parts, args, inputs, rows)
+    target_lines(lines, rows)
     text = "\n".join(lines)
     print(text)
     if args.write:

@@ -32,12 +32,9 @@ def config_of(case: str) -> str:
     return OTHER.get(case, f"configs/global/case_{case}.yaml")
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--write", action="store_true")
-    parser.add_argument("--processes", type=int, default=2)
-    parser.add_argument("--cases", nargs="+", default=list(CASES), help="cases to run (e.g. 2e)")
-    args = parser.parse_args()
+def solve_cases(args):
+    """The dense reference solver on each case: its rows, total time [s] and the cases IBGKP is
+    above."""
     rows, total, above = [], 0.0, []
     other = [c for c in args.cases if c in OTHER]
     cases = "" if args.cases == list(CASES) else " --cases " + " ".join(args.cases)
@@ -63,6 +60,11 @@ def main() -> None:
             print(rows[-1], flush=True)
             if rel > 1e-3:
                 above.append(f"{case} ({mode}, {rel:+.1%})")
+    return above, cases, other, rows, total
+
+
+def table_lines(cases, args, rows, above, total, other):
+    """The section's lines from the rows."""
     lines = [
         f"### Dense reference for {', '.join(args.cases)}",
         "",
@@ -104,6 +106,17 @@ def main() -> None:
         + (", ".join(above) if above else "none")
         + ".",
     ]
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--write", action="store_true")
+    parser.add_argument("--processes", type=int, default=2)
+    parser.add_argument("--cases", nargs="+", default=list(CASES), help="cases to run (e.g. 2e)")
+    args = parser.parse_args()
+    above, cases, other, rows, total = solve_cases(args)
+    lines = table_lines(cases, args, rows, above, total, other)
     text = "\n".join(lines)
     print(text)
     if args.write:

@@ -50,11 +50,8 @@ def read_lines(path: Path) -> dict[str, list[dict]]:
     return out
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--write", action="store_true", help="write REPRODUCTION.md's section")
-    parser.add_argument("--lines", type=int, default=None, help="override the 128 directions")
-    args = parser.parse_args()
+def workspace_study(args):
+    """The floating-base workspace study (ikopt workspace), its reach figure and what it wrote."""
     FIGURES.mkdir(parents=True, exist_ok=True)
     out = Path(tempfile.mkdtemp()) / "workspace_floating"
     cmd = ["workspace", str(CONFIG), "--out", str(out)]
@@ -76,8 +73,12 @@ def main() -> None:
                   for m, rows in lines.items()}  # fmt: skip
     save(reach_figure(boundaries, robot, q0, cfg.start, "straight-path reach, configuration 4"),
          FIGURES / "reach.png")  # fmt: skip
+    return boundaries, cfg, lines, q0, robot, summary, timings, wall
 
-    # -- the sample trajectory: the direction where the wheel adds the most reach ------------
+
+def sample_direction(lines, cfg, robot, q0):
+    """The direction where LMKE with the wheel reaches farthest beyond LSV, each method along it
+    and its figures."""
     lsv_len = np.array([float(r["length"]) for r in lines["lsv_attitude"]])
     lmke_len = np.array([float(r["length"]) for r in lines["lmke_wheel"]])
     pick = int(np.argmax(lmke_len - lsv_len))
@@ -97,7 +98,11 @@ def main() -> None:
     save(speeds_figure(robot, sample, 0, title), FIGURES / "fig5_14_speeds.png")
     save(manipulability_figure(runs, 0, f"manipulability along direction {angle / np.pi:.4g} pi"),
          FIGURES / "fig5_15_manipulability.png")  # fmt: skip
+    return angle, runs, sample, task, valid
 
+
+def sample_quantities(sample, task, q0, robot, boundaries, runs, valid):
+    """The quantities the text reports along the sampled direction."""
     s = floating_split(robot)
     wheel = s.actuated[s.momentum_only[0]]
     arm = s.actuated[s.arm]
@@ -128,7 +133,11 @@ def main() -> None:
     man_lsv = man_lsv[np.isfinite(man_lsv)]
     A16 = constrained_jacobian(robot, task, q0, wheel=False)
     A17 = constrained_jacobian(robot, task, q0, wheel=True)
+    return A16, A17, boundary_gap, lse_lsv, man, man_lsv, stop, wheel_use, ws_arm, ws_wheel, yaw_max
 
+
+def reach_lines(wall, cfg, timings, summary, A16, A17):
+    """The section's head and the reach table."""
     body = [
         "### Free-floating arm: generalised Jacobian and reaction wheel (§5.5, Figures 5-10 to "
         "5-15)",
@@ -162,6 +171,11 @@ def main() -> None:
             f"{float(row['max_reach_m']):.3f} | {float(row['reached_area_m2']):.4f} | "
             f"Figure {THESIS_FIGURES[m]} |"
         )
+    return body
+
+
+def comparison_lines(angle, cfg, summary, stop, runs, yaw_max, body):
+    """The reached areas, each method's stop along the direction and the thesis beside them."""
     area = {m: float(summary[m]["reached_area_m2"]) for m in cfg.methods}
     body += [
         "",
@@ -189,6 +203,11 @@ def main() -> None:
     for m, run in runs.items():
         ke = float(run.integrals["kinetic_energy_integral"][0])
         body.append(f"| {m} | {stop(run)} | {ke:.3e} | {yaw_max(run):.1e} |")
+    return area, body
+
+
+def finding_lines(man, sample, cfg, stop, runs, valid, lse_lsv, boundary_gap, ws_wheel, ws_arm, wheel_use, man_lsv, body, area):
+    """What reproduces and what differs, computed from the run."""
     body += [
         "",
         "Findings (computed from the runs above):",
@@ -225,6 +244,24 @@ def main() -> None:
         f"ERRATA.md's limit is a joint limit, reaction wheels spin far faster); the wheel reached "
         f"{float(ws_wheel.max()):.1f} rad/s on the sample line.",
     ]
+    return body
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--write", action="store_true", help="write REPRODUCTION.md's section")
+    parser.add_argument("--lines", type=int, default=None, help="override the 128 directions")
+    args = parser.parse_args()
+    boundaries, cfg, lines, q0, robot, summary, timings, wall = workspace_study(args)
+
+    # -- the sample trajectory: the direction where the wheel adds the most reach ------------
+    angle, runs, sample, task, valid = sample_direction(lines, cfg, robot, q0)
+
+    A16, A17, boundary_gap, lse_lsv, man, man_lsv, stop, wheel_use, ws_arm, ws_wheel, yaw_max = sample_quantities(sample, task, q0, robot, boundaries, runs, valid)
+
+    body = reach_lines(wall, cfg, timings, summary, A16, A17)
+    area, body = comparison_lines(angle, cfg, summary, stop, runs, yaw_max, body)
+    body = finding_lines(man, sample, cfg, stop, runs, valid, lse_lsv, boundary_gap, ws_wheel, ws_arm, wheel_use, man_lsv, body, area)
     text = "\n".join(body)
     print(text)
     if args.write:

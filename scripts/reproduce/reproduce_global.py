@@ -51,12 +51,8 @@ def run(config: str, seed: int):
     return cfg, result, time.perf_counter() - start
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--write", action="store_true")
-    parser.add_argument("--skip-panda", action="store_true")
-    args = parser.parse_args()
+def run_cases(args):
+    """IBGKP on each validation case: rows and results by case."""
     rows, details = [], {}
     for case in CASES:
         cfg, res, wall = run(f"configs/global/case_{case}.yaml", args.seed)
@@ -69,6 +65,11 @@ def main() -> None:
                      best["max_node_tracking_error_m"], viol, active_limits(cfg.problem, ev), wall))  # fmt: skip
         details[case] = res
         print(f"{case}: {res.status.value} {res.message} in {wall:.2f} s")
+    return details, rows
+
+
+def validation_lines(args, details, rows):
+    """Tables 4-3 and 4-4 beside ikopt's."""
     lines = [
         "### Global planner: Table 4-1's 15 cases",
         "",
@@ -106,6 +107,11 @@ def main() -> None:
         ik = f"{optima[k]:.4f}" if k < len(optima) else "-"
         ikr = f"{optima[k] / optima[0]:.3f}" if k < len(optima) else "-"
         lines.append(f"| {k + 1} | {th} | {ik} | {ikr} | {thr} |")
+    return lines
+
+
+def panda_lines(lines, args):
+    """The Panda runs (unless --skip-panda) and their lines."""
     if not args.skip_panda:
         _, res, wall = run("configs/global/panda_line.yaml", args.seed)
         ev = res.evaluation
@@ -147,6 +153,18 @@ def main() -> None:
         "* Quadrature and differences follow eq. 3-20/3-32 as read in README.md (backward "
         "differences, rectangle sums); the thesis does not print its objective code (A.1).",
     ]
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--write", action="store_true")
+    parser.add_argument("--skip-panda", action="store_true")
+    args = parser.parse_args()
+    details, rows = run_cases(args)
+    lines = validation_lines(args, details, rows)
+    lines = panda_lines(lines, args)
     text = "\n".join(lines)
     print(text)
     if args.write:

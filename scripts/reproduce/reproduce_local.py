@@ -160,7 +160,7 @@ def prediction_diagnosis(problem, global_result) -> dict:
     x_ref = task.reference(dT * np.arange(1, h + 1)).value
     par = np.concatenate([q0, x_ref.reshape(-1), [dT]])
     sec = PredictiveSecondary(problem.robot, [task], s, 0.001)
-    Q_pmke, _, _ = nlp.solve(q0, x_ref, dT, sec._onto_path(q0, np.repeat(q0[None], h, 0), x_ref))
+    Q_pmke, _, _ = nlp.solve(q0, x_ref, dT, sec.onto_path(q0, np.repeat(q0[None], h, 0), x_ref))
     g = global_result.trajectory
     Q_glob = cubic_spline(g.t, g.q, dT * np.arange(1, h + 1), False)
     Q_from_glob, _, _ = nlp.solve(q0, x_ref, dT, Q_glob)
@@ -176,10 +176,9 @@ def prediction_diagnosis(problem, global_result) -> dict:
     }  # fmt: skip
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--write", action="store_true")
-    args = parser.parse_args()
+def campaign_section():
+    """The chapter 6 campaign run, its command line and the thesis's Tables 6-3 to 6-5 beside
+    ikopt's."""
     out = Path(tempfile.mkdtemp()) / "chapter6"
     start = time.perf_counter()
     run_ikopt(["campaign", str(ROOT / "configs/chapter6.yaml"), "--out", str(out)])
@@ -217,8 +216,12 @@ def main() -> None:
               "converges with every constraint kept; only singular trajectories on feasible "
               "tasks count against a method.", "", tables_md, "",
               "![chapter 6 campaign](docs/figures/campaign_chapter6.png)", ""]  # fmt: skip
+    return doc, lines, methods, out
 
-    # -- sensitivity (Tables 6-6, 6-7) on one 0.70 m line -------------------------------------
+
+def sensitivity_section(lines):
+    """Tables 6-6 (update interval) and 6-7 (horizon) on the sensitivity line, and longer
+    windows."""
     problem = load_problem(ROOT / SENSITIVITY_PROBLEM)
     glob = IbgkpPlanner(dataclasses.replace(IbgkpSettings(), processes=1), seed=0).solve(problem)
     g = glob.evaluation.kinetic_energy_integral
@@ -266,7 +269,12 @@ def main() -> None:
     lines += [
         f"| {a} | {b:.4f} | {fmt(c, True)} | {d:.3f} | {e or '-'} |" for a, b, c, d, e in t_beyond
     ]
-    # -- near-global PMKE: why the horizon alone is not it, and the ablation of pmke_global -----------
+    return glob, lines, problem
+
+
+def near_global_section(problem, glob, lines):
+    """Why the horizon alone does not close the gap: the prediction at t = 0 against the global
+    optimum."""
     diag = prediction_diagnosis(problem, glob)
     lines += [
         "",
@@ -303,6 +311,12 @@ def main() -> None:
         "shrinking to end at T).",
         "",
     ]
+    return lines
+
+
+def ablation_section(out, lines, doc):
+    """The ablation campaign of pmke_global's levers, its gaps against the main campaign's
+    references."""
     abl_out = Path(tempfile.mkdtemp()) / "ablation"
     start = time.perf_counter()
     run_ikopt(["campaign", str(ROOT / ABLATION), "--out", str(abl_out), "--no-figures"])
@@ -348,6 +362,11 @@ def main() -> None:
         "0.40 m circles) means IBGKP from that start missed a better optimum: its reference is "
         "an upper bound of the global optimum, not the optimum itself.",
     ]
+    return best, lines
+
+
+def findings(lines, methods, doc, best):
+    """The findings computed from the campaign and the ablation."""
     pooled = {row["shape"]: row for row in doc["pooled"]}
     rect = pooled.get("rectilinear", {})
     gaps = {row["method"]: row for row in (doc["gaps"] or [])}
@@ -395,6 +414,21 @@ def main() -> None:
         "reproduce them, ERRATA.md); ikopt's LSE solves the KKT system of eq. 5-4 with a "
         "rank-aware null space (ERRATA.md), not a rank-deficient pseudoinverse.",
     ]
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--write", action="store_true")
+    args = parser.parse_args()
+    doc, lines, methods, out = campaign_section()
+
+    # -- sensitivity (Tables 6-6, 6-7) on one 0.70 m line -------------------------------------
+    glob, lines, problem = sensitivity_section(lines)
+    # -- near-global PMKE: why the horizon alone is not it, and the ablation of pmke_global -----------
+    lines = near_global_section(problem, glob, lines)
+    best, lines = ablation_section(out, lines, doc)
+    lines = findings(lines, methods, doc, best)
     text = "\n".join(lines)
     print(text)
     if args.write:

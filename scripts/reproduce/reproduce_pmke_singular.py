@@ -102,9 +102,9 @@ class RecordingSecondary(PredictiveSecondary):
         self.events: list[dict] = []
         self.demand: list[np.ndarray] = []
 
-    def _update(self, b, t, q, qd, qdd) -> None:
+    def replan(self, b, t, q, qd, qdd) -> None:
         failures, ascents, count = self.failures, self.nlp.ascents, len(self.iterations)
-        super()._update(b, t, q, qd, qdd)
+        super().replan(b, t, q, qd, qdd)
         if len(self.iterations) == count:
             return  # no prediction (too little time left)
         self.events.append({

@@ -59,11 +59,8 @@ def pair(robot, var_result, ib_result):
     return rows
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--write", action="store_true")
-    parser.add_argument("--spatial", action="store_true", help="the Panda pose line instead")
-    args = parser.parse_args()
+def solve_both(args):
+    """The variational planner and IBGKP at two final steps on the case."""
     case = SPATIAL if args.spatial else PLANAR
     vcfg = load_run(ROOT / case["variational"])
     start = time.perf_counter()
@@ -76,6 +73,11 @@ def main() -> None:
         start = time.perf_counter()
         res = IbgkpPlanner(settings, seed=0).solve(cfg.problem)
         results[name] = (res, time.perf_counter() - start)
+    return case, results, t_var, var, vcfg
+
+
+def comparison_lines(var, case, vcfg, t_var, results):
+    """The section's head and each IBGKP run beside the variational one."""
     d = var.details
     robot = vcfg.problem.robot
     lines = [
@@ -116,6 +118,11 @@ def main() -> None:
                 f"| {k + 1} | {tcol} | {cv:.5f} | {ci:.5f} | {100 * (ci / cv - 1):+.2f}% | "
                 f"{dq:.1e} | {rank} |"
             )
+    return d, lines, robot
+
+
+def finding_lines(var, d, robot, lines, case, results):
+    """The optima paired and the findings computed from them."""
     pairs = {name: pair(robot, var, res) for name, (res, _) in results.items()}
     worst = {name: max(r[2] for r in rows) for name, rows in pairs.items()}
     gap = {name: 100 * (rows[0][1] / rows[0][0] - 1) for name, rows in pairs.items()}
@@ -138,6 +145,17 @@ def main() -> None:
             "differ from the thesis's for the reason in the global section (Table 3-1's printed "
             "parameters)."
         )
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--write", action="store_true")
+    parser.add_argument("--spatial", action="store_true", help="the Panda pose line instead")
+    args = parser.parse_args()
+    case, results, t_var, var, vcfg = solve_both(args)
+    d, lines, robot = comparison_lines(var, case, vcfg, t_var, results)
+    lines = finding_lines(var, d, robot, lines, case, results)
     text = "\n".join(lines)
     print(text)
     if args.write:

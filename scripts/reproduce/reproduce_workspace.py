@@ -137,8 +137,8 @@ def _range(values) -> str:
     return f"{min(values):.1f}-{max(values):.1f}%" if values else "-"
 
 
-def notes(doc: dict) -> list[str]:
-    """What reproduces and what does not, with the ranges computed from this run."""
+def ranges(doc):
+    """The correlation ranges and rankings the notes quote."""
     stats = {(s["configuration"], s["method"]): s for s in doc["statistics"]}
     configs = list(dict.fromkeys(s["configuration"] for s in doc["statistics"]))
 
@@ -164,6 +164,12 @@ def notes(doc: dict) -> list[str]:
         wd_first[m] = sum(max(c, key=lambda n: abs(c[n])) == "dynamic_manipulability" for c in z)
         raw = [r["canonical"]["all"]["raw"] for r in rows]
         same_sign[m] = [n for n in INDICES if len({v[n] > 0 for v in raw}) == 1]
+    return alls, configs, lse, pair, pair_top, rules, same_sign, smallest, wd, wd_first
+
+
+def notes(doc: dict) -> list[str]:
+    """What reproduces and what does not, with the ranges computed from this run."""
+    alls, configs, lse, pair, pair_top, rules, same_sign, smallest, wd, wd_first = ranges(doc)
     n = len(configs)
     return [
         "Reading the tables:",
@@ -206,11 +212,8 @@ def notes(doc: dict) -> list[str]:
     ]
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--lines", type=int, default=512, help="directions D per workspace")
-    parser.add_argument("--write", action="store_true")
-    args = parser.parse_args()
+def run_study(args):
+    """The workspace study (ikopt workspace) and its sizes and times."""
     out = Path(tempfile.mkdtemp()) / "workspace"
     command = ["workspace", str(ROOT / CONFIG), "--out", str(out), "--lines", str(args.lines)]
     start = time.perf_counter()
@@ -222,6 +225,11 @@ def main() -> None:
     run_s = doc["timings_s"]["run"]
     cpu = sum(w["cpu_s"] for w in doc["workspaces"])
     cli = f"ikopt workspace {CONFIG}" + ("" if args.lines == 512 else f" --lines {args.lines}")
+    return cli, cpu, doc, n_lines, n_ws, out, run_s, wall
+
+
+def table_and_figures(doc, out, args):
+    """The per-workspace table and the figures."""
     rows = ["| workspace | lines | " + " | ".join(
         k for k in doc["workspaces"][0] if k.startswith("rule_")) + " | mean reach [m] | "
         "max reach [m] | reached area [m^2] |"]  # fmt: skip
@@ -244,6 +252,11 @@ def main() -> None:
         figs.append(
             f"![{title}: {quantity.replace('_', ' ')}, {ws}](docs/figures/workspace/{name})"
         )
+    return figs, rows
+
+
+def section_lines(figs, doc, rows, args, wall, n_ws, n_lines, run_s, cpu, cli):
+    """The section's text and the benchmark lines."""
     body = [
         "### Workspace analysis, fixed base (chapter 5, Tables 5-2 to 5-8, Figures 5-2 to 5-9)",
         "",
@@ -281,6 +294,17 @@ def main() -> None:
         "engine CPU is the sum of the batches' process times (independent of other load on the "
         "machine).",
     ]
+    return bench, body
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--lines", type=int, default=512, help="directions D per workspace")
+    parser.add_argument("--write", action="store_true")
+    args = parser.parse_args()
+    cli, cpu, doc, n_lines, n_ws, out, run_s, wall = run_study(args)
+    figs, rows = table_and_figures(doc, out, args)
+    bench, body = section_lines(figs, doc, rows, args, wall, n_ws, n_lines, run_s, cpu, cli)
     text = "\n".join(body)
     print(text)
     print("\n".join(bench))
