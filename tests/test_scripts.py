@@ -82,8 +82,16 @@ def test_the_private_name_check_finds_each_kind():
         "self._ok = t.public(); cls._ok2 = 1; super().__init__()\n"
     )
     found = sorted(b.split(": ", 1)[1] for b in _misuses(ast.parse(code)))
-    assert found == sorted(["from ikopt.local import _x", "from ikopt._y import _y",
-                            "import ikopt._w", "t._node_map", "sys.path", "getattr '_q'"])
+    assert found == sorted(
+        [
+            "from ikopt.local import _x",
+            "from ikopt._y import _y",
+            "import ikopt._w",
+            "t._node_map",
+            "sys.path",
+            "getattr '_q'",
+        ]
+    )
 
 
 def test_no_script_edits_sys_path_or_uses_a_private_name():

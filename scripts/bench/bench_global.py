@@ -94,7 +94,9 @@ def case_walls():
     return case_rows
 
 
-def table_lines(starts, ratio, trans, args, runs, ip_obj, sq_ok, sq_time, sq_obj, ip_time, case_rows):
+def table_lines(
+    starts, ratio, trans, args, runs, ip_obj, sq_ok, sq_time, sq_obj, ip_time, case_rows
+):
     """The section's lines from the measurements."""
     med2, med1 = statistics.median(runs[2][0]), statistics.median(runs[1][0])
     timings = runs[2][1].timings
@@ -147,9 +149,13 @@ def main() -> None:
     args = parser.parse_args()
     cfg = load_run(ROOT / "configs/global/case_1a.yaml")
     runs = planner_runs(cfg, args)
-    ip_obj, ip_time, ratio, sq_obj, sq_ok, sq_time, starts, trans = first_level_solvers(cfg, args, runs)
+    ip_obj, ip_time, ratio, sq_obj, sq_ok, sq_time, starts, trans = first_level_solvers(
+        cfg, args, runs
+    )
     case_rows = case_walls()
-    lines = table_lines(starts, ratio, trans, args, runs, ip_obj, sq_ok, sq_time, sq_obj, ip_time, case_rows)
+    lines = table_lines(
+        starts, ratio, trans, args, runs, ip_obj, sq_ok, sq_time, sq_obj, ip_time, case_rows
+    )
     text = "\n".join(lines)
     print(text)
     if args.write:

@@ -302,7 +302,9 @@ def solve_choices(s, first, planner, problem, starts, ab, cfg, n0):
         lambda: [old_solve(g) for g in guesses],
         "bit for bit" if same else "DIFFERENT",
     )
-    levels = [planner.level_transcription(problem, n) for n in s.level_intervals(problem.task.duration)]
+    levels = [
+        planner.level_transcription(problem, n) for n in s.level_intervals(problem.task.duration)
+    ]
     same = all(np.array_equal(t.node_map().toarray(), _sx_node_map(t).toarray()) for t in levels)
     ab(
         "node maps of the four levels",

@@ -103,7 +103,6 @@ class DrakeNlp:
                 else:
                     raise ValueError(f"{name} is not written by this script")
 
-
     def __init__(self, problem, intervals: int) -> None:
         from pydrake.all import (
             AutoDiffXd,

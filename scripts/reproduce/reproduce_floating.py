@@ -206,7 +206,22 @@ def comparison_lines(angle, cfg, summary, stop, runs, yaw_max, body):
     return area, body
 
 
-def finding_lines(man, sample, cfg, stop, runs, valid, lse_lsv, boundary_gap, ws_wheel, ws_arm, wheel_use, man_lsv, body, area):
+def finding_lines(
+    man,
+    sample,
+    cfg,
+    stop,
+    runs,
+    valid,
+    lse_lsv,
+    boundary_gap,
+    ws_wheel,
+    ws_arm,
+    wheel_use,
+    man_lsv,
+    body,
+    area,
+):
     """What reproduces and what differs, computed from the run."""
     body += [
         "",
@@ -257,11 +272,28 @@ def main() -> None:
     # -- the sample trajectory: the direction where the wheel adds the most reach ------------
     angle, runs, sample, task, valid = sample_direction(lines, cfg, robot, q0)
 
-    A16, A17, boundary_gap, lse_lsv, man, man_lsv, stop, wheel_use, ws_arm, ws_wheel, yaw_max = sample_quantities(sample, task, q0, robot, boundaries, runs, valid)
+    A16, A17, boundary_gap, lse_lsv, man, man_lsv, stop, wheel_use, ws_arm, ws_wheel, yaw_max = (
+        sample_quantities(sample, task, q0, robot, boundaries, runs, valid)
+    )
 
     body = reach_lines(wall, cfg, timings, summary, A16, A17)
     area, body = comparison_lines(angle, cfg, summary, stop, runs, yaw_max, body)
-    body = finding_lines(man, sample, cfg, stop, runs, valid, lse_lsv, boundary_gap, ws_wheel, ws_arm, wheel_use, man_lsv, body, area)
+    body = finding_lines(
+        man,
+        sample,
+        cfg,
+        stop,
+        runs,
+        valid,
+        lse_lsv,
+        boundary_gap,
+        ws_wheel,
+        ws_arm,
+        wheel_use,
+        man_lsv,
+        body,
+        area,
+    )
     text = "\n".join(body)
     print(text)
     if args.write:
