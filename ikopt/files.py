@@ -39,7 +39,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from ikopt.errors import OutputError
+from ikopt.errors import ConfigError, OutputError
 
 #: The marker file of every ikopt output folder (JSON: kind, ikopt version, entries written).
 MARKER = ".ikopt-output.json"
@@ -442,3 +442,18 @@ def swap_in(staging: Path, target: Path, kind: str, overwrite: bool = False) -> 
         os.replace(staging, target)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
+
+
+def read_at_most(path: Path, size: int) -> bytes:
+    """The first ``size`` bytes of the input file ``path`` (all of it when shorter: a caller
+    passing its limit plus one byte tells an oversized file by the length); a missing or
+    unreadable file raises the one-line :class:`~ikopt.errors.ConfigError`
+    ``PATH: <file> = PATH: no such file`` (or ``cannot be read (why)``)."""
+    where = str(path)
+    if not path.is_file():
+        raise ConfigError(where, "<file>", where, "no such file")
+    try:
+        with path.open("rb") as stream:
+            return stream.read(size)
+    except OSError as exc:
+        raise ConfigError(where, "<file>", where, f"cannot be read ({exc.strerror})") from None

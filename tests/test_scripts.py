@@ -35,13 +35,17 @@ def test_every_script_is_in_a_purpose_folder():
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: str(p.relative_to(ROOT / "scripts")))
 def test_script_help(script):
-    """``python -m scripts.GROUP.NAME --help`` exits 0 and prints its usage."""
+    """``python -m scripts.GROUP.NAME --help`` exits 0, prints its usage and writes nothing
+    into the repository's top folder (a script that took ``--help`` for its output folder
+    once wrote a whole audit into ``./--help``)."""
+    before = set(ROOT.iterdir())
     done = subprocess.run(
         [sys.executable, "-m", _module(script), "--help"], capture_output=True, text=True,
         cwd=ROOT, timeout=120,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
     assert "usage:" in done.stdout
+    assert set(ROOT.iterdir()) <= before, sorted(p.name for p in set(ROOT.iterdir()) - before)
 
 
 def _private(name: str) -> bool:

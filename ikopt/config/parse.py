@@ -21,6 +21,7 @@ import numpy as np
 import yaml
 
 from ikopt.errors import ConfigError
+from ikopt.files import read_at_most
 from ikopt.settings import (
     MISSING,
     SettingsError,
@@ -67,13 +68,7 @@ def read_yaml(path: Path) -> dict:
     than :data:`MAX_NODES` values once aliases are expanded, and a key given twice in one
     mapping (YAML would keep the last silently)."""
     where = str(path)
-    if not path.is_file():
-        raise ConfigError(where, "<file>", where, "no such file")
-    try:
-        with path.open("rb") as stream:
-            raw = stream.read(MAX_CONFIG_BYTES + 1)
-    except OSError as exc:
-        raise ConfigError(where, "<file>", where, f"cannot be read ({exc.strerror})") from None
+    raw = read_at_most(path, MAX_CONFIG_BYTES + 1)
     if len(raw) > MAX_CONFIG_BYTES:
         raise ConfigError(
             where, "<file>", f"over {MAX_CONFIG_BYTES} bytes",

@@ -150,3 +150,15 @@ class Planner(ABC):
     @abstractmethod
     def plan(self, problem: Problem, progress=None) -> Result:
         """Plan for a checked ``problem``."""
+
+    def one_step_result(self, progress, status: Status, trajectory: JointTrajectory,
+                        evaluation: Evaluation, message: str, timings: dict[str, float],
+                        details: dict[str, Any], iterations: int | None = None) -> Result:
+        """The :class:`Result` of a plan made in one step (one solve, or one evaluation), by
+        this planner; ``progress`` (if given) is told the one step is done: ``progress(1, 1)``.
+        ``timings`` [s] per phase."""
+        if progress is not None:
+            progress(1, 1)
+        return Result(planner=self.kind, status=status, trajectory=trajectory,
+                      evaluation=evaluation, iterations=iterations, message=message,
+                      timings=timings, details=details)  # fmt: skip

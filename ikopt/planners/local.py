@@ -18,7 +18,7 @@ from ikopt.local.engine import EngineSettings, RuleKind, StopRule, run_batch
 from ikopt.local.indices import INDEX_NAMES
 from ikopt.local.methods import Level
 from ikopt.planners.base import Planner, Result, Status
-from ikopt.planners.local_methods import LOCAL_METHODS, MethodSettings
+from ikopt.planners.local_methods import LOCAL_METHODS, MethodSettings, flat_field
 from ikopt.planners.sizes import MAX_STEPS, check_bytes, check_count, check_grid
 from ikopt.problem.problem import Problem
 from ikopt.settings import Settings, field, non_negative, positive
@@ -33,16 +33,7 @@ class MethodKind(Enum):
     LSE = "lse"  # torque-minimising accelerations (eq. 5-4, corrected)
     PMKE = "pmke"  # predictive minimisation of kinetic energy (§6.2)
     PMCI = "pmci"  # predictive minimisation of the configuration index KI (eq. 5-15)
-    PMKE_GLOBAL = "pmke_global"  # PMKE with a multi-start first prediction (issue 18)
-
-
-#: The run's own fields of :class:`LocalSettings` (the engine's, for every method); the others
-#: belong to the methods' settings classes (:mod:`ikopt.planners.local_methods`).
-_RUN_FIELDS = frozenset((
-    "method", "dt", "feedback_gain", "damping", "power_limit", "joint_speed_limit",
-    "tracking_error_limit", "tracking_tolerance", "indices", "avoidance_gain",
-    "avoidance_distance", "collision_rule", "options",
-))  # fmt: skip
+    PMKE_GLOBAL = "pmke_global"  # PMKE with a multi-start first prediction
 
 
 def _label(name: str) -> str:
@@ -99,51 +90,22 @@ class LocalSettings(Settings):
     collision_rule: bool = field(
         True, doc="problems with a scene: stop when a distance goes negative (rule collision)"
     )
-    horizon: int | None = field(
-        None, check=positive, reason="must be positive",
-        doc="PMKE/PMCI prediction samples h (default Table 6-2: 2 for PMKE, 1 for PMCI; "
-        "pmke_global: 20)",
-    )  # fmt: skip
-    prediction_step: float | None = field(
-        None, unit="[s]", check=positive, reason="must be positive",
-        doc="PMKE/PMCI dT (default Table 6-2: 0.1; pmke_global: the whole remaining path, "
-        "dT = (T - t) / h at every update)",
-    )  # fmt: skip
-    update_interval: float = field(0.05, unit="[s]", check=positive, reason="must be positive",
-                                   doc="PMKE/PMCI I (Table 6-2)")  # fmt: skip
-    tracking_weight: float = field(1e4, unit="[J/m^2]", check=positive, reason="must be positive",
-                                   doc="Q of eq. 6-1 (the thesis gives no value)")  # fmt: skip
-    hard_tracking: bool = field(False, doc="PMKE/PMCI: tracking as a constraint, not a penalty")
-    freeze: bool = field(False, doc="PMKE/PMCI: the thesis's end (no update in the last window)")
-    ki_coefficients: tuple[float, float] = field(
-        (31.0116, 0.1234), doc="PMCI: KI = a * dynamic manipulability + b * condition number"
-    )
-    start_candidates: int | None = field(
-        None, check=positive, reason="must be positive",
-        doc="pmke_global: weighted-pseudoinverse rollouts scored for the first prediction "
-        "(default 1024; ikopt.local.predictive_variants)",
-    )  # fmt: skip
-    start_solves: int | None = field(
-        None, check=positive, reason="must be positive",
-        doc="pmke_global: Ipopt solves of the best-scored rollouts (default 8)",
-    )  # fmt: skip
-    min_prediction_step: float | None = field(
-        None, unit="[s]", check=positive, reason="must be positive",
-        doc="PMKE/PMCI/pmke_global: no update once the remaining time is below horizon times "
-        "this, the shrinking window's smallest step (default 0.002; pmke_global: 0.005); the "
-        "last spline runs to the end",
-    )  # fmt: skip
-    warm_start_projection: int | None = field(
-        None, check=lambda k: k >= 0, reason="cannot be negative",
-        doc="pmke_global: Gauss-Newton iterations moving an update's warm start onto the path "
-        "(default 0: the previous prediction's samples as they are; PMKE's: 3)",
-    )  # fmt: skip
-    prediction_iterations: int | None = field(
-        None, check=positive, reason="must be positive",
-        doc="PMKE/PMCI/pmke_global: SQP iterations per update at most (default 20)",
-    )  # fmt: skip
-    ki_file: Path | None = field(
-        None, doc="PMCI: read (a, b) from this KI file (ki.yaml of `ikopt workspace`), relative "
+    # the built-in methods' own settings as flat keys: unit, check, reason, default and doc
+    # from the methods' settings classes (ikopt.planners.local_methods)
+    horizon: int | None = flat_field("horizon")
+    prediction_step: float | None = flat_field("prediction_step")
+    update_interval: float = flat_field("update_interval")
+    tracking_weight: float = flat_field("tracking_weight")
+    hard_tracking: bool = flat_field("hard_tracking")
+    freeze: bool = flat_field("freeze")
+    ki_coefficients: tuple[float, float] = flat_field("ki_coefficients")
+    start_candidates: int | None = flat_field("start_candidates")
+    start_solves: int | None = flat_field("start_solves")
+    min_prediction_step: float | None = flat_field("min_prediction_step")
+    warm_start_projection: int | None = flat_field("warm_start_projection")
+    prediction_iterations: int | None = flat_field("prediction_iterations")
+    ki_file: Path | None = flat_field(
+        "ki_file", doc="read (a, b) from this KI file (ki.yaml of `ikopt workspace`), relative "
         "to the run config; replaces ki_coefficients",
     )  # fmt: skip
     options: MethodSettings | None = field(
@@ -184,8 +146,8 @@ class LocalSettings(Settings):
         declared = entry.settings_fields()
         flat, given = {}, {}
         for f in dataclasses.fields(self):
-            if f.name in _RUN_FIELDS:
-                continue
+            if not f.metadata.get("method_field"):
+                continue  # the run's own fields (the engine's, for every method)
             value = getattr(self, f.name)
             if f.name not in declared:
                 if value != f.default:

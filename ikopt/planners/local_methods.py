@@ -35,6 +35,14 @@ class MethodSettings(Settings):
     label = "this method"
 
 
+def redefault(cls: type, name: str, default: Any, doc: str = "") -> Any:
+    """Field ``name`` of the settings class ``cls`` (its unit, check, reason and doc; ``doc``:
+    another doc) with another default, for a subclass that changes only the default."""
+    f = next(f for f in dataclasses.fields(cls) if f.name == name)
+    meta = {**f.metadata, "doc": doc} if doc else dict(f.metadata)
+    return dataclasses.field(default=default, metadata=meta)
+
+
 @dataclass(frozen=True)
 class PredictiveSettings(MethodSettings):
     """PMKE and PMCI: the prediction NLP of §6.2 (Table 6-2's defaults)."""
@@ -46,13 +54,13 @@ class PredictiveSettings(MethodSettings):
     hessian = "graph"
 
     horizon: int = field(2, check=positive, reason="must be positive",
-                         doc="prediction samples h")  # fmt: skip
+                         doc="prediction samples h (Table 6-2)")  # fmt: skip
     prediction_step: float = field(0.1, unit="[s]", check=positive, reason="must be positive",
-                                   doc="dT")  # fmt: skip
+                                   doc="dT, the prediction's step (Table 6-2)")  # fmt: skip
     update_interval: float = field(0.05, unit="[s]", check=positive, reason="must be positive",
-                                   doc="I")  # fmt: skip
+                                   doc="I, the time between updates (Table 6-2)")  # fmt: skip
     tracking_weight: float = field(1e4, unit="[J/m^2]", check=positive, reason="must be positive",
-                                   doc="Q of eq. 6-1")  # fmt: skip
+                                   doc="Q of eq. 6-1 (the thesis gives no value)")  # fmt: skip
     hard_tracking: bool = field(False, doc="tracking as a constraint, not a penalty")
     freeze: bool = field(False, doc="the thesis's end (no update in the last window)")
     prediction_iterations: int = field(
@@ -61,7 +69,8 @@ class PredictiveSettings(MethodSettings):
     )  # fmt: skip
     min_prediction_step: float = field(
         0.002, unit="[s]", check=positive, reason="must be positive",
-        doc="no update once the remaining time is below horizon times this",
+        doc="no update once the remaining time is below horizon times this, the shrinking "
+        "window's smallest step; the last spline runs to the end",
     )  # fmt: skip
 
     def ki(self) -> tuple[float, float]:
@@ -92,7 +101,7 @@ class PmciSettings(PredictiveSettings):
     label = "pmci"
     cost = "indices"
 
-    horizon: int = field(1, check=positive, reason="must be positive", doc="prediction samples h")
+    horizon: int = redefault(PredictiveSettings, "horizon", 1)
     ki_coefficients: tuple[float, float] = field(
         KI_COEFFICIENTS, doc="KI = a * dynamic manipulability + b * condition number"
     )
@@ -110,29 +119,56 @@ class PmkeGlobalSettings(PredictiveSettings):
     label = "pmke_global"
     hessian = "samples"
 
-    horizon: int = field(20, check=positive, reason="must be positive",
-                         doc="prediction samples h")  # fmt: skip
-    prediction_step: float = field(
-        float("inf"), unit="[s]", check=positive, reason="must be positive",
+    horizon: int = redefault(PredictiveSettings, "horizon", 20)
+    prediction_step: float = redefault(
+        PredictiveSettings, "prediction_step", float("inf"),
         doc="dT (inf: the whole remaining path, dT = (T - t) / h at every update)",
     )  # fmt: skip
-    min_prediction_step: float = field(
-        0.005, unit="[s]", check=positive, reason="must be positive",
-        doc="no update once the remaining time is below horizon times this",
+    min_prediction_step: float = redefault(PredictiveSettings, "min_prediction_step", 0.005)
+    start_candidates: int = field(
+        GlobalStartSettings.candidates, check=positive, reason="must be positive",
+        doc="weighted-pseudoinverse rollouts scored for the first prediction "
+        "(ikopt.local.predictive_variants)",
     )  # fmt: skip
-    start_candidates: int = field(GlobalStartSettings.candidates, check=positive,
-                                  reason="must be positive", doc="first-prediction rollouts")  # fmt: skip
     start_solves: int = field(GlobalStartSettings.solves, check=positive,
-                              reason="must be positive", doc="Ipopt solves of the best")  # fmt: skip
+                              reason="must be positive",
+                              doc="Ipopt solves of the best-scored rollouts")  # fmt: skip
     warm_start_projection: int = field(
         GlobalStartSettings.projection, check=non_negative, reason="cannot be negative",
-        doc="Gauss-Newton iterations moving an update's warm start onto the path",
+        doc="Gauss-Newton iterations moving an update's warm start onto the path (0: the "
+        "previous prediction's samples as they are; PMKE's: 3)",
     )  # fmt: skip
 
     def global_start(self) -> GlobalStartSettings:
         """The first prediction's settings."""
         return GlobalStartSettings(candidates=self.start_candidates, solves=self.start_solves,
                                    projection=self.warm_start_projection)  # fmt: skip
+
+
+def flat_field(name: str, doc: str = "") -> Any:
+    """The dataclass field of :class:`~ikopt.planners.local.LocalSettings` that gives the
+    built-in methods' own setting ``name`` beside the run's fields (``method: pmke`` with
+    ``horizon: 4``), derived from the methods' settings classes (the one source): their unit,
+    check and reason, the default they share (None when their defaults differ: each method's
+    own) and their doc after the names of the methods that take it (``doc``: another, when the
+    flat key means more than the method's field). Raises TypeError when no method declares
+    ``name`` or when two declare it with different units or checks."""
+    owners = {n: f for n, e in LOCAL_METHODS.items() for f in dataclasses.fields(e.settings_class)
+              if f.name == name}  # fmt: skip
+    if not owners:
+        raise TypeError(f"flat_field: no local method's settings declare {name!r}")
+    first = next(iter(owners.values()))
+    rules = {(f.metadata["unit"], f.metadata["check"], f.metadata["reason"])
+             for f in owners.values()}  # fmt: skip
+    if len(rules) > 1:
+        raise TypeError(f"flat_field: {name}: the methods declare it with other units or checks")
+    defaults = {n: f.default for n, f in owners.items()}
+    shared = len({repr(v) for v in defaults.values()}) == 1
+    text = f"{', '.join(owners)}: {doc or first.metadata['doc']}"
+    if not shared:
+        text += " (default " + "; ".join(f"{n}: {v}" for n, v in defaults.items()) + ")"
+    meta = {**first.metadata, "doc": text, "method_field": True}
+    return dataclasses.field(default=first.default if shared else None, metadata=meta)
 
 
 #: ``build(options, settings, robot, tasks, scene) -> (method, secondary)``: the

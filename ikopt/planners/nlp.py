@@ -123,16 +123,8 @@ class NlpPlanner(Planner):
         message = f"objective {outcome.objective:.6g} ({outcome.status}, {rounds} solves)"
         if status is Status.DISCONTINUOUS:
             message += "; " + ev.continuity.message(tol)
-        if progress is not None:
-            progress(1, 1)
-        return Result(
-            planner=self.kind,
-            status=status,
-            trajectory=traj,
-            evaluation=ev,
-            iterations=outcome.iterations,
-            message=message,
-            timings=timings,
+        return self.one_step_result(
+            progress, status, traj, ev, message, timings, iterations=outcome.iterations,
             details={
                 "ipopt_status": outcome.status,
                 "objective": outcome.objective,

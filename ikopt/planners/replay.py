@@ -132,14 +132,7 @@ class ReplayPlanner(Planner):
             message = f"limit {worst} violated by {ev.violations[worst]:.3g}"
         elif not ev.continuity.ok(tol):  # a step beyond the robot's velocity limit
             status, message = Status.DISCONTINUOUS, ev.continuity.message(tol)
-        if progress is not None:
-            progress(1, 1)
-        return Result(
-            planner=self.kind,
-            status=status,
-            trajectory=traj,
-            evaluation=ev,
-            message=message,
-            timings={"evaluate": time.perf_counter() - start},
-            details={"trajectory_file": str(path)},
+        timings = {"evaluate": time.perf_counter() - start}
+        return self.one_step_result(
+            progress, status, traj, ev, message, timings, {"trajectory_file": str(path)}
         )

@@ -51,6 +51,7 @@ import numpy as np
 
 from ikopt.errors import ConfigError, IkoptError
 from ikopt.evaluation import reference_between
+from ikopt.model.robot import JointLimits
 from ikopt.problem.problem import InitialKind, Problem
 
 if TYPE_CHECKING:  # scipy.interpolate is imported on use: start-up stays short
@@ -357,28 +358,18 @@ def joint_units(robot) -> tuple[tuple[str, str, str, str], ...]:
     return tuple(units)
 
 
-@dataclass(frozen=True)
-class _Limits:
+def _problem_limits(problem: Problem) -> JointLimits:
     """The problem's joint limits from its constraint objects (``inf`` where none)."""
+    robot = problem.robot
+    box = problem.position_bounds()
+    inf_q, inf_v = np.full(robot.nq, np.inf), np.full(robot.nv, np.inf)
+    lower, upper = box if box is not None else (-inf_q, inf_q)
 
-    lower: np.ndarray
-    upper: np.ndarray
-    velocity: np.ndarray
-    torque: np.ndarray
-    power: np.ndarray
+    def bound(name):
+        c = problem.constraint(name)
+        return inf_v if c is None else np.asarray(c.limit, dtype=float)
 
-    @staticmethod
-    def of(problem: Problem) -> _Limits:
-        robot = problem.robot
-        box = problem.position_bounds()
-        inf_q, inf_v = np.full(robot.nq, np.inf), np.full(robot.nv, np.inf)
-        lower, upper = box if box is not None else (-inf_q, inf_q)
-
-        def bound(name):
-            c = problem.constraint(name)
-            return inf_v if c is None else np.asarray(c.limit, dtype=float)
-
-        return _Limits(lower, upper, *(bound(n) for n in ("joint_velocity", "joint_torque",
+    return JointLimits(lower, upper, *(bound(n) for n in ("joint_velocity", "joint_torque",
                                                            "joint_power")))  # fmt: skip
 
 
@@ -392,7 +383,7 @@ def _checks(problem: Problem, t, q, qd, tau, limit_tol: float, track_tol: float,
             reference=None):
     """Every limit and the tracking checked at the samples t [s]; ``reference``: the task's
     reference values at t (None: the task's own time law)."""
-    robot, lim = problem.robot, _Limits.of(problem)
+    robot, lim = problem.robot, _problem_limits(problem)
     if reference is None:
         reference = problem.task.reference(t).value
     names = robot.joint_names

@@ -37,6 +37,7 @@ import casadi as ca
 import numpy as np
 
 from ikopt.errors import ConfigError
+from ikopt.files import read_at_most
 from ikopt.task import rotation
 from ikopt.task.orientation import OrientationReference, OrientationSample
 from ikopt.task.profile import Profile
@@ -73,13 +74,7 @@ def read_waypoints(path: str | Path) -> Waypoints:
     vectorised pass (a file with a bad cell is parsed again row by row to name it)."""
     path = Path(path)
     where = str(path)
-    if not path.is_file():
-        raise ConfigError(where, "<file>", where, "no such file")
-    try:
-        with path.open("rb") as stream:
-            raw = stream.read(MAX_WAYPOINT_BYTES + 1)
-    except OSError as exc:
-        raise ConfigError(where, "<file>", where, f"cannot be read ({exc.strerror})") from None
+    raw = read_at_most(path, MAX_WAYPOINT_BYTES + 1)
     if len(raw) > MAX_WAYPOINT_BYTES:
         raise ConfigError(
             where, "<file>", f"over {MAX_WAYPOINT_BYTES} bytes",

@@ -18,6 +18,7 @@ import shutil
 import tempfile
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -102,7 +103,7 @@ def sample_direction(lines, cfg, robot, q0):
 
 
 def sample_quantities(sample, task, q0, robot, boundaries, runs, valid):
-    """The quantities the text reports along the sampled direction."""
+    """The quantities the text reports along the sampled direction (by name)."""
     s = floating_split(robot)
     wheel = s.actuated[s.momentum_only[0]]
     arm = s.actuated[s.arm]
@@ -133,7 +134,9 @@ def sample_quantities(sample, task, q0, robot, boundaries, runs, valid):
     man_lsv = man_lsv[np.isfinite(man_lsv)]
     A16 = constrained_jacobian(robot, task, q0, wheel=False)
     A17 = constrained_jacobian(robot, task, q0, wheel=True)
-    return A16, A17, boundary_gap, lse_lsv, man, man_lsv, stop, wheel_use, ws_arm, ws_wheel, yaw_max
+    return SimpleNamespace(A16=A16, A17=A17, boundary_gap=boundary_gap, lse_lsv=lse_lsv, man=man,
+                           man_lsv=man_lsv, stop=stop, wheel_use=wheel_use, ws_arm=ws_arm,
+                           ws_wheel=ws_wheel, yaw_max=yaw_max)  # fmt: skip
 
 
 def reach_lines(wall, cfg, timings, summary, A16, A17):
@@ -206,58 +209,43 @@ def comparison_lines(angle, cfg, summary, stop, runs, yaw_max, body):
     return area, body
 
 
-def finding_lines(
-    man,
-    sample,
-    cfg,
-    stop,
-    runs,
-    valid,
-    lse_lsv,
-    boundary_gap,
-    ws_wheel,
-    ws_arm,
-    wheel_use,
-    man_lsv,
-    body,
-    area,
-):
+def finding_lines(found, sample, cfg, runs, valid, body, area):
     """What reproduces and what differs, computed from the run."""
     body += [
         "",
         "Findings (computed from the runs above):",
         "",
         f"* LSE and LSV give the same workspace on the square attitude-constrained Jacobian, as "
-        f"§5.5.3 says: their reach boundaries differ by at most {boundary_gap * 1e3:.2f} mm and "
-        f"their joint paths on the sample line by {lse_lsv:.1e} rad (Euler discretisation: "
+        f"§5.5.3 says: their reach boundaries differ by at most {found.boundary_gap * 1e3:.2f} mm and "
+        f"their joint paths on the sample line by {found.lse_lsv:.1e} rad (Euler discretisation: "
         "LSE integrates accelerations, LSV velocities). LSE holds the attitude to second order "
         "per step only (table above); LSV and LMKE hold it to round-off.",
         f"* The reaction wheel extends the straight-path workspace: reached area "
         f"{area['lmke_wheel']:.4f} m^2 with LMKE and the wheel against {area['lsv_attitude']:.4f}"
         f" m^2 (LSV) and {area['lse_attitude']:.4f} m^2 (LSE) with the wheel locked; on the "
-        f"sample line LSV stops ({stop(runs['lsv_attitude'])}) where LMKE goes on "
-        f"({stop(sample)}).",
+        f"sample line LSV stops ({found.stop(runs['lsv_attitude'])}) where LMKE goes on "
+        f"({found.stop(sample)}).",
     ]
-    if wheel_use is not None:
+    if found.wheel_use is not None:
         body.append(
             f"* LMKE leaves the wheel almost still while the arm alone can hold the base (the "
             f"wheel costs kinetic energy): on the sample line its speed stays below "
-            f"{wheel_use[0]:.2f} rad/s up to 3/4 of the time where LSV stopped; beyond LSV's stop "
-            f"the wheel takes over (median {wheel_use[1]:.2f} rad/s, up to {wheel_use[2]:.1f} "
+            f"{found.wheel_use[0]:.2f} rad/s up to 3/4 of the time where LSV stopped; beyond LSV's stop "
+            f"the wheel takes over (median {found.wheel_use[1]:.2f} rad/s, up to {found.wheel_use[2]:.1f} "
             f"rad/s as the line nears its own stop) with the arm joints below "
-            f"{float(ws_arm.max()):.2f} rad/s: the pattern of Figure 5-14 (the thesis's sample "
+            f"{float(found.ws_arm.max()):.2f} rad/s: the pattern of Figure 5-14 (the thesis's sample "
             "switches near 0.6 s on a line it does not name)."
         )
     body += [
-        f"* Manipulability of J* on the sample line: LMKE {float(man.min()):.4f} to "
-        f"{float(man.max()):.4f} m^2 over {float(sample.t[valid][-1]):.1f} s; LSV "
-        f"{float(man_lsv.min()):.4f} to {float(man_lsv.max()):.4f} m^2 up to its stop. Values "
+        f"* Manipulability of J* on the sample line: LMKE {float(found.man.min()):.4f} to "
+        f"{float(found.man.max()):.4f} m^2 over {float(sample.t[valid][-1]):.1f} s; LSV "
+        f"{float(found.man_lsv.min()):.4f} to {float(found.man_lsv.max()):.4f} m^2 up to its stop. Values "
         "are not comparable with the thesis's contour spacing of 8e-7 (it does not say which "
         "Jacobian or units its contours use); the structure (where contours crowd, where the "
         "wheel takes over) is what to compare.",
         f"* The {cfg.joint_speed_limit} rad/s stop rule applies to the arm joints only (a choice: "
         f"ERRATA.md's limit is a joint limit, reaction wheels spin far faster); the wheel reached "
-        f"{float(ws_wheel.max()):.1f} rad/s on the sample line.",
+        f"{float(found.ws_wheel.max()):.1f} rad/s on the sample line.",
     ]
     return body
 
@@ -272,28 +260,11 @@ def main() -> None:
     # -- the sample trajectory: the direction where the wheel adds the most reach ------------
     angle, runs, sample, task, valid = sample_direction(lines, cfg, robot, q0)
 
-    A16, A17, boundary_gap, lse_lsv, man, man_lsv, stop, wheel_use, ws_arm, ws_wheel, yaw_max = (
-        sample_quantities(sample, task, q0, robot, boundaries, runs, valid)
-    )
+    found = sample_quantities(sample, task, q0, robot, boundaries, runs, valid)
 
-    body = reach_lines(wall, cfg, timings, summary, A16, A17)
-    area, body = comparison_lines(angle, cfg, summary, stop, runs, yaw_max, body)
-    body = finding_lines(
-        man,
-        sample,
-        cfg,
-        stop,
-        runs,
-        valid,
-        lse_lsv,
-        boundary_gap,
-        ws_wheel,
-        ws_arm,
-        wheel_use,
-        man_lsv,
-        body,
-        area,
-    )
+    body = reach_lines(wall, cfg, timings, summary, found.A16, found.A17)
+    area, body = comparison_lines(angle, cfg, summary, found.stop, runs, found.yaw_max, body)
+    body = finding_lines(found, sample, cfg, runs, valid, body, area)
     text = "\n".join(body)
     print(text)
     if args.write:
