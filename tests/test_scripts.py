@@ -117,3 +117,25 @@ def test_no_function_over_60_lines():
             if is_function and node.end_lineno - node.lineno + 1 > 60:
                 long.append(f"{path.relative_to(ROOT)}: {node.name}")
     assert not long, long
+
+
+def test_scripts_do_their_work_under_the_main_guard():
+    """At a script's top level only its docstring, imports, definitions, assignments and the
+    ``if __name__ == "__main__"`` guard (a try only around an import): importing it for
+    ``--help`` runs nothing."""
+    bad = []
+    for path in SCRIPTS:
+        for i, node in enumerate(ast.parse(path.read_text("utf-8")).body):
+            plain = (ast.Import, ast.ImportFrom, ast.FunctionDef, ast.ClassDef, ast.Assign,
+                     ast.AnnAssign)  # fmt: skip
+            docstring = (
+                i == 0 and isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant)
+            )
+            guard = isinstance(node, ast.If) and "__main__" in ast.unparse(node.test)
+            import_try = isinstance(node, ast.Try) and all(
+                isinstance(s, (ast.Import, ast.ImportFrom))
+                for s in [*node.body, *(s for h in node.handlers for s in h.body)]
+            )
+            if not (isinstance(node, plain) or docstring or guard or import_try):
+                bad.append(f"{path.relative_to(ROOT)}:{node.lineno}: {type(node).__name__}")
+    assert not bad, bad

@@ -55,29 +55,23 @@ class SmoothProfile(Profile):
 
     def __call__(self, t):
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
-        T, L = self.duration, self.length
-        b2 = 2.0 * (2.0 * np.pi / T)
-        K = 4.0 * L / T**2
-        first = t <= T / 2
-        u = np.where(first, t, T - t)
-        h = K * (u**2 / 2 + np.cos(b2 * u) / b2**2 - 1 / b2**2)
-        hd = K * (u - np.sin(b2 * u) / b2)
-        hdd = K * (1 - np.cos(b2 * u))
-        s = np.where(first, h, L - h)
-        sd = hd
-        sdd = np.where(first, hdd, -hdd)
-        return s, sd, sdd
+        return self._formula(t, np, np.where)
 
     def symbolic(self, t):
+        return self._formula(t, ca, ca.if_else)
+
+    def _formula(self, t, m, where):
+        """s [m], ds/dt [m/s], d2s/dt2 [m/s^2] at t [s], written once for numpy (``m = np``,
+        ``where = np.where``) and CasADi (``m = ca``, ``where = ca.if_else``)."""
         T, L = self.duration, self.length
         b2 = 2.0 * (2.0 * np.pi / T)
         K = 4.0 * L / T**2
         first = t <= T / 2
-        u = ca.if_else(first, t, T - t)
-        h = K * (u**2 / 2 + ca.cos(b2 * u) / b2**2 - 1 / b2**2)
-        hd = K * (u - ca.sin(b2 * u) / b2)
-        hdd = K * (1 - ca.cos(b2 * u))
-        return ca.if_else(first, h, L - h), hd, ca.if_else(first, hdd, -hdd)
+        u = where(first, t, T - t)
+        h = K * (u**2 / 2 + m.cos(b2 * u) / b2**2 - 1 / b2**2)
+        hd = K * (u - m.sin(b2 * u) / b2)
+        hdd = K * (1 - m.cos(b2 * u))
+        return where(first, h, L - h), hd, where(first, hdd, -hdd)
 
 
 @dataclass(frozen=True)
