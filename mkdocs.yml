@@ -92,6 +92,7 @@ nav:
       - Predictive (PMKE, PMCI, pmke_global): planners/predictive.md
       - Variational: planners/variational.md
       - Replay: planners/replay.md
+      - NLP from a start: planners/nlp.md
       - Pareto front: planners/pareto.md
   - How-to guides:
       - how-to/index.md
