@@ -386,3 +386,26 @@ def test_dense_reference_direct_finds_nothing_lower_on_1a():
     assert ref.n_converged >= 200
     dense_best = ref.best_objective
     assert res.details["optima"][0]["objective"] <= dense_best * (1 + DENSE_RTOL)
+
+
+def test_stop_repeated_solves_fewer_and_keeps_case_2c_optima(monkeypatch):
+    """stop_repeated on case 2c (two of its chains reach one point): fewer final-level solves
+    than following every chain, the same optima (count, objectives within 1e-9 relative)."""
+    cfg = load_run(config_path("2c"))
+    final = cfg.settings.level_intervals(cfg.problem.task.duration)[-1]
+    solve, counts = Transcription.solve, []
+
+    def counted(trans, *args, **kwargs):
+        counts[-1] += trans.intervals == final
+        return solve(trans, *args, **kwargs)
+
+    monkeypatch.setattr(Transcription, "solve", counted)
+    objectives = []
+    for stop in (False, True):
+        counts.append(0)
+        settings = dataclasses.replace(cfg.settings, stop_repeated=stop)
+        res = make_planner(cfg.planner, settings, seed=cfg.seed).solve(cfg.problem)
+        objectives.append(np.array([o["objective"] for o in res.details["optima"]]))
+    assert counts[1] < counts[0], counts
+    assert len(objectives[1]) == len(objectives[0])
+    np.testing.assert_allclose(objectives[1], objectives[0], rtol=1e-9)

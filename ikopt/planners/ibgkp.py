@@ -122,6 +122,14 @@ class IbgkpSettings(Settings):
         "another optimum's on some level (the drift that re-solve repairs); measured in "
         "BENCHMARKS.md: the re-solves of the others found no new optimum",
     )
+    stop_repeated: bool = field(
+        False,
+        doc="stop, level after level, the chain of an optimum that has reached a better one's "
+        "very point (within STOP_TOL): fewer solves, and with refine_from_first that chain's "
+        "re-solve from the first level still reaches the final level; measured in "
+        "BENCHMARKS.md: the same best optimum on 19 problems, but on the xArm7 one optimum "
+        "more, so off by default",
+    )
     cluster_cost_rtol: float = field(1e-3, check=positive, reason="must be positive")
     cluster_joint_tol: float = field(0.02, unit="[rad]", check=positive, reason="must be positive")
     end_guess: EndGuess = field(
@@ -163,6 +171,7 @@ class Optimum:
     history: list[dict] = dc_field(default_factory=list)
     coarse: tuple[np.ndarray, np.ndarray] | None = None
     drifted: bool = False  # its chain merged into another optimum's on some level
+    repeated: bool = False  # its chain reached a better optimum's very point (STOP_TOL)
 
 
 @dataclass
@@ -176,6 +185,12 @@ class _Candidates:
     Q: np.ndarray
     best: np.ndarray
 
+
+#: A merged chain whose positions are within this of a better chain's at every node and joint
+#: [rad] is the same point (its next solves would repeat that chain's from the same guess):
+#: with ``stop_repeated`` it is not solved again (BENCHMARKS.md: stopping every merged chain
+#: instead, at the clustering's tolerances, lost an optimum on the Panda position line).
+STOP_TOL = 1e-6
 
 #: Below this estimated serial time [s] the multi-start stays in-process: forking a pool costs
 #: more than it saves (measured on case 1a: 48 solves of 3 ms each ran faster in one process).
@@ -370,8 +385,9 @@ class IbgkpPlanner(Planner):
             nxt = self._build(problem, n)
             timings[f"build_level_{li}"] = time.perf_counter() - t0
             t0 = time.perf_counter()
-            resolve = s.refine_from_first and li >= 2 and li == len(levels) - 1
-            optima = self._refine_level(optima, trans, nxt, n, cyclic, resolve)
+            last = li == len(levels) - 1
+            resolve = s.refine_from_first and li >= 2 and last
+            optima = self._refine_level(optima, trans, nxt, n, cyclic, resolve, last)
             timings[f"level_{li}"] = time.perf_counter() - t0
             trans = nxt
         keep = self._final_optima(optima, problem, trans.t)
@@ -536,37 +552,58 @@ class IbgkpPlanner(Planner):
             distinct = [min(outcomes, key=lambda o: (o.violation, o.objective))]
         return distinct
 
-    def _refine_level(self, optima, trans, nxt, n: int, cyclic: bool, resolve: bool):
+    def _refine_level(
+        self, optima, trans, nxt, n: int, cyclic: bool, resolve: bool, last: bool = True
+    ):
         """Step 4, refinement onto the next level (``n`` intervals): each optimum interpolated
         from ``trans``'s grid onto ``nxt``'s and solved warm-started; with ``resolve`` (the
-        final level), also solved from its first-level solution, new optima kept."""
+        final level), also solved from its first-level solution, new optima kept. With
+        ``stop_repeated``, a chain that reached a better one's very point on an earlier level
+        (``repeated``) is not solved again (its solves would repeat that one's); on the
+        ``last`` level it is dropped, its re-solve from the first level (``resolve``) kept if
+        new."""
+        s: IbgkpSettings = self.settings
         found = []
-        for opt in optima:
+        # with stop_repeated, a chain at a better one's very point stops: its outcome stays on
+        # the level where it got there, and only its re-solve from the first level goes on
+        stopped = [o for o in optima if o.repeated]
+        active = [o for o in optima if not o.repeated]
+        for opt in active:
             guess = interpolate(opt.outcome.Q, trans.t, nxt.t, cyclic)
             opt.outcome = nxt.solve(guess, self.extra_upper)
             opt.history.append(self._record(n, opt.outcome))
-        self._mark_drift(optima)
+        self._mark_drift(active)
         # final level only; with two levels the chain's guess is the coarse one already
-        for opt in optima if resolve else ():
-            if self.settings.refine_drifted_only and not opt.drifted:
+        for opt in active + stopped if resolve else ():
+            if s.refine_drifted_only and not opt.drifted:
                 continue
             t_c, Q_c = opt.coarse
             other = nxt.solve(interpolate(Q_c, t_c, nxt.t, cyclic), self.extra_upper)
             if other.converged:
-                found.append(Optimum(other, [*opt.history[:-1], self._record(n, other)],
-                                     opt.coarse))  # fmt: skip
-        return self._merge_found(optima, found)
+                chain = opt.history if any(opt is o for o in stopped) else opt.history[:-1]
+                found.append(Optimum(other, [*chain, self._record(n, other)], opt.coarse))
+        return self._merge_found(active, found) if last else active + stopped
 
     def _mark_drift(self, optima: list[Optimum]) -> None:
         """Mark the optima whose chain outcome on this level is one optimum with a better
-        one's (clustering as on the first level)."""
+        one's (clustering as on the first level), and as repeated those of them at a kept
+        one's very point (within ``STOP_TOL`` at every node and joint). That kept one is
+        marked drifted too: it now stands for both chains (followed, the two would take
+        turns being the kept one, by their objectives' last digits, and both be re-solved from
+        the first level)."""
         s: IbgkpSettings = self.settings
         kept = cluster([o.outcome for o in optima], s.cluster_cost_rtol, s.cluster_joint_tol,
                        self._same)  # fmt: skip
         kept_ids = {id(o) for o in kept}
+        owner = {id(o.outcome): o for o in optima}
         for o in optima:
             if o.outcome.converged and id(o.outcome) not in kept_ids:
                 o.drifted = True
+                same = [k for k in kept if s.stop_repeated
+                        and np.max(np.abs(o.outcome.Q - k.Q)) < STOP_TOL]  # fmt: skip
+                if same:
+                    o.repeated = True
+                    owner[id(same[0])].drifted = True
 
     def _merge_found(self, optima: list[Optimum], found: list[Optimum]) -> list[Optimum]:
         """The optima followed on: those re-solved from the first level (``found``) within the
