@@ -10,7 +10,11 @@
    a better optimum's very point is stopped) and B (the default: it is solved on every level),
    interleaved; the best objective, the optima count, the solves and time of the final level.
    The Panda, UR5 torch and xArm7 problems and the fifteen planar cases.
-3. ``--grid``: the Panda pose line with a final level of 100, 400, 1,000 and 4,000 intervals
+3. ``--ipopt``: one Panda pose line solve from a GKP start on the first (13) and the final
+   (100 intervals) grid, Ipopt's own timing statistics (``print_timing_statistics``, a fresh
+   process; its CPU seconds, which the machine's load does not inflate): the whole algorithm,
+   the function evaluations, the linear systems (MUMPS), and of these the symbolic analysis.
+4. ``--grid``: the Panda pose line with a final level of 100, 400, 1,000 and 4,000 intervals
    (levels halved from the final count down to 25 or fewer, then 13), each a fresh process
    under ``/usr/bin/time -v`` (peak memory), the planner's per-level timings from its result.
 
@@ -149,6 +153,57 @@ def merged_table(counter: Counter, names: list[str]) -> str:
     return "\n".join(lines)
 
 
+IPOPT_CODE = """
+import casadi as ca
+orig = ca.nlpsol
+def nlpsol(name, plugin, nlp, opts):
+    ipopt = {**opts["ipopt"], "print_timing_statistics": "yes", "print_level": 3}
+    return orig(name, plugin, nlp, {**opts, "ipopt": ipopt})
+ca.nlpsol = nlpsol
+from ikopt.config import load_run
+from ikopt.transcription.nlp import Transcription
+from scripts.bench.bench_ibgkp_profile import gkp_start
+run = load_run(%r)
+trans = Transcription(run.problem, %d)
+Q0 = gkp_start(run.problem, %d)
+trans.solve(Q0)
+print("SECOND SOLVE", flush=True)
+print("ITERATIONS", trans.solve(Q0).iterations, flush=True)
+"""
+IPOPT_ROWS = {
+    "OverallAlgorithm": "whole algorithm",
+    "Function Evaluations": "function evaluations",
+    "PDSystemSolverTotal": "linear systems (MUMPS)",
+    "LinearSystemSymbolicFactorization": "symbolic analysis",
+    "LinearSystemBackSolve": "back solves",
+}
+
+
+def ipopt_table() -> str:
+    cols = {}
+    for n in (13, 100):
+        proc = subprocess.run([sys.executable, "-c", IPOPT_CODE % (str(ROOT / PANDA), n, n)],
+                              cwd=ROOT, capture_output=True, text=True)  # fmt: skip
+        text = proc.stdout.split("SECOND SOLVE", 1)[1]  # the second solve (warm process)
+        iterations = int(re.search(r"ITERATIONS (\d+)", text)[1])
+        cpu = {}
+        for key in IPOPT_ROWS:
+            cpu[key] = float(re.search(re.escape(key) + r"\.*:\s+([0-9.]+)", text)[1])
+        cols[n] = (iterations, cpu)
+    lines = [
+        "| Ipopt's statistic (CPU) | 13 intervals [ms] | share | 100 intervals [ms] | share |",
+        "| --- | ---: | ---: | ---: | ---: |",
+    ]
+    for key, label in IPOPT_ROWS.items():
+        row = [label]
+        for n in (13, 100):
+            cpu = cols[n][1]
+            row += [f"{1e3 * cpu[key]:.1f}", f"{100 * cpu[key] / cpu['OverallAlgorithm']:.0f} %"]
+        lines.append("| " + " | ".join(row) + " |")
+    lines.append(f"| iterations | {cols[13][0]} | | {cols[100][0]} | |")
+    return "\n".join(lines)
+
+
 def grid_levels(final: int) -> list[int]:
     levels = [final]
     while levels[-1] > 25:
@@ -202,6 +257,7 @@ def main() -> None:
     ap.add_argument("--levels", action="store_true", help="the per-level profile")
     ap.add_argument("--merged", action="store_true", help="merged chains stopped vs followed")
     ap.add_argument("--only", nargs="*", default=list(MERGED), help="problems of --merged")
+    ap.add_argument("--ipopt", action="store_true", help="Ipopt's own timing statistics")
     ap.add_argument("--grid", action="store_true", help="the grid-growth table")
     ap.add_argument("--write", action="store_true", help="write BENCHMARKS.md's section")
     args = ap.parse_args()
@@ -216,6 +272,15 @@ def main() -> None:
     ]
     if args.levels:
         parts += ["", levels_table(counter)]
+        print(parts[-1], flush=True)
+    if args.ipopt:
+        parts += [
+            "",
+            "One Panda pose line solve from a GKP start (the second in a fresh process), "
+            "Ipopt's own timing statistics in CPU seconds:",
+            "",
+            ipopt_table(),
+        ]
         print(parts[-1], flush=True)
     if args.merged:
         parts += [
