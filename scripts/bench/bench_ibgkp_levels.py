@@ -14,7 +14,10 @@
    (100 intervals) grid, Ipopt's own timing statistics (``print_timing_statistics``, a fresh
    process; its CPU seconds, which the machine's load does not inflate): the whole algorithm,
    the function evaluations, the linear systems (MUMPS), and of these the symbolic analysis.
-4. ``--grid``: the Panda pose line with a final level of 100, 400, 1,000 and 4,000 intervals
+4. ``--sqp``: the same first-level NLP (13 intervals, CasADi's derivatives of the expanded
+   graph, which every nlpsol plugin accepts) from one GKP start solved by Ipopt and by CasADi's
+   sqpmethod on its QP solvers qrqp and HPIPM (CPU seconds, iterations, objective, status).
+5. ``--grid``: the Panda pose line with a final level of 100, 400, 1,000 and 4,000 intervals
    (levels halved from the final count down to 25 or fewer, then 13), each a fresh process
    under ``/usr/bin/time -v`` (peak memory), the planner's per-level timings from its result.
 
@@ -204,6 +207,64 @@ def ipopt_table() -> str:
     return "\n".join(lines)
 
 
+def first_level_nlp():
+    """(transcription, its NLP dict, a GKP start) of the Panda pose line's 13-interval level,
+    CasADi's derivatives of the expanded graph."""
+    import casadi as ca
+
+    from ikopt.transcription.nlp import IpoptOptions, Transcription
+    from scripts.bench.bench_ibgkp_profile import gkp_start
+
+    run = load_run(ROOT / PANDA)
+    built, nlpsol = {}, ca.nlpsol
+
+    def capture(name, plugin, problem, opts):
+        built.update(nlp=problem)
+        return nlpsol(name, plugin, problem, opts)
+
+    ca.nlpsol = capture
+    try:
+        trans = Transcription(run.problem, 13, options=IpoptOptions(derivatives="casadi",
+                                                                     expand=True))  # fmt: skip
+    finally:
+        ca.nlpsol = nlpsol
+    return trans, built["nlp"], gkp_start(run.problem, 13)
+
+
+def sqp_table() -> str:
+    import casadi as ca
+    import numpy as np
+
+    trans, nlp_dict, Q0 = first_level_nlp()
+    trans.solve(Q0)  # warm
+    t0 = time.process_time()
+    out = trans.solve(Q0)
+    rows = [("Ipopt", time.process_time() - t0, out.iterations, out.objective, out.status)]
+    x0 = np.clip(trans.variables(Q0), trans.lbx, trans.ubx)
+    args = dict(x0=x0, p=trans.x_ref.reshape(-1, order="F"), lbx=trans.lbx, ubx=trans.ubx,
+                lbg=trans.lbg, ubg=trans.ubg)  # fmt: skip
+    for qp in ("qrqp", "hpipm"):
+        opts = {"expand": True, "qpsol": qp, "print_header": False, "print_iteration": False,
+                "print_status": False, "tol_pr": 1e-10, "tol_du": 1e-10, "max_iter": 200,
+                "convexify_strategy": "regularize",
+                "qpsol_options": {"error_on_fail": False, **({"print_iter": False,
+                                  "print_header": False} if qp == "qrqp" else {})}}  # fmt: skip
+        try:
+            solver = ca.nlpsol("sqp", "sqpmethod", nlp_dict, opts)
+            t0 = time.process_time()
+            res = solver(**args)
+            st = solver.stats()
+            rows.append((f"sqpmethod, {qp}", time.process_time() - t0, st.get("iter_count"),
+                         float(res["f"]), st.get("return_status")))  # fmt: skip
+        except RuntimeError as err:
+            rows.append((f"sqpmethod, {qp}", float("nan"), "-", float("nan"),
+                         str(err).strip().splitlines()[-1][:120]))  # fmt: skip
+    lines = ["| solver | CPU [s] | iterations | objective | status |",
+             "| --- | ---: | ---: | ---: | --- |"]  # fmt: skip
+    lines += [f"| {n} | {t:.3f} | {i} | {f:.10g} | {st} |" for n, t, i, f, st in rows]
+    return "\n".join(lines)
+
+
 def grid_levels(final: int) -> list[int]:
     levels = [final]
     while levels[-1] > 25:
@@ -252,54 +313,52 @@ def grid_table() -> str:
     return "\n".join(lines)
 
 
+#: (flag, the table's introduction) in the section's order
+PARTS = (
+    ("levels", ""),
+    ("ipopt", "One Panda pose line solve from a GKP start (the second in a fresh process), "
+              "Ipopt's own timing statistics in CPU seconds:"),
+    ("sqp", "The first-level NLP (13 intervals) from one GKP start, Ipopt against CasADi's "
+            "sqpmethod (tol 1e-10, at most 200 iterations, the Hessian regularised):"),
+    ("merged", "A chain at a better optimum's very point: stopped (`stop_repeated`) or followed "
+               "to the final level (the default), each problem planned by both in turn (one "
+               "process, cache filled); the relative difference is the largest over the "
+               "optima, best to best, second to second, ...:"),
+    ("grid", "The Panda pose line on longer grids (the same 1 s line; final step 10 ms to "
+             "0.25 ms), each a fresh process, peak memory from `/usr/bin/time -v`:"),
+)  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--levels", action="store_true", help="the per-level profile")
     ap.add_argument("--merged", action="store_true", help="merged chains stopped vs followed")
     ap.add_argument("--only", nargs="*", default=list(MERGED), help="problems of --merged")
     ap.add_argument("--ipopt", action="store_true", help="Ipopt's own timing statistics")
+    ap.add_argument("--sqp", action="store_true", help="Ipopt against sqpmethod (qrqp, HPIPM)")
     ap.add_argument("--grid", action="store_true", help="the grid-growth table")
     ap.add_argument("--write", action="store_true", help="write BENCHMARKS.md's section")
     args = ap.parse_args()
     counter = Counter()
-    argv = " ".join(a for a in sys.argv[1:])
+    tables = {
+        "levels": lambda: levels_table(counter),
+        "ipopt": ipopt_table,
+        "sqp": sqp_table,
+        "merged": lambda: merged_table(counter, args.only),
+        "grid": grid_table,
+    }
     parts = [
         "### IBGKP per level on the Panda, merged chains, and long paths",
         "",
-        f"Command: `python -m scripts.bench.bench_ibgkp_levels {argv}` — commit {commit()}, "
-        f"{machine()}. A shared 2-core VM: absolute times move with its load; the ratios of "
-        "the second table are of A and B run in turn in one process.",
+        f"Command: `python -m scripts.bench.bench_ibgkp_levels {' '.join(sys.argv[1:])}` — "
+        f"commit {commit()}, {machine()}. A shared 2-core VM: absolute times move with its "
+        "load; A and B of the merged-chain table run in turn in one process.",
     ]
-    if args.levels:
-        parts += ["", levels_table(counter)]
-        print(parts[-1], flush=True)
-    if args.ipopt:
-        parts += [
-            "",
-            "One Panda pose line solve from a GKP start (the second in a fresh process), "
-            "Ipopt's own timing statistics in CPU seconds:",
-            "",
-            ipopt_table(),
-        ]
-        print(parts[-1], flush=True)
-    if args.merged:
-        parts += [
-            "",
-            "A chain at a better optimum's very point: stopped (`stop_repeated`) or followed to "
-            "the final level (the default), each problem planned by both in turn (one process, "
-            "cache filled); the relative difference is the largest over the optima, best to "
-            "best, second to second, ...:",
-            "",
-            merged_table(counter, args.only),
-        ]
-    if args.grid:
-        parts += [
-            "",
-            "The Panda pose line on longer grids (the same 1 s line; final step 10 ms to "
-            "0.25 ms), each a fresh process, peak memory from `/usr/bin/time -v`:",
-            "",
-            grid_table(),
-        ]
+    for flag, intro in PARTS:
+        if getattr(args, flag):
+            parts += ["", intro, ""] if intro else [""]
+            parts.append(tables[flag]())
+            print(parts[-1], flush=True)
     body = "\n".join(parts)
     print(body)
     if args.write:
