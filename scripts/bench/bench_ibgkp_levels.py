@@ -64,11 +64,11 @@ class Counter:
 
     def __init__(self) -> None:
         self.per_level = collections.defaultdict(collections.Counter)
-        self._orig = nlp.Transcription.solve
+        self.original = nlp.Transcription.solve
         counter = self
 
         def solve(trans, *args, **kwargs):
-            out = counter._orig(trans, *args, **kwargs)
+            out = counter.original(trans, *args, **kwargs)
             c = counter.per_level[trans.intervals]
             c["solves"] += 1
             c["iterations"] += out.iterations
