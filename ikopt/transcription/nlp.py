@@ -95,6 +95,9 @@ class SolveOutcome:
     lam_g: np.ndarray | None = None
     #: The path parameter s_k at the nodes (nodes,) of a free-timing solve, else None.
     timing: np.ndarray | None = None
+    #: The optimised duration T [s] of a free-duration solve (:mod:`ikopt.problem.timing`),
+    #: else None (the task's).
+    duration: float | None = None
 
     @property
     def converged(self) -> bool:
@@ -194,7 +197,7 @@ class Transcription:
                 for c in self.constraints]  # fmt: skip
         if self.n_slack:
             path.append(s + self.dt * clipped)  # the lifted clips: s >= -p dt [J]
-        path += self._node_timing_rows(timing_in)
+        path += self._node_timing_rows(timing_in, (qd, qdd, qdc, qddc))
         outs.append(ca.vertcat(*path) if path else ca.SX(0, 1))
         extra_names = [f"extra{i}_{part}" for i in range(len(self.extra)) for part in "bc"]
         slack_in = [s] if self.n_slack else []  # problems without clips keep their node function
@@ -204,6 +207,7 @@ class Transcription:
              *(v.name() for v in timing_in), "x_ref"],
             ["track", "G", "G_central", *extra_names, "path"],
         )  # fmt: skip
+        self.node_fn = self._node_function(self.node_fn)
         if self.n_slack:
             self._clipped_fn = ca.Function("clipped", [q, qd, qdd, qdc, qddc], [clipped])
         timing_lo, timing_hi = self._node_timing_bounds()
@@ -264,9 +268,14 @@ class Transcription:
         """The reference the node's tracking row meets: the given x_ref."""
         return xr
 
-    def _node_timing_rows(self, timing_in) -> list:
-        """Per-node path rows of the timing (after the lifted clips' rows)."""
+    def _node_timing_rows(self, timing_in, joints) -> list:
+        """Per-node path rows of the timing (after the lifted clips' rows); ``joints`` the
+        node's (qd, qdd, qd_central, qdd_central) symbols."""
         return []
+
+    def _node_function(self, fn: ca.Function) -> ca.Function:
+        """The node function the NLP maps (a free duration rescales it): ``fn`` itself."""
+        return fn
 
     def _node_timing_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of :meth:`_node_timing_rows`."""
@@ -615,6 +624,7 @@ class Transcription:
             extra_values=extra,
             lam_g=sol["lam_g"],
             timing=self.path_parameters(x),
+            duration=self.solved_duration(x),
         )
 
     def solve_near(
@@ -654,6 +664,14 @@ class Transcription:
     def path_parameters(self, x: np.ndarray) -> np.ndarray | None:
         """The path parameters s_k (nodes,) in a decision vector: none on the task's own law."""
         return None
+
+    def solved_duration(self, x: np.ndarray) -> float | None:
+        """The duration T [s] in a decision vector: none when it is the task's."""
+        return None
+
+    def times(self, duration: float | None = None) -> np.ndarray:
+        """The node times [s] over ``duration`` (None: the task's, :attr:`t`)."""
+        return self.t if duration is None else np.linspace(0.0, duration, self.nodes)
 
     def _call_solver(self, **inputs: np.ndarray) -> tuple[dict[str, np.ndarray], dict]:
         """One Ipopt call through a function buffer of the solver (one per thread): numpy in,
