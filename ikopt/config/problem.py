@@ -24,7 +24,7 @@ from ikopt.constraints import (
     MotorVoltageLimit,
 )
 from ikopt.costs import Cost
-from ikopt.errors import ConfigError, ModelError
+from ikopt.errors import ConfigError, ModelError, ProblemError
 from ikopt.model.actuators import Actuator, ActuatorSet
 from ikopt.model.builtin import load_builtin
 from ikopt.model.chain import BaseKind, BodySpec, ChainSpec, LinkSpec, build_chain
@@ -410,15 +410,23 @@ def _final(spec: schema.FinalYaml) -> FinalCondition:
 def _timing(spec: schema.TimingYaml, reader: Reader) -> Timing:
     """The time law: fixed (the task's own) or free (:class:`FreeTiming`); the free kind's keys
     are refused with a fixed one. The problem checks the rest against the path."""
+    keys = ("rest", "max_speed", "max_acceleration", "max_duration", "time_weight", "max_jerk")
     if spec.kind is schema.TimingKind.FIXED:
-        for key in ("rest", "max_speed", "max_acceleration"):
+        for key in keys:
             value = getattr(spec, key)
             if value is not None:
                 reader.fail(f"timing.{key}", value, "only with timing.kind: free")
+        for key, default in (("duration", schema.TimingDuration.FIXED),
+                             ("objective", schema.TimingObjective.COST)):  # fmt: skip
+            if getattr(spec, key) is not default:
+                reader.fail(f"timing.{key}", getattr(spec, key).value,
+                            "only with timing.kind: free")  # fmt: skip
         return FixedTiming()
-    return FreeTiming(
-        rest=spec.rest, max_speed=spec.max_speed, max_acceleration=spec.max_acceleration
-    )
+    try:  # the keys' combinations (FreeTiming's rules), named in this file
+        return FreeTiming(**{k: getattr(spec, k) for k in keys}, duration=spec.duration.value,
+                          objective=spec.objective.value)  # fmt: skip
+    except ProblemError as exc:
+        reader.fail(f"timing.{exc.key}", exc.value, exc.reason)
 
 
 def _task(spec: schema.TaskYaml, robot: Robot, reader: Reader, initial, base_dir: Path) -> Task:

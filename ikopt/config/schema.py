@@ -296,6 +296,17 @@ class TimingKind(Enum):
     FREE = "free"
 
 
+class TimingDuration(Enum):
+    FIXED = "fixed"
+    FREE = "free"
+
+
+class TimingObjective(Enum):
+    COST = "cost"
+    TIME = "time"
+    COST_PLUS_TIME = "cost_plus_time"
+
+
 @dataclass(frozen=True)
 class TimingYaml:
     kind: TimingKind = field(
@@ -313,6 +324,29 @@ class TimingYaml:
     max_acceleration: float | None = field(
         None, unit="[m/s^2]", check=positive, reason="must be positive",
         doc="free: path acceleration bound",
+    )  # fmt: skip
+    duration: TimingDuration = field(
+        TimingDuration.FIXED,
+        doc="free: fixed (T the task's duration) or free (T a decision variable; the task's "
+        "duration is the first guess)",
+    )
+    max_duration: float | None = field(
+        None, unit="[s]", check=lambda T: MIN_DURATION <= T <= MAX_DURATION,
+        reason=f"must be at least {MIN_DURATION:g} s and at most {MAX_DURATION:g} s",
+        doc="duration free: T <= this (with objective cost: required, the bounded mode)",
+    )  # fmt: skip
+    objective: TimingObjective = field(
+        TimingObjective.COST,
+        doc="duration free: cost (the problem's), time (minimum time T) or cost_plus_time "
+        "(cost + time_weight T)",
+    )
+    time_weight: float | None = field(
+        None, unit="[cost unit/s]", check=positive, reason="must be positive",
+        doc="cost_plus_time: w of cost + w T, in the cost's unit per second ([J] for [J s])",
+    )  # fmt: skip
+    max_jerk: float | None = field(
+        None, unit="[rad/s^3]", check=positive, reason="must be positive",
+        doc="free: bound on every joint's jerk (third difference of the positions)",
     )  # fmt: skip
 
 

@@ -136,7 +136,7 @@ class Planner(ABC):
         """:meth:`check`, after refusing a free timing the planner would not optimise."""
         if problem.timing.free and not self.free_timing:
             problem.fail("timing.kind", "free", f"planner {self.kind} follows the task's own "
-                         "time law; free timing is planned by ibgkp")  # fmt: skip
+                         "time law; free timing is planned by ibgkp and nlp")  # fmt: skip
         self.check(problem)
 
     def solve(self, problem: Problem, progress=None) -> Result:

@@ -408,7 +408,7 @@ class IbgkpPlanner(Planner):
         message = "" if status is not Status.DISCONTINUOUS else (
             "; best " + evaluations[0].continuity.message())
         if head.timing is not None:
-            details["timing"] = {**trans.describe_timing(head.timing),
+            details["timing"] = {**trans.describe_timing(head.timing, head.duration),
                                  "fixed_law_objective": reports[0]["fixed_law_objective"]}  # fmt: skip
         return Result(
             planner=self.kind,
@@ -604,9 +604,10 @@ class IbgkpPlanner(Planner):
         violation, tracking error [m], start configuration [rad], level history)."""
         reports, trajectories, evaluations = [], [], []
         for rank, opt in enumerate(keep):
-            traj = JointTrajectory.from_positions(
-                trans.t, opt.outcome.Q, problem.initial.zero_velocity, cyclic
-            )
+            traj = JointTrajectory.from_positions(  # a free duration's own node times
+                trans.times(opt.outcome.duration), opt.outcome.Q, problem.initial.zero_velocity,
+                cyclic,
+            )  # fmt: skip
             if opt.outcome.timing is not None:  # free timing: where on the path each node is
                 traj = dc_replace(traj, path_parameter=opt.outcome.timing)
             ev = evaluate(problem, traj)

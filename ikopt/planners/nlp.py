@@ -15,6 +15,7 @@ the solve returns, a motion that is not continuous between the nodes has status
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +31,7 @@ from ikopt.planners.sizes import MAX_NLP_NODES, MAX_NLP_VARIABLES, check_count
 from ikopt.problem.problem import InitialKind, Problem
 from ikopt.settings import Settings, field, positive
 from ikopt.transcription.nlp import IpoptOptions, Transcription
+from ikopt.transcription.timed import TimedTranscription
 
 
 @dataclass(frozen=True)
@@ -61,6 +63,7 @@ class NlpPlanner(Planner):
 
     kind = "nlp"
     settings_class = NlpSettings
+    free_timing = True  # solved once more with the timing free, from its fixed-law solution
 
     def __init__(self, settings=None, seed: int = 0, start: JointTrajectory | None = None):
         super().__init__(settings, seed)
@@ -115,8 +118,21 @@ class NlpPlanner(Planner):
         else:
             outcome, rounds = trans.solve_near(guess, s.trust_radius, s.rounds)
         timings["solve"] = time.perf_counter() - t0
-        traj = JointTrajectory.from_positions(trans.t, outcome.Q, problem.initial.zero_velocity,
-                                              cyclic)  # fmt: skip
+        fixed_law_objective = None
+        if problem.timing.free:  # the timing freed, warm-started from the fixed-law solution
+            t0 = time.perf_counter()
+            trans = TimedTranscription(problem, trans.intervals,
+                                       options=IpoptOptions(tol=s.tol, max_iter=s.max_iter))  # fmt: skip
+            timings["build_free_timing"] = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            fixed_law_objective = outcome.objective
+            outcome = trans.solve(outcome.Q)
+            rounds += 1
+            timings["free_timing"] = time.perf_counter() - t0
+        traj = JointTrajectory.from_positions(trans.times(outcome.duration), outcome.Q,
+                                              problem.initial.zero_velocity, cyclic)  # fmt: skip
+        if outcome.timing is not None:
+            traj = dataclasses.replace(traj, path_parameter=outcome.timing)
         ev = evaluate(problem, traj)
         tol = s.continuity_tolerance
         status = outcome_status(outcome, ev.continuity.ok(tol))
@@ -141,5 +157,8 @@ class NlpPlanner(Planner):
                 "max_constraint_violation": outcome.violation,
                 "start_max_joint_step_rad": float(np.abs(np.diff(guess, axis=0)).max()),
                 "start": None if self.start is not None else str(s.start),
+                **({} if outcome.timing is None else {"timing": {
+                    **trans.describe_timing(outcome.timing, outcome.duration),
+                    "fixed_law_objective": fixed_law_objective}}),
             },
-        )
+        )  # fmt: skip
