@@ -85,6 +85,8 @@ _EXPORTS = {
     "InitialKind": "ikopt.problem",
     "FixedTiming": "ikopt.problem",
     "FreeTiming": "ikopt.problem",
+    "minimum_time": "ikopt.planners.minimum_time",
+    "MinimumTime": "ikopt.planners.minimum_time",
     # planners, results, evaluation
     "plan": "ikopt.planners",
     "make_planner": "ikopt.planners",

@@ -417,14 +417,16 @@ def _timing(spec: schema.TimingYaml, reader: Reader) -> Timing:
             if value is not None:
                 reader.fail(f"timing.{key}", value, "only with timing.kind: free")
         for key, default in (("duration", schema.TimingDuration.FIXED),
-                             ("objective", schema.TimingObjective.COST)):  # fmt: skip
+                             ("objective", schema.TimingObjective.COST),
+                             ("redundancy", schema.TimingRedundancy.FREE)):  # fmt: skip
             if getattr(spec, key) is not default:
                 reader.fail(f"timing.{key}", getattr(spec, key).value,
                             "only with timing.kind: free")  # fmt: skip
         return FixedTiming()
     try:  # the keys' combinations (FreeTiming's rules), named in this file
         return FreeTiming(**{k: getattr(spec, k) for k in keys}, duration=spec.duration.value,
-                          objective=spec.objective.value)  # fmt: skip
+                          objective=spec.objective.value,
+                          redundancy=spec.redundancy.value)  # fmt: skip
     except ProblemError as exc:
         reader.fail(f"timing.{exc.key}", exc.value, exc.reason)
 

@@ -301,6 +301,11 @@ class TimingDuration(Enum):
     FREE = "free"
 
 
+class TimingRedundancy(Enum):
+    FREE = "free"
+    FROZEN = "frozen"
+
+
 class TimingObjective(Enum):
     COST = "cost"
     TIME = "time"
@@ -348,6 +353,11 @@ class TimingYaml:
         None, unit="[rad/s^3]", check=positive, reason="must be positive",
         doc="free: bound on every joint's jerk (third difference of the positions)",
     )  # fmt: skip
+    redundancy: TimingRedundancy = field(
+        TimingRedundancy.FREE,
+        doc="objective time: free (the joints optimised with the timing) or frozen (the "
+        "plan's fixed-law joint path kept, only its timing free)",
+    )
 
 
 @dataclass(frozen=True)

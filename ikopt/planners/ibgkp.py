@@ -49,6 +49,7 @@ from ikopt.planners.candidates import (
     start_configurations,
     weighted_trajectories,
 )
+from ikopt.planners.minimum_time import as_outcome, frozen_solve
 from ikopt.planners.sizes import (
     MAX_NLP_NODES,
     MAX_NLP_VARIABLES,
@@ -442,9 +443,16 @@ class IbgkpPlanner(Planner):
     def _free_timing(self, timed: TimedTranscription, keep: list[Optimum]) -> list[Optimum]:
         """Each final optimum solved again with the timing free, warm-started from its
         fixed-law solution (s_k = the task's own law s(t_k)); best first again."""
+        problem, frozen = timed.problem, timed.timing.redundancy == "frozen"
         for opt in keep:
             fixed = opt.outcome
-            opt.outcome = timed.solve(fixed.Q, self.extra_upper)
+            if frozen:  # minimum time along this optimum's joint path (TOPP-RA's problem)
+                start = JointTrajectory.from_positions(timed.t, fixed.Q,
+                                                       problem.initial.zero_velocity)  # fmt: skip
+                opt.outcome = as_outcome(problem, frozen_solve(
+                    problem, start, timed.intervals, timed.timing, timed.options))  # fmt: skip
+            else:
+                opt.outcome = timed.solve(fixed.Q, self.extra_upper)
             opt.history.append({**self._record(timed.intervals, opt.outcome), "timing": "free",
                                 "fixed_law_objective": fixed.objective})  # fmt: skip
         keep.sort(key=lambda o: (not o.outcome.converged, o.outcome.objective))

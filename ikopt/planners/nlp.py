@@ -26,6 +26,7 @@ from ikopt.errors import IkoptError
 from ikopt.evaluation import CONTINUITY_TOLERANCE, JointTrajectory, evaluate
 from ikopt.planners.base import Planner, Result, Status
 from ikopt.planners.ibgkp import interpolate, outcome_status
+from ikopt.planners.minimum_time import as_outcome, frozen_solve
 from ikopt.planners.replay import read_trajectory
 from ikopt.planners.sizes import MAX_NLP_NODES, MAX_NLP_VARIABLES, check_count
 from ikopt.problem.problem import InitialKind, Problem
@@ -126,7 +127,13 @@ class NlpPlanner(Planner):
             timings["build_free_timing"] = time.perf_counter() - t0
             t0 = time.perf_counter()
             fixed_law_objective = outcome.objective
-            outcome = trans.solve(outcome.Q)
+            if problem.timing.redundancy == "frozen":  # minimum time along its joint path
+                start = JointTrajectory.from_positions(trans.t, outcome.Q,
+                                                       problem.initial.zero_velocity)  # fmt: skip
+                outcome = as_outcome(problem, frozen_solve(problem, start, trans.intervals,
+                                                           problem.timing, trans.options))  # fmt: skip
+            else:
+                outcome = trans.solve(outcome.Q)
             rounds += 1
             timings["free_timing"] = time.perf_counter() - t0
         traj = JointTrajectory.from_positions(trans.times(outcome.duration), outcome.Q,

@@ -63,6 +63,8 @@ def path_rates(s, dt: float, cyclic: bool = False, rest_start: bool = True):
 OBJECTIVES = ("cost", "time", "cost_plus_time")
 #: FreeTiming's duration modes: the task's own (fixed) or a decision variable (free).
 DURATIONS = ("fixed", "free")
+#: FreeTiming's redundancy: optimised with the timing, or the plan's joint path frozen.
+REDUNDANCIES = ("free", "frozen")
 
 
 class Timing:
@@ -110,6 +112,9 @@ class FreeTiming(Timing):
             kinetic-energy integral in [J s]).
         max_jerk: bound on every joint's jerk [rad/s^3] (the third difference of the positions,
             :mod:`ikopt.transcription.timed`), None for none.
+        redundancy: "free" (the joints optimised with the timing) or "frozen" (only with the
+            objective "time": the plan's fixed-law joint path kept, only its timing free:
+            :mod:`ikopt.transcription.frozen`, TOPP-RA's problem).
     """
 
     rest: bool | None = None
@@ -120,6 +125,7 @@ class FreeTiming(Timing):
     objective: str = "cost"
     time_weight: float | None = None
     max_jerk: float | None = None
+    redundancy: str = "free"
     kind: str = "free"
 
     def __post_init__(self) -> None:
@@ -156,6 +162,13 @@ class FreeTiming(Timing):
                                "duration: free with objective: cost needs max_duration (the "
                                "bounded mode; a cost alone may always gain from a slower "
                                "motion), or objective: time or cost_plus_time")  # fmt: skip
+        if self.redundancy not in REDUNDANCIES:
+            raise ProblemError("FreeTiming", "redundancy", self.redundancy,
+                               f"expected one of {', '.join(REDUNDANCIES)}")  # fmt: skip
+        if self.redundancy == "frozen" and self.objective != "time":
+            raise ProblemError("FreeTiming", "redundancy", self.redundancy,
+                               "frozen only with objective: time (minimum time along the "
+                               "plan's joint path)")  # fmt: skip
         if (self.objective == "cost_plus_time") != (self.time_weight is not None):
             raise ProblemError("FreeTiming", "time_weight", self.time_weight,
                                "given exactly with objective: cost_plus_time")  # fmt: skip
@@ -186,7 +199,8 @@ class FreeTiming(Timing):
         # the new keys only when not at their defaults: earlier result folders' descriptions
         # of a free timing stay what they recorded
         for key, default in (("duration", "fixed"), ("max_duration", None), ("objective", "cost"),
-                             ("time_weight", None), ("max_jerk", None)):  # fmt: skip
+                             ("time_weight", None), ("max_jerk", None),
+                             ("redundancy", "free")):  # fmt: skip
             if getattr(self, key) != default:
                 out[key] = getattr(self, key)
         return out
