@@ -173,7 +173,7 @@ class FrozenTimeTranscription:
             self.lbx[N1 - 2] = L
         self.lbx[N1] = 1e-6  # T [s]: the shortest duration a task may have
         opts = {
-            "expand": True,
+            "expand": False,
             "print_time": False,
             "ipopt": {"print_level": 0, "sb": "yes", "tol": options.tol,
                       "constr_viol_tol": options.constr_viol_tol,
