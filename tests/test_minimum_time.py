@@ -271,3 +271,34 @@ def test_nlp_planner_minimum_time_from_yaml(tmp_path):
         results[redundancy] = timing["duration_s"]
     assert results["free"] == pytest.approx(min_time()[1].duration, rel=1e-6)
     assert results["free"] < results["frozen"]
+
+
+@pytest.mark.parametrize(
+    "path",
+    [PROBLEMS / "global" / "case_1e.yaml",  # planar, cyclic
+     pytest.param(PROBLEMS / "spatial" / "ur5_torch.yaml",  # position + axis, line
+                  marks=pytest.mark.slow),
+     pytest.param(PROBLEMS / "spatial" / "panda_pose_circle.yaml",  # pose, circle, cyclic
+                  marks=pytest.mark.slow),
+     pytest.param(PROBLEMS / "spatial" / "xarm7_waypoints.yaml",  # pose, waypoint spline
+                  marks=pytest.mark.slow)],
+)  # fmt: skip
+def test_minimum_time_on_every_task_space_and_path_kind(path):
+    """Free-redundancy minimum time from the fixed-law optimum (20 intervals): converged, below
+    the task's duration (the fixed law is feasible at it), every node on the path to 1e-8 by the
+    evaluation on the optimised timing and its limits kept to 1e-6."""
+    p = load_problem(path)
+    trans = Transcription(p, 20)
+    Q, q = [], p.seed_configuration
+    for x in trans.x_ref.T:
+        q, _ = project(p.robot, p.task, q, x)
+        Q.append(q)
+    fixed = trans.solve(np.array(Q))
+    assert fixed.converged
+    start = JointTrajectory.from_positions(trans.t, fixed.Q, p.initial.zero_velocity,
+                                           trans.cyclic)  # fmt: skip
+    res = minimum_time(p, start, "free")
+    assert res.converged, res.status
+    assert res.duration < p.task.duration
+    assert res.evaluation.tracking_error.max() <= TRACK_TOL
+    assert max(res.evaluation.violations.values(), default=0.0) <= LIMIT_TOL

@@ -24,7 +24,7 @@ import numpy as np
 
 from ikopt.errors import ProblemError
 from ikopt.evaluation import Evaluation, JointTrajectory, evaluate
-from ikopt.problem.problem import Problem
+from ikopt.problem.problem import InitialKind, Problem
 from ikopt.problem.timing import FreeTiming
 from ikopt.task.path import GeometricPath
 from ikopt.transcription.frozen import FrozenOutcome, FrozenTimeTranscription, JointPath
@@ -41,7 +41,8 @@ class MinimumTime:
     ``trajectory`` on its own node times (with the path parameter of every node) and its
     ``evaluation`` (the limits checked on the optimised timing); Ipopt's ``status``,
     ``iterations``, largest constraint ``violation``; ``frozen_duration`` [s] of the frozen
-    optimum (for "free": its warm start); ``time`` [s] of the solves."""
+    optimum (for "free": its warm start; None on a cyclic problem, which has no frozen
+    minimum: its free one starts from the start motion); ``time`` [s] of the solves."""
 
     duration: float
     redundancy: str
@@ -50,7 +51,7 @@ class MinimumTime:
     status: str
     iterations: int
     violation: float
-    frozen_duration: float
+    frozen_duration: float | None
     time: float
 
     @property
@@ -116,14 +117,28 @@ def minimum_time(
         raise ProblemError("minimum_time", "intervals", intervals, "expected an integer >= 3")
     timing = FreeTiming(rest=rest, duration="free", objective="time", max_jerk=max_jerk,
                         redundancy=redundancy)  # fmt: skip
-    frozen = frozen_solve(problem, start, int(n), timing, options)
-    outcome, elapsed = as_outcome(problem, frozen), frozen.time
+    n, cyclic = int(n), problem.initial.kind is InitialKind.CYCLIC
+    if cyclic and redundancy == "frozen":
+        problem.fail("initial.kind", "cyclic", "minimum time along a frozen joint path needs a "
+                     "path with two ends (redundancy: free times a closed one)")  # fmt: skip
+    if cyclic:  # no frozen warm start: the start itself, on the grid at the task's law
+        from ikopt.planners.ibgkp import interpolate  # (ibgkp imports this module)
+
+        frozen, elapsed, iterations = None, 0.0, 0
+        timed = TimedTranscription(problem, n, options=options, timing=timing)
+        Q0 = interpolate(np.asarray(start.q, dtype=float), np.asarray(start.t), timed.t, True)
+        outcome = timed.solve(Q0)
+    else:
+        frozen = frozen_solve(problem, start, n, timing, options)
+        outcome, elapsed, iterations = as_outcome(problem, frozen), frozen.time, frozen.iterations
+        if redundancy == "free":
+            timed = TimedTranscription(problem, n, options=options, timing=timing)
+            outcome = timed.solve(frozen.Q, timing=frozen.sigma, duration=frozen.duration)
     if redundancy == "free":
-        timed = TimedTranscription(problem, int(n), options=options, timing=timing)
-        outcome = timed.solve(frozen.Q, timing=frozen.sigma, duration=frozen.duration)
         elapsed += outcome.time
-    t = np.linspace(0.0, outcome.duration, int(n) + 1)
-    traj = JointTrajectory.from_positions(t, outcome.Q, problem.initial.zero_velocity, False)
+        iterations += outcome.iterations
+    t = np.linspace(0.0, outcome.duration, n + 1)
+    traj = JointTrajectory.from_positions(t, outcome.Q, problem.initial.zero_velocity, cyclic)
     traj = dataclasses.replace(traj, path_parameter=outcome.timing)
     return MinimumTime(
         duration=float(outcome.duration),
@@ -131,8 +146,8 @@ def minimum_time(
         trajectory=traj,
         evaluation=evaluate(dataclasses.replace(problem, timing=timing), traj),
         status=outcome.status,
-        iterations=frozen.iterations + (outcome.iterations if redundancy == "free" else 0),
+        iterations=iterations,
         violation=outcome.violation,
-        frozen_duration=frozen.duration,
+        frozen_duration=None if frozen is None else frozen.duration,
         time=elapsed,
     )
