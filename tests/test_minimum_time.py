@@ -302,3 +302,38 @@ def test_minimum_time_on_every_task_space_and_path_kind(path):
     assert res.duration < p.task.duration
     assert res.evaluation.tracking_error.max() <= TRACK_TOL
     assert max(res.evaluation.violations.values(), default=0.0) <= LIMIT_TOL
+
+
+@pytest.mark.parametrize("redundancy", ["frozen", "free"])
+def test_cli_run_plans_the_minimum_time(tmp_path, redundancy):
+    """`ikopt run` of a config whose problem asks `timing: {kind: free, duration: free,
+    objective: time, redundancy: ..., max_acceleration: 4.0}` (IBGKP on 10 and 40 intervals;
+    the path acceleration bound keeps the stop gradual, so the motion stays on the path between
+    the nodes: success, exit 0): result.json's
+    timing on the optimised duration, which is the trajectory's last node time and below the
+    task's 1.5 s, the velocity bound kept to 1e-6 (result.json's own violations)."""
+    import json
+
+    import yaml
+
+    from ikopt.cli import main
+
+    problem = tmp_path / "p.yaml"
+    problem.write_text(VALID.read_text().replace("duration: 1.0", "duration: 1.5")
+                       + "constraints: {joint_velocity: 2.0}\n"
+                       f"timing: {{kind: free, duration: free, objective: time, "
+                       f"redundancy: {redundancy}, max_acceleration: 4.0}}\n")  # fmt: skip
+    config = tmp_path / "run.yaml"
+    config.write_text(yaml.safe_dump({
+        "problem": str(problem), "seed": 0, "output": {"figures": False},
+        "planner": {"kind": "ibgkp", "levels": [10, 40], "initial_configurations": 4,
+                    "n_runs": 2, "processes": 1}}))  # fmt: skip
+    out = tmp_path / "out"
+    assert main(["run", str(config), "--out", str(out), "--no-figures"]) == 0
+    doc = json.loads((out / "result.json").read_text())
+    timing = doc["details"]["timing"]
+    assert timing["mode"] == "free" and timing["objective"] == "time"
+    assert timing["t_s"][-1] == pytest.approx(timing["duration_s"], abs=1e-12)
+    assert timing["duration_s"] < 1.5
+    violations = doc["metrics"]["limit_violations"]
+    assert violations["joint_velocity"] <= LIMIT_TOL

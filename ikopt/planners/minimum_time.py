@@ -76,10 +76,12 @@ def frozen_solve(
     options: IpoptOptions | None = None,
 ) -> FrozenOutcome:
     """The frozen-path minimum time of ``start``'s joint path on ``intervals`` steps, at rest
-    at the end and within the jerk bound as ``timing`` says, from the task's duration."""
+    at the end and within the jerk and path bounds as ``timing`` says, from the task's
+    duration."""
     path = start_path(problem, start)
     rest = timing.at_rest(False)
-    frozen = FrozenTimeTranscription(problem, path, intervals, rest, timing.max_jerk, options)
+    frozen = FrozenTimeTranscription(problem, path, intervals, rest, timing.max_jerk, options,
+                                     timing.max_speed, timing.max_acceleration)  # fmt: skip
     return frozen.solve(problem.task.duration)
 
 

@@ -12,7 +12,8 @@ parameter sigma_k at every node of a uniform grid of N steps, t_k = k T / N:
 * positions q_k = q(sigma_k), velocities and accelerations by the transcription's schemes
   (:mod:`ikopt.transcription.differences`: backward, qd_0 = 0 with the problem's start at rest,
   and the central scheme for the constraints that ask for it) at the step dt = T / N;
-* monotone: sigma_k - sigma_{k-1} >= 0;
+* monotone: sigma_k - sigma_{k-1} >= 0 (and within the path speed and acceleration bounds
+  when given, as the free timing's: :mod:`ikopt.problem.timing`);
 * the problem's path constraints (joint velocity, torque, power, motor current and voltage,
   clearance) at every node, as in the transcription, and an optional joint-jerk bound (the
   third difference, as :mod:`ikopt.transcription.timed`'s).
@@ -32,6 +33,7 @@ import numpy as np
 
 from ikopt.errors import ProblemError
 from ikopt.problem.problem import InitialKind, Problem
+from ikopt.problem.timing import path_rates
 from ikopt.task.waypoints import _sx_piecewise as sx_piecewise
 from ikopt.transcription import differences
 from ikopt.transcription.nlp import CONVERGED, IpoptOptions, _central
@@ -108,7 +110,8 @@ class FrozenOutcome:
 class FrozenTimeTranscription:
     """The minimum-time NLP along ``path`` (module docstring) on ``intervals`` steps, under the
     constraints of ``problem`` (its robot, limits and start at rest); ``rest``: at rest at the
-    end; ``max_jerk`` [rad/s^3]."""
+    end; ``max_jerk`` [rad/s^3]; ``max_speed`` and ``max_acceleration``: bounds on the path
+    parameter's rate and its change, as :class:`~ikopt.problem.timing.FreeTiming`'s."""
 
     def __init__(
         self,
@@ -118,6 +121,8 @@ class FrozenTimeTranscription:
         rest: bool = True,
         max_jerk: float | None = None,
         options: IpoptOptions | None = None,
+        max_speed: float | None = None,
+        max_acceleration: float | None = None,
     ) -> None:
         if problem.initial.kind is InitialKind.CYCLIC:
             problem.fail("initial.kind", "cyclic", "minimum time along a frozen path needs a "
@@ -159,11 +164,22 @@ class FrozenTimeTranscription:
         QDD = differences.accelerations(QD, dt, False)
         QDC, QDDC = differences.central(Q.T, dt, zero, False)
         g = [sigma[1:] - sigma[:-1]]  # monotone
+        lbg, ubg = [np.zeros(intervals)], [np.full(intervals, np.inf)]
         if len(self.row_lo):
             g.append(ca.vec(row_fn.map(N1)(Q, QD.T, QDD.T, QDC.T, QDDC.T, ca.repmat(dt, 1, N1))))
+            lbg.append(np.tile(self.row_lo, N1))
+            ubg.append(np.tile(self.row_hi, N1))
+        rate = path_rates(sigma, dt, False, rest or zero)
+        if max_speed is not None:
+            g.append(rate[1:])
+            lbg.append(np.zeros(intervals))
+            ubg.append(np.full(intervals, max_speed))
+        if max_acceleration is not None:
+            g.append((rate[1:] - rate[:-1]) / dt)
+            lbg.append(np.full(intervals, -max_acceleration))
+            ubg.append(np.full(intervals, max_acceleration))
         g = ca.vertcat(*g)
-        self.lbg = np.concatenate([np.zeros(intervals), np.tile(self.row_lo, N1)])
-        self.ubg = np.concatenate([np.full(intervals, np.inf), np.tile(self.row_hi, N1)])
+        self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         L = path.length
         self.lbx = np.concatenate([np.zeros(N1), [0.0]])
         self.ubx = np.concatenate([np.full(N1, L), [np.inf]])

@@ -81,7 +81,7 @@ def run(grids: list[int]) -> list[dict]:
                 "toppra_s": colloc_s + interp_s,
                 "frozen": frozen.duration, "frozen_status": frozen.status,
                 "frozen_s": frozen.time, "frozen_violation": limit_violation(frozen.evaluation),
-                "free": free.duration, "free_status": free.status, "free_s": free.time - frozen.time,
+                "free": free.duration, "free_status": free.status, "free_s": free.time,
                 "free_violation": limit_violation(free.evaluation),
                 "free_tracking": float(free.evaluation.tracking_error.max()),
             }  # fmt: skip
@@ -94,7 +94,8 @@ def table(rows: list[dict]) -> list[str]:
     out = [
         "| path (IBGKP optimum, nodes) | N | TOPP-RA T [s] collocation / interpolation | ikopt "
         "frozen T [s] | frozen vs TOPP-RA interp. | ikopt free T [s] | free vs frozen | largest "
-        "limit violation frozen / free | wall [s] TOPP-RA (both) / frozen / free |",
+        "limit violation frozen / free | wall [s] TOPP-RA (both) / frozen / free (with its frozen "
+        "start) |",
         "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
     for r in rows:
