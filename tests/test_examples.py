@@ -30,6 +30,7 @@ def test_every_example_has_a_test():
         "planar_ibgkp", "planar_local", "planar_pmke", "planar_variational", "planar_replay",
         "planar_pareto", "planar_campaign", "planar_workspace", "panda_ibgkp", "panda_local",
         "custom_cost", "ur5_torch", "planar_electrical", "planar_free_timing",
+        "planar_minimum_time",
     }  # fmt: skip
     assert {p.stem for p in EXAMPLES.glob("*.py")} == tested
 
@@ -156,3 +157,13 @@ def test_planar_free_timing_lowers_the_energy_and_saves_the_timing(tmp_path):
     assert max(abs(a) for a in timing["acceleration"][1:]) <= 5.0 + 1e-8  # [m/s^2] the bound
     saved = np.load(tmp_path / "out" / "trajectory.npz")
     np.testing.assert_allclose(saved["s"], timing["s"], atol=0)
+
+
+def test_planar_minimum_time_frees_the_redundancy_for_a_shorter_time():
+    """The free-redundancy minimum time below the frozen one (by more than 10 % on the
+    validation line's optimum), both within the velocity and torque limits to 1e-6."""
+    out = run("planar_minimum_time")
+    assert out["frozen"].converged and out["free"].converged
+    assert out["free"].duration < 0.9 * out["frozen"].duration
+    for res in out.values():
+        assert max(res.evaluation.violations.values()) <= 1e-6
