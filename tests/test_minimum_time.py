@@ -311,7 +311,8 @@ def test_cli_run_plans_the_minimum_time(tmp_path, redundancy):
     the path acceleration bound keeps the stop gradual, so the motion stays on the path between
     the nodes: success, exit 0): result.json's
     timing on the optimised duration, which is the trajectory's last node time and below the
-    task's 1.5 s, the velocity bound kept to 1e-6 (result.json's own violations)."""
+    task's 1.5 s, the velocity bound kept to 1e-6 (result.json's own violations, and the folder
+    read back and evaluated again)."""
     import json
 
     import yaml
@@ -337,3 +338,13 @@ def test_cli_run_plans_the_minimum_time(tmp_path, redundancy):
     assert timing["duration_s"] < 1.5
     violations = doc["metrics"]["limit_violations"]
     assert violations["joint_velocity"] <= LIMIT_TOL
+    # read back (the problem rebuilt from its file): the saved motion on the optimised times,
+    # re-evaluated within the limit and on the path
+    from ikopt.results.folder import load_result_folder
+
+    folder = load_result_folder(out)
+    saved = folder.trajectories[0]
+    assert saved.t[-1] == pytest.approx(timing["duration_s"], abs=1e-12)
+    again = evaluate(folder.problem, saved)
+    assert again.violations["joint_velocity"] <= LIMIT_TOL
+    assert again.tracking_error.max() <= (TRACK_TOL if redundancy == "free" else 1e-3)
