@@ -348,3 +348,22 @@ def test_cli_run_plans_the_minimum_time(tmp_path, redundancy):
     again = evaluate(folder.problem, saved)
     assert again.violations["joint_velocity"] <= LIMIT_TOL
     assert again.tracking_error.max() <= (TRACK_TOL if redundancy == "free" else 1e-3)
+
+
+@pytest.mark.parametrize("timing", [FreeTiming(duration="free", objective="time", max_jerk=150.0),
+                                    FreeTiming(duration="free", max_duration=1.3),
+                                    FreeTiming(duration="free", objective="cost_plus_time",
+                                               time_weight=0.05, max_acceleration=5.0)])  # fmt: skip
+def test_free_duration_structured_derivatives_match_casadi(timing):
+    """The per-node assembled derivatives (T one more node variable) and CasADi's of the whole
+    graph reach the same optimum from the same start (objective to 1e-8 relative, T to 1e-8 s,
+    s to 1e-6 m)."""
+    from ikopt.transcription.nlp import IpoptOptions
+
+    outs = [TimedTranscription(limited(), N, timing=timing,
+                               options=IpoptOptions(derivatives=d)).solve(fixed_start())
+            for d in ("structured", "casadi")]  # fmt: skip
+    assert all(o.converged for o in outs)
+    assert outs[0].objective == pytest.approx(outs[1].objective, rel=1e-8)
+    assert outs[0].duration == pytest.approx(outs[1].duration, abs=1e-8)
+    np.testing.assert_allclose(outs[0].timing, outs[1].timing, atol=1e-6)
