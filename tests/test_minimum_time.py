@@ -367,3 +367,28 @@ def test_free_duration_structured_derivatives_match_casadi(timing):
     assert outs[0].objective == pytest.approx(outs[1].objective, rel=1e-8)
     assert outs[0].duration == pytest.approx(outs[1].duration, abs=1e-8)
     np.testing.assert_allclose(outs[0].timing, outs[1].timing, atol=1e-6)
+
+
+def test_free_duration_rescales_the_lifted_clips_exactly(tmp_path):
+    """The electrical energy (its braking clip lifted with slacks, :mod:`ikopt.transcription.nlp`)
+    with the duration bounded at 1.3 s from a 1 s task: its optimum's objective is the
+    fixed-duration transcription's of the task at 1.3 s at the same positions and path
+    parameters (slacks tight there), to 1e-6 relative (the solve meets each slack row to
+    Ipopt's 1e-10 J: 1.8e-7 here): the slacks in the normalised step's units and the rescaled
+    integrand give the exact integral over T."""
+    path = PROBLEMS / "electrical" / "validation_line.yaml"
+    p = load_problem(path)
+    other = tmp_path / "line_13.yaml"
+    other.write_text(path.read_text().replace("duration: 1.0", "duration: 1.3"))
+    trans = Transcription(p, N)
+    Q, q = [], p.seed_configuration
+    for x in trans.x_ref.T:
+        q, _ = project(p.robot, p.task, q, x)
+        Q.append(q)
+    start = trans.solve(np.array(Q)).Q
+    out = TimedTranscription(p, N, timing=FreeTiming(duration="free", max_duration=1.3)).solve(
+        start
+    )
+    assert out.converged and out.duration == pytest.approx(1.3, abs=1e-9)
+    fixed = TimedTranscription(load_problem(other), N, timing=FreeTiming())
+    assert out.objective == pytest.approx(fixed.objective(out.Q, out.timing), rel=1e-6)
