@@ -392,3 +392,16 @@ def test_free_duration_rescales_the_lifted_clips_exactly(tmp_path):
     assert out.converged and out.duration == pytest.approx(1.3, abs=1e-9)
     fixed = TimedTranscription(load_problem(other), N, timing=FreeTiming())
     assert out.objective == pytest.approx(fixed.objective(out.Q, out.timing), rel=1e-6)
+
+
+def test_frozen_minimum_time_on_a_closed_path_is_refused_before_planning():
+    """A cyclic problem asking `redundancy: frozen` fails in one line naming the file and the
+    key when the planner checks it (before any solve)."""
+    from ikopt.planners.ibgkp import IbgkpPlanner, IbgkpSettings
+
+    p = load_problem(PROBLEMS / "global" / "case_1e.yaml")
+    p = dataclasses.replace(p, timing=FreeTiming(duration="free", objective="time",
+                                                 redundancy="frozen"))  # fmt: skip
+    with pytest.raises(ProblemError, match=r"case_1e\.yaml: timing\.redundancy = 'frozen': a "
+                       "closed path has no frozen minimum time"):  # fmt: skip
+        IbgkpPlanner(IbgkpSettings()).check_problem(p)

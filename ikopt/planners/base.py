@@ -10,7 +10,7 @@ from typing import Any
 
 from ikopt.errors import IkoptError
 from ikopt.evaluation import Evaluation, JointTrajectory
-from ikopt.problem.problem import Problem
+from ikopt.problem.problem import InitialKind, Problem
 
 
 class Status(Enum):
@@ -137,6 +137,10 @@ class Planner(ABC):
         if problem.timing.free and not self.free_timing:
             problem.fail("timing.kind", "free", f"planner {self.kind} follows the task's own "
                          "time law; free timing is planned by ibgkp and nlp")  # fmt: skip
+        frozen = problem.timing.free and problem.timing.redundancy == "frozen"
+        if frozen and problem.initial.kind is InitialKind.CYCLIC:
+            problem.fail("timing.redundancy", "frozen", "a closed path has no frozen minimum "
+                         "time (no ends to start and stop at): use redundancy: free")  # fmt: skip
         self.check(problem)
 
     def solve(self, problem: Problem, progress=None) -> Result:
