@@ -336,6 +336,7 @@ def test_cli_run_plans_the_minimum_time(tmp_path, redundancy):
     assert timing["mode"] == "free" and timing["objective"] == "time"
     assert timing["t_s"][-1] == pytest.approx(timing["duration_s"], abs=1e-12)
     assert timing["duration_s"] < 1.5
+    assert doc["details"]["optima"][0]["duration_s"] == timing["duration_s"]
     violations = doc["metrics"]["limit_violations"]
     assert violations["joint_velocity"] <= LIMIT_TOL
     # read back (the problem rebuilt from its file): the saved motion on the optimised times,

@@ -646,6 +646,10 @@ class IbgkpPlanner(Planner):
                         if opt.outcome.timing is not None
                         else {}
                     ),
+                    # a free duration's optimised T [s]
+                    **(
+                        {} if opt.outcome.duration is None else {"duration_s": opt.outcome.duration}
+                    ),
                 }
             )
         return reports, trajectories, evaluations
