@@ -406,3 +406,17 @@ def test_frozen_minimum_time_on_a_closed_path_is_refused_before_planning():
     with pytest.raises(ProblemError, match=r"case_1e\.yaml: timing\.redundancy = 'frozen': a "
                        "closed path has no frozen minimum time"):  # fmt: skip
         IbgkpPlanner(IbgkpSettings()).check_problem(p)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [({"redundancy": "partly"}, r"minimum_time: redundancy = 'partly': expected one of"),
+     ({"intervals": 2}, r"minimum_time: intervals = 2: expected an integer >= 3"),
+     ({"start": np.zeros((4, 3))}, r"minimum_time: start = 'ndarray': expected a JointTrajectory")],
+)  # fmt: skip
+def test_minimum_time_refuses_bad_arguments(kwargs, message):
+    """One line naming the argument and its value."""
+    start = kwargs.pop("start", JointTrajectory.from_positions(np.linspace(0, 1, N + 1),
+                                                               fixed_start()))  # fmt: skip
+    with pytest.raises(ProblemError, match=message):
+        minimum_time(limited(), start, **kwargs)

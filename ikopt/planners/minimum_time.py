@@ -114,6 +114,9 @@ def minimum_time(
     if redundancy not in REDUNDANCY:
         raise ProblemError("minimum_time", "redundancy", redundancy,
                            f"expected one of {', '.join(REDUNDANCY)}")  # fmt: skip
+    if not isinstance(start, JointTrajectory):
+        raise ProblemError("minimum_time", "start", type(start).__name__,
+                           "expected a JointTrajectory (a plan's result.trajectory)")  # fmt: skip
     n = len(start.t) - 1 if intervals is None else intervals
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 3:
         raise ProblemError("minimum_time", "intervals", intervals, "expected an integer >= 3")
