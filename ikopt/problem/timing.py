@@ -169,9 +169,12 @@ class FreeTiming(Timing):
             raise ProblemError("FreeTiming", "redundancy", self.redundancy,
                                "frozen only with objective: time (minimum time along the "
                                "plan's joint path)")  # fmt: skip
-        if (self.objective == "cost_plus_time") != (self.time_weight is not None):
+        if self.objective == "cost_plus_time" and self.time_weight is None:
+            raise ProblemError("FreeTiming", "time_weight", None, "objective: cost_plus_time "
+                               "needs the weight w of cost + w T [cost unit/s]")  # fmt: skip
+        if self.objective != "cost_plus_time" and self.time_weight is not None:
             raise ProblemError("FreeTiming", "time_weight", self.time_weight,
-                               "given exactly with objective: cost_plus_time")  # fmt: skip
+                               "only with objective: cost_plus_time")  # fmt: skip
 
     @property
     def free(self) -> bool:
