@@ -42,13 +42,15 @@ def check_key(key: str) -> str:
 class RecordStore:
     """The records of one study in ``folder`` (``OUT/tasks``).
 
-    ``open(..., resume=False)`` starts empty (earlier records are removed);
-    ``resume=True`` keeps them if the manifest's study and fingerprint match, and refuses
-    otherwise (a record of other inputs must never enter the tables). ``OUT`` is checked as an
-    output of the study's kind (:func:`ikopt.files.check_target`); a new ``OUT`` is made and
-    marked as the study's (unfinished) output. Where ``OUT`` holds what ikopt did not write (a
-    folder replaced with ``overwrite``), the records go to a private staging sibling instead
-    (``private``; removed by :meth:`release`), never into that folder."""
+    ``open(..., resume=False)`` starts empty; ``resume=True`` keeps the records in ``OUT``
+    if the manifest's study and fingerprint match, and refuses otherwise (a record of other
+    inputs must never enter the tables). ``OUT`` is checked as an output of the study's kind
+    (:func:`ikopt.files.check_target`); a new (or empty) ``OUT`` is made and marked as the
+    study's (unfinished) output, and the records go straight into it. Where ``OUT`` already
+    holds something and the study is not resumed (an earlier output of the study, or a folder
+    replaced with ``overwrite``), the records go to a private staging sibling instead
+    (``private``; removed by :meth:`release`, at the latest when the process ends), never into
+    that folder: it stays byte for byte as it was until the finished study replaces it whole."""
 
     def __init__(self, folder: Path, private: Path | None = None) -> None:
         self.folder = Path(folder)
@@ -71,7 +73,7 @@ class RecordStore:
         if resume:
             _check_resumable(out_dir, study)
         files.check_target(out_dir, study, overwrite)
-        home = _records_home(out_dir, study)
+        home = _records_home(out_dir, study, resume)
         store = cls(home / RECORDS, private=None if home == out_dir else home)
         manifest = {"study": study, "fingerprint": fingerprint, "tasks": len(keys)}
         path = store.folder / MANIFEST
@@ -156,17 +158,17 @@ def _check_resumable(out_dir: Path, study: str) -> None:
                                          "study: give the --out of the interrupted study")  # fmt: skip
 
 
-def _records_home(out_dir: Path, study: str) -> Path:
+def _records_home(out_dir: Path, study: str, resume: bool) -> Path:
     """The folder whose ``tasks/`` holds the records: ``out_dir`` when it is new (made and
-    marked), empty or an output of ``study`` holding only what ikopt wrote; else a private
-    staging sibling."""
+    marked), empty, or resumed (an output of ``study`` holding only what ikopt wrote); else a
+    private staging sibling (an earlier output stays whole until the new one replaces it)."""
     if not out_dir.exists() or (out_dir.is_dir() and not any(out_dir.iterdir())):
         out_dir.mkdir(parents=True, exist_ok=True)
         files.remove_leftovers(out_dir.parent)
         files.write_marker(out_dir, study, [RECORDS], partial=True)
         return out_dir
     out = files.read_output(out_dir)
-    if out.kind == study and not files.foreign_entries(out_dir):
+    if resume and out.kind == study and not files.foreign_entries(out_dir):
         return out_dir
     return files.private_folder(out_dir, study)
 
