@@ -39,7 +39,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from ikopt.errors import OutputError
+from ikopt.errors import ConfigError, OutputError
 
 #: The marker file of every ikopt output folder (JSON: kind, ikopt version, entries written).
 MARKER = ".ikopt-output.json"
@@ -91,6 +91,33 @@ def atomic_write(path: Path, data: bytes, durable: bool = False) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def read_bounded(
+    path: Path, limit: int, too_large: str, not_text: str, nul: str | None = None
+) -> str:
+    """The UTF-8 text of the input file ``path``, at most ``limit`` [bytes] read (a larger file
+    is refused before it is read whole). Each refusal is a :class:`ConfigError` naming the
+    file (key ``<file>``): missing, unreadable, over ``limit`` (``too_large``: the reason), not
+    UTF-8 (``not_text``), or holding a NUL byte (``nul``; None: allowed)."""
+    path = Path(path)
+    where = str(path)
+    if not path.is_file():
+        raise ConfigError(where, "<file>", where, "no such file")
+    try:
+        with path.open("rb") as stream:
+            raw = stream.read(limit + 1)
+    except OSError as exc:
+        raise ConfigError(where, "<file>", where, f"cannot be read ({exc.strerror})") from None
+    if len(raw) > limit:
+        raise ConfigError(where, "<file>", f"over {limit} bytes", too_large)
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(where, "<file>", f"byte {exc.start}", not_text) from None
+    if nul is not None and "\x00" in text:
+        raise ConfigError(where, "<file>", f"byte {raw.index(0)}", nul)
+    return text
 
 
 # -- markers ---------------------------------------------------------------------------------

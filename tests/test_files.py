@@ -47,3 +47,29 @@ def test_the_parent_folder_is_made(tmp_path):
     with staged_folder(out, "run") as staging:
         (staging / "x.txt").write_text("x", encoding="utf-8")
     assert (out / "x.txt").read_text(encoding="utf-8") == "x"
+
+
+def test_read_bounded_refuses_each_bad_file_in_one_line_naming_it(tmp_path):
+    """The bounded read both the YAML configs and the waypoint files use: a file of exactly
+    the limit is read, one byte more is refused with the caller's reason; bytes that are not
+    UTF-8 and (when asked) a NUL byte are refused naming the byte; a missing file is named."""
+    from ikopt.errors import ConfigError
+    from ikopt.files import read_bounded
+
+    path = tmp_path / "in.txt"
+    path.write_bytes(b"a" * 10)
+    assert read_bounded(path, 10, "too big", "not text") == "a" * 10
+    path.write_bytes(b"a" * 11)
+    with pytest.raises(ConfigError) as info:
+        read_bounded(path, 10, "too big", "not text")
+    assert (info.value.key, info.value.value, info.value.reason) == ("<file>", "over 10 bytes",
+                                                                     "too big")  # fmt: skip
+    path.write_bytes(b"ab\xff")
+    with pytest.raises(ConfigError, match=r"<file> = 'byte 2': not text"):
+        read_bounded(path, 10, "too big", "not text")
+    path.write_bytes(b"a\x00b")
+    assert read_bounded(path, 10, "too big", "not text") == "a\x00b"
+    with pytest.raises(ConfigError, match=r"<file> = 'byte 1': has a NUL"):
+        read_bounded(path, 10, "too big", "not text", nul="has a NUL")
+    with pytest.raises(ConfigError, match=r"no such file"):
+        read_bounded(tmp_path / "missing.txt", 10, "too big", "not text")

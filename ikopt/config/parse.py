@@ -21,6 +21,7 @@ import numpy as np
 import yaml
 
 from ikopt.errors import ConfigError
+from ikopt.files import read_bounded
 from ikopt.settings import (
     MISSING,
     SettingsError,
@@ -67,27 +68,11 @@ def read_yaml(path: Path) -> dict:
     than :data:`MAX_NODES` values once aliases are expanded, and a key given twice in one
     mapping (YAML would keep the last silently)."""
     where = str(path)
-    if not path.is_file():
-        raise ConfigError(where, "<file>", where, "no such file")
-    try:
-        with path.open("rb") as stream:
-            raw = stream.read(MAX_CONFIG_BYTES + 1)
-    except OSError as exc:
-        raise ConfigError(where, "<file>", where, f"cannot be read ({exc.strerror})") from None
-    if len(raw) > MAX_CONFIG_BYTES:
-        raise ConfigError(
-            where, "<file>", f"over {MAX_CONFIG_BYTES} bytes",
-            f"larger than a config may be (at most {MAX_CONFIG_BYTES // 2**10} KiB)",
-        )  # fmt: skip
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(
-            where, "<file>", f"byte {exc.start}", "not UTF-8 text (is it a YAML file?)"
-        ) from None
-    if "\x00" in text:
-        raise ConfigError(where, "<file>", f"byte {raw.index(0)}", "holds a NUL byte (is it a "
-                          "YAML file?)")  # fmt: skip
+    text = read_bounded(
+        path, MAX_CONFIG_BYTES,
+        too_large=f"larger than a config may be (at most {MAX_CONFIG_BYTES // 2**10} KiB)",
+        not_text="not UTF-8 text (is it a YAML file?)", nul="holds a NUL byte (is it a YAML file?)",
+    )  # fmt: skip
     _check_flow_depth(text, where)
     try:
         _check_structure(text, where)

@@ -37,6 +37,7 @@ import casadi as ca
 import numpy as np
 
 from ikopt.errors import ConfigError
+from ikopt.files import read_bounded
 from ikopt.task import rotation
 from ikopt.task.orientation import OrientationReference, OrientationSample
 from ikopt.task.profile import Profile
@@ -73,23 +74,12 @@ def read_waypoints(path: str | Path) -> Waypoints:
     vectorised pass (a file with a bad cell is parsed again row by row to name it)."""
     path = Path(path)
     where = str(path)
-    if not path.is_file():
-        raise ConfigError(where, "<file>", where, "no such file")
-    try:
-        with path.open("rb") as stream:
-            raw = stream.read(MAX_WAYPOINT_BYTES + 1)
-    except OSError as exc:
-        raise ConfigError(where, "<file>", where, f"cannot be read ({exc.strerror})") from None
-    if len(raw) > MAX_WAYPOINT_BYTES:
-        raise ConfigError(
-            where, "<file>", f"over {MAX_WAYPOINT_BYTES} bytes",
-            f"larger than a waypoint file may be (at most {MAX_WAYPOINT_BYTES // 2**20} MiB; "
-            f"at most {MAX_WAYPOINTS:,} waypoints)",
-        )  # fmt: skip
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(where, "<file>", f"byte {exc.start}", "not UTF-8 text") from None
+    text = read_bounded(
+        path, MAX_WAYPOINT_BYTES,
+        too_large=f"larger than a waypoint file may be (at most {MAX_WAYPOINT_BYTES // 2**20} MiB; "
+        f"at most {MAX_WAYPOINTS:,} waypoints)",
+        not_text="not UTF-8 text",
+    )  # fmt: skip
     lines = [line for line in text.splitlines() if line.strip(" \t,")]
     if not lines:
         raise ConfigError(where, "<header>", "", "the file is empty")
