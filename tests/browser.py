@@ -117,6 +117,8 @@ class Chromium:
                 self._events.append(item)
 
     def _pump(self, seconds: float) -> None:
+        """Keep the events that arrive within ``seconds`` [s] (a poll's pause, never a wait
+        for something to happen)."""
         deadline = time.monotonic() + seconds
         while (left := deadline - time.monotonic()) > 0:
             try:
@@ -124,16 +126,21 @@ class Chromium:
             except queue.Empty:
                 return
             if item is None:
-                return
+                raise RuntimeError("chromium closed the DevTools pipe")
             if "method" in item:
                 self._events.append(item)
 
-    def _wait_event(self, method: str, timeout: float) -> None:
+    def _wait_event(self, what: str, match, timeout: float) -> dict:
+        """The first kept event for which ``match(event)`` holds, waiting for it up to
+        ``timeout`` [s] (a generous deadline: the wait ends as soon as it comes)."""
         deadline = time.monotonic() + timeout
-        while not any(e["method"] == method for e in self._events):
+        while True:
+            found = next((e for e in self._events if match(e)), None)
+            if found is not None:
+                return found
             left = deadline - time.monotonic()
             if left <= 0:
-                raise TimeoutError(f"no {method} within {timeout} s")
+                raise TimeoutError(f"no {what} within {timeout} s")
             self._pump(min(left, 0.1))
 
     def _attach(self) -> str:
@@ -149,25 +156,60 @@ class Chromium:
         return info["sessionId"]
 
     # -- pages --------------------------------------------------------------------------------
-    def load(self, url: str, settle: float = 1.5, screenshot: bool = True) -> PageRun:
-        """Open ``url``, wait for its load event and ``settle`` seconds more [s], and return
-        its console errors, warnings and (optionally) a PNG screenshot."""
+    def _navigate(self, url: str, timeout: float) -> None:
+        """Open ``url`` and wait for that document's own load event (its loader's lifecycle
+        event, so a late event of the page before cannot be taken for it)."""
+        loader = self.send("Page.navigate", {"url": url}, timeout=timeout).get("loaderId")
+        self._wait_event(
+            f"load event of {url}",
+            lambda e: (
+                e["method"] == "Page.lifecycleEvent"
+                and e["params"].get("name") == "load"
+                and e["params"].get("loaderId") == loader
+            ),
+            timeout,
+        )
+
+    def _evaluate(self, expression: str, timeout: float):
+        answer = self.send("Runtime.evaluate", {"expression": expression, "awaitPromise": True,
+                                                "returnByValue": True}, timeout=timeout)  # fmt: skip
+        return answer.get("result", {}).get("value")
+
+    def _wait_ready(self, ready: str, timeout: float) -> None:
+        """Wait until the page's ``ready`` expression (JavaScript) is true and two animation
+        frames have been drawn after it (the scene its scripts built is on the screen), or
+        until the page has thrown (its error is what the caller will see)."""
+        deadline = time.monotonic() + timeout
+        check = (f"Promise.resolve(Boolean({ready})).then(function (ok) {{ return ok && new "
+                 "Promise(function (done) { requestAnimationFrame(function () { "
+                 "requestAnimationFrame(function () { done(true); }); }); }); })")  # fmt: skip
+        while not self._evaluate(check, max(1.0, deadline - time.monotonic())):
+            if any(e["method"] == "Runtime.exceptionThrown" for e in self._events):
+                return
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"the page was not ready ({ready}) within {timeout} s")
+            self._pump(0.05)
+
+    def load(self, url: str, ready: str = "document.readyState === 'complete'",
+             screenshot: bool = True, timeout: float = 120.0) -> PageRun:  # fmt: skip
+        """Open ``url``, wait (up to ``timeout`` [s], a generous deadline) for its load event,
+        for the JavaScript condition ``ready`` and for two animation frames drawn after it, and
+        return its console errors, warnings and (optionally) a PNG screenshot."""
         for domain in ("Runtime", "Log", "Page"):
             self.send(f"{domain}.enable")
+        self.send("Page.setLifecycleEventsEnabled", {"enabled": True})
         self.send("Emulation.setDeviceMetricsOverride",
                   {"width": self.width, "height": self.height, "deviceScaleFactor": 1,
                    "mobile": False})  # fmt: skip
-        self.send("Page.navigate", {"url": "about:blank"})
-        self._pump(0.2)
-        self._events.clear()
-        self.send("Page.navigate", {"url": url})
-        self._wait_event("Page.loadEventFired", 60.0)
-        self._pump(settle)
+        self._navigate("about:blank", timeout)
+        self._events.clear()  # what the page before left behind
+        self._navigate(url, timeout)
+        self._wait_ready(ready, timeout)
         run = PageRun()
         if screenshot:
-            shot = self.send("Page.captureScreenshot", {"format": "png"}, timeout=60.0)
+            shot = self.send("Page.captureScreenshot", {"format": "png"}, timeout=timeout)
             run.png = base64.b64decode(shot["data"])
-        self._pump(0.1)
+        self._evaluate("0", timeout)  # the page's events sent before this answer are all kept
         for event in self._events:
             _classify(event, run)
         return run

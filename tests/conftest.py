@@ -19,19 +19,22 @@ import yaml
 from tests.helpers import PROBLEMS
 
 try:  # the property tests' profiles (tests/test_property_inputs.py): a few examples per test by
-    # default; `--hypothesis-profile=fuzz`: 700 per test, 2,100 in all. Each example has a
-    # 5 s deadline (they take 0.01 to 0.5 s); no example database written into the checkout.
+    # default; `--hypothesis-profile=fuzz`: 700 per test, 2,100 in all. No example database
+    # written into the checkout. A hang is caught by the tests' own guard (60 s per example,
+    # HANG_S); the suite's profiles have no time deadline (a timed verdict would depend on the
+    # machine's load: the examples take 0.01 to 0.5 s, seconds on a loaded 2-core machine);
+    # the fuzz profile, run by hand to look for slow inputs, fails an example over 5 s.
     from datetime import timedelta
 
     from hypothesis import HealthCheck, settings
 
     # The default profile draws the same examples every run (derandomized: the suite stays
     # deterministic); the fuzz profile draws new ones each run (a failure prints its seed).
-    _PROPERTY = {"deadline": timedelta(seconds=5), "database": None,
+    _PROPERTY = {"deadline": None, "database": None,
                  "suppress_health_check": [HealthCheck.too_slow, HealthCheck.filter_too_much]}
     settings.register_profile("default", max_examples=12, derandomize=True, **_PROPERTY)
     settings.register_profile("fuzz", max_examples=700, derandomize=False, print_blob=True,
-                              **_PROPERTY)
+                              **{**_PROPERTY, "deadline": timedelta(seconds=5)})
     # CI's run: as many examples as "fuzz", the same ones every run, so that CI's verdict
     # depends on the code alone; "fuzz" draws new ones each run to look further
     settings.register_profile("ci", max_examples=700, derandomize=True, print_blob=True,

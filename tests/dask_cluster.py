@@ -22,8 +22,13 @@ HOST = "127.0.0.1"
 #: starts them slowly; only a failure waits that long), and for each to stop.
 START_TIMEOUT = 120.0
 STOP_TIMEOUT = 5.0
-#: Seconds a worker waits for a vanished scheduler before it exits by itself.
-DEATH_TIMEOUT = 20
+#: Seconds to wait for a SIGKILLed process to be gone (it cannot refuse; generous for a loaded
+#: machine, only a failure waits that long).
+KILL_TIMEOUT = 120.0
+#: Seconds a worker waits for its scheduler (to join it at start, or once it has vanished)
+#: before it exits by itself: generous, since a loaded machine can start a worker slowly
+#: (an orphan is also ended with its parent process, and by the cluster's stop).
+DEATH_TIMEOUT = 120
 
 
 def free_port() -> int:
@@ -88,7 +93,7 @@ class LocalCluster:
     def kill_worker(self, index: int) -> None:
         """SIGKILL one worker (as a lost machine would go)."""
         self.workers[index].send_signal(signal.SIGKILL)
-        self.workers[index].wait(STOP_TIMEOUT)
+        self.workers[index].wait(KILL_TIMEOUT)
 
     def replace_dead_workers(self) -> None:
         """Start a new worker for every one that has exited (named ``<old name>b``) and wait
@@ -115,7 +120,7 @@ class LocalCluster:
                     proc.wait(STOP_TIMEOUT)
                 except subprocess.TimeoutExpired:
                     proc.kill()
-                    proc.wait(STOP_TIMEOUT)
+                    proc.wait(KILL_TIMEOUT)
 
 
 @contextlib.contextmanager

@@ -447,7 +447,7 @@ def test_a_server_that_never_answers_fails_within_the_deadline():
     finally:
         close()
     assert message == (f"executor.address = {address!r}: no Dask scheduler reached within 1 s "
-                       "(no answer to the handshake)")  # fmt: skip
+                       "(no answer to the connection or its handshake)")  # fmt: skip
 
 
 def test_a_server_that_is_not_dask_is_one_error():

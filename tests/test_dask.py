@@ -28,6 +28,13 @@ from tests.helpers import CONFIGS, PROBLEMS
 pytest.importorskip("distributed")
 
 ROOT = Path(__file__).resolve().parents[1]
+#: Polling of a condition: at most this long [s] (generous: a loaded machine is slow, and only
+#: a failing test waits that long), every POLL_S.
+WAIT_S, POLL_S = 180.0, 0.05
+#: Deadline [s] for a client (the tests' and the studies' own, ``executor.timeout``) to reach
+#: the scheduler: generous, since a loaded 2-core machine can take more than the 10 s default
+#: to start a client process and answer its handshake (only a failing test waits that long).
+CONNECT_S = 120.0
 #: The reduced workspace study: 2 configurations x LMKE, 12 lines of at most 0.4 s in
 #: batches of 2 (12 tasks).
 WORKSPACE = {
@@ -41,6 +48,7 @@ WORKSPACE = {
     "log_every": 10,
     "lines_per_batch": 2,
     "output": {"figures": False},
+    "executor": {"timeout": CONNECT_S},
 }  # fmt: skip
 WORKSPACE_TABLES = ("lines.csv", "tables.md", "correlation.csv", "canonical.csv", "ki.yaml")
 CHAPTER6 = PROBLEMS / "chapter6"
@@ -54,11 +62,9 @@ CAMPAIGN = {
     "global_optimum": {"first_dt": 0.1, "final_dt": 0.05, "initial_configurations": 4,
                        "candidates": 16, "n_runs": 2, "max_optima": 2},
     "output": {"figures": False},
+    "executor": {"timeout": CONNECT_S},
 }  # fmt: skip
 CAMPAIGN_TABLES = ("records.csv", "tables.md", "table_rectilinear.csv", "table_circular.csv")
-#: Polling of a condition: at most this long [s] (generous: a loaded machine is slow, and only
-#: a failing test waits that long), every POLL_S.
-WAIT_S, POLL_S = 180.0, 0.05
 
 
 def write(path: Path, doc: dict) -> Path:
@@ -99,7 +105,7 @@ def cluster(tmp_path_factory):
     from distributed import Client
 
     with local_cluster(2, tmp_path_factory.mktemp("dask_logs")) as c:
-        with Client(c.address, timeout="10s", set_as_default=False) as client:
+        with Client(c.address, timeout=f"{CONNECT_S}s", set_as_default=False) as client:
             client.run(importlib.import_module, "ikopt.studies.campaign")  # import once
             client.run(importlib.import_module, "ikopt.studies.workspace")
             client.run(importlib.import_module, "ikopt.planners.ibgkp")
@@ -159,7 +165,7 @@ def suspicious(address: str, prefix: str) -> int:
         p = dask_scheduler.task_prefixes.get(prefix)
         return 0 if p is None else p.suspicious
 
-    with Client(address, timeout="10s", set_as_default=False) as client:
+    with Client(address, timeout=f"{CONNECT_S}s", set_as_default=False) as client:
         return client.run_on_scheduler(count)
 
 
@@ -196,7 +202,7 @@ def run_killing_a_worker(cluster, argv: list[str], module: str, steps: tuple[str
 
     thread = threading.Thread(target=client_run, daemon=True)
     try:
-        with Client(cluster.address, timeout="10s", set_as_default=False) as client:
+        with Client(cluster.address, timeout=f"{CONNECT_S}s", set_as_default=False) as client:
             victim = next(a for a, w in client.scheduler_info(n_workers=-1)["workers"].items()
                           if w["name"] == cluster.names[0])  # fmt: skip
             client.run(hold, module, steps, str(flag), workers=[victim])
@@ -325,7 +331,7 @@ def interrupt_client(args: list[str], flag: Path) -> tuple[int, bytes]:
     finally:
         if proc.poll() is None:
             proc.kill()
-            proc.wait(5)
+            proc.wait(WAIT_S)
     return proc.returncode, err
 
 
@@ -365,7 +371,7 @@ def multi_start_tasks(address: str) -> int:
         prefix = dask_scheduler.task_prefixes.get("ikopt_solve_guess")
         return 0 if prefix is None else prefix.state_counts["memory"]
 
-    with Client(address, timeout="10s", set_as_default=False) as client:
+    with Client(address, timeout=f"{CONNECT_S}s", set_as_default=False) as client:
         return client.run_on_scheduler(count)
 
 
@@ -380,11 +386,14 @@ def optima(out: Path) -> dict:
 def test_ibgkp_multi_start_on_dask_finds_the_local_optima(cluster, tmp_path):
     """ikopt run --scheduler: the 47 multi-start solves run on the cluster (counted by the
     scheduler) and give the first-level objectives and final optima of the local run."""
-    config = CONFIGS / "quickstart.yaml"
+    doc = yaml.safe_load((CONFIGS / "quickstart.yaml").read_text(encoding="utf-8"))
+    doc["problem"] = str((CONFIGS / doc["problem"]).resolve())
+    patient = write(tmp_path / "quickstart.yaml", {**doc, "executor": {"timeout": CONNECT_S}})
     flags = ["--no-figures", "--no-view"]
-    assert main(["run", str(config), "--out", str(tmp_path / "local"), *flags]) == 0
+    assert main(["run", str(CONFIGS / "quickstart.yaml"), "--out", str(tmp_path / "local"),
+                 *flags]) == 0  # fmt: skip
     before = multi_start_tasks(cluster.address)
-    assert main(["run", str(config), "--out", str(tmp_path / "dask"), *flags, "--scheduler",
+    assert main(["run", str(patient), "--out", str(tmp_path / "dask"), *flags, "--scheduler",
                  cluster.address]) == 0  # fmt: skip
     assert multi_start_tasks(cluster.address) - before == 47
     local, dask = optima(tmp_path / "local"), optima(tmp_path / "dask")

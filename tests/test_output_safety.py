@@ -285,7 +285,9 @@ from pathlib import Path
 import ikopt.report.view as view
 flag = Path(sys.argv[1])
 def hold(staging, *args, **kwargs):
-    flag.write_text(str(staging))
+    tmp = flag.with_suffix(".tmp")
+    tmp.write_text(str(staging))
+    tmp.replace(flag)  # whole when it appears: never read half-written
     while True:
         time.sleep(0.05)
 view.write_view = hold
@@ -466,7 +468,7 @@ def test_a_signal_during_the_swap_is_delivered_after_it():
     old = signal.signal(signal.SIGTERM, handler)
     try:
         with pytest.raises(KeyboardInterrupt), files._signals_held():
-            os.kill(os.getpid(), signal.SIGTERM)
+            signal.raise_signal(signal.SIGTERM)  # to this thread, at once (not another's)
             inside = list(got)
     finally:
         signal.signal(signal.SIGTERM, old)

@@ -424,7 +424,7 @@ def test_model_error_on_dask_equals_in_process(planar_result, tmp_path):
     error = PlantError(masses=0.1, friction=0.5)
     serial = model_error_study(problem, plan, "pd", error, 2, seed=5)
     with local_cluster(1, tmp_path / "dask_logs") as cluster:
-        spec = ExecutorSpec(ExecutorKind.DASK, address=cluster.address)
+        spec = ExecutorSpec(ExecutorKind.DASK, address=cluster.address, timeout=120.0)
         with make_executor(spec) as executor:
             remote = model_error_study(problem, plan, "pd", error, 2, seed=5, executor=executor)
     assert remote == serial

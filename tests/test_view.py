@@ -38,8 +38,12 @@ def browser():
         yield b
 
 
+#: The page's script has run to its end (it defines the selector's handle last but one).
+READY = "typeof viewer !== 'undefined' && typeof ikoptChoice !== 'undefined'"
+
+
 def load(browser, page, fragment: str = "", screenshot: bool = True):
-    return browser.load(file_url(page, fragment, tag=str(time.monotonic_ns())),
+    return browser.load(file_url(page, fragment, tag=str(time.monotonic_ns())), READY,
                         screenshot=screenshot)  # fmt: skip
 
 

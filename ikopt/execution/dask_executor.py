@@ -72,15 +72,19 @@ def _probe(address: str, timeout: float) -> None:
         return asyncio.run(asyncio.wait_for(identity(), timeout))
 
     where = f"executor.address = {address!r}"
+    late = (f"{where}: no Dask scheduler reached within {timeout:g} s (no answer to the "
+            "connection or its handshake)")  # fmt: skip
+    start = time.monotonic()
     pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="ikopt-dask-probe")
     try:
         reply = pool.submit(ask).result(timeout + 5.0)  # wait_for ends it at the deadline
     except (TimeoutError, asyncio.TimeoutError, concurrent.futures.TimeoutError):
-        raise ExecutionError(
-            f"{where}: no Dask scheduler reached within {timeout:g} s (no answer to the "
-            "handshake)"
-        ) from None
+        raise ExecutionError(late) from None
     except OSError as exc:
+        # distributed's own connect deadline (the same) may fire first: then it is the same
+        # outcome, whichever of the two timers the event loop ran first
+        if time.monotonic() - start >= timeout:
+            raise ExecutionError(late) from None
         raise ExecutionError(
             f"{where}: no Dask scheduler reached within {timeout:g} s ({type(exc).__name__})"
         ) from None
