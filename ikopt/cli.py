@@ -353,11 +353,13 @@ def cmd_pareto(args) -> int:
     cfg = load_pareto(args.config, out_dir=args.out, seed=args.seed, points=args.points,
                       scheduler=args.scheduler)  # fmt: skip
     _check_out(cfg.out_dir, "pareto", args, _inputs(args.config, cfg.problem))
-    store = open_store(cfg, args.resume, args.overwrite)
     bar = ProgressBar("pareto", sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
     problem = IbgkpBiObjective(cfg.problem, cfg.objectives, cfg.settings, seed=cfg.seed)
     with _open_executor(cfg.executor) as executor:
+        # the records' folder is made once the executor is reached (an unreachable
+        # scheduler leaves nothing behind)
+        store = open_store(cfg, args.resume, args.overwrite)
         front = pareto_front(
             problem, cfg.points, ParetoMethod(cfg.method),
             reference=None if cfg.reference is None else np.array(cfg.reference),
@@ -388,10 +390,12 @@ def cmd_campaign(args) -> int:
 
     cfg = load_campaign(args.config, out_dir=args.out, scheduler=args.scheduler)
     _check_out(cfg.out_dir, "campaign", args, _inputs(args.config, *cfg.problems))
-    store = open_store(cfg, args.resume, args.overwrite)
     bar = ProgressBar("campaign", sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
     with _open_executor(cfg.executor) as executor:
+        # the records' folder is made once the executor is reached (an unreachable
+        # scheduler leaves nothing behind)
+        store = open_store(cfg, args.resume, args.overwrite)
         result = run_campaign(cfg, cfg.processes or os.cpu_count() or 1, bar, executor, store)
     wall = time.perf_counter() - start
     out = write_campaign(
@@ -423,10 +427,12 @@ def cmd_workspace(args) -> int:
     cfg = load_workspace(args.config, out_dir=args.out, lines=args.lines,
                          scheduler=args.scheduler)  # fmt: skip
     _check_out(cfg.out_dir, "workspace", args, _inputs(args.config, robots=(cfg.robot,)))
-    store = open_store(cfg, args.resume, args.overwrite)
     bar = ProgressBar("workspace", sys.stderr.isatty() or args.progress)
     start = time.perf_counter()
     with _open_executor(cfg.executor) as executor:
+        # the records' folder is made once the executor is reached (an unreachable
+        # scheduler leaves nothing behind)
+        store = open_store(cfg, args.resume, args.overwrite)
         result = run_workspaces(cfg, cfg.processes or os.cpu_count() or 1, bar, executor, store)
     run_s = time.perf_counter() - start
     stats = [workspace_statistics(w) for w in result.workspaces]

@@ -196,3 +196,22 @@ def test_a_signal_mid_rerun_leaves_the_earlier_study_byte_identical(tmp_path, ca
                                       "output replaced, the staging folder removed"]  # fmt: skip
     assert tree(out.parent) == before
     assert not record.exists()
+
+
+def test_an_unreachable_scheduler_leaves_no_folder_behind(tmp_path, capsys):
+    """``ikopt workspace --scheduler`` at a server that never answers: exit 2, one line naming
+    the address, and no output folder made (it used to be left holding an empty task manifest).
+    """
+    from tests.test_bounded_input import _serve
+
+    cfg = config(tmp_path, "workspace", executor={"timeout": 1.0})
+    out = tmp_path / "results" / "out"
+    address, close = _serve(None)
+    try:
+        code = study("workspace", cfg, out, "--scheduler", address)
+    finally:
+        close()
+    assert code == 2
+    lines = messages(capsys.readouterr().err)
+    assert len(lines) == 1 and lines[0].startswith("ikopt: error: ") and address in lines[0]
+    assert not out.parent.exists()
