@@ -629,7 +629,9 @@ def _signals_as_interrupts(received: list[int]):
         if first or signum == signal.SIGINT:
             raise Terminated(signum)
 
-    handled = [s for s in (signal.SIGINT, *SIGNALS) if signal.getsignal(s) is not None]
+    # a signal the caller ignores stays ignored (nohup's SIGHUP, a background job's SIGINT)
+    handled = [s for s in (signal.SIGINT, *SIGNALS)
+               if signal.getsignal(s) not in (None, signal.SIG_IGN)]  # fmt: skip
     previous = {s: signal.signal(s, handler) for s in handled}
     _HANDLING.append(owner)
     try:

@@ -11,10 +11,17 @@ import os
 # SVD (the variational planner's null space) take 36 ms to 2.2 s instead of 14 ms.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import signal
 from pathlib import Path
 
 import pytest
 import yaml
+
+# Ctrl-C as from a terminal even in a run started in the background (whose shell ignores
+# SIGINT): the interruption tests send it to this process, and ikopt keeps an ignored signal
+# ignored.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 from tests.helpers import PROBLEMS
 

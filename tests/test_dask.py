@@ -24,6 +24,7 @@ import yaml
 from ikopt.cli import main
 from tests.dask_cluster import local_cluster
 from tests.helpers import CONFIGS, PROBLEMS
+from tests.test_output_safety import default_signals
 
 pytest.importorskip("distributed")
 
@@ -322,7 +323,8 @@ def interrupt_client(args: list[str], flag: Path) -> tuple[int, bytes]:
     finished record (:data:`HOLD_AFTER_FIRST_RECORD`); its exit status and stderr."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen([sys.executable, "-c", HOLD_AFTER_FIRST_RECORD, str(flag), *args],
-                            cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+                            cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=default_signals)  # fmt: skip
     try:
         wait_for(lambda: flag.exists() or proc.poll() is not None, "the hold after a record")
         assert proc.poll() is None, proc.communicate()[1].decode()[-2000:]

@@ -296,6 +296,14 @@ sys.exit(main(sys.argv[2:]))
 """
 
 
+def default_signals() -> None:
+    """In a child before exec: SIGINT, SIGTERM and SIGHUP at their defaults, as from a
+    terminal (a test run started in the background or under nohup ignores some, and ikopt
+    keeps a signal its caller ignores)."""
+    for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(s, signal.SIG_DFL)
+
+
 def wait_for(condition, proc: subprocess.Popen, what: str) -> None:
     deadline = time.monotonic() + DEADLINE_S
     while not condition():
@@ -319,6 +327,7 @@ def test_a_signal_mid_write_keeps_the_old_result(tmp_path, config, sig):
     proc = subprocess.Popen(
         [sys.executable, "-c", HOLD, str(flag), "run", str(config), "--out", str(out)],
         cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        preexec_fn=default_signals,
     )  # fmt: skip
     try:
         wait_for(flag.exists, proc, "the staging folder")
@@ -636,3 +645,74 @@ def test_forked_workers_get_the_default_handlers_back():
         assert signal.getsignal(signal.SIGTERM) is mine
         assert signal.pthread_sigmask(signal.SIG_BLOCK, []) == set()
     assert got == [(True, True, True, set())] * 2
+
+
+#: The console script (:mod:`ikopt.entry`) held while it imports the command (a finder that
+#: waits on the import of ``ikopt.cli``, after naming the moment in the flag file).
+HOLD_IMPORT = """
+import sys, time, importlib.abc
+from pathlib import Path
+flag = Path(sys.argv[1])
+class Hold(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        if name == "ikopt.cli":
+            flag.write_text("1")
+            while True:
+                time.sleep(0.05)
+        return None
+sys.meta_path.insert(0, Hold())
+from ikopt.entry import main
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+def test_a_signal_while_the_command_starts_is_one_line(tmp_path, config, sig):
+    """SIGTERM (or Ctrl-C) while ``ikopt`` is still importing its command: exit 128 + the
+    signal with one line (not a silent 143 nor a KeyboardInterrupt traceback), nothing made."""
+    flag = tmp_path / "importing"
+    out = tmp_path / "res"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(
+        [sys.executable, "-c", HOLD_IMPORT, str(flag), "run", str(config), "--out", str(out)],
+        cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        preexec_fn=default_signals,
+    )  # fmt: skip
+    try:
+        wait_for(flag.exists, proc, "the import of the command")
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=DEADLINE_S)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 128 + sig, err.decode()
+    assert err.decode().splitlines() == [f"ikopt: interrupted ({signal.Signals(sig).name})"]
+    assert not out.exists()
+
+
+def test_the_console_script_is_the_entry_that_handles_signals():
+    """pyproject's ``ikopt`` script starts at :func:`ikopt.entry.main` (handlers first)."""
+    import tomllib
+
+    doc = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    assert doc["project"]["scripts"]["ikopt"] == "ikopt.entry:main"
+
+
+def test_a_signal_the_caller_ignores_stays_ignored(monkeypatch, capsys):
+    """``nohup ikopt ...``: SIGHUP ignored by the caller is not turned into an interruption
+    (the run goes on when the terminal closes); the disposition is the caller's afterwards."""
+    import ikopt.cli as cli
+
+    def solving(args):
+        signal.raise_signal(signal.SIGHUP)
+        return 0
+
+    monkeypatch.setitem(cli.COMMANDS, "run", solving)
+    old = signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    try:
+        assert main(["run", "any.yaml"]) == 0
+        assert signal.getsignal(signal.SIGHUP) == signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGHUP, old)
+    assert capsys.readouterr().err == ""

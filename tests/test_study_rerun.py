@@ -21,7 +21,15 @@ from ikopt import files
 from ikopt.cli import main
 from ikopt.execution import RecordStore
 from tests.helpers import PROBLEMS
-from tests.test_output_safety import DEADLINE_S, ROOT, WORKSPACE, messages, tree, wait_for
+from tests.test_output_safety import (
+    DEADLINE_S,
+    ROOT,
+    WORKSPACE,
+    default_signals,
+    messages,
+    tree,
+    wait_for,
+)
 
 #: The smallest study of each kind (a few tasks each, seconds on one process, no figures).
 STUDIES = {
@@ -180,6 +188,7 @@ def test_a_signal_mid_rerun_leaves_the_earlier_study_byte_identical(tmp_path, ca
     proc = subprocess.Popen(
         [sys.executable, "-c", HOLD_RECORD, str(flag), "workspace", str(cfg), "--out", str(out)],
         cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        preexec_fn=default_signals,
     )  # fmt: skip
     try:
         wait_for(flag.exists, proc, "the first task record")
