@@ -78,10 +78,12 @@ _UNMARKED = {
 def atomic_write(path: Path, data: bytes, durable: bool = False) -> None:
     """Write ``data`` to ``path`` through a temporary sibling and ``os.replace``; ``durable``
     also flushes it to disk first (a record that must survive a crash); the temporary file is
-    removed when writing fails."""
+    removed when writing fails. The file gets the permissions a plain ``open`` would give it
+    (0666 less the umask), not the temporary file's private 0600."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as stream:
             stream.write(data)
             if durable:
@@ -179,6 +181,12 @@ def _paths_below(folder: Path, entries: Iterable[str]) -> list[str]:
 
 
 def _umask() -> int:
+    """The process's umask: read from /proc where Linux shows it (setting it to read it back
+    would change it for an instant under every other thread's new files), else so."""
+    with contextlib.suppress(OSError, ValueError):
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
     mask = os.umask(0o022)
     os.umask(mask)
     return mask

@@ -73,3 +73,19 @@ def test_read_bounded_refuses_each_bad_file_in_one_line_naming_it(tmp_path):
         read_bounded(path, 10, "too big", "not text", nul="has a NUL")
     with pytest.raises(ConfigError, match=r"no such file"):
         read_bounded(tmp_path / "missing.txt", 10, "too big", "not text")
+
+
+def test_an_atomic_write_has_the_permissions_of_a_plain_write(tmp_path):
+    """A file written atomically (a task record, a marker) is readable as a plain ``open``
+    would leave it (0666 less the umask), not private to its writer like the temporary file
+    it was."""
+    import os
+    import stat
+
+    from ikopt.files import atomic_write
+
+    plain = tmp_path / "plain.txt"
+    plain.write_bytes(b"x")
+    atomic_write(tmp_path / "atomic.txt", b"x", durable=True)
+    modes = [stat.S_IMODE(os.stat(p).st_mode) for p in (plain, tmp_path / "atomic.txt")]
+    assert modes[1] == modes[0]
