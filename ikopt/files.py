@@ -78,10 +78,12 @@ _UNMARKED = {
 def atomic_write(path: Path, data: bytes, durable: bool = False) -> None:
     """Write ``data`` to ``path`` through a temporary sibling and ``os.replace``; ``durable``
     also flushes it to disk first (a record that must survive a crash); the temporary file is
-    removed when writing fails."""
+    removed when writing fails. The file gets the permissions a plain ``open`` would give it
+    (0666 less the umask), not the temporary file's private 0600."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as stream:
             stream.write(data)
             if durable:
@@ -91,6 +93,33 @@ def atomic_write(path: Path, data: bytes, durable: bool = False) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def read_bounded(
+    path: Path, limit: int, too_large: str, not_text: str, nul: str | None = None
+) -> str:
+    """The UTF-8 text of the input file ``path``, at most ``limit`` [bytes] read (a larger file
+    is refused before it is read whole). Each refusal is a :class:`ConfigError` naming the
+    file (key ``<file>``): missing, unreadable, over ``limit`` (``too_large``: the reason), not
+    UTF-8 (``not_text``), or holding a NUL byte (``nul``; None: allowed)."""
+    path = Path(path)
+    where = str(path)
+    if not path.is_file():
+        raise ConfigError(where, "<file>", where, "no such file")
+    try:
+        with path.open("rb") as stream:
+            raw = stream.read(limit + 1)
+    except OSError as exc:
+        raise ConfigError(where, "<file>", where, f"cannot be read ({exc.strerror})") from None
+    if len(raw) > limit:
+        raise ConfigError(where, "<file>", f"over {limit} bytes", too_large)
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(where, "<file>", f"byte {exc.start}", not_text) from None
+    if nul is not None and "\x00" in text:
+        raise ConfigError(where, "<file>", f"byte {raw.index(0)}", nul)
+    return text
 
 
 # -- markers ---------------------------------------------------------------------------------
@@ -152,6 +181,12 @@ def _paths_below(folder: Path, entries: Iterable[str]) -> list[str]:
 
 
 def _umask() -> int:
+    """The process's umask: read from /proc where Linux shows it (setting it to read it back
+    would change it for an instant under every other thread's new files), else so."""
+    with contextlib.suppress(OSError, ValueError):
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
     mask = os.umask(0o022)
     os.umask(mask)
     return mask
@@ -442,18 +477,3 @@ def swap_in(staging: Path, target: Path, kind: str, overwrite: bool = False) -> 
         os.replace(staging, target)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
-
-
-def read_at_most(path: Path, size: int) -> bytes:
-    """The first ``size`` bytes of the input file ``path`` (all of it when shorter: a caller
-    passing its limit plus one byte tells an oversized file by the length); a missing or
-    unreadable file raises the one-line :class:`~ikopt.errors.ConfigError`
-    ``PATH: <file> = PATH: no such file`` (or ``cannot be read (why)``)."""
-    where = str(path)
-    if not path.is_file():
-        raise ConfigError(where, "<file>", where, "no such file")
-    try:
-        with path.open("rb") as stream:
-            return stream.read(size)
-    except OSError as exc:
-        raise ConfigError(where, "<file>", where, f"cannot be read ({exc.strerror})") from None
