@@ -139,6 +139,13 @@ def _parser() -> argparse.ArgumentParser:
     par.add_argument("--no-figures", action="store_true", help="skip the figures")
     par.add_argument("--progress", action="store_true", help=PROGRESS_HELP)
     _execution_arguments(par)
+    fr = sub.add_parser("front", help="trace the energy against cycle-time front (free timing)")
+    fr.add_argument("config", type=Path, metavar="CONFIG", help=CONFIG_HELP)
+    fr.add_argument("--out", type=Path, default=None, help="result folder (overrides the config)")
+    _overwrite_argument(fr)
+    fr.add_argument("--no-figures", action="store_true", help="skip the figures")
+    fr.add_argument("--progress", action="store_true", help=PROGRESS_HELP)
+    _execution_arguments(fr)
     cam = sub.add_parser("campaign", help="run local methods over a problem set (chapter 6)")
     cam.add_argument("config", type=Path, metavar="CONFIG", help=CONFIG_HELP)
     cam.add_argument("--out", type=Path, default=None, help="result folder (overrides the config)")
@@ -287,6 +294,35 @@ def _task_counts(timings: dict) -> str:
             f"{timings['computed']} computed")  # fmt: skip
 
 
+def cmd_front(args) -> int:
+    from ikopt.config.timing_front import load_timing_front
+    from ikopt.report.timing_front import write_timing_front
+    from ikopt.studies.timing_front import expected_keys, open_store, timing_front
+
+    cfg = load_timing_front(args.config, out_dir=args.out, scheduler=args.scheduler)
+    _check_out(cfg.out_dir, "timing_front", args, _inputs(args.config, cfg.context.problem))
+    keys = expected_keys(cfg.context.objectives, cfg.points,
+                         None if cfg.minimum is not None else cfg.bisections)  # fmt: skip
+    store = open_store(cfg.out_dir, cfg.context, keys, args.resume, args.overwrite,
+                       **cfg.options())  # fmt: skip
+    bar = ProgressBar("front", sys.stderr.isatty() or args.progress)
+    with _open_executor(cfg.executor) as executor:
+        front = timing_front(
+            cfg.context, cfg.points, cfg.max_factor, minimum_duration=cfg.minimum,
+            search=cfg.search, bisections=cfg.bisections, seed_intervals=cfg.seed_intervals,
+            executor=executor, store=store, progress=bar,
+        )  # fmt: skip
+    out = write_timing_front(cfg.out_dir, front, cfg, cfg.figures and not args.no_figures, store,
+                             args.overwrite)  # fmt: skip
+    bad = sum(not p["feasible"] for p in front.points.values())
+    print(f"{cfg.context.problem.name}: T_min {front.minimum_duration:.4g} s "
+          f"({front.minimum_source}); {len(front.points)} plans over {len(front.durations)} "
+          f"durations ({bad} infeasible or failed)")  # fmt: skip
+    print(_task_counts(front.timings))
+    print(f"  written to {out}/ in {front.timings['wall_s']:.1f} s")
+    return 0
+
+
 def cmd_run(args) -> int:
     from ikopt.config.loader import load_run
     from ikopt.planners import make_planner
@@ -326,6 +362,10 @@ def cmd_run(args) -> int:
               f"{e['electrical_energy_no_regeneration_J']:.6g} J, full "
               f"{e['electrical_energy_full_regeneration_J']:.6g} J)  peak current "
               f"{e['peak_current_A']:.3g} A  peak voltage {e['peak_voltage_V']:.3g} V")  # fmt: skip
+    if "timing" in s:  # free timing: where on the path each node is was optimised
+        tm = s["timing"]
+        print(f"  free timing: T {tm['duration_s']:g} s, s from 0 to {tm['s'][-1]:.6g} "
+              f"{tm['units']['s']}, peak ds/dt {tm['peak_rate']:.4g} {tm['units']['rate']}")  # fmt: skip
     print(f"  written to {out}/ in {result.timings['total']:.2f} s")
     return EXIT_SUCCESS if result.success else EXIT_NOT_SOLVED
 
@@ -521,6 +561,7 @@ def cmd_info(args) -> int:
 COMMANDS = {
     "run": cmd_run,
     "pareto": cmd_pareto,
+    "front": cmd_front,
     "campaign": cmd_campaign,
     "workspace": cmd_workspace,
     "validate": cmd_validate,

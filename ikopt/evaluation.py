@@ -86,6 +86,7 @@ class Evaluation:
     series: NodeSeries | None = field(default=None, repr=False, compare=False)
     clearance: dict | None = None
     continuity: Continuity | None = None
+    timing: dict | None = None
 
     def integral(self, cost) -> float:
         """The integral of any :class:`~ikopt.costs.Cost` along the trajectory (numeric)."""
@@ -137,6 +138,8 @@ class Evaluation:
             out["continuity"] = self.continuity.summary()
         if self.series is not None and self.series.robot.actuators is not None:
             out["electrical"] = electrical_summary(self.series, self.weights)
+        if self.timing is not None:
+            out["timing"] = self.timing
         return out
 
 
@@ -202,7 +205,37 @@ def evaluate(problem: Problem, traj: JointTrajectory) -> Evaluation:
         series=series,
         clearance=clearance_report(problem, traj),
         continuity=continuity(problem, traj.t, traj.q, traj.path_parameter),
+        timing=timing_summary(problem, traj),
     )
+
+
+def timing_summary(problem: Problem, traj: JointTrajectory) -> dict | None:
+    """A free-timing motion's timing (None on the task's own law): the duration T [s], the path
+    parameter s at the node times t [s] and its rate ds/dt (backward differences, zero at a
+    start at rest, :func:`~ikopt.problem.timing.path_rates`), their units (the parameter's:
+    [m] of arc length on lines and circles, [s] on waypoint splines), and the rate's peak."""
+    if traj.path_parameter is None:
+        return None
+    from ikopt.problem.timing import path_rates
+    from ikopt.task.path import GeometricPath
+
+    unit = GeometricPath(problem.task).unit
+    cyclic = problem.initial.kind is InitialKind.CYCLIC
+    timing = problem.timing
+    rest = problem.initial.zero_velocity or (timing.free and timing.at_rest(cyclic))
+    s = np.asarray(traj.path_parameter, dtype=float)
+    rate = path_rates(s, traj.dt, cyclic, rest)
+    rate_unit = f"{unit}/s" if unit != "s" else "-"
+    return {
+        "kind": "free",
+        "duration_s": float(traj.t[-1]),
+        "parameter_unit": unit,
+        "units": {"t": "s", "s": unit, "rate": rate_unit, "duration": "s"},
+        "t_s": traj.t.tolist(),
+        "s": s.tolist(),
+        "rate": rate.tolist(),
+        "peak_rate": float(rate.max()),
+    }
 
 
 #: The tracking between the nodes is checked on the cubic spline through them (the export's
@@ -350,15 +383,32 @@ def reference_between(
     problem: Problem, t: np.ndarray, path_parameter: np.ndarray | None, ts: np.ndarray
 ) -> np.ndarray:
     """The reference's task values at times ``ts`` [s] of a motion with nodes at ``t`` [s]: the
-    task's own law, or with free timing p(s(ts)), s(t) the monotone cubic (PCHIP) through the
-    nodes' path parameters ``path_parameter``."""
+    task's own law, or with free timing p(s(ts)), s(t) the monotone cubic through the nodes'
+    path parameters ``path_parameter`` (:func:`path_parameter_spline`)."""
     if path_parameter is None:
         return problem.task.reference(ts).value
-    from scipy.interpolate import PchipInterpolator
-
     from ikopt.task.path import GeometricPath
 
-    return GeometricPath(problem.task).values(PchipInterpolator(t, path_parameter)(ts))
+    return GeometricPath(problem.task).values(
+        path_parameter_spline(problem, t, path_parameter)(ts)
+    )
+
+
+def path_parameter_spline(problem: Problem, t: np.ndarray, s: np.ndarray):
+    """s(t) between the nodes of a free-timing motion: the monotone cubic Hermite spline through
+    the nodes' path parameters ``s`` at times ``t`` [s], with PCHIP's slopes (Fritsch-Carlson:
+    monotone, no overshoot) but a zero slope at the start when the problem starts at rest (as
+    the joints' spline, clamped there, does: the path speed is then zero at t = 0 too); at a
+    rest end PCHIP's own end slope is zero already (s_{N-1} = s_N). Its derivative is the path
+    speed ds/dt. A zero end slope keeps the spline monotone (Fritsch-Carlson's region)."""
+    from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
+
+    t = np.asarray(t, dtype=float)
+    s = np.asarray(s, dtype=float)
+    slopes = PchipInterpolator(t, s).derivative()(t)
+    if problem.initial.zero_velocity and problem.initial.kind is not InitialKind.CYCLIC:
+        slopes[0] = 0.0
+    return CubicHermiteSpline(t, s, slopes)
 
 
 def reference_values(problem: Problem, traj: JointTrajectory) -> np.ndarray:

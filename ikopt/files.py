@@ -44,7 +44,7 @@ from ikopt.errors import OutputError
 #: The marker file of every ikopt output folder (JSON: kind, ikopt version, entries written).
 MARKER = ".ikopt-output.json"
 #: Output kinds: one per command that writes a folder.
-KINDS = ("run", "pareto", "campaign", "workspace", "export", "simulation", "improve")
+KINDS = ("run", "pareto", "campaign", "workspace", "export", "simulation", "improve", "timing_front")
 #: The outputs that may stand directly inside an output of each kind, beside its files: a run
 #: result's exports and simulation, an audit's (``ikopt improve``) two result folders.
 NESTED = {"run": ("export", "simulation"), "improve": ("run",)}

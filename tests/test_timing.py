@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -315,3 +316,90 @@ def test_structured_derivatives_match_casadi(timing):
     assert all(o.converged for o in outs)
     assert outs[0].objective == pytest.approx(outs[1].objective, rel=1e-10)
     np.testing.assert_allclose(outs[0].timing, outs[1].timing, atol=1e-7)
+
+
+# -- the timing in the evaluation, result.json and the export ----------------------------------
+def test_evaluation_reports_the_free_timing_with_units():
+    """A free-timing plan's evaluation says so: T [s], s at the node times, ds/dt (the backward
+    differences of s, zero at the start at rest) with their units; a fixed-law plan's has no
+    timing entry."""
+    result = ibgkp_free()
+    timing = result.evaluation.summary()["timing"]
+    s, t = result.trajectory.path_parameter, result.trajectory.t
+    assert timing["kind"] == "free" and timing["duration_s"] == pytest.approx(1.0, abs=1e-15)
+    assert timing["units"] == {"t": "s", "s": "m", "rate": "m/s", "duration": "s"}
+    np.testing.assert_array_equal(timing["s"], s)
+    np.testing.assert_array_equal(timing["t_s"], t)
+    expected = np.concatenate([[0.0], np.diff(s) / np.diff(t)])
+    np.testing.assert_allclose(timing["rate"], expected, rtol=1e-12, atol=1e-12)
+    fixed = evaluate(problem(VALID), JointTrajectory.from_positions(t, result.trajectory.q, True))
+    assert "timing" not in fixed.summary()
+
+
+def test_result_json_carries_the_timing(tmp_path):
+    """result.json's metrics carry s(t), its rate and T with units (read back from the file)."""
+    import json
+
+    from ikopt.report.writer import write_result
+
+    result = ibgkp_free()
+    out = write_result(tmp_path / "out", result, result.problem, {}, with_figures=False,
+                       with_view=False)  # fmt: skip
+    doc = json.loads((out / "result.json").read_text())
+    timing = doc["metrics"]["timing"]
+    assert timing["units"]["rate"] == "m/s" and timing["duration_s"] == 1.0
+    np.testing.assert_array_equal(timing["s"], result.trajectory.path_parameter)
+    assert len(timing["rate"]) == len(timing["t_s"]) == 41
+
+
+@functools.cache
+def exported_free(rate: float):
+    import tempfile
+
+    from ikopt.report.writer import write_result
+    from ikopt.results.export import export_result
+
+    result = ibgkp_free()
+    out = write_result(Path(tempfile.mkdtemp()) / "out", result, result.problem, {},
+                       with_figures=False, with_view=False)  # fmt: skip
+    return out, export_result(out, rate=rate, problem=result.problem)
+
+
+def test_export_samples_the_optimised_timing():
+    """`ikopt export` of a free-timing optimum samples s(t) and ds/dt: through every node's s_k
+    (every 8th sample at 320 Hz on the 0.025 s grid, to 1e-12 m), monotone, zero path speed at
+    both ends (the motion ends at rest), and ds/dt the derivative of s (Simpson's rule of the
+    rate, exact on each node interval's cubic, against the steps of s, to 1e-12 m)."""
+    result = ibgkp_free()
+    _, exported = exported_free(320.0)
+    s, rate = exported.path_parameter, exported.path_rate
+    np.testing.assert_allclose(s[::8][: len(result.trajectory.t)], result.trajectory.path_parameter,
+                               atol=1e-12)  # fmt: skip
+    assert np.min(np.diff(s)) >= -MONOTONE_TOL
+    assert exported.ends_at_rest
+    assert rate[0] == pytest.approx(0.0, abs=1e-12) and rate[-1] == pytest.approx(0.0, abs=1e-12)
+    # ds/dt integrates to s: Simpson's rule over samples k, k+1, k+2 (k even: inside one node
+    # interval, where s is one cubic and its rate a quadratic, so the rule is exact)
+    h = np.diff(exported.t)[0]
+    simpson = 2 * h / 6 * (rate[:-2:2] + 4 * rate[1:-1:2] + rate[2::2])
+    np.testing.assert_allclose(simpson, s[2::2] - s[:-2:2], atol=1e-12)
+    assert exported.report()["timing"]["kind"] == "free"
+
+
+def test_export_files_have_the_timing_columns_with_units(tmp_path):
+    """trajectory.csv ends with ``s [m]`` and ``ds/dt [m/s]`` holding the sampled timing; a
+    fixed-law export has no such column."""
+    import csv
+
+    from ikopt.results.export import csv_header, write_export
+
+    _, exported = exported_free(320.0)
+    folder = write_export(exported, tmp_path / "export")
+    with (folder / "trajectory.csv").open() as stream:
+        rows = list(csv.reader(stream))
+    assert rows[0][-2:] == ["s [m]", "ds/dt [m/s]"]
+    table = np.array(rows[1:], dtype=float)
+    np.testing.assert_array_equal(table[:, -2], exported.path_parameter)
+    np.testing.assert_array_equal(table[:, -1], exported.path_rate)
+    fixed = dataclasses.replace(exported, path_parameter=None, path_rate=None, path_unit="")
+    assert not any(h.startswith(("s [", "ds/dt")) for h in csv_header(fixed))

@@ -27,6 +27,10 @@ def load_any(path: str | Path):
         return load_campaign(path)
     if "configurations" in data and "methods" in data:
         return load_workspace(path)
+    if "problem" in data and "durations" in data:
+        from ikopt.config.timing_front import load_timing_front
+
+        return load_timing_front(path)
     if "problem" in data and "objectives" in data:
         return load_pareto(path)
     if "problem" in data and "planner" in data:

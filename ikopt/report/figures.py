@@ -149,21 +149,18 @@ def obstacle_figure(problem: Problem, runs: dict, strobes: int = 12, title: str 
 def timing_figure(problem: Problem, ev: Evaluation, title: str = ""):
     """A free-timing plan's path parameter s(t) and its rate (backward differences) over time,
     the task's own law dashed (:mod:`ikopt.problem.timing`)."""
-    from ikopt.problem.problem import InitialKind
-    from ikopt.problem.timing import path_rates
     from ikopt.task.path import GeometricPath
 
     traj = ev.trajectory
-    path = GeometricPath(problem.task)
-    law = path.fixed_law(traj.t)
-    cyclic = problem.initial.kind is InitialKind.CYCLIC
-    timing = problem.timing
-    rest = problem.initial.zero_velocity or (timing.free and timing.at_rest(cyclic))
-    rate = path_rates(np.asarray(traj.path_parameter), traj.dt, cyclic, rest)
-    unit = "m" if path.unit == "m" else "s"
+    law = GeometricPath(problem.task).fixed_law(traj.t)
+    timing = ev.timing  # :func:`ikopt.evaluation.timing_summary`
+    units = timing["units"]
+    rate_unit = "s/s" if units["rate"] == "-" else units["rate"]
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    for ax, free, fixed, label in ((axes[0], traj.path_parameter, law[0], f"s [{unit}]"),
-                                   (axes[1], rate, law[1], f"ds/dt [{unit}/s]")):  # fmt: skip
+    for ax, free, fixed, label in (
+        (axes[0], timing["s"], law[0], f"s [{units['s']}]"),
+        (axes[1], timing["rate"], law[1], f"ds/dt [{rate_unit}]"),
+    ):
         ax.plot(traj.t, free, color="k", lw=1.2, label="free timing")
         ax.plot(traj.t, fixed, color="tab:blue", lw=1.0, ls="--", label="the task's own law")
         ax.set_ylabel(label, fontsize=8)

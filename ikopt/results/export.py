@@ -29,7 +29,10 @@ every resampled point; the worst value of each, when and at which joint, go to `
 
 Files written by :func:`write_export`: ``trajectory.csv`` (``t [s]``, then per joint
 ``q_J [rad]``, ``qd_J [rad/s]``, ``qdd_J [rad/s^2]``, ``tau_rigid_body_J [N m]`` and
-``tau_friction_J [N m]``; a prismatic joint's in [m], [m/s], [m/s^2] and [N]),
+``tau_friction_J [N m]``; a prismatic joint's in [m], [m/s], [m/s^2] and [N]; a free-timing
+optimum's path parameter ``s [m]`` and its rate ``ds/dt [m/s]`` last, [s] and [-] on waypoint
+splines: the samples follow the optimised node times, s(t) the monotone spline the tracking is
+checked against),
 ``joint_trajectory.json`` (the fields of a ROS ``trajectory_msgs/JointTrajectory``: ``header``
 with a zero stamp and an empty ``frame_id``, ``joint_names``, ``points`` with ``positions``,
 ``velocities``, ``accelerations``, ``effort`` (the rigid-body torque) and ``time_from_start``
@@ -128,7 +131,10 @@ class ExportedTrajectory:
     end_note: why the motion does not end at rest ("" when it does); node_error: max
     |q(t_k) - q_k| over the optimum's nodes [rad]; checks: the worst point of every limited
     quantity and of the tracking errors; tolerances: ``limit`` (in each limit's unit) and
-    ``tracking`` ([m] for positions, [rad] for orientations).
+    ``tracking`` ([m] for positions, [rad] for orientations). A free-timing optimum also has
+    path_parameter (M,) (s(t) at the samples, in ``path_unit``: [m] of arc length, [s] on
+    waypoint splines) and path_rate (M,) (ds/dt [m/s], [-] on waypoint splines), sampled from
+    :func:`ikopt.evaluation.path_parameter_spline` (None on the task's own law).
     """
 
     source: Path
@@ -150,6 +156,9 @@ class ExportedTrajectory:
     node_error: float
     checks: tuple[Check, ...]
     tolerances: dict[str, float]
+    path_parameter: np.ndarray | None = None
+    path_rate: np.ndarray | None = None
+    path_unit: str = ""
 
     @property
     def tau(self) -> np.ndarray:
@@ -169,6 +178,23 @@ class ExportedTrajectory:
     @property
     def violations(self) -> tuple[Check, ...]:
         return tuple(c for c in self.checks if c.violated)
+
+    @property
+    def rate_unit(self) -> str:
+        """The path speed's unit: [m/s] for arc length, [-] for a waypoint spline's time."""
+        return "-" if self.path_unit == "s" else f"{self.path_unit}/s"
+
+    def timing_report(self) -> dict:
+        """How the samples are timed: the task's own law, or free timing with the path
+        parameter's columns and their units."""
+        if self.path_parameter is None:
+            return {"kind": "fixed"}
+        return {"kind": "free", "parameter_unit": self.path_unit, "rate_unit": self.rate_unit,
+                "columns": list(timing_columns(self)),
+                "s_end": float(self.path_parameter[-1]),
+                "peak_rate": float(self.path_rate.max()),
+                "interpolation": "monotone cubic Hermite through the nodes' s_k (PCHIP slopes, "
+                "zero at a start at rest)"}  # fmt: skip
 
     def report(self) -> dict:
         """The content of ``report.json``."""
@@ -194,6 +220,7 @@ class ExportedTrajectory:
                 "checked": "tau_rigid_body + tau_friction (what the drives must give)",
                 "joint_trajectory_effort": "tau_rigid_body",
             },
+            "timing": self.timing_report(),
             "node_error_rad": self.node_error,
             "tolerances": self.tolerances,
             "checks": [c.describe() for c in self.checks],
@@ -319,6 +346,7 @@ def export_result(
     rigid = np.array([robot.inverse_dynamics(a, b, c) for a, b, c in zip(q, qd, qdd)])
     friction = robot.friction * qd
     reference = _reference_values(problem, traj, t)
+    timing = _sampled_timing(problem, traj, t)
     checks = _checks(problem, t, q, qd, rigid + friction, limit_tolerance, tracking_tolerance,
                      reference)
     return ExportedTrajectory(
@@ -342,7 +370,22 @@ def export_result(
         node_error=node_error,
         checks=checks,
         tolerances={"limit": limit_tolerance, "tracking": tracking_tolerance},
+        **timing,
     )
+
+
+def _sampled_timing(problem: Problem, traj, t: np.ndarray) -> dict:
+    """A free-timing optimum's s(t) and ds/dt at the samples ``t`` [s] and the parameter's unit
+    (:func:`ikopt.evaluation.path_parameter_spline`, the spline the tracking check uses), or
+    nothing on the task's own law."""
+    if traj.path_parameter is None:
+        return {}
+    from ikopt.evaluation import path_parameter_spline
+    from ikopt.task.path import GeometricPath
+
+    fit = path_parameter_spline(problem, traj.t, traj.path_parameter)
+    return {"path_parameter": fit(t), "path_rate": fit(t, 1),
+            "path_unit": GeometricPath(problem.task).unit}  # fmt: skip
 
 
 def joint_units(robot) -> tuple[tuple[str, str, str, str], ...]:
@@ -489,11 +532,20 @@ def joint_trajectory_message(exported: ExportedTrajectory) -> dict:
 CSV_COLUMNS = (("q", 0), ("qd", 1), ("qdd", 2), ("tau_rigid_body", 3), ("tau_friction", 3))
 
 
+def timing_columns(exported: ExportedTrajectory) -> tuple[str, ...]:
+    """A free-timing export's path columns, ``s [UNIT]`` and ``ds/dt [UNIT]`` (none on the
+    task's own law)."""
+    if exported.path_parameter is None:
+        return ()
+    return (f"s [{exported.path_unit}]", f"ds/dt [{exported.rate_unit}]")
+
+
 def csv_header(exported: ExportedTrajectory) -> list[str]:
     """``t [s]``, then ``PREFIX_JOINT [UNIT]`` for every group of :data:`CSV_COLUMNS` and
-    joint."""
+    joint, then a free-timing export's :func:`timing_columns`."""
     return ["t [s]", *(f"{prefix}_{name} [{units[which]}]" for prefix, which in CSV_COLUMNS
-                       for name, units in zip(exported.joint_names, exported.joint_units))]  # fmt: skip
+                       for name, units in zip(exported.joint_names, exported.joint_units)),
+            *timing_columns(exported)]  # fmt: skip
 
 
 def csv_text(exported: ExportedTrajectory) -> str:
@@ -502,8 +554,10 @@ def csv_text(exported: ExportedTrajectory) -> str:
     stream = io.StringIO()
     writer = csv.writer(stream, lineterminator="\n")
     writer.writerow(csv_header(exported))
+    timed = () if exported.path_parameter is None else (exported.path_parameter,
+                                                         exported.path_rate)  # fmt: skip
     table = np.column_stack([exported.t, exported.q, exported.qd, exported.qdd,
-                             exported.tau_rigid_body, exported.tau_friction])  # fmt: skip
+                             exported.tau_rigid_body, exported.tau_friction, *timed])  # fmt: skip
     for row in table:
         writer.writerow([repr(float(v)) for v in row])
     return stream.getvalue()
@@ -550,6 +604,10 @@ def summary_lines(exported: ExportedTrajectory) -> list[str]:
         "  ends at rest (qd = qdd = 0 at t = T)" if exported.ends_at_rest
         else f"  does NOT end at rest: {exported.end_note}",
     ]
+    if exported.path_parameter is not None:
+        lines.append(f"  free timing: s from 0 to {exported.path_parameter[-1]:.6g} "
+                     f"{exported.path_unit}, peak ds/dt {exported.path_rate.max():.4g} "
+                     f"{exported.rate_unit} (columns {', '.join(timing_columns(exported))})")  # fmt: skip
     for c in exported.checks:
         unit = units[c.quantity]
         where = f"t = {c.time:.6g} s" + ("" if c.joint is None else f", {c.joint}")
