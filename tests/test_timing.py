@@ -127,7 +127,8 @@ def test_free_timing_at_most_fixed_law_validation_line(rest):
 
 @pytest.mark.parametrize(
     "path, intervals",
-    [(VALID, 100), pytest.param(PANDA_POSE, 40, marks=pytest.mark.slow)],  # Panda: see below
+    [(VALID, 100), pytest.param(PANDA_POSE, 10, marks=pytest.mark.slow),
+     pytest.param(PANDA_POSE, 40, marks=pytest.mark.slow)],  # Panda: see below
 )
 def test_free_timing_tracks_the_curve_and_is_monotone(path, intervals):
     """Every node on p(s_k) to 1e-8 (Pinocchio's forward kinematics against the line's own
@@ -151,6 +152,22 @@ def test_free_timing_tracks_the_curve_and_is_monotone(path, intervals):
     ev = evaluate(p, dataclasses.replace(traj, path_parameter=s))
     assert ev.tracking_error.max() <= TRACK_TOL
     assert ev.objective == pytest.approx(free.objective, rel=1e-9)
+
+
+@pytest.mark.slow  # cold, the Panda's fixed-law and free-timing node functions: 20-90 s here
+def test_free_timing_at_most_fixed_law_panda_pose_line_coarse():
+    """The Panda pose line on a coarse grid (10 intervals): free timing's optimum
+    at most the fixed law's from the same start and more than 10 % lower (28 % measured), within
+    the limits (the solver's violation and the evaluation's worst limit excess)."""
+    fixed = fixed_optimum(PANDA_POSE, 10)
+    trans, free = free_optimum(PANDA_POSE, 10, FreeTiming())
+    assert free.objective <= fixed.objective + COST_TOL
+    assert free.objective < 0.9 * fixed.objective
+    assert free.violation <= 1e-8
+    p = problem(PANDA_POSE)
+    traj = JointTrajectory.from_positions(trans.t, free.Q, p.initial.zero_velocity)
+    ev = evaluate(p, dataclasses.replace(traj, path_parameter=free.timing))
+    assert max(ev.violations.values()) <= 1e-6
 
 
 @pytest.mark.slow  # a cold cache compiles the Panda's free-timing node function (about 9 s)
