@@ -3,6 +3,7 @@ a folder that is not the clone (an installed package's user copies one out and r
 
 from __future__ import annotations
 
+import json
 import runpy
 from pathlib import Path
 
@@ -30,6 +31,7 @@ def test_every_example_has_a_test():
         "planar_ibgkp", "planar_local", "planar_pmke", "planar_variational", "planar_replay",
         "planar_pareto", "planar_campaign", "planar_workspace", "panda_ibgkp", "panda_local",
         "custom_cost", "ur5_torch", "planar_electrical", "planar_free_timing",
+        "panda_free_timing",
     }  # fmt: skip
     assert {p.stem for p in EXAMPLES.glob("*.py")} == tested
 
@@ -156,3 +158,21 @@ def test_planar_free_timing_lowers_the_energy_and_saves_the_timing(tmp_path):
     assert max(abs(a) for a in timing["acceleration"][1:]) <= 5.0 + 1e-8  # [m/s^2] the bound
     saved = np.load(tmp_path / "out" / "trajectory.npz")
     np.testing.assert_allclose(saved["s"], timing["s"], atol=0)
+
+
+@pytest.mark.slow  # cold, it compiles the Panda's node functions at 0.6 s (20-100 s here)
+def test_panda_free_timing_at_a_cycle_time_keeps_the_limits(tmp_path):
+    """The Panda pose line in 0.6 s with free timing: at most the smooth profile's optimum at
+    the same T, every node on the line to 1e-8, s monotone from 0 to 0.3 m, the limits kept to
+    1e-6; the saved folder's result.json carries the timing."""
+    result = run("panda_free_timing", str(tmp_path / "out"))
+    assert result.success
+    timing = result.evaluation.summary()["timing"]
+    assert timing["duration_s"] == pytest.approx(0.6, abs=1e-12)
+    assert result.evaluation.objective <= result.details["timing"]["fixed_law_objective"] + 1e-9
+    assert result.evaluation.tracking_error.max() <= 1e-8
+    s = np.array(timing["s"])
+    assert np.min(np.diff(s)) >= -1e-12 and s[-1] == pytest.approx(0.3, abs=1e-12)
+    assert result.evaluation.summary()["max_limit_violation"] <= 1e-6
+    saved = json.loads((tmp_path / "out" / "result.json").read_text())["metrics"]["timing"]
+    assert saved["s"] == timing["s"] and saved["units"]["s"] == "m"
