@@ -20,6 +20,12 @@ SETTINGS = re.compile(r"^<!-- settings: (?P<name>\w+) -->$", re.MULTILINE)
 REFERENCE_PAGE = "reference/yaml.md"
 
 
+def _front_schema():
+    from ikopt.config.timing_front import TimingFrontYaml
+
+    return TimingFrontYaml
+
+
 def _files():
     """``(title, what, dataclass)`` of every top-level YAML file, then the planners' settings."""
     from ikopt.config import schema
@@ -29,6 +35,8 @@ def _files():
          schema.ProblemYaml),
         ("Run config", "`configs/*.yaml`: `ikopt run`, `ikopt.load_run`", schema.RunYaml),
         ("Pareto config", "`ikopt pareto`, `ikopt.load_pareto`", schema.ParetoYaml),
+        ("Front config", "`ikopt front`, `ikopt.config.timing_front.load_timing_front`",
+         _front_schema()),
         ("Campaign config", "`ikopt campaign`, `ikopt.load_campaign`", schema.CampaignYaml),
         ("Workspace config", "`ikopt workspace`, `ikopt.load_workspace`", schema.WorkspaceYaml),
         ("KI file", "`ki.yaml`, written by `ikopt workspace`, read by PMCI's `ki_file`",
