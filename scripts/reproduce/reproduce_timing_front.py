@@ -67,6 +67,46 @@ def curve(doc: dict, name: str, kind: str) -> tuple[np.ndarray, np.ndarray]:
     return np.array([r["duration_s"] for r in rows]), np.array([r[kind] for r in rows])
 
 
+def share(doc: dict, name: str) -> list[float]:
+    """The timing's part [%] of the saving over the seed motion at every T where both plans
+    are feasible."""
+    out = []
+    for r in doc["rows"]:
+        if r["objective"] == name and r["timing_saving"] is not None:
+            out.append(100 * r["timing_saving"] / (r["seed"] - r["free"]))
+    return out
+
+
+def electrical_text(doc, T_ee, E_ee, Tf_ee, Ef_ee, T_ke, E_ke) -> str:
+    """What the electrical energy does over the range, from the numbers."""
+    ke, ee = doc["objectives"]
+    k = int(np.argmin(E_ee))
+    inside = 0 < k < len(E_ee) - 1
+    ratio_T = T_ee[-1] / T_ee[0]
+    ke_fall, ee_fall = E_ke[0] / E_ke[-1], E_ee[0] / E_ee[-1]
+    sk, se = share(doc, ke), share(doc, ee)
+    where = (f"has its least value inside the range, {E_ee[k]:.4g} J at T = {T_ee[k]:.4g} s "
+             "(free timing): below it the accelerating torques' copper losses grow, above it "
+             "holding the arm against gravity and the friction of a longer motion do"
+             if inside else
+             f"falls over this range too ({E_ee[0]:.4g} J at {T_ee[0]:.4g} s to {E_ee[-1]:.4g} "
+             f"J at {T_ee[-1]:.4g} s with free timing) but not as 1/T: by {ee_fall:.2g} times "
+             f"over a {ratio_T:.2g} times longer T, against the kinetic energy's {ke_fall:.2g}, "
+             "as copper losses R i^2 go with the squared torques (1/T^4 for the accelerating "
+             "part, integrated over T: 1/T^3) while holding the arm against gravity and the "
+             "friction cost more the longer the motion lasts, so a finite cycle time "
+             "minimises it (not reached in this range; a larger `max_factor` looks further)")  # fmt: skip
+    return (
+        f"* **The electrical energy** (copper losses and friction priced, braking not "
+        f"recovered) {where}. It also prices how the motion starts and stops, so freeing the "
+        f"timing is worth more to it: the timing's part of the saving over the unoptimised "
+        f"motion is {min(se):.0f}-{max(se):.0f} % for the electrical energy against "
+        f"{min(sk):.0f}-{max(sk):.0f} % for the kinetic energy where both plans are feasible. "
+        "That is why it is the headline: it is what the drives draw, it can choose a cycle "
+        "time, and the timing decides much of it."
+    )
+
+
 def findings(doc: dict) -> str:
     """What the front says, computed from it."""
     ke, ee = doc["objectives"]
@@ -76,7 +116,6 @@ def findings(doc: dict) -> str:
     Tf_ke, _ = curve(doc, ke, "fixed")
     monotone = bool(np.all(np.diff(E_ke) < 0))
     k = int(np.argmin(E_ee))
-    kf = int(np.argmin(Ef_ee)) if len(Ef_ee) else None
     rows = {(r["objective"], round(r["duration_s"], 12)): r for r in doc["rows"]}
     at = rows[(ee, round(float(T_ee[k]), 12))]
     red = at["redundancy_saving"]
@@ -89,17 +128,12 @@ def findings(doc: dict) -> str:
         "the cheaper (the integral of a kinetic energy that scales as 1/T^2 over T scales as "
         "1/T). Nothing but the limits bounds it from below in T, so alone it only says "
         "'go slowly'; it cannot choose a cycle time.",
-        f"* **The electrical energy** (copper losses R i^2 and friction priced, braking not "
-        f"recovered) has its least value inside the range: {E_ee[k]:.4g} J at T = "
-        f"{T_ee[k]:.4g} s with free timing"
-        + ("" if kf is None else f" ({Ef_ee[kf]:.4g} J at T = {Tf_ee[kf]:.4g} s on the "
-           "task's own law)")
-        + ": below it the accelerating torques' copper losses grow, above it holding the arm "
-        "against gravity and the friction of a longer motion do. That optimum cycle time is "
-        "what a work cell can use, which makes it the headline of the front.",
-        f"* **Where the saving comes from** at that T (from the seed configuration carried "
-        f"along the path, {at['seed']:.4g} J): the redundancy (IBGKP on the task's own law) "
-        f"saves {number(red)} J, freeing the timing {number(tim)} J more.",
+        electrical_text(doc, T_ee, E_ee, Tf_ee, Ef_ee, T_ke, E_ke),
+        f"* **Where the saving comes from**, at T = {T_ee[k]:.4g} s (the electrical energy's "
+        f"least value in the range): from the seed configuration carried along the path "
+        f"({at['seed']:.4g} J), the redundancy (IBGKP on the task's own law) saves "
+        f"{number(red)} J and freeing the timing {number(tim)} J more; every row of the table "
+        "gives the timing's part of the saving for both costs.",
     ]
     if len(Tf_ke):
         parts.append(
