@@ -337,7 +337,8 @@ def front_figure(front: TimingFront, objectives, units, title: str = ""):
             pts = [p for p in front.curve(c.name, kind) if p["feasible"]]
             ax.plot([p["duration_s"] for p in pts], [p["values"][c.name] for p in pts], style,
                     ms=4, label=label)  # fmt: skip
-        ax.axvline(front.minimum_duration, color="k", lw=0.8, ls=":")
+        ax.axvline(front.minimum_duration, color="k", lw=0.8, ls=":",
+                   label=f"T_min = {front.minimum_duration:.4g} s")  # fmt: skip
         ax.set_xlabel("cycle time T [s]")
         ax.set_ylabel(f"{c.name} [{unit}]")
         ax.set_yscale("log")
