@@ -34,27 +34,29 @@ def percent(part, whole) -> str:
 
 
 def table(doc: dict) -> str:
-    """One row per duration: both objectives' unoptimised, fixed-law and free-timing values, the
-    timing's share of the saving, and the worst limit excess of the row's plans."""
+    """One row per duration: the seed motion's limit excess, then per objective the seed's,
+    the fixed law's and free timing's values, the redundancy's saving (seed to fixed law, where
+    the seed keeps the limits) and the timing's (fixed law to free timing), the worst limit
+    excess of the row's plans and whether the free-timing plans are continuous."""
     names = doc["objectives"]
     units = doc["units"]
-    head = ["T [s]"]
+    tol = doc["feasibility_tolerance"]
+    head = ["T [s]", "seed's limit excess"]
     for n in names:
         u = units[n]
         head += [f"{n}: seed [{u}]", f"fixed law [{u}]", f"free timing [{u}]",
-                 "timing's part of the saving"]  # fmt: skip
-    head += ["worst limit excess", "free timing continuous"]
+                 "redundancy saves", "timing saves"]  # fmt: skip
+    head += ["plans' worst limit excess", "free timing continuous"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    rows = doc["rows"]
-    for T in doc["durations_s"]:
-        cells = [f"{T:.4f}"]
+    for k, T in enumerate(doc["durations_s"]):
+        seed_excess = doc["seed_motions"][k]["max_limit_violation"]
+        cells = [f"{T:.4f}", f"{seed_excess:.2g}"]
         worst, continuous = 0.0, []
-        for n in names:
-            r = next(r for r in rows if r["objective"] == n and r["index"] == names.index(n)
-                     and abs(r["duration_s"] - T) < 1e-12)  # fmt: skip
-            saving = None if r["free"] is None else r["seed"] - r["free"]
+        for i in range(len(names)):
+            r = next(r for r in doc["rows"] if r["index"] == i and abs(r["duration_s"] - T) < 1e-12)
+            redundancy = None if seed_excess > tol else r["redundancy_saving"]
             cells += [number(r["seed"]), number(r["fixed"]), number(r["free"]),
-                      percent(r["timing_saving"], saving)]  # fmt: skip
+                      percent(redundancy, r["seed"]), percent(r["timing_saving"], r["fixed"])]  # fmt: skip
             worst = max(worst, r["worst_violation"])
             continuous.append("yes" if r["free_continuous"] else "no")
         cells += [f"{worst:.1e}", " / ".join(continuous)]
@@ -62,48 +64,67 @@ def table(doc: dict) -> str:
     return "\n".join(lines)
 
 
+def savings(doc: dict, name: str) -> tuple[list[float], list[float]]:
+    """The redundancy's saving [%] (seed to fixed law, where the seed keeps the limits) and the
+    timing's (fixed law to free timing) at every T where both plans are feasible."""
+    tol = doc["feasibility_tolerance"]
+    red, tim = [], []
+    for k, T in enumerate(doc["durations_s"]):
+        r = next(r for r in doc["rows"] if r["objective"] == name
+                 and abs(r["duration_s"] - T) < 1e-12)  # fmt: skip
+        if r["timing_saving"] is None:
+            continue
+        tim.append(100 * r["timing_saving"] / r["fixed"])
+        if doc["seed_motions"][k]["max_limit_violation"] <= tol:
+            red.append(100 * r["redundancy_saving"] / r["seed"])
+    return red, tim
+
+
 def curve(doc: dict, name: str, kind: str) -> tuple[np.ndarray, np.ndarray]:
     rows = [r for r in doc["rows"] if r["objective"] == name and r[kind] is not None]
     return np.array([r["duration_s"] for r in rows]), np.array([r[kind] for r in rows])
 
 
-def share(doc: dict, name: str) -> list[float]:
-    """The timing's part [%] of the saving over the seed motion at every T where both plans
-    are feasible."""
-    out = []
-    for r in doc["rows"]:
-        if r["objective"] == name and r["timing_saving"] is not None:
-            out.append(100 * r["timing_saving"] / (r["seed"] - r["free"]))
-    return out
+def span(values: list[float]) -> str:
+    """The range of percentages, one number when it rounds to one."""
+    if not values:
+        return "-"
+    lo, hi = f"{min(values):.0f}", f"{max(values):.0f}"
+    return f"{lo} %" if lo == hi else f"{lo}-{hi} %"
 
 
-def electrical_text(doc, T_ee, E_ee, Tf_ee, Ef_ee, T_ke, E_ke) -> str:
+def electrical_text(doc, T_ee, E_ee, T_ke, E_ke) -> str:
     """What the electrical energy does over the range, from the numbers."""
     ke, ee = doc["objectives"]
     k = int(np.argmin(E_ee))
     inside = 0 < k < len(E_ee) - 1
     ratio_T = T_ee[-1] / T_ee[0]
     ke_fall, ee_fall = E_ke[0] / E_ke[-1], E_ee[0] / E_ee[-1]
-    sk, se = share(doc, ke), share(doc, ee)
+    (rk, tk), (re, te) = savings(doc, ke), savings(doc, ee)
     where = (f"has its least value inside the range, {E_ee[k]:.4g} J at T = {T_ee[k]:.4g} s "
              "(free timing): below it the accelerating torques' copper losses grow, above it "
              "holding the arm against gravity and the friction of a longer motion do"
              if inside else
              f"falls over this range too ({E_ee[0]:.4g} J at {T_ee[0]:.4g} s to {E_ee[-1]:.4g} "
-             f"J at {T_ee[-1]:.4g} s with free timing) but not as 1/T: by {ee_fall:.2g} times "
+             f"J at {T_ee[-1]:.4g} s with free timing), faster than 1/T: by {ee_fall:.2g} times "
              f"over a {ratio_T:.2g} times longer T, against the kinetic energy's {ke_fall:.2g}, "
-             "as copper losses R i^2 go with the squared torques (1/T^4 for the accelerating "
-             "part, integrated over T: 1/T^3) while holding the arm against gravity and the "
-             "friction cost more the longer the motion lasts, so a finite cycle time "
-             "minimises it (not reached in this range; a larger `max_factor` looks further)")  # fmt: skip
+             "as the copper losses R i^2 go with the squared torques (1/T^4 for the "
+             "accelerating part, integrated over T: 1/T^3). It cannot fall for ever: holding "
+             "the arm against gravity draws copper losses at every instant and the friction "
+             "works along the whole motion, so that part grows with T and a finite cycle time "
+             "minimises the sum (beyond this range here: a larger `max_factor` looks further)")  # fmt: skip
     return (
         f"* **The electrical energy** (copper losses and friction priced, braking not "
-        f"recovered) {where}. It also prices how the motion starts and stops, so freeing the "
-        f"timing is worth more to it: the timing's part of the saving over the unoptimised "
-        f"motion is {min(se):.0f}-{max(se):.0f} % for the electrical energy against "
-        f"{min(sk):.0f}-{max(sk):.0f} % for the kinetic energy where both plans are feasible. "
-        "That is why it is the headline: it is what the drives draw, it can choose a cycle "
-        "time, and the timing decides much of it."
+        f"recovered) {where}.\n"
+        f"* **Where the saving comes from.** On this line the redundancy barely changes the "
+        f"kinetic energy: IBGKP on the task's own law saves {span(rk)} over the unoptimised "
+        f"seed motion (where the seed keeps the limits), and freeing the timing saves "
+        f"{span(tk)} of the fixed law's optimum. For the electrical energy both matter: the "
+        f"redundancy saves {span(re)} (the arm's posture decides the gravity torques, hence "
+        f"the holding currents) and the timing {span(te)} more. That, with the finite optimum "
+        "cycle time it implies and the fact that it is what the drives draw, is why the "
+        "electrical energy is the headline: the kinetic energy alone only ever says 'slower', "
+        "and on this line leaves the redundancy almost nothing to do."
     )
 
 
@@ -112,14 +133,8 @@ def findings(doc: dict) -> str:
     ke, ee = doc["objectives"]
     T_ke, E_ke = curve(doc, ke, "free")
     T_ee, E_ee = curve(doc, ee, "free")
-    Tf_ee, Ef_ee = curve(doc, ee, "fixed")
     Tf_ke, _ = curve(doc, ke, "fixed")
     monotone = bool(np.all(np.diff(E_ke) < 0))
-    k = int(np.argmin(E_ee))
-    rows = {(r["objective"], round(r["duration_s"], 12)): r for r in doc["rows"]}
-    at = rows[(ee, round(float(T_ee[k]), 12))]
-    red = at["redundancy_saving"]
-    tim = at["timing_saving"]
     parts = [
         f"* **Kinetic energy with free timing** falls at every longer T "
         f"({'monotone over all' if monotone else 'NOT monotone over the'} {len(E_ke)} feasible "
@@ -128,12 +143,7 @@ def findings(doc: dict) -> str:
         "the cheaper (the integral of a kinetic energy that scales as 1/T^2 over T scales as "
         "1/T). Nothing but the limits bounds it from below in T, so alone it only says "
         "'go slowly'; it cannot choose a cycle time.",
-        electrical_text(doc, T_ee, E_ee, Tf_ee, Ef_ee, T_ke, E_ke),
-        f"* **Where the saving comes from**, at T = {T_ee[k]:.4g} s (the electrical energy's "
-        f"least value in the range): from the seed configuration carried along the path "
-        f"({at['seed']:.4g} J), the redundancy (IBGKP on the task's own law) saves "
-        f"{number(red)} J and freeing the timing {number(tim)} J more; every row of the table "
-        "gives the timing's part of the saving for both costs.",
+        electrical_text(doc, T_ee, E_ee, T_ke, E_ke),
     ]
     if len(Tf_ke):
         parts.append(
@@ -153,6 +163,7 @@ def main() -> None:
     doc = json.loads((args.out / "front.json").read_text())
     settings = doc["planner_settings"]
     timings = doc["timings"]
+    plan_time = sum(p["wall_s"] for p in doc["points"].values())
     text = f"""### Energy against cycle time
 
 The least energy of the Panda pose line (0.3 m, the hand's orientation held, one degree of
@@ -165,8 +176,10 @@ plan on the task's own time law (the smooth profile over T: only the redundancy 
 one with free timing (the redundancy and where on the path each node is, T fixed; at rest at
 both ends), for the kinetic-energy integral and for the electrical energy. Generated by
 `python -m scripts.reproduce.reproduce_timing_front --write` (runs `ikopt front {CONFIG}`) at
-commit {commit()} on {machine()}; {timings['tasks']} plans, {timings['computed']} computed in
-this run ({timings['wall_s']:.0f} s), {timings['reused']} kept from an earlier, interrupted one.
+commit {commit()} on {machine()}; {timings['tasks']} plans ({timings['computed']} computed by this
+run, {timings['reused']} read from the records of an earlier run of the same study), which took
+{plan_time:.0f} s in all (the sum of each plan's own wall time; {len(doc['search'])} more for the
+search of T_min).
 
 T_min = {doc['minimum_duration_s']:.4g} s: the {doc['minimum_duration_source']}; it is an upper
 bound of the minimum time (a shorter plan IBGKP does not find counts as infeasible). IBGKP at a
