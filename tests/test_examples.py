@@ -32,6 +32,7 @@ def test_every_example_has_a_test():
         "planar_pareto", "planar_campaign", "planar_workspace", "panda_ibgkp", "panda_local",
         "custom_cost", "ur5_torch", "planar_electrical", "planar_free_timing",
         "panda_free_timing",
+        "planar_minimum_time",
     }  # fmt: skip
     assert {p.stem for p in EXAMPLES.glob("*.py")} == tested
 
@@ -176,3 +177,13 @@ def test_panda_free_timing_at_a_cycle_time_keeps_the_limits(tmp_path):
     assert result.evaluation.summary()["max_limit_violation"] <= 1e-6
     saved = json.loads((tmp_path / "out" / "result.json").read_text())["metrics"]["timing"]
     assert saved["s"] == timing["s"] and saved["units"]["s"] == "m"
+
+
+def test_planar_minimum_time_frees_the_redundancy_for_a_shorter_time():
+    """The free-redundancy minimum time below the frozen one (by more than 10 % on the
+    validation line's optimum), both within the velocity and torque limits to 1e-6."""
+    out = run("planar_minimum_time")
+    assert out["frozen"].converged and out["free"].converged
+    assert out["free"].duration < 0.9 * out["frozen"].duration
+    for res in out.values():
+        assert max(res.evaluation.violations.values()) <= 1e-6

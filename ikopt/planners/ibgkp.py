@@ -49,6 +49,7 @@ from ikopt.planners.candidates import (
     start_configurations,
     weighted_trajectories,
 )
+from ikopt.planners.minimum_time import as_outcome, frozen_solve
 from ikopt.planners.sizes import (
     MAX_NLP_NODES,
     MAX_NLP_VARIABLES,
@@ -408,7 +409,7 @@ class IbgkpPlanner(Planner):
         message = "" if status is not Status.DISCONTINUOUS else (
             "; best " + evaluations[0].continuity.message())
         if head.timing is not None:
-            details["timing"] = {**trans.describe_timing(head.timing),
+            details["timing"] = {**trans.describe_timing(head.timing, head.duration),
                                  "fixed_law_objective": reports[0]["fixed_law_objective"]}  # fmt: skip
         return Result(
             planner=self.kind,
@@ -442,9 +443,16 @@ class IbgkpPlanner(Planner):
     def _free_timing(self, timed: TimedTranscription, keep: list[Optimum]) -> list[Optimum]:
         """Each final optimum solved again with the timing free, warm-started from its
         fixed-law solution (s_k = the task's own law s(t_k)); best first again."""
+        problem, frozen = timed.problem, timed.timing.redundancy == "frozen"
         for opt in keep:
             fixed = opt.outcome
-            opt.outcome = timed.solve(fixed.Q, self.extra_upper)
+            if frozen:  # minimum time along this optimum's joint path (TOPP-RA's problem)
+                start = JointTrajectory.from_positions(timed.t, fixed.Q,
+                                                       problem.initial.zero_velocity)  # fmt: skip
+                opt.outcome = as_outcome(problem, frozen_solve(
+                    problem, start, timed.intervals, timed.timing, timed.options))  # fmt: skip
+            else:
+                opt.outcome = timed.solve(fixed.Q, self.extra_upper)
             opt.history.append({**self._record(timed.intervals, opt.outcome), "timing": "free",
                                 "fixed_law_objective": fixed.objective})  # fmt: skip
         keep.sort(key=lambda o: (not o.outcome.converged, o.outcome.objective))
@@ -604,9 +612,10 @@ class IbgkpPlanner(Planner):
         violation, tracking error [m], start configuration [rad], level history)."""
         reports, trajectories, evaluations = [], [], []
         for rank, opt in enumerate(keep):
-            traj = JointTrajectory.from_positions(
-                trans.t, opt.outcome.Q, problem.initial.zero_velocity, cyclic
-            )
+            traj = JointTrajectory.from_positions(  # a free duration's own node times
+                trans.times(opt.outcome.duration), opt.outcome.Q, problem.initial.zero_velocity,
+                cyclic,
+            )  # fmt: skip
             if opt.outcome.timing is not None:  # free timing: where on the path each node is
                 traj = dc_replace(traj, path_parameter=opt.outcome.timing)
             ev = evaluate(problem, traj)
@@ -636,6 +645,10 @@ class IbgkpPlanner(Planner):
                         {"fixed_law_objective": opt.history[-1]["fixed_law_objective"]}
                         if opt.outcome.timing is not None
                         else {}
+                    ),
+                    # a free duration's optimised T [s]
+                    **(
+                        {} if opt.outcome.duration is None else {"duration_s": opt.outcome.duration}
                     ),
                 }
             )
