@@ -154,6 +154,48 @@ def findings(doc: dict) -> str:
     return "\n".join(parts)
 
 
+def minimum_time_check(doc: dict) -> str:
+    """The front's T_min against ikopt.minimum_time (free and frozen redundancy, 40 intervals)
+    from IBGKP's kinetic-energy plan on the task's own law at the middle duration."""
+    import dataclasses
+
+    import ikopt
+    from ikopt.config.timing_front import load_timing_front
+    from ikopt.planners.ibgkp import IbgkpPlanner
+    from ikopt.studies.timing_front import with_cost, with_duration
+
+    context = load_timing_front(ROOT / CONFIG).context
+    T = doc["durations_s"][len(doc["durations_s"]) // 2 - 1]
+    problem = with_cost(with_duration(context.problem, T), context.objectives[0])
+    settings = dataclasses.replace(context.settings, processes=1)
+    start = IbgkpPlanner(settings, seed=context.seed).solve(problem)
+    rows = []
+    for redundancy in ("frozen", "free"):
+        mt = ikopt.minimum_time(problem, start.trajectory, redundancy, intervals=40)
+        rows.append(f"| {redundancy} | {mt.duration:.4f} | {mt.status} | "
+                    f"{max(mt.evaluation.violations.values(), default=0.0):.1e} | "
+                    f"{mt.evaluation.tracking_error.max():.1e} |")  # fmt: skip
+        if redundancy == "free":
+            free = mt.duration
+    T_min = doc["minimum_duration_s"]
+    search = [r["duration_s"] for r in doc["search"]]
+    step = abs(search[-1] - search[-2]) if len(search) > 1 else float("nan")
+    return "\n".join([
+        f"**The lower end against the minimum time.** `ikopt.minimum_time` on the same problem "
+        f"(40 intervals), from IBGKP's kinetic-energy plan on the task's own law at T = {T:.4g} "
+        f"s: with the redundancy free it finds {free:.4f} s, so the bisection's T_min = "
+        f"{T_min:.4g} s is {100 * (T_min / free - 1):.1f} % above the minimum time (the "
+        f"bisection's last step was {step:.2g} s; the front's points were computed from the "
+        "bisection's T_min). The frozen joint path's minimum time is the TOPP-RA problem's; its "
+        "limit excess is the evaluation's of the spline through the frozen path at the "
+        "optimised nodes.",
+        "",
+        "| redundancy | minimum time [s] | status | worst limit excess | max node tracking |",
+        "|---|---|---|---|---|",
+        *rows,
+    ])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--write", action="store_true", help="update REPRODUCTION.md and the figure")
@@ -198,6 +240,8 @@ step can fail it; the point still counts).
 {table(doc)}
 
 {findings(doc)}
+
+{minimum_time_check(doc)}
 """
     print(text)
     if args.write:
