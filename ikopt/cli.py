@@ -302,7 +302,8 @@ def cmd_front(args) -> int:
     cfg = load_timing_front(args.config, out_dir=args.out, scheduler=args.scheduler)
     _check_out(cfg.out_dir, "timing_front", args, _inputs(args.config, cfg.context.problem))
     keys = expected_keys(cfg.context.objectives, cfg.points,
-                         None if cfg.minimum is not None else cfg.bisections)  # fmt: skip
+                         cfg.bisections if cfg.search is not None else None,
+                         cfg.minimum_time_from is not None)  # fmt: skip
     store = open_store(cfg.out_dir, cfg.context, keys, args.resume, args.overwrite,
                        **cfg.options())  # fmt: skip
     bar = ProgressBar("front", sys.stderr.isatty() or args.progress)
@@ -310,6 +311,7 @@ def cmd_front(args) -> int:
         front = timing_front(
             cfg.context, cfg.points, cfg.max_factor, minimum_duration=cfg.minimum,
             search=cfg.search, bisections=cfg.bisections, seed_intervals=cfg.seed_intervals,
+            minimum_time_from=cfg.minimum_time_from,
             executor=executor, store=store, progress=bar,
         )  # fmt: skip
     out = write_timing_front(cfg.out_dir, front, cfg, cfg.figures and not args.no_figures, store,

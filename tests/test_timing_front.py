@@ -5,6 +5,7 @@ records kept and reused), the config's one-line errors."""
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 
@@ -111,6 +112,7 @@ def _config(tmp_path, durations: str):
 
 @pytest.mark.parametrize("durations, message", [
     ("{minimum: 0.5, search: [0.1, 1.0]}", r"durations = .*: give one of minimum"),
+    ("{minimum: 0.5, minimum_time_from: 1.0}", r"durations = .*: give one of minimum"),
     ("{search: [1.0, 0.5]}", r"durations\.search = \[1\.0, 0\.5\]: expected 0 < low < high"),
     ("{points: 1, minimum: 0.5}", r"durations\.points = 1: at least 2 durations"),
     ("{max_factor: 1, minimum: 0.5}", r"durations\.max_factor = 1(\.0)?: must be above 1"),
@@ -151,3 +153,19 @@ def test_cli_front_writes_the_study(tmp_path):
     assert doc["minimum_duration_s"] == 0.8 and doc["minimum_duration_source"] == "given"
     assert len(doc["rows"]) == 2 and (tmp_path / "out" / "front.png").is_file()
     assert (tmp_path / "out" / "front.csv").read_text().startswith("objective,")
+
+
+@pytest.mark.slow  # two IBGKP plans and a minimum-time solve
+def test_front_lower_end_from_the_minimum_time():
+    """The lower end from ikopt.minimum_time (redundancy free) on the validation line under
+    |qd| <= 2 rad/s: the record is feasible, below the task's 1 s, and no free-timing plan
+    within the limits exists at 0.9 of it (IBGKP's plan there is not feasible)."""
+    from ikopt.constraints import JointVelocityLimit
+    from ikopt.studies.timing_front import plan_minimum_time, plan_point
+
+    limited = dataclasses.replace(problem(), constraints=(JointVelocityLimit(np.full(3, 2.0)),))
+    context = FrontContext(problem=limited, objectives=(KineticEnergy(),), settings=TINY)
+    rec = plan_minimum_time(context, (1.0,))
+    assert rec["feasible"] and rec["duration_s"] < 1.0
+    faster = plan_point(context, (0, "free", 0.9 * rec["duration_s"]))
+    assert not faster["feasible"]

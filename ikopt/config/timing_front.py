@@ -33,6 +33,10 @@ class DurationsYaml:
     )
     bisections: int = field(5, check=positive, reason="must be positive",
                             doc="bisection steps of the search")  # fmt: skip
+    minimum_time_from: float | None = field(
+        None, unit="[s]", check=positive, reason="must be positive",
+        doc="T_min the minimum time (redundancy free) from IBGKP's plan at this duration",
+    )
 
 
 @dataclass(frozen=True)
@@ -73,6 +77,7 @@ class TimingFrontConfig:
     minimum: float | None
     search: tuple[float, float] | None
     bisections: int
+    minimum_time_from: float | None
     seed_intervals: int
     processes: int
     out_dir: Path
@@ -81,8 +86,11 @@ class TimingFrontConfig:
 
     def options(self) -> dict:
         """The grid's options (the records depend on them)."""
-        return {"points": self.points, "max_factor": self.max_factor, "minimum": self.minimum,
-                "search": self.search, "bisections": self.bisections}  # fmt: skip
+        options = {"points": self.points, "max_factor": self.max_factor,
+                   "minimum": self.minimum, "search": self.search, "bisections": self.bisections}
+        if self.minimum_time_from is not None:  # absent otherwise: earlier records stay valid
+            options["minimum_time_from"] = self.minimum_time_from
+        return options
 
 
 def load_timing_front(path: str | Path, out_dir: Path | None = None,
@@ -105,9 +113,10 @@ def load_timing_front(path: str | Path, out_dir: Path | None = None,
     except Exception as exc:  # a waypoint path: its times are its own
         reader.fail("problem", str(spec.problem), str(exc).split(": ", 2)[-1])
     d = spec.durations
-    if (d.minimum is None) == (d.search is None):
-        reader.fail("durations", {"minimum": d.minimum, "search": d.search},
-                    "give one of minimum (T_min [s]) or search ([low, high] [s])")  # fmt: skip
+    given = {"minimum": d.minimum, "search": d.search, "minimum_time_from": d.minimum_time_from}
+    if sum(v is not None for v in given.values()) != 1:
+        reader.fail("durations", given, "give one of minimum (T_min [s]), search ([low, high] "
+                    "[s]) or minimum_time_from ([s])")  # fmt: skip
     if d.search is not None and not 0 < d.search[0] < d.search[1]:
         reader.fail("durations.search", list(d.search), "expected 0 < low < high [s]")
     raw = dict(spec.planner or {})
@@ -122,6 +131,7 @@ def load_timing_front(path: str | Path, out_dir: Path | None = None,
     return TimingFrontConfig(
         source=str(path), context=context, points=d.points, max_factor=d.max_factor,
         minimum=d.minimum, search=d.search, bisections=d.bisections,
+        minimum_time_from=d.minimum_time_from,
         seed_intervals=spec.seed_intervals, processes=spec.processes,
         out_dir=Path(out_dir or spec.output.dir or Path("results") / path.stem),
         figures=spec.output.figures,

@@ -12,10 +12,12 @@ the unoptimised motion (the problem's seed configuration carried along the path 
 projection, on the task's own law): redundancy saving = E_seed - E_fixed, timing saving =
 E_fixed - E_free.
 
-The lower end T_min is the smallest duration of a bisection over T at which IBGKP's free-timing
-plan (the first objective) converges within the limits (:func:`bisect_minimum`): an upper bound
-of the true minimum time (a free-timing plan that IBGKP does not find counts as infeasible),
-stated as such in the study's output; a given ``minimum_duration`` replaces the search.
+The lower end T_min is the minimum time with the redundancy free (:func:`plan_minimum_time`,
+:func:`ikopt.minimum_time` from an IBGKP plan), or the smallest duration of a bisection over T
+at which IBGKP's free-timing plan (the first objective) converges within the limits
+(:func:`bisect_minimum`: an upper bound of the minimum time, a free-timing plan that IBGKP does
+not find counting as infeasible), or given (``minimum_duration``); the study's output says
+which.
 
 Every plan is one task of an :mod:`ikopt.execution` executor; each record (plain numbers: the
 objectives' integrals, the evaluation's worst limit excess and tracking error, the timing) is
@@ -189,6 +191,30 @@ def bisect_minimum(
     return high, records
 
 
+def plan_minimum_time(context: FrontContext, item: tuple) -> dict:
+    """The task of the minimum time, ``(T_start [s],)``: IBGKP's plan of the first objective on
+    the task's own law at T_start, then :func:`ikopt.minimum_time` with the redundancy free
+    from it, on the final level's intervals; a record of plain numbers."""
+    from ikopt.planners.ibgkp import IbgkpPlanner
+    from ikopt.planners.minimum_time import minimum_time
+
+    (start_duration,) = item
+    problem = with_cost(with_duration(context.problem, start_duration), context.objectives[0])
+    settings = dataclasses.replace(context.settings, processes=1)
+    start = IbgkpPlanner(settings, seed=context.seed).solve(problem)
+    intervals = settings.level_intervals(start_duration)[-1]
+    mt = minimum_time(problem, start.trajectory, "free", intervals=intervals)
+    excess = float(max(mt.evaluation.violations.values(), default=0.0))
+    tracking = float(mt.evaluation.tracking_error.max())
+    return {
+        "duration_s": float(mt.duration), "status": str(mt.status),
+        "start_duration_s": float(start_duration), "start_status": start.status.value,
+        "intervals": int(intervals), "max_limit_violation": excess, "max_tracking": tracking,
+        "feasible": bool(mt.converged and excess <= context.tolerance
+                         and tracking <= context.tolerance),
+    }  # fmt: skip
+
+
 @dataclass
 class TimingFront:
     """The study's outcome: T_min [s] and how it was found, the durations [s], every point's
@@ -248,14 +274,17 @@ def timing_front(
     minimum_duration: float | None = None,
     search: tuple[float, float] | None = None,
     bisections: int = 5,
+    minimum_time_from: float | None = None,
     seed_intervals: int = 40,
     processes: int = 1,
     executor: Executor | None = None,
     store: RecordStore | None = None,
     progress=None,
 ) -> TimingFront:
-    """Trace the front (module docstring): T_min given or bisected in ``search`` [s], then
-    ``points`` durations up to ``max_factor`` T_min, every objective with both timings."""
+    """Trace the front (module docstring): T_min given, bisected in ``search`` [s] or the
+    minimum time (free redundancy) from a plan at ``minimum_time_from`` [s]
+    (:func:`plan_minimum_time`), then ``points`` durations up to ``max_factor`` T_min, every
+    objective with both timings."""
     if points < 2:
         raise ValueError(f"points = {points}: at least 2 durations")
     own = executor is None
@@ -264,6 +293,18 @@ def timing_front(
     try:
         if minimum_duration is not None:
             T_min, source, steps = float(minimum_duration), "given", []
+        elif minimum_time_from is not None:
+            key = "minimum_time"
+            rec = run_tasks(executor, plan_minimum_time, context, {key: (minimum_time_from,)},
+                            store).values[key]  # fmt: skip
+            if not rec["feasible"]:
+                raise ProblemError(context.problem.where, "durations.minimum_time_from",
+                                   minimum_time_from, f"the minimum time from a plan at "
+                                   f"{minimum_time_from:g} s is not feasible ({rec['status']})")  # fmt: skip
+            T_min, steps = rec["duration_s"], [rec]
+            source = (f"minimum time with the redundancy free (ikopt.minimum_time, "
+                      f"{rec['intervals']} intervals) from IBGKP's {context.objectives[0].name} "
+                      f"plan at {minimum_time_from:g} s")  # fmt: skip
         else:
             if search is None:
                 raise ValueError("give minimum_duration or a search interval")
@@ -308,12 +349,15 @@ def open_store(out_dir, context: FrontContext, keys, resume: bool, overwrite: bo
                             resume, overwrite)  # fmt: skip
 
 
-def expected_keys(objectives, points: int, bisections: int | None) -> list[str]:
+def expected_keys(objectives, points: int, bisections: int | None,
+                  minimum_time: bool = False) -> list[str]:  # fmt: skip
     """Every record key the study may write."""
     keys = [point_key(c.name, kind, k) for k in range(points) for c in objectives
             for kind in ("free", "fixed")]  # fmt: skip
     if bisections is not None:
         keys += [f"minimum_{k:02d}" for k in range(bisections + 1)]
+    if minimum_time:
+        keys.append("minimum_time")
     return keys
 
 
