@@ -504,6 +504,11 @@ def cmd_validate(args) -> int:
         print(f"{args.config}: valid campaign config: {len(loaded.problems)} problems, "
               f"methods {', '.join(loaded.methods)}")  # fmt: skip
         return 0
+    if hasattr(loaded, "context"):  # an energy against cycle-time front
+        names = ", ".join(c.name for c in loaded.context.objectives)
+        print(f"{args.config}: valid front config: {loaded.context.problem.name}, costs "
+              f"{names}, {loaded.points} durations up to {loaded.max_factor:g} T_min")  # fmt: skip
+        return 0
     problem = getattr(loaded, "problem", loaded)
     if isinstance(loaded, RunConfig):
         what = f"run config ({loaded.planner})"

@@ -169,3 +169,12 @@ def test_front_lower_end_from_the_minimum_time():
     assert rec["feasible"] and rec["duration_s"] < 1.0
     faster = plan_point(context, (0, "free", 0.9 * rec["duration_s"]))
     assert not faster["feasible"]
+
+
+def test_validate_names_a_front_config(capsys):
+    """`ikopt validate` on the shipped front config: exit 0, one line naming its kind."""
+    from ikopt.cli import main
+
+    assert main(["validate", str(CONFIGS / "timing_front_panda.yaml")]) == 0
+    out = capsys.readouterr().out
+    assert "valid front config: panda_pose_line_electrical" in out and "10 durations" in out
