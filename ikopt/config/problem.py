@@ -242,9 +242,55 @@ def read_robot(spec: str | schema.RobotYaml, reader: Reader, base_dir: Path) -> 
         robot.friction = np.where(robot.actuated, friction, 0.0)
     for k, tool in enumerate(spec.tools):
         _add_tool(robot, tool, f"robot.tools[{k}]", reader)
+    if spec.floating_base is not None:
+        robot = _spacecraft(robot, spec, reader)
+    elif spec.wheels:
+        reader.fail("robot.wheels", f"{len(spec.wheels)} wheels",
+                    "reaction wheels need a floating_base")  # fmt: skip
     if spec.actuators is not None:
         robot.actuators = _actuators(spec.actuators, robot, reader)
     return robot
+
+
+def _spacecraft(arm: Robot, spec: schema.RobotYaml, reader: Reader) -> Robot:
+    """``arm`` mounted on the free-floating base ``spec.floating_base`` with ``spec.wheels``."""
+    from ikopt.model.spacecraft import FloatingBase, ReactionWheel, build_spacecraft
+
+    fb, key = spec.floating_base, "robot.floating_base"
+    if spec.gravity is not None and any(spec.gravity):
+        reader.fail("robot.gravity", list(spec.gravity), "a floating base is in zero gravity")
+    for name in ("mass", "inertia", "com", "linear_momentum", "angular_momentum"):
+        _bounded(reader, f"{key}.{name}", getattr(fb, name))
+    _bounded(reader, f"{key}.mount.translation", fb.mount.translation)
+    inertia = np.array(_inertia(fb.inertia, f"{key}.inertia", reader), dtype=float)
+    if isinstance(fb.inertia, float):
+        inertia = np.eye(3) * fb.inertia
+    if np.min(np.linalg.eigvalsh(inertia)) <= 0:
+        reader.fail(f"{key}.inertia", fb.inertia,
+                    "a floating base needs a positive inertia about every axis [kg m^2]")  # fmt: skip
+    R = np.eye(3)
+    if fb.mount.orientation is not None:
+        R = _rotation(fb.mount.orientation, f"{key}.mount.orientation", reader)
+    base = FloatingBase(
+        mass=fb.mass, inertia=tuple(tuple(r) for r in inertia.tolist()), com=tuple(fb.com),
+        mount_translation=tuple(fb.mount.translation), mount_rotation=tuple(map(tuple, R)),
+        momentum=(*fb.linear_momentum, *fb.angular_momentum),
+    )  # fmt: skip
+    wheels = []
+    for k, w in enumerate(spec.wheels):
+        _bounded(reader, f"robot.wheels[{k}].axis", w.axis)
+        if np.linalg.norm(w.axis) < 1e-9:
+            reader.fail(f"robot.wheels[{k}].axis", list(w.axis), "expected a nonzero 3-vector [-]")
+        wheels.append(ReactionWheel(tuple(w.axis), w.inertia, w.speed, w.torque, w.name))
+    seen: set[str] = set()
+    for k, w in enumerate(wheels):
+        if w.name and (w.name in seen or arm.model.existJointName(w.name)):
+            reader.fail(f"robot.wheels[{k}].name", w.name, "a joint of that name already exists")
+        seen.add(w.name)
+    try:
+        return build_spacecraft(arm, base, tuple(wheels))
+    except ModelError as exc:
+        reader.fail(key, "...", str(exc))
 
 
 def _actuators(spec, robot: Robot, reader: Reader) -> ActuatorSet:

@@ -108,9 +108,51 @@ class ToolYaml:
 
 
 @dataclass(frozen=True)
+class MountYaml:
+    """Where the arm's root sits on a floating base: its placement in the base frame."""
+
+    translation: Vec3 = field((0.0, 0.0, 0.0), unit="[m]", doc="the arm's root in the base frame")
+    orientation: OrientationYaml | None = field(None, doc="the arm's root rotation (base frame)")
+
+
+@dataclass(frozen=True)
+class FloatingBaseYaml:
+    """A spacecraft's free-floating base (6-D, attitude on SO(3)) carrying the arm; no gravity."""
+
+    mass: float = field(unit="[kg]", check=positive, reason="a floating base's mass must be "
+                        "positive [kg]")  # fmt: skip
+    inertia: float | Vec3 | Mat3 = field(
+        unit="[kg m^2]", doc="about the centre of mass: scalar (every axis), diagonal or 3x3"
+    )
+    com: Vec3 = field((0.0, 0.0, 0.0), unit="[m]", doc="centre of mass in the base frame")
+    mount: MountYaml = field(MountYaml(), doc="the arm's root in the base frame")
+    linear_momentum: Vec3 = field((0.0, 0.0, 0.0), unit="[N s]",
+                                  doc="the system's conserved linear momentum (inertial)")  # fmt: skip
+    angular_momentum: Vec3 = field(
+        (0.0, 0.0, 0.0), unit="[N m s]",
+        doc="the system's conserved angular momentum about the inertial origin",
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class WheelYaml:
+    """A reaction wheel on a floating base: a rotor about a fixed axis of the base."""
+
+    axis: Vec3 = field(unit="[-]", doc="spin axis in the base frame (normalised)")
+    inertia: float = field(unit="[kg m^2]", check=positive, reason="must be positive [kg m^2]",
+                           doc="the rotor's inertia about its axis")  # fmt: skip
+    speed: float = field(inf, unit="[rad/s]", check=positive, reason="must be positive [rad/s]",
+                         doc="speed limit")  # fmt: skip
+    torque: float = field(inf, unit="[N m]", check=positive, reason="must be positive [N m]",
+                          doc="torque limit")  # fmt: skip
+    name: str = field("", doc="the wheel's joint name (default wheel1, wheel2, ...)")
+
+
+@dataclass(frozen=True)
 class RobotYaml:
     builtin: str | None = field(
-        None, doc="planar3r, planar3r_floating, panda, ur5, ur10, z1, xarm7"
+        None, doc="planar3r, planar3r_floating, panda, ur5, ur10, z1, xarm7, "
+        "panda_spacecraft, panda_spacecraft_wheels"
     )
     chain: ChainYaml | None = field(None)
     urdf: Path | None = field(None, doc="URDF file, relative to the problem file")
@@ -125,6 +167,10 @@ class RobotYaml:
         None, doc="motor and gearbox per actuated joint (one mapping: the same on every joint)"
     )
     tools: tuple[ToolYaml, ...] = field((), doc="tool frames added to the model")
+    floating_base: FloatingBaseYaml | None = field(
+        None, doc="mount the arm on a free-floating spacecraft base (zero gravity)"
+    )
+    wheels: tuple[WheelYaml, ...] = field((), doc="reaction wheels on the floating base")
 
 
 class TaskKind(Enum):

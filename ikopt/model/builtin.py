@@ -73,7 +73,55 @@ EXAMPLE_ARMS = {
     "xarm7": ExampleArm("xarm_description/urdf/xarm7.urdf", "link_eef"),
 }
 
-BUILTIN = ("planar3r", "planar3r_floating")
+#: The shipped spacecraft with an arm: the Panda on a 200 kg base. The base is a uniform box
+#: 1.0 m x 1.0 m x 1.2 m (z) of 200 kg, a small servicing spacecraft's size class (illustrative,
+#: not a given mission's): I = m (b^2 + c^2) / 12 about each axis [kg m^2]; the arm's root at the
+#: centre of the +z face. Three orthogonal reaction wheels of 0.02 kg m^2 rotor inertia, 600
+#: rad/s (5,730 rpm) and 0.2 N m, the range of small-satellite wheels' data sheets.
+SPACECRAFT_BASE_MASS = 200.0  # [kg]
+SPACECRAFT_BASE_SIZE = (1.0, 1.0, 1.2)  # [m]
+SPACECRAFT_MOUNT = (0.0, 0.0, 0.6)  # [m] the arm's root in the base frame
+SPACECRAFT_WHEEL = (0.02, 600.0, 0.2)  # rotor inertia [kg m^2], speed [rad/s], torque [N m]
+
+
+def box_inertia(mass: float, size: tuple[float, float, float]) -> tuple[tuple[float, ...], ...]:
+    """Inertia [kg m^2] of a uniform box of ``mass`` [kg] and edge lengths ``size`` [m] about its
+    centre, box axes."""
+    a, b, c = size
+    d = (b * b + c * c, a * a + c * c, a * a + b * b)
+    return tuple(tuple(mass * d[i] / 12.0 if i == j else 0.0 for j in range(3)) for i in range(3))
+
+
+def spacecraft_base():
+    """The shipped spacecraft's base (see :data:`SPACECRAFT_BASE_MASS`)."""
+    from ikopt.model.spacecraft import FloatingBase
+
+    return FloatingBase(mass=SPACECRAFT_BASE_MASS,
+                        inertia=box_inertia(SPACECRAFT_BASE_MASS, SPACECRAFT_BASE_SIZE),
+                        mount_translation=SPACECRAFT_MOUNT)  # fmt: skip
+
+
+def spacecraft_wheels():
+    """The shipped spacecraft's three orthogonal reaction wheels."""
+    from ikopt.model.spacecraft import ReactionWheel
+
+    inertia, speed, torque = SPACECRAFT_WHEEL
+    axes = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    return tuple(ReactionWheel(a, inertia, speed, torque, f"wheel_{n}")
+                 for a, n in zip(axes, "xyz"))  # fmt: skip
+
+
+def load_spacecraft(name: str) -> Robot:
+    """``panda_spacecraft`` (the Panda on the shipped base, no wheels) or
+    ``panda_spacecraft_wheels`` (with the three reaction wheels)."""
+    from ikopt.model.spacecraft import build_spacecraft
+
+    wheels = spacecraft_wheels() if name.endswith("_wheels") else ()
+    return build_spacecraft(load_builtin("panda"), spacecraft_base(), wheels, name=name)
+
+
+SPACECRAFT = ("panda_spacecraft", "panda_spacecraft_wheels")
+BUILTIN = ("planar3r", "planar3r_floating", *SPACECRAFT)
 
 
 def example_robot_data_path(relative: str) -> Path:
@@ -95,7 +143,8 @@ def example_robot_data_path(relative: str) -> Path:
 
 
 def load_builtin(name: str) -> Robot:
-    """A built-in (``planar3r``, ``planar3r_floating``) or example-robot-data arm by name."""
+    """A built-in (``planar3r``, ``planar3r_floating``, the spacecraft ``panda_spacecraft``,
+    ``panda_spacecraft_wheels``) or example-robot-data arm by name."""
     from ikopt.model.urdf import load_urdf
 
     if name == "planar3r":
@@ -104,6 +153,8 @@ def load_builtin(name: str) -> Robot:
         return build_chain(
             planar3r_floating_spec(), source="built-in planar3r_floating (Table 3-2)"
         )
+    if name in SPACECRAFT:
+        return load_spacecraft(name)
     if name in EXAMPLE_ARMS:
         arm = EXAMPLE_ARMS[name]
         path = example_robot_data_path(arm.urdf)

@@ -31,6 +31,7 @@ import pinocchio as pin
 
 from ikopt.errors import ModelError
 from ikopt.model.robot import Robot
+from ikopt.model.spatial import quaternion_rotation
 from ikopt.model.symbolic import make_backend
 
 
@@ -99,15 +100,45 @@ def floating_split(robot: Robot) -> FloatingSplit:
     return _split_cached(robot)
 
 
+def conserved_momentum(robot: Robot) -> np.ndarray:
+    """The system momentum h_0 (6) every motion of ``robot`` conserves: linear [N s] and angular
+    about the inertial origin [N m s], inertial axes (zero unless a spacecraft states one)."""
+    h0 = getattr(robot, "momentum", None)
+    return np.zeros(6) if h0 is None else np.asarray(h0, dtype=float)
+
+
+def momentum_base_velocity(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """b (nb) [m/s, rad/s]: the base velocity at zero joint velocity that carries the conserved
+    momentum h_0, H_b b = h_0 expressed at the base (eq. 3-25 with h_0 on the right); zero for
+    zero momentum. A nonzero h_0 needs a free-flyer base (its rows are the spatial momentum at
+    the base frame)."""
+    s = floating_split(robot)
+    h0 = conserved_momentum(robot)
+    if not np.any(h0):
+        return np.zeros(s.base.size)
+    if robot.model.joints[s.base_joint].shortname() != "JointModelFreeFlyer":
+        raise ModelError(f"robot {robot.name}: a nonzero momentum needs a free-flyer base")
+    pin.forwardKinematics(robot.model, robot.data, q)
+    oMb = robot.data.oMi[s.base_joint]
+    h_base = oMb.actInv(pin.Force(h0[:3], h0[3:])).vector
+    H = robot.mass_matrix(q)
+    return np.linalg.solve(H[np.ix_(s.base, s.base)], h_base)
+
+
 @dataclass(frozen=True)
 class FloatingTerms:
     """At one configuration: Jstar (m, na) [m/rad], G (nb, na) base velocity per joint velocity,
-    W (r, na) [rad/rad] base attitude rows, H (na, na) [kg m^2] generalised inertia."""
+    W (r, na) [rad/rad] base attitude rows, H (na, na) [kg m^2] generalised inertia; b (nb)
+    [m/s, rad/s] the base velocity the conserved momentum carries (v_b = G qd_m + b), with its
+    task velocity xb (m) [m/s] = J_b b and attitude rate wb (r) [rad/s] = Jw_b b."""
 
     Jstar: np.ndarray | None
     G: np.ndarray
     W: np.ndarray
     H: np.ndarray
+    b: np.ndarray | None = None
+    xb: np.ndarray | None = None
+    wb: np.ndarray | None = None
 
 
 def floating_terms(robot: Robot, q: np.ndarray, task=None) -> FloatingTerms:
@@ -127,7 +158,10 @@ def floating_terms(robot: Robot, q: np.ndarray, task=None) -> FloatingTerms:
     )[3:]
     W = Jw[np.ix_(s.attitude_rows, s.base)] @ G
     Hstar = H[np.ix_(s.actuated, s.actuated)] + Hbm.T @ G
-    return FloatingTerms(Jstar=Jstar, G=G, W=W, H=0.5 * (Hstar + Hstar.T))
+    b = momentum_base_velocity(robot, q)
+    xb = None if task is None else J[:, s.base] @ b
+    wb = Jw[np.ix_(s.attitude_rows, s.base)] @ b
+    return FloatingTerms(Jstar=Jstar, G=G, W=W, H=0.5 * (Hstar + Hstar.T), b=b, xb=xb, wb=wb)
 
 
 def base_velocity_map(robot: Robot, q: np.ndarray) -> np.ndarray:
@@ -138,11 +172,12 @@ def base_velocity_map(robot: Robot, q: np.ndarray) -> np.ndarray:
 
 
 def full_velocity(robot: Robot, q: np.ndarray, qd_m: np.ndarray) -> np.ndarray:
-    """The velocity vector (nv) [rad/s, m/s] with the base velocity of zero momentum."""
+    """The velocity vector (nv) [rad/s, m/s] with the base velocity that conserves the robot's
+    momentum (zero unless it states one): v_b = G qd_m + b."""
     s = floating_split(robot)
     v = np.zeros(robot.nv)
     v[s.actuated] = qd_m
-    v[s.base] = base_velocity_map(robot, q) @ qd_m
+    v[s.base] = base_velocity_map(robot, q) @ qd_m + momentum_base_velocity(robot, q)
     return v
 
 
@@ -186,14 +221,40 @@ def build_floating_functions(robot: Robot, task) -> FloatingFunctions:
     return _FUNCTIONS[key][1]
 
 
+def configuration_rate(model, q, v):
+    """dq/dt (nq) of velocity ``v`` (nv) at ``q`` on CasADi SX: v itself when nq == nv; with a
+    free-flyer root, its position rate R v_lin [m/s] and quaternion rate 1/2 quat (x) (w, 0)
+    (Pinocchio's (x, y, z, w) order and local velocity), the rest v."""
+    if model.nq == model.nv:
+        return v
+    root = model.joints[1]
+    if root.shortname() != "JointModelFreeFlyer" or model.nq != model.nv + 1:
+        raise ModelError("only a free-flyer root joint may give nq != nv")
+    quat = q[3:7]
+    R = quaternion_rotation(quat[0], quat[1], quat[2], quat[3])
+    w, qv, qw = v[3:6], quat[:3], quat[3]
+    dquat = 0.5 * ca.vertcat(qw * w + ca.cross(qv, w), -ca.dot(qv, w))
+    return ca.vertcat(R @ v[:3], dquat, v[6:])
+
+
+def _base_angular_jacobian(robot: Robot, s: FloatingSplit, q):
+    """Jw_b (3 x nb): the base angular velocity [rad/s] (inertial axes) per base velocity."""
+    model = robot.model
+    if model.nq != model.nv:  # a free-flyer: w = R w_local
+        R = robot.frame_functions(model.frames[s.base_frame].name).placement(q)[1]
+        return ca.horzcat(ca.SX.zeros(3, 3), R)
+    # a base of prismatic and revolute joints: w^ = dR/dt R^T
+    _, R, _, _ = make_backend(model).frame_kinematics(q, ca.SX.zeros(model.nv), s.base_frame)
+    vb = ca.SX.sym("vb", s.base.size)
+    qdot_b = ca.SX.zeros(model.nv)
+    qdot_b[s.base.tolist()] = vb
+    w = _vee(ca.reshape(ca.jtimes(ca.vec(R), q, qdot_b), 3, 3) @ R.T)
+    return ca.jacobian(w, vb)
+
+
 def _build_floating_functions(robot: Robot, task) -> FloatingFunctions:
     s = floating_split(robot)
     model = robot.model
-    if model.nq != model.nv:
-        raise ModelError(
-            f"robot {robot.name}: the batched floating functions need nq == nv "
-            "(a base of prismatic and revolute joints, not a quaternion free-flyer)"
-        )
     S = robot.symbolic
     q = ca.SX.sym("q", model.nq)
     u = ca.SX.sym("u", s.actuated.size)
@@ -204,13 +265,8 @@ def _build_floating_functions(robot: Robot, task) -> FloatingFunctions:
     T = task.functions(robot)
     J = T.jacobian(q)
     Jstar = J[:, act] + J[:, base] @ G
-    # base angular velocity (world) from the base frame's rotation: w^ = dR/dt R^T
-    _, R, _, _ = make_backend(model).frame_kinematics(q, ca.SX.zeros(model.nv), s.base_frame)
-    vb = ca.SX.sym("vb", len(base))
-    qdot_b = ca.SX.zeros(model.nv)
-    qdot_b[base] = vb
-    w = _vee(ca.reshape(ca.jtimes(ca.vec(R), q, qdot_b), 3, 3) @ R.T)
-    Jw_b = ca.jacobian(w, vb)
+    Jw_b = _base_angular_jacobian(robot, s, q)
+    R = robot.frame_functions(model.frames[s.base_frame].name).placement(q)[1]
     W = Jw_b[s.attitude_rows.tolist(), :] @ G
     Hstar = H[act, act] + Hbm.T @ G
     Hstar = 0.5 * (Hstar + Hstar.T)
@@ -225,7 +281,8 @@ def _build_floating_functions(robot: Robot, task) -> FloatingFunctions:
     n = S.nonlinear(q, v)
     nstar = n[act] + G.T @ n[base]
     A = ca.vertcat(Jstar, W)
-    drift = ca.jtimes(A @ u, q, v)  # d/dt of [J*; W] u along the zero-momentum motion
+    # d/dt of [J*; W] u along the zero-momentum motion
+    drift = ca.jtimes(A @ u, q, configuration_rate(model, q, v))
     dynamics = ca.Function(
         "floating_dynamics", [q, u], [nstar, drift], ["q", "u"], ["n", "drift"], {"cse": True}
     )
