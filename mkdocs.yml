@@ -106,6 +106,7 @@ nav:
       - Free timing along the path: timing.md
       - Replay a plan in MuJoCo: simulate.md
       - Audit a recorded program: improve.md
+      - Space manipulators (free-floating base): space.md
       - Add a cost: how-to/add-cost.md
       - Add a constraint: how-to/add-constraint.md
       - Extend ikopt (task space, planner, local method, checkers): extending.md

@@ -38,6 +38,11 @@ _EXPORTS = {
     "Actuator": "ikopt.model.actuators",
     "ActuatorSet": "ikopt.model.actuators",
     "Smoothing": "ikopt.model.actuators",
+    # a spacecraft with an arm (free-floating base, reaction wheels)
+    "Spacecraft": "ikopt.model.spacecraft",
+    "FloatingBase": "ikopt.model.spacecraft",
+    "ReactionWheel": "ikopt.model.spacecraft",
+    "build_spacecraft": "ikopt.model.spacecraft",
     # tasks and their references
     "Task": "ikopt.task",
     "PositionTask": "ikopt.task",

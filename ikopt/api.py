@@ -14,7 +14,8 @@ def load_robot(
     task_space: TaskSpace | str = TaskSpace.XYZ,
     locked_joints: tuple[str, ...] = (),
 ) -> Robot:
-    """A robot by name (built-in ``planar3r``, ``planar3r_floating``; example-robot-data arms
+    """A robot by name (built-in ``planar3r``, ``planar3r_floating``, the spacecraft
+    ``panda_spacecraft`` and ``panda_spacecraft_wheels``; example-robot-data arms
     ``panda``, ``ur5``, ``ur10``, ``z1``) or from a URDF file (``ee_frame`` required; the
     default task space of its tasks is ``task_space``)."""
     from ikopt.model.builtin import load_builtin

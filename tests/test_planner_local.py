@@ -124,13 +124,24 @@ def test_unknown_method_refused(tmp_path, capsys):
     assert not out.exists()
 
 
-def test_floating_base_refused(tmp_path, capsys):
-    """The local planner on problems/floating_line.yaml exits 2 saying the base is floating."""
+def test_floating_base_runs_the_attitude_constrained_method(tmp_path, capsys):
+    """The local planner on problems/floating_line.yaml (planar floating base) runs LSV on the
+    attitude-constrained generalised Jacobian: success, the base yaw held to 1e-9 rad."""
     config = run_config(tmp_path, PROBLEMS / "floating_line.yaml", method="lsv")
+    out = tmp_path / "x"
+    assert solve(config, out) == 0, capsys.readouterr().err
+    data = np.load(out / "trajectory.npz")
+    assert np.max(np.abs(data["q"][:, 2] - data["q"][0, 2])) < 1e-9
+
+
+def test_floating_base_refused_by_a_fixed_base_planner(tmp_path, capsys):
+    """IBGKP on problems/floating_line.yaml exits 2 in one line saying the base is floating."""
+    config = tmp_path / "ib.yaml"
+    config.write_text(f"problem: {PROBLEMS / 'floating_line.yaml'}\nplanner:\n  kind: ibgkp\n")
     out = tmp_path / "x"
     assert solve(config, out) == 2
     err = capsys.readouterr().err
-    assert "floating base" in err and "planar3r_floating" in err
+    assert "floating base" in err and "planar3r_floating" in err and "ibgkp" in err
     assert err.count("\n") == 1 and "Traceback" not in err
     assert not out.exists()
 

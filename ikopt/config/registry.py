@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from ikopt.config.parse import Reader
 from ikopt.costs import (
+    ArmKineticEnergy,
+    AttitudeDeviation,
     CopperLosses,
     Cost,
     ElectricalEnergy,
@@ -13,6 +15,7 @@ from ikopt.costs import (
     PositiveWork,
     SquaredTorque,
     SquaredTorqueFriction,
+    WheelKineticEnergy,
 )
 from ikopt.model.actuators import Smoothing
 
@@ -24,6 +27,9 @@ COSTS: dict[str, type[Cost]] = {
     "electrical_energy": ElectricalEnergy,
     "positive_work": PositiveWork,
     "copper_losses": CopperLosses,
+    "arm_kinetic_energy": ArmKineticEnergy,  # a spacecraft's arm links
+    "wheel_kinetic_energy": WheelKineticEnergy,  # a spacecraft's reaction wheels
+    "attitude_deviation": AttitudeDeviation,  # a spacecraft's base attitude from identity
 }
 
 

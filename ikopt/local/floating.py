@@ -40,8 +40,9 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+import pinocchio as pin
 
-from ikopt.errors import ConfigError
+from ikopt.errors import ConfigError, ModelError
 from ikopt.local.engine import (
     BatchRun,
     EngineSettings,
@@ -56,7 +57,7 @@ from ikopt.local.engine import (
 from ikopt.local.indices import kinematic_indices
 from ikopt.local.methods import LMKE, LSE, LSV, Level, LocalMethod
 from ikopt.local.terms import Terms
-from ikopt.model.floating import FloatingFunctions, build_floating_functions
+from ikopt.model.floating import FloatingFunctions, build_floating_functions, conserved_momentum
 from ikopt.model.robot import Robot
 from ikopt.task.base import Task, common_task
 
@@ -64,12 +65,13 @@ from ikopt.task.base import Task, common_task
 @dataclass(frozen=True)
 class FloatingMethod:
     """A local method on a floating arm: ``solver`` on [J*; W] over the arm joints, plus the
-    reaction wheels when ``wheel``."""
+    reaction wheels when ``wheel``; without ``attitude`` on J* alone (the base attitude free)."""
 
     name: str
     solver: LocalMethod
     wheel: bool
     description: str
+    attitude: bool = True
 
 
 FLOATING_METHODS: dict[str, FloatingMethod] = {
@@ -204,10 +206,22 @@ class _Scheme:
         self.nv, self.na = robot.nv, split.actuated.size
         self.base, self.actuated = split.base, split.actuated
         self.cols = np.arange(self.na) if method.wheel else split.arm
-        self.r_att = split.attitude_rows.size
+        self.r_all = split.attitude_rows.size
+        # the attitude rows the method holds (none when the attitude is free)
+        self.att_rows = split.attitude_rows if method.attitude else split.attitude_rows[:0]
+        self.r_att = self.att_rows.size
+        self.manifold = robot.nq != robot.nv
+        self.model = robot.model
         self.friction = robot.friction[split.actuated] if settings.friction else np.zeros(self.na)
         self.ev = _Evaluator(fns, settings.threads)
         self.ref, self.ref_start = None, 0
+
+    def integrate(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """q (+) dt qd on every row [m, rad]: q + dt qd, or Pinocchio's integration on the
+        configuration manifold (a free-flyer base: its attitude on SO(3))."""
+        if not self.manifold:
+            return q + self.dt * qd
+        return np.array([pin.integrate(self.model, a, self.dt * b) for a, b in zip(q, qd)])
 
     def hold_attitude(self, q0: np.ndarray) -> None:
         """Record R0, the base orientation of q0 that the methods hold."""
@@ -227,7 +241,8 @@ class _Scheme:
         """Node k of the batch trajectories ``rows`` at configurations q [m, rad]: geometry,
         A = [J*; W] and, unless given, the actuated velocities u [rad/s] resolved at q."""
         x, Jstar, W, G, H, R = self.ev.geom(q)
-        A = np.concatenate([Jstar, W.reshape(len(q), self.r_att, self.na)], axis=1)
+        W = W.reshape(len(q), self.r_all, self.na)[:, : self.r_att]
+        A = np.concatenate([Jstar, W], axis=1)
         G = G.reshape(len(q), self.base.size, self.na)
         if u is None:  # velocity level (or the LSE start): resolve u at q_k
             u = self._resolve_velocity(k, q, x, A, H, R, rows)
@@ -243,7 +258,7 @@ class _Scheme:
         v = diff(x_ref, X[j + 1][rows]) / dt if k < self.N else Xd[j][rows]
         if level is Level.ACCELERATION:
             v = Xd[j][rows]  # LSE starts on the task's initial velocity, minimum norm
-        e_att = _attitude_error(self.R0[rows], R, self.split.attitude_rows)
+        e_att = _attitude_error(self.R0[rows], R, self.att_rows)
         w = np.concatenate([v + gain * diff(x, x_ref), gain * e_att], axis=1)
         cols = self.cols
         sub = Terms(x=x, J=A[:, :, cols], Jdqd=None, M=H[:, cols][:, :, cols], n=None)
@@ -263,7 +278,7 @@ class _Scheme:
         """Velocity level: node k+1 at q_k + dt qd_k with its u resolved there; qdd_m is the
         backward difference of u [rad/s^2] (node 0: the forward one; zero for one node)."""
         dt = self.dt
-        nxt = self.node(k + 1, cur.q + dt * qd_full, None, rows) if k < self.N else None
+        nxt = self.node(k + 1, self.integrate(cur.q, qd_full), None, rows) if k < self.N else None
         if k > 0:
             qdd_m = (cur.u - u_prev) / dt
         elif nxt is not None:
@@ -278,8 +293,9 @@ class _Scheme:
         at q_k + dt qd_k with u_k+1 = u_k + dt qdd_m."""
         (X, Xd, Xdd), gain, cols, L = ref, self.gain, self.cols, len(rows)
         nstar, drift = dyn
+        drift = drift[:, : cur.A.shape[1]]  # the rows of the attitude the method holds
         e = self.space.difference(cur.x, X[j][rows])
-        e_att = _attitude_error(self.R0[rows], cur.R, self.split.attitude_rows)
+        e_att = _attitude_error(self.R0[rows], cur.R, self.att_rows)
         vel = np.concatenate([Xd[j][rows], np.zeros((L, self.r_att))], axis=1)
         acc = np.concatenate([Xdd[j][rows], np.zeros((L, self.r_att))], axis=1)
         Au = (cur.A @ cur.u[..., None])[..., 0]
@@ -290,7 +306,7 @@ class _Scheme:
         qdd_m[:, cols] = self.method.solver.joint_acceleration(sub, cur.u[:, cols], a)
         nxt = None
         if k < self.N:
-            nxt = self.node(k + 1, cur.q + self.dt * qd_full, cur.u + self.dt * qdd_m, rows)
+            nxt = self.node(k + 1, self.integrate(cur.q, qd_full), cur.u + self.dt * qdd_m, rows)
         return qdd_m, nxt
 
     def full_acceleration(self, k, qdd_m, qd_full, qd_prev, rows) -> np.ndarray:
@@ -393,16 +409,21 @@ def _march(s: _Scheme, q0, logs, series, extra_series, integrals, record: StopRe
 
 def run_floating_batch(
     robot: Robot,
-    method_name: str,
+    method_name: str | None,
     tasks: list[Task],
     q0: np.ndarray,
     settings: EngineSettings | None = None,
     progress=None,
+    method: FloatingMethod | None = None,
 ) -> BatchRun:
-    """Run the floating method ``method_name`` on every task from the matching row of ``q0``
-    (B, nq) [m, rad] at zero momentum, holding the base attitude of q0. ``progress(done, total)``
-    is called every 500 nodes. See the module docstring for the scheme and the logs."""
-    method = floating_method(method_name)
+    """Run the floating method ``method_name`` (or ``method``, one not in the registry) on every
+    task from the matching row of ``q0`` (B, nq) [m, rad] at zero momentum, holding the base
+    attitude of q0 (unless the method leaves it free). ``progress(done, total)`` is called every
+    500 nodes. See the module docstring for the scheme and the logs."""
+    method = method or floating_method(method_name)
+    if np.any(conserved_momentum(robot)):
+        raise ModelError(f"robot {robot.name}: the local methods step a floating base at zero "
+                         "momentum (the robot states a nonzero one)")  # fmt: skip
     settings = settings or EngineSettings()
     space = common_task(tasks)
     fns = build_floating_functions(robot, space)  # ModelError for a fixed base

@@ -76,12 +76,13 @@ EXAMPLE_ARMS = {
 #: The shipped spacecraft with an arm: the Panda on a 200 kg base. The base is a uniform box
 #: 1.0 m x 1.0 m x 1.2 m (z) of 200 kg, a small servicing spacecraft's size class (illustrative,
 #: not a given mission's): I = m (b^2 + c^2) / 12 about each axis [kg m^2]; the arm's root at the
-#: centre of the +z face. Three orthogonal reaction wheels of 0.02 kg m^2 rotor inertia, 600
-#: rad/s (5,730 rpm) and 0.2 N m, the range of small-satellite wheels' data sheets.
+#: centre of the +z face. Three orthogonal reaction wheels of 0.1 kg m^2 rotor inertia, 600
+#: rad/s (5,730 rpm) and 5 N m: sized to hold the attitude against the arm's reaction in a 2-3 s
+#: motion (larger than a small satellite's wheels; illustrative).
 SPACECRAFT_BASE_MASS = 200.0  # [kg]
 SPACECRAFT_BASE_SIZE = (1.0, 1.0, 1.2)  # [m]
 SPACECRAFT_MOUNT = (0.0, 0.0, 0.6)  # [m] the arm's root in the base frame
-SPACECRAFT_WHEEL = (0.02, 600.0, 0.2)  # rotor inertia [kg m^2], speed [rad/s], torque [N m]
+SPACECRAFT_WHEEL = (0.1, 600.0, 5.0)  # rotor inertia [kg m^2], speed [rad/s], torque [N m]
 
 
 def box_inertia(mass: float, size: tuple[float, float, float]) -> tuple[tuple[float, ...], ...]:

@@ -171,6 +171,17 @@ def base_velocity_map(robot: Robot, q: np.ndarray) -> np.ndarray:
     return -np.linalg.solve(H[np.ix_(s.base, s.base)], H[np.ix_(s.base, s.actuated)])
 
 
+def attitude_deviation(robot: Robot, Q: np.ndarray) -> np.ndarray:
+    """The base's rotation angle [rad] from its attitude at Q[0], at every row of Q (k, nq): the
+    angle of R_0^T R_k on SO(3) (exact, any size)."""
+    s = floating_split(robot)
+    rotations = []
+    for q in np.atleast_2d(Q):
+        pin.framesForwardKinematics(robot.model, robot.data, q)
+        rotations.append(robot.data.oMf[s.base_frame].rotation.copy())
+    return np.array([np.linalg.norm(pin.log3(rotations[0].T @ R)) for R in rotations])
+
+
 def full_velocity(robot: Robot, q: np.ndarray, qd_m: np.ndarray) -> np.ndarray:
     """The velocity vector (nv) [rad/s, m/s] with the base velocity that conserves the robot's
     momentum (zero unless it states one): v_b = G qd_m + b."""

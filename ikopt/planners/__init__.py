@@ -10,6 +10,7 @@ from typing import Any
 
 from ikopt.errors import IkoptError
 from ikopt.planners.base import Planner, Result, Status
+from ikopt.planners.floating_ibgkp import FloatingIbgkpPlanner, FloatingIbgkpSettings
 from ikopt.planners.ibgkp import IbgkpPlanner, IbgkpSettings
 from ikopt.planners.local import LocalPlanner, LocalSettings, MethodKind
 from ikopt.planners.local_methods import LOCAL_METHODS, MethodSettings, register_local_method
@@ -33,7 +34,8 @@ def register_planner(cls: type[Planner]) -> type[Planner]:
     return cls
 
 
-for _cls in (ReplayPlanner, LocalPlanner, IbgkpPlanner, VariationalPlanner, NlpPlanner):
+for _cls in (ReplayPlanner, LocalPlanner, IbgkpPlanner, VariationalPlanner, NlpPlanner,
+             FloatingIbgkpPlanner):
     register_planner(_cls)
 
 
@@ -131,6 +133,8 @@ def make_settings(cls: type, values: dict[str, Any]):
 __all__ = [
     "LOCAL_METHODS",
     "PLANNERS",
+    "FloatingIbgkpPlanner",
+    "FloatingIbgkpSettings",
     "IbgkpPlanner",
     "IbgkpSettings",
     "LocalPlanner",

@@ -128,6 +128,8 @@ class Planner(ABC):
 
     #: Whether the planner optimises a problem's free timing (:mod:`ikopt.problem.timing`).
     free_timing: bool = False
+    #: Whether the planner takes a floating base (the free-floating kinematics).
+    floating_base: bool = False
 
     def check(self, problem: Problem) -> None:  # noqa: B027 - optional hook
         """Raise :class:`~ikopt.errors.ProblemError` if the planner cannot solve ``problem``."""
@@ -137,6 +139,10 @@ class Planner(ABC):
         if problem.timing.free and not self.free_timing:
             problem.fail("timing.kind", "free", f"planner {self.kind} follows the task's own "
                          "time law; free timing is planned by ibgkp")  # fmt: skip
+        if problem.robot.floating_base and not self.floating_base:
+            problem.fail("robot", problem.robot.name, f"robot {problem.robot.name} has a floating "
+                         f"base; planner {self.kind} needs a fixed one (the local planner takes "
+                         "a floating base)")  # fmt: skip
         self.check(problem)
 
     def solve(self, problem: Problem, progress=None) -> Result:

@@ -16,12 +16,15 @@ import numpy as np
 from ikopt.evaluation import JointTrajectory, evaluate
 from ikopt.local.engine import EngineSettings, RuleKind, StopRule, run_batch
 from ikopt.local.indices import INDEX_NAMES
-from ikopt.local.methods import Level
+from ikopt.local.methods import LMKE, LSE, LSV, Level
 from ikopt.planners.base import Planner, Result, Status
 from ikopt.planners.local_methods import LOCAL_METHODS, MethodSettings
 from ikopt.planners.sizes import MAX_STEPS, check_bytes, check_count, check_grid
 from ikopt.problem.problem import Problem
 from ikopt.settings import Settings, field, non_negative, positive
+
+#: The methods a floating base runs, on the generalised Jacobian (:mod:`ikopt.local.floating`).
+FLOATING_SOLVERS = {"lsv": LSV, "lmke": LMKE, "lse": LSE}
 
 
 class MethodKind(Enum):
@@ -41,7 +44,7 @@ class MethodKind(Enum):
 _RUN_FIELDS = frozenset((
     "method", "dt", "feedback_gain", "damping", "power_limit", "joint_speed_limit",
     "tracking_error_limit", "tracking_tolerance", "indices", "avoidance_gain",
-    "avoidance_distance", "collision_rule", "options",
+    "avoidance_distance", "collision_rule", "options", "hold_attitude",
 ))  # fmt: skip
 
 
@@ -150,6 +153,10 @@ class LocalSettings(Settings):
         None, doc="the method's own settings (its MethodSettings class, e.g. PmciSettings; "
         "YAML: a mapping of its fields); None: the flat fields above and the method's defaults",
     )  # fmt: skip
+    hold_attitude: bool = field(
+        True, doc="a floating base: hold its attitude (the attitude rows of eq. 5-16, with the "
+        "reaction wheels eq. 5-17); false: the generalised Jacobian alone, attitude free",
+    )  # fmt: skip
 
     @property
     def method_settings(self):
@@ -252,6 +259,7 @@ class LocalPlanner(Planner):
 
     kind = "local"
     settings_class = LocalSettings
+    floating_base = True
 
     def check(self, problem: Problem) -> None:
         s = self.settings
@@ -269,10 +277,17 @@ class LocalPlanner(Planner):
                 "use ibgkp",
             )  # fmt: skip
         if problem.robot.floating_base:
-            problem.fail(
-                "robot", problem.robot.name,
-                f"robot {problem.robot.name} has a floating base; the local methods need a fixed one",
-            )  # fmt: skip
+            self._check_floating(problem)
+
+    def _check_floating(self, problem: Problem) -> None:
+        """A floating base runs the generalised-Jacobian methods (:data:`FLOATING_SOLVERS`),
+        without obstacles, from rest at zero momentum."""
+        s = self.settings
+        if s.method not in FLOATING_SOLVERS:
+            s.fail("method", s.method, f"a floating base runs {', '.join(FLOATING_SOLVERS)} "
+                   "(on the generalised Jacobian)")  # fmt: skip
+        if problem.constraint("clearance") is not None or s.avoidance_gain:
+            problem.fail("scene", problem.name, "a floating base is planned without obstacles")
 
     def plan(self, problem: Problem, progress=None) -> Result:
         return self._run([problem], progress)[0]
@@ -305,12 +320,32 @@ class LocalPlanner(Planner):
             indices=s.indices, friction=problems[0].uses_friction, avoidance=s.avoidance(0.0 if scene is None else scene.margin),
         )  # fmt: skip
         q0 = np.array([start_configuration(p) for p in problems])
+        if robot.floating_base:
+            for problem in problems:
+                self._check_floating(problem)
+            run, secondary = self._floating_run(robot, tasks, q0, engine, progress), None
+            elapsed = time.perf_counter() - start
+            return [self._result(p, run, b, q0[b], secondary, elapsed)
+                    for b, p in enumerate(problems)]  # fmt: skip
         entry = LOCAL_METHODS[s.method]
         method, secondary = entry.build(s.method_settings, s, robot, tasks, scene)
         run = run_batch(robot, method, tasks, q0, engine, secondary=secondary, progress=progress,
                         scene=scene)  # fmt: skip
         elapsed = time.perf_counter() - start
         return [self._result(p, run, b, q0[b], secondary, elapsed) for b, p in enumerate(problems)]
+
+    def _floating_run(self, robot, tasks, q0, engine: EngineSettings, progress):
+        """The method on the generalised Jacobian J* (eq. 3-26), with the base attitude rows W
+        held when ``hold_attitude`` (eq. 5-16; over the reaction wheels too when the robot has
+        them, eq. 5-17)."""
+        from ikopt.local.floating import FloatingMethod, run_floating_batch
+        from ikopt.model.floating import floating_split
+
+        s: LocalSettings = self.settings
+        wheels = s.hold_attitude and floating_split(robot).momentum_only.size > 0
+        method = FloatingMethod(s.method, FLOATING_SOLVERS[s.method](), wheels,
+                                "generalised Jacobian", attitude=s.hold_attitude)  # fmt: skip
+        return run_floating_batch(robot, None, tasks, q0, engine, progress, method=method)
 
     def _result(self, problem: Problem, run, b: int, q0, secondary, elapsed: float) -> Result:
         """The :class:`Result` of trajectory ``b`` of a batch run."""
@@ -324,6 +359,12 @@ class LocalPlanner(Planner):
             )
         ev = evaluate(problem, traj)
         status, message = self._status(ev, run.singular[b], fired)
+        floating = {}
+        if problem.robot.floating_base:
+            from ikopt.model.floating import attitude_deviation
+
+            floating = {"max_attitude_deviation_rad": float(np.max(
+                attitude_deviation(problem.robot, traj.q)))}  # fmt: skip
         details = {
             "method": s.method,
             "start_configuration": q0.tolist(),
@@ -344,6 +385,7 @@ class LocalPlanner(Planner):
                        "max": float(np.nanmax(run.series[name][b]))}
                 for name in run.series if name in INDEX_NAMES
             },
+            **floating,
         }  # fmt: skip
         return Result(
             planner=f"local:{s.method}",

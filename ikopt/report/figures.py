@@ -84,9 +84,14 @@ def joint_figure(problem: Problem, ev: Evaluation, title: str = "", strobes: int
     ax.set_ylabel(f"{names[j]} [m]")
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
-    act = np.flatnonzero(robot.actuated) if robot.nq == robot.nv else np.arange(robot.nv)
+    act = np.flatnonzero(robot.actuated)
+    # one-coordinate joints: velocity index -> (configuration index, name); a free-flyer base
+    # shifts the configuration indices (its quaternion)
+    single = {jm.idx_v: (jm.idx_q, robot.model.names[j])
+              for j, jm in enumerate(robot.model.joints) if j > 0 and jm.nv == 1}  # fmt: skip
+    act = np.array([k for k in act if k in single], dtype=int)
     panels = (
-        (traj.q, "position [rad]"),
+        (traj.q[:, [single[k][0] for k in act]], "position [rad]"),
         (traj.qd, "velocity [rad/s]"),
         (ev.tau_friction if problem.uses_friction else ev.tau, "torque [N m]"),
         (ev.power, "power [W]"),
@@ -94,7 +99,8 @@ def joint_figure(problem: Problem, ev: Evaluation, title: str = "", strobes: int
     for r, (y, label) in enumerate(panels):
         axr = fig.add_subplot(grid[r, 1])
         for c, k in enumerate(act):
-            axr.plot(t, y[:, k], color=joint_colour(c), lw=1.2, label=robot.joint_names[k])
+            col = c if r == 0 else k  # the position panel holds the actuated columns only
+            axr.plot(t, y[:, col], color=joint_colour(c), lw=1.2, label=single[k][1])
         axr.set_ylabel(label, fontsize=8)
         axr.grid(alpha=0.3)
         if r == 0:

@@ -2,7 +2,7 @@
 # free-floating base, no reaction wheels, zero gravity and zero momentum. The base is a uniform
 # 1.0 m x 1.0 m x 1.2 m box (a small servicing spacecraft's size class, illustrative, not a given
 # mission's): I = m (b^2 + c^2) / 12 about each axis. The arm's root is at the centre of the +z
-# face. The hand draws a closed horizontal circle of 0.2 m diameter in the inertial frame while
+# face. The hand draws a closed horizontal circle of 0.1 m diameter in the inertial frame while
 # the base floats: its attitude is disturbed unless a method holds it.
 name: spacecraft_circle
 robot:
@@ -19,7 +19,7 @@ task:
   kind: circle
   # [m, -, rad]: base position (3), base attitude quaternion (x, y, z, w), Panda joints (7)
   start_configuration: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785]
-  diameter: 0.2                    # [m]
+  diameter: 0.1                    # [m]
   centre_direction: [0.0, 1.0, 0.0]  # [-] from the start point towards the centre (inertial)
   normal: [0.0, 0.0, 1.0]          # [-] the circle's plane normal (horizontal circle)
   duration: 3.0                    # [s]

@@ -1,6 +1,6 @@
 # The spacecraft of spacecraft_line.yaml with three orthogonal reaction wheels on its base
-# (rotor inertia 0.02 kg m^2, 600 rad/s, 0.2 N m: the range of small-satellite wheels' data
-# sheets; illustrative). The hand draws the closed horizontal circle of spacecraft_circle.yaml.
+# (rotor inertia 0.1 kg m^2, 600 rad/s, 5 N m: wheels sized to hold the attitude against the
+# arm's reaction in a 2-3 s motion, larger than a small satellite's; illustrative). The hand draws the closed horizontal circle of spacecraft_circle.yaml.
 name: spacecraft_circle_wheels
 robot:
   builtin: panda
@@ -10,21 +10,21 @@ robot:
     mount:
       translation: [0.0, 0.0, 0.6] # [m] the arm's root in the base frame
   wheels:                          # spin axes in the base frame
-    - {axis: [1.0, 0.0, 0.0], inertia: 0.02, speed: 600.0, torque: 0.2, name: wheel_x}  # [kg m^2, rad/s, N m]
-    - {axis: [0.0, 1.0, 0.0], inertia: 0.02, speed: 600.0, torque: 0.2, name: wheel_y}
-    - {axis: [0.0, 0.0, 1.0], inertia: 0.02, speed: 600.0, torque: 0.2, name: wheel_z}
+    - {axis: [1.0, 0.0, 0.0], inertia: 0.1, speed: 600.0, torque: 5.0, name: wheel_x}  # [kg m^2, rad/s, N m]
+    - {axis: [0.0, 1.0, 0.0], inertia: 0.1, speed: 600.0, torque: 5.0, name: wheel_y}
+    - {axis: [0.0, 0.0, 1.0], inertia: 0.1, speed: 600.0, torque: 5.0, name: wheel_z}
 task:
   kind: circle
   # [m, -, rad, rad]: base position, base quaternion (x, y, z, w), Panda joints (7), wheels (3)
   start_configuration: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785, 0.0, 0.0, 0.0]
-  diameter: 0.2                    # [m]
+  diameter: 0.1                    # [m]
   centre_direction: [0.0, 1.0, 0.0]  # [-] from the start point towards the centre (inertial)
   normal: [0.0, 0.0, 1.0]          # [-] the circle's plane normal (horizontal circle)
   duration: 3.0                    # [s]
 cost: kinetic_energy
 constraints:
   joint_velocity: robot            # [rad/s] the URDF's arm limits and the wheels' 600 rad/s
-  joint_torque: robot              # [N m] the URDF's arm limits and the wheels' 0.2 N m
+  joint_torque: robot              # [N m] the URDF's arm limits and the wheels' 5 N m
 initial:
   kind: fixed                      # the spacecraft starts at rest in the task's start configuration
   configuration: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785, 0.0, 0.0, 0.0]
