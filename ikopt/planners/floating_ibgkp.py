@@ -85,6 +85,14 @@ def base_integrate(base, v, dt):
     return ca.vertcat(p_new, quat_new)
 
 
+def attitude_row(quat0, q, limit: float):
+    """(1 - (quat_0 . quat)^2) / sin^2(limit / 2) <= 1: the base's rotation angle theta from
+    quat_0 at most ``limit`` [rad] (1 - c^2 = sin^2(theta / 2); scaled so that Ipopt's
+    tolerance is relative to the limit)."""
+    c = ca.dot(quat0, q[3:7])
+    return (1 - c * c) / math.sin(min(limit, math.pi) / 2) ** 2
+
+
 class FloatingIbgkpPlanner(Planner):
     """IBGKP's NLP on a free-floating base (see the module docstring)."""
 
@@ -120,13 +128,12 @@ class FloatingIbgkpPlanner(Planner):
         se3 = q[:7] - base_integrate(q_prev[:7], v[:6], dt)
         momentum = (robot.symbolic.mass_matrix(q) @ v)[:6]
         track = task.functions(robot).error(q, ref)
-        cos_half = ca.dot(quat0, q[3:7]) ** 2
-        rows = [se3, momentum, track, cos_half]
-        lo = [np.zeros(7), np.zeros(6), np.zeros(task.dim)]
-        hi = [np.zeros(7), np.zeros(6), np.zeros(task.dim)]
-        lo.append(np.array([math.cos(min(s.max_attitude_deviation, math.pi) / 2) ** 2]))
-        hi.append(np.array([1.0]))
+        rows = [se3, momentum, track, attitude_row(quat0, q, s.max_attitude_deviation)]
+        lo = [np.zeros(7), np.zeros(6), np.zeros(task.dim), np.array([-np.inf])]
+        hi = [np.zeros(7), np.zeros(6), np.zeros(task.dim), np.array([1.0])]
         for c in problem.constraints:
+            if c.position_bounds() is not None:  # variable bounds (:meth:`_bounds`)
+                continue
             rows.append(c.expression(robot, q, v, a))
             clo, chi = c.bounds()
             lo.append(np.asarray(clo, float).ravel())
@@ -152,11 +159,10 @@ class FloatingIbgkpPlanner(Planner):
         V_all = ca.horzcat(ca.MX.zeros(nv, 1), V)
         G, C = g_node.map(N)(Q[:, :-1], Q[:, 1:], V_all[:, :-1], V_all[:, 1:], REF[:, 1:],
                              ca.repmat(quat0, 1, N))  # fmt: skip
-        final = ca.dot(quat0, Q[3:7, -1]) ** 2
+        final = attitude_row(quat0, Q[:, -1], self.settings.final_attitude_deviation)
         x = ca.vertcat(ca.vec(Q), ca.vec(VB))
         g = ca.vertcat(ca.vec(G), final)
-        fin = math.cos(min(self.settings.final_attitude_deviation, math.pi) / 2) ** 2
-        lbg = np.concatenate([np.tile(lo, N), [fin]])
+        lbg = np.concatenate([np.tile(lo, N), [-np.inf]])
         ubg = np.concatenate([np.tile(hi, N), [1.0]])
         opts = {"ipopt.tol": self.settings.tol, "ipopt.constr_viol_tol": 1e-10,
                 "ipopt.max_iter": self.settings.max_iter, "ipopt.print_level": 0,
@@ -166,15 +172,16 @@ class FloatingIbgkpPlanner(Planner):
         return solver, lbg, ubg
 
     def _bounds(self, problem: Problem, N: int) -> tuple[np.ndarray, np.ndarray]:
+        """Variable bounds: the problem's position limits (not on the base's pose), q_0 fixed,
+        the base velocities free."""
         robot = problem.robot
         q0 = np.asarray(problem.initial.configuration, float)
-        lo = np.tile(np.where(np.isfinite(robot.limits.lower), robot.limits.lower, -np.inf),
-                     (N + 1, 1))  # fmt: skip
-        hi = np.tile(np.where(np.isfinite(robot.limits.upper), robot.limits.upper, np.inf),
-                     (N + 1, 1))  # fmt: skip
-        if problem.constraint("joint_position") is None:
-            lo[:, 7:], hi[:, 7:] = -np.inf, np.inf
-        lo[:, :7], hi[:, :7] = -np.inf, np.inf
+        lo, hi = np.full((N + 1, robot.nq), -np.inf), np.full((N + 1, robot.nq), np.inf)
+        for c in problem.constraints:
+            bounds = c.position_bounds()
+            if bounds is not None:
+                lo[:, 7:] = np.maximum(lo[:, 7:], np.asarray(bounds[0], float)[7:])
+                hi[:, 7:] = np.minimum(hi[:, 7:], np.asarray(bounds[1], float)[7:])
         lo[0], hi[0] = q0, q0
         vb = np.full(6 * N, np.inf)
         return (np.concatenate([lo.ravel(), -vb]), np.concatenate([hi.ravel(), vb]))
