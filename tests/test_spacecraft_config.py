@@ -35,7 +35,7 @@ BAD = [
     ("mass: 200.0 ", "mass: -1.0 ", r"robot\.floating_base\.mass = -1\.0: .*positive \[kg\]"),
     ("inertia: [40.667, 40.667, 33.333]", "inertia: [40.0, 40.0, 0.0]",
      r"robot\.floating_base\.inertia = .*positive inertia about every axis \[kg m\^2\]"),
-    ("speed: 600.0, torque: 0.2, name: wheel_x", "speed: -1.0, torque: 0.2, name: wheel_x",
+    ("speed: 600.0, torque: 5.0, name: wheel_x", "speed: -1.0, torque: 5.0, name: wheel_x",
      r"robot\.wheels\[0\]\.speed = -1\.0: must be positive \[rad/s\]"),
     ("axis: [1.0, 0.0, 0.0]", "axis: [0.0, 0.0, 0.0]", r"robot\.wheels\[0\]\.axis = .*nonzero"),
     ("    mount:", "    com: [0.0, 0.0]\n    mount:", r"robot\.floating_base\.com = .*3 values"),
