@@ -18,7 +18,7 @@ mujoco = pytest.importorskip("mujoco")
 
 from ikopt.cli import main  # noqa: E402
 from ikopt.errors import IkoptError  # noqa: E402
-from ikopt.model.builtin import BUILTIN, EXAMPLE_ARMS  # noqa: E402
+from ikopt.model.builtin import BUILTIN, EXAMPLE_ARMS, SPACECRAFT  # noqa: E402
 from ikopt.model.urdf import load_urdf  # noqa: E402
 from ikopt.results import export  # noqa: E402
 from ikopt.results.folder import load_result_folder  # noqa: E402
@@ -87,7 +87,9 @@ def _compare_dynamics(robot, seed: int = 0, states: int = 10) -> tuple[float, fl
     return worst_m, worst_tau
 
 
-@pytest.mark.parametrize("name", [*BUILTIN, *EXAMPLE_ARMS, "planar3r_vertical"])
+# the spacecraft's free joint has MuJoCo's own velocity convention (tests/test_spacecraft_mujoco.py)
+@pytest.mark.parametrize("name", [*(n for n in BUILTIN if n not in SPACECRAFT), *EXAMPLE_ARMS,
+                                  "planar3r_vertical"])  # fmt: skip
 def test_builtin_robot_dynamics_equal_pinocchio(name):
     """M(q) (mj_fullM) and the inverse dynamics (mj_inverse, joint damping included) equal
     Pinocchio's crba and rnea + friction qd to 1e-10 at random states."""

@@ -235,3 +235,19 @@ def test_bad_wheel_is_one_clear_model_error():
 def test_a_floating_arm_cannot_be_mounted():
     with pytest.raises(ModelError, match="already has a floating base"):
         build_spacecraft(load_builtin("planar3r_floating"), FloatingBase(1.0, np.eye(3)))
+
+
+def test_wheels_add_only_their_spin():
+    """With the wheels locked (zero wheel rates) the spacecraft's inertia over base and arm is
+    that of the wheel-less spacecraft whose base carries the rotors' axial inertia I_w a a^T
+    (their transverse part is inside the given base inertia), to 1e-12 kg m^2."""
+    wheels = spacecraft_wheels()
+    base = spacecraft_base()
+    axial = sum(w.inertia * np.outer(w.axis, w.axis) for w in wheels)
+    locked = dataclasses.replace(base, inertia=tuple(map(tuple, np.array(base.inertia) + axial)))
+    arm = load_builtin("panda")
+    a, b = build_spacecraft(arm, base, wheels), build_spacecraft(arm, locked)
+    for seed in range(3):
+        q, _ = start(a, seed)
+        n = b.nv
+        assert np.max(np.abs(a.mass_matrix(q)[:n, :n] - b.mass_matrix(q[: b.nq]))) < 1e-12

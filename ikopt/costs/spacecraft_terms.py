@@ -1,7 +1,8 @@
 """The parts of a spacecraft's kinetic energy (shared by the arm's and the wheels' kinetic-energy
 costs): the base body's and the reaction wheels' energy at a velocity, numerically and on CasADi
 SX. The base velocity v_b (6) is the free-flyer's (linear [m/s], angular [rad/s], base frame);
-a wheel spins about its axis a at rate w [rad/s] with rotor inertia I_w: 1/2 I_w (a . w_b + w)^2.
+a wheel's rotor (rotational inertia I_r (3 x 3) about its centre, on the base's origin) turns at
+w_r = w_b + a w for its axis a and rate w [rad/s]: 1/2 w_r^T I_r w_r.
 """
 
 from __future__ import annotations
@@ -12,15 +13,17 @@ from ikopt.errors import ModelError
 
 
 def _parts(robot):
-    """(base spatial inertia (6 x 6) [kg, kg m, kg m^2], [(velocity index, axis, inertia)] of
-    the wheels) of a :class:`~ikopt.model.spacecraft.Spacecraft`."""
+    """(base spatial inertia (6 x 6) [kg, kg m, kg m^2], [(velocity index, axis, rotor
+    inertia (3 x 3) [kg m^2])] of the wheels) of a :class:`~ikopt.model.spacecraft.Spacecraft`."""
     wheels = getattr(robot, "wheels", None)
     if wheels is None or robot.nq != robot.nv + 1:
         raise ModelError(f"robot {robot.name}: this cost needs a spacecraft (a free-flyer base)")
     base = robot.model.inertias[1].matrix()
     idx = robot.wheel_velocity_indices
+    joints = range(robot.model.njoints - len(wheels), robot.model.njoints)
     axes = [np.asarray(w.axis, float) / np.linalg.norm(w.axis) for w in wheels]
-    return base, [(int(i), a, float(w.inertia)) for i, a, w in zip(idx, axes, wheels)]
+    rotors = [np.asarray(robot.model.inertias[j].inertia, float) for j in joints]
+    return base, list(zip((int(i) for i in idx), axes, rotors))
 
 
 def base_energy(robot, qd):
@@ -33,10 +36,11 @@ def base_energy(robot, qd):
 
 
 def wheel_energy(robot, qd):
-    """sum 1/2 I_w (a . w_b + w)^2 [J] over the reaction wheels."""
+    """sum 1/2 w_r^T I_r w_r [J] over the reaction wheels' rotors, w_r = w_b + a w."""
     _, wheels = _parts(robot)
     total = 0.0
-    for i, axis, inertia in wheels:
-        rate = axis[0] * qd[3] + axis[1] * qd[4] + axis[2] * qd[5] + qd[i]
-        total = total + 0.5 * inertia * rate * rate
+    for i, axis, rotor in wheels:
+        w = [qd[3 + r] + axis[r] * qd[i] for r in range(3)]
+        total = total + 0.5 * sum(w[r] * float(rotor[r, c]) * w[c]
+                                  for r in range(3) for c in range(3))  # fmt: skip
     return total

@@ -9,7 +9,8 @@ from ikopt.costs.spacecraft_terms import wheel_energy
 
 
 class WheelKineticEnergy(Cost):
-    """G = sum over the wheels of 1/2 I_w (a . w_b + w)^2 [J]; integral [J s]."""
+    """G = sum over the wheels' rotors of 1/2 w_r^T I_r w_r, w_r = w_b + a w [J] (about
+    1/2 I_w (a . w_b + w)^2 when the wheels spin fast); integral [J s]."""
 
     name = "wheel_kinetic_energy"
     unit = "J s"

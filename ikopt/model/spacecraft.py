@@ -9,9 +9,12 @@ a unit quaternion on SO(3), never Euler angles). The base coordinates are unactu
 joints and the wheels are. The arm is any fixed-base :class:`~ikopt.model.robot.Robot` (a URDF,
 an example-robot-data arm or a chain): its model is appended under the base at ``mount``.
 
-A reaction wheel is a rotor spinning about a fixed ``axis`` of the base: only its inertia about
-that axis is modelled (its mass and transverse inertia belong to the base's), with a speed
-[rad/s] and a torque [N m] limit.
+A reaction wheel is a rotor spinning about a fixed ``axis`` of the base, with a speed [rad/s] and
+a torque [N m] limit. Its mass belongs to the base's; the rotor is modelled as a thin disc, its
+inertia I_w about the axis and I_w / 2 about the transverse axes, the transverse part taken out of
+the base's given inertia (a rotor symmetric about its axis carries it as the base would, so the
+dynamics are those of the given base inertia plus the rotors' spin; and every body is a physical
+rigid body, as MuJoCo requires).
 """
 
 from __future__ import annotations
@@ -140,24 +143,27 @@ def build_spacecraft(
         raise ModelError(f"spacecraft {name}: the arm {arm.name} already has a floating base")
     base.check(name)
     axes = [_wheel_axis(w, name) for w in wheels]
+    rotors = [w.inertia * (0.5 * (np.eye(3) - np.outer(a, a)) + np.outer(a, a))
+              for w, a in zip(wheels, axes)]  # fmt: skip
+    body = np.array(base.inertia, float) - sum(R - w.inertia * np.outer(a, a)
+                                               for R, w, a in zip(rotors, wheels, axes))
+    if wheels and np.min(np.linalg.eigvalsh(body)) <= 0:
+        raise ModelError(f"spacecraft {name}: the base inertia is smaller than its wheels' "
+                         "transverse inertia (I_w / 2 each)")  # fmt: skip
     root = pin.Model()
     root.name = name
     jb = root.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), BASE_JOINT)
     root.appendBodyToJoint(
-        jb, pin.Inertia(base.mass, np.array(base.com, float), np.array(base.inertia, float)),
-        pin.SE3.Identity(),
-    )  # fmt: skip
+        jb, pin.Inertia(base.mass, np.array(base.com, float), body), pin.SE3.Identity()
+    )
     root.addJointFrame(jb)
     fb = root.addBodyFrame(BASE_FRAME, jb, pin.SE3.Identity(), -1)
     mount = pin.SE3(np.array(base.mount_rotation, float), np.array(base.mount_translation, float))
     model = pin.appendModel(root, arm.model, fb, mount)
-    for k, (wheel, axis) in enumerate(zip(wheels, axes)):
+    for k, (wheel, axis, rotor) in enumerate(zip(wheels, axes, rotors)):
         jw = model.addJoint(jb, pin.JointModelRevoluteUnaligned(axis), pin.SE3.Identity(),
                             wheel.name or f"wheel{k + 1}")  # fmt: skip
-        model.appendBodyToJoint(
-            jw, pin.Inertia(0.0, np.zeros(3), wheel.inertia * np.outer(axis, axis)),
-            pin.SE3.Identity(),
-        )  # fmt: skip
+        model.appendBodyToJoint(jw, pin.Inertia(0.0, np.zeros(3), rotor), pin.SE3.Identity())
     model.gravity = pin.Motion.Zero()
     na, nw = arm.nv, len(wheels)
     inf6, inf7 = np.full(6, np.inf), np.full(7, np.inf)
@@ -177,8 +183,8 @@ def build_spacecraft(
                  tuple(tuple(float(v) for v in r) for r in base.inertia)),
         *arm.links,
         *(LinkInfo(model.names[model.njoints - nw + k], 0.0, (0.0, 0.0, 0.0),
-                   tuple(tuple(float(v) for v in r) for r in w.inertia * np.outer(a, a)))
-          for k, (w, a) in enumerate(zip(wheels, axes))),
+                   tuple(tuple(float(v) for v in r) for r in rotor))
+          for k, rotor in enumerate(rotors)),
     )  # fmt: skip
     drawing = (BASE_FRAME, *(f for f in arm.drawing_frames if model.existFrame(f)))
     return Spacecraft(

@@ -157,7 +157,8 @@ def robot_mjcf(robot: Robot, options: MjcfOptions | None = None) -> str:
     """The MJCF XML of ``robot`` (see the module's description)."""
     options = options or MjcfOptions()
     model = robot.model
-    if robot.nq != robot.nv:
+    free_root = model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"
+    if robot.nq != robot.nv + (1 if free_root else 0):
         raise ModelError(f"robot {robot.name}: simulation needs one coordinate per joint "
                          f"(nq = {robot.nq}, nv = {robot.nv})")  # fmt: skip
     children: dict[int, list[int]] = {}
@@ -169,17 +170,22 @@ def robot_mjcf(robot: Robot, options: MjcfOptions | None = None) -> str:
     def body(j: int, depth: int) -> list[str]:
         pad = "  " * depth
         name = model.names[j]
-        mj_type, axis = joint_kind(model, j)
         M = model.jointPlacements[j]
         v = model.joints[j].idx_v
         lines = [
             f'{pad}<body name={quoteattr(name)} pos="{_vec(M.translation)}" '
             f'quat="{_quat(M.rotation)}">',
             f"{pad}  {_inertial(model.inertias[j], name)}",
-            f'{pad}  <joint name={quoteattr(name)} type="{mj_type}" axis="{_vec(axis)}" '
-            f'damping="{float(robot.friction[v])!r}" armature="{float(armature[v])!r}" '
-            f'limited="false"/>',
         ]
+        if j == 1 and free_root:  # a free-floating base: MuJoCo's free joint, no damping
+            lines.append(f"{pad}  <freejoint name={quoteattr(name)}/>")
+        else:
+            mj_type, axis = joint_kind(model, j)
+            lines.append(
+                f'{pad}  <joint name={quoteattr(name)} type="{mj_type}" axis="{_vec(axis)}" '
+                f'damping="{float(robot.friction[v])!r}" armature="{float(armature[v])!r}" '
+                f'limited="false"/>'
+            )
         lines += [f"{pad}  {s}" for s in _sites(model, j, seen)]
         if name in options.extra_bodies:
             lines.append(f"{pad}  {options.extra_bodies[name]}")

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ikopt.errors import ConfigError
+from ikopt.errors import ConfigError, ModelError
 from ikopt.model.robot import Robot
 from ikopt.problem.problem import Problem
 from ikopt.results import export
@@ -333,6 +333,9 @@ def replay(problem: Problem, plan: export.ExportedTrajectory,
     and collision geometry of ``scene_mjcf``, a :class:`~ikopt.simulation.contacts.ContactModel`,
     contacts on)."""
     robot = problem.robot
+    if robot.nq != robot.nv:
+        raise ModelError(f"robot {robot.name}: a free-floating base is replayed by "
+                         "ikopt.simulation.floating.replay_floating (base free, joints servoed)")
     ctrl = make_controller(controller)
     substeps = substeps_for(robot, plan)
     options = MjcfOptions(timestep=1.0 / (plan.rate * substeps))
