@@ -131,3 +131,18 @@ def test_a_fixed_base_robot_is_refused():
     p = ikopt.load_problem(PROBLEMS / "panda_line.yaml")
     with pytest.raises(ikopt.ProblemError, match="ibgkp_floating plans a spacecraft"):
         FloatingIbgkpPlanner().solve(p)
+
+
+@pytest.mark.slow
+def test_mujoco_replay_of_the_global_plan():
+    """The line's global plan (20 intervals) replayed in MuJoCo at 1 kHz, base free, joints
+    servoed along the plan's spline: base attitude within 1e-3 rad of the plan, end effector
+    within 1 mm, MuJoCo's momentum below 1e-9 (the base turns by 1.1e-2 rad)."""
+    pytest.importorskip("mujoco")
+    from ikopt.simulation.floating import replay_floating
+
+    r = solved("spacecraft_line")
+    rep = replay_floating(r.problem.robot, r.trajectory.t, r.trajectory.q, timestep=1e-3)
+    assert np.max(rep.attitude_error) < 1e-3
+    assert np.max(rep.ee_error) < 1e-3
+    assert np.max(np.abs(rep.momentum)) < 1e-9
