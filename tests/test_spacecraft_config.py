@@ -70,3 +70,26 @@ def test_wheels_without_a_floating_base_are_refused(tmp_path: Path, capsys):
     bad.write_text(text[:start] + text[end:])
     assert main(["validate", str(bad)]) == 2
     assert "robot.wheels = '3 wheels': reaction wheels need a floating_base" in capsys.readouterr().err
+
+
+def test_a_urdf_arm_on_a_floating_base(tmp_path: Path, capsys):
+    """robot: {urdf: ..., floating_base: ...} mounts a URDF arm (the UR5's file, 6 joints) on a
+    free-floating base: nq = 7 + 6, nv = 6 + 6, zero gravity; validate accepts it."""
+    from ikopt.model.builtin import EXAMPLE_ARMS, example_robot_data_path
+
+    urdf = example_robot_data_path(EXAMPLE_ARMS["ur5"].urdf)
+    text = LINE_WHEELS.read_text()
+    text = text.replace("  builtin: panda\n", f"  urdf: {urdf}\n  ee_frame: tool0\n")
+    start, end = text.index("  wheels:"), text.index("task:")
+    text = text[:start] + text[end:]
+    q0 = "[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.2, 1.5, -1.0, -1.5, 0.0]"
+    import re as _re
+
+    text = _re.sub(r"start_configuration: \[.*\]", f"start_configuration: {q0}", text)
+    text = _re.sub(r"  configuration: \[.*\]", f"  configuration: {q0}", text)
+    path = tmp_path / "ur5_space.yaml"
+    path.write_text(text)
+    robot = load_any(path).robot
+    assert (robot.nq, robot.nv, robot.n_actuated) == (13, 12, 6)
+    assert np.all(robot.model.gravity.vector == 0)
+    assert main(["validate", str(path)]) == 0, capsys.readouterr().err
