@@ -123,3 +123,17 @@ def test_local_methods_on_the_shipped_space_problems(name, hold, method):
     r = LocalPlanner(LocalSettings(method=method, hold_attitude=hold, dt=0.001)).plan(p)
     assert r.status in (Status.SUCCESS, Status.INFEASIBLE), r.message  # LSE: joint speeds
     check_motion(r, hold)
+
+
+def test_floating_workspace_study_in_3d(tmp_path, capsys):
+    """`ikopt workspace` on the shipped spacecraft study (2 lines, cut to 0.2 s) runs the
+    attitude-held methods on the 3-D floating base and writes its summary."""
+    text = (CONFIGS / "space" / "workspace_spacecraft.yaml").read_text()
+    text = text.replace("max_duration: 10.0 ", "max_duration: 0.2 ").replace(
+        "figures: true ", "figures: false ").replace("processes: 0 ", "processes: 1 ")
+    cfg = tmp_path / "ws.yaml"
+    cfg.write_text(text)
+    rc = main(["workspace", str(cfg), "--lines", "2", "--out", str(tmp_path / "ws")])
+    out = capsys.readouterr()
+    assert rc == 0, out.err
+    assert "c1_lsv_attitude: 2 lines" in out.out and "c1_lmke_wheel: 2 lines" in out.out
