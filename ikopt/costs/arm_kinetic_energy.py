@@ -10,7 +10,7 @@ from ikopt.costs.spacecraft_terms import base_energy, wheel_energy
 
 class ArmKineticEnergy(Cost):
     """G = 1/2 v^T M v - 1/2 v_b^T I_b v_b - wheels' [J] (the arm links' energy in the inertial
-    frame); integral [J s]."""
+    frame; on a fixed base the whole kinetic energy); integral [J s]."""
 
     name = "arm_kinetic_energy"
     unit = "J s"

@@ -11,7 +11,7 @@ from ikopt.errors import ModelError
 class AttitudeDeviation(Cost):
     """G = 4 (1 - (quat_ref . quat_b)^2) = 4 sin^2(theta / 2) [rad^2] (theta^2 for small theta:
     the rotation angle from the reference attitude ``reference``, a unit quaternion (x, y, z, w),
-    identity by default); integral [rad^2 s]."""
+    identity by default); integral [rad^2 s]. Zero on a fixed base."""
 
     name = "attitude_deviation"
     unit = "rad^2 s"
@@ -24,6 +24,8 @@ class AttitudeDeviation(Cost):
         self.reference = ref / np.linalg.norm(ref)
 
     def _value(self, robot, q):
+        if not robot.floating_base:
+            return 0.0  # a fixed base does not turn
         if robot.nq != robot.nv + 1:
             raise ModelError(f"robot {robot.name}: attitude_deviation needs a free-flyer base")
         quat = q[3:7]

@@ -14,7 +14,10 @@ from ikopt.errors import ModelError
 
 def _parts(robot):
     """(base spatial inertia (6 x 6) [kg, kg m, kg m^2], [(velocity index, axis, rotor
-    inertia (3 x 3) [kg m^2])] of the wheels) of a :class:`~ikopt.model.spacecraft.Spacecraft`."""
+    inertia (3 x 3) [kg m^2])] of the wheels) of a :class:`~ikopt.model.spacecraft.Spacecraft`;
+    None for a fixed-base robot (no base, no wheels: their energies are zero)."""
+    if not robot.floating_base:
+        return None
     wheels = getattr(robot, "wheels", None)
     if wheels is None or robot.nq != robot.nv + 1:
         raise ModelError(f"robot {robot.name}: this cost needs a spacecraft (a free-flyer base)")
@@ -27,8 +30,12 @@ def _parts(robot):
 
 
 def base_energy(robot, qd):
-    """1/2 v_b^T I_b v_b [J], the base body's (and the arm's root link riding on it)."""
-    base, _ = _parts(robot)
+    """1/2 v_b^T I_b v_b [J], the base body's (and the arm's root link riding on it); zero for
+    a fixed base."""
+    parts = _parts(robot)
+    if parts is None:
+        return 0.0
+    base = parts[0]
     if isinstance(qd, np.ndarray):
         return 0.5 * float(qd[:6] @ base @ qd[:6])
     vb = qd[:6]
@@ -36,8 +43,12 @@ def base_energy(robot, qd):
 
 
 def wheel_energy(robot, qd):
-    """sum 1/2 w_r^T I_r w_r [J] over the reaction wheels' rotors, w_r = w_b + a w."""
-    _, wheels = _parts(robot)
+    """sum 1/2 w_r^T I_r w_r [J] over the reaction wheels' rotors, w_r = w_b + a w (zero
+    without wheels)."""
+    parts = _parts(robot)
+    if parts is None:
+        return 0.0
+    wheels = parts[1]
     total = 0.0
     for i, axis, rotor in wheels:
         w = [qd[3 + r] + axis[r] * qd[i] for r in range(3)]
