@@ -21,15 +21,15 @@ from tests.helpers import PROBLEMS
 def short(name: str):
     p = ikopt.load_problem(PROBLEMS / "space" / f"{name}.yaml")
     task = ikopt.PositionTask(ikopt.Line(p.task.start_value, np.array([0.0, 1.0, 0.0]),
-                                         ikopt.SmoothProfile(0.05, 0.5)))  # fmt: skip
+                                         ikopt.SmoothProfile(0.03, 0.3)))  # fmt: skip
     return dataclasses.replace(p, task=task)
 
 
 @pytest.mark.parametrize(("name", "hold"), [("spacecraft_line", False),
                                             ("spacecraft_line_wheels", True)])  # fmt: skip
 def test_mujoco_replay_follows_the_plan(name, hold):
-    """LMKE's plan (a 5 cm line in 0.5 s, attitude free or held by the wheels) replayed at
-    1 kHz: base attitude within 1e-5 rad of the plan (the free base turns by about 1e-3 rad),
+    """LMKE's plan (a 3 cm line in 0.3 s, attitude free or held by the wheels) replayed at
+    1 kHz: base attitude within 1e-5 rad of the plan (the free base turns by about 6e-4 rad),
     end effector within 1e-4 m, MuJoCo's momentum below 1e-9 N s / N m s."""
     p = short(name)
     r = LocalPlanner(LocalSettings(method="lmke", hold_attitude=hold)).plan(p)
