@@ -1,4 +1,4 @@
-"""The prediction NLP's solve and its checks as one compiled CasADi function (issue 13, point 3).
+"""The prediction NLP's solve and its checks as one compiled CasADi function.
 
 After the guess, an update of :class:`ikopt.local.predictive.PredictiveSecondary` solves the
 prediction NLP with ``sqpmethod``/``qrqp`` from it, reads the solver's success, and, in PMKE's

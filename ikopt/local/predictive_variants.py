@@ -1,4 +1,4 @@
-"""PMKE with a near-global first prediction (``pmke_global``, issue 18).
+"""PMKE with a near-global first prediction (``pmke_global``).
 
 The thesis's PMKE (:mod:`ikopt.local.predictive`) warm-starts every prediction from the
 previous one and its first one from a pseudoinverse rollout of the current configuration: a

@@ -12,7 +12,7 @@ On a uniform grid t_k = k dt, k = 0..N:
 Integrals of a per-node quantity G_k are the rectangle sums sum_k G_k dt over all N+1 nodes
 (eq. 3-32); for cyclic problems the duplicated last node is left out.
 
-The motor costs (electrical energy, positive work, copper losses; issue 16) use the *central*
+The motor costs (electrical energy, positive work, copper losses) use the *central*
 scheme instead (:func:`central`, :func:`trapezoid_weights`, in :mod:`ikopt.model.central` so
 that the model's node series can use them): q_k, the central velocity
 (q_{k+1} - q_{k-1}) / (2 dt) and the second difference (q_{k+1} - 2 q_k + q_{k-1}) / dt^2, all

@@ -3,7 +3,7 @@
 # ikopt's workspace study derives from LMKE's canonical coefficients (REPRODUCTION.md, "Eq. 5-15";
 # `python -m scripts.reproduce.reproduce_workspace` writes them to ki.yaml). LSV is the baseline; IBGKP
 # from the same fixed start gives the gap to the global optimum on the lines.
-# Run by scripts/reproduce/reproduce_pmke_singular.py (issue 18, item 2).
+# Run by scripts/reproduce/reproduce_pmke_singular.py.
 problems: [../problems/chapter6]
 baseline: lsv
 methods:

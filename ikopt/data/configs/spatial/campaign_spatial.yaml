@@ -1,4 +1,4 @@
-# Every local method on the Panda pose line and pose circle from fixed starts (issue 18; dt =
+# Every local method on the Panda pose line and pose circle from fixed starts (dt =
 # 0.001 s, feedback 50 1/s), each task also solved by IBGKP from the same fixed start for the gap
 # to the global optimum, and once more with the singularity rule (100 W per joint) as a
 # constraint: whether any trajectory from that start can keep it.

@@ -1,6 +1,6 @@
 # The Panda position line (problems/panda_line.yaml: 0.3 m straight line, URDF joint, velocity
 # and torque limits, gravity on) with a motor and harmonic drive per joint, minimising the
-# electrical energy [J] (issue 16). Franka publishes no motor data: every actuator number is
+# electrical energy [J]. Franka publishes no motor data: every actuator number is
 # ILLUSTRATIVE, scaled so that each joint's URDF torque limit (87 N m on joints 1-4, 12 N m on
 # 5-7) needs about 8.7 A and 2.4 A, and the URDF speed limits about 22 V and 13 V of back-EMF.
 name: panda_line_electrical

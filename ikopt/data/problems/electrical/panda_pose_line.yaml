@@ -1,7 +1,7 @@
 # The Panda pose line (problems/spatial/panda_pose_line.yaml: 0.3 m straight line in 3-D with the
 # hand's orientation held constant, a 6-D pose task with one degree of redundancy; URDF joint,
 # velocity and torque limits, gravity on) with the illustrative motors and harmonic drives of
-# problems/electrical/panda_line.yaml, minimising the electrical energy [J] (issue 16). Franka
+# problems/electrical/panda_line.yaml, minimising the electrical energy [J]. Franka
 # publishes no motor data: every actuator number is ILLUSTRATIVE (see that file).
 name: panda_pose_line_electrical
 description: "Panda pose line with illustrative actuators: electrical_energy"

@@ -1,7 +1,7 @@
 # The Panda pose line with the illustrative actuators of problems/electrical/panda_pose_line.yaml
 # (Franka publishes no motor data: every actuator number is ILLUSTRATIVE), from the FIXED start
 # configuration q0 (the one whose hand pose starts the line), minimising the electrical energy
-# [J] (issue 16). Fixed rather than free: on a free start the plan may begin with the arm high
+# [J]. Fixed rather than free: on a free start the plan may begin with the arm high
 # on the self-motion manifold and let it sink, and with braking energy recovered the potential
 # energy it sheds makes "energy drawn" small or negative (-1.55 J measured, REPRODUCTION.md).
 # The thesis's chapter 6 compares fixed starts too. The end stays free: the reproduction reports the

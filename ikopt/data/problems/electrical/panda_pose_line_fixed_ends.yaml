@@ -1,6 +1,6 @@
 # The Panda pose line of problems/electrical/panda_pose_line_fixed.yaml (the same illustrative
 # actuators: Franka publishes no motor data, every actuator number is ILLUSTRATIVE) with BOTH ends
-# fixed: the start configuration q0 and the end configuration q(T) (issue 16). With a free end
+# fixed: the start configuration q0 and the end configuration q(T). With a free end
 # the full-regeneration plan ended 16.6 J lower in potential energy and recovered it through the
 # drives (REPRODUCTION.md); with the end fixed every plan changes the potential energy alike,
 # and the plans compare on the motion alone. q(T) is the end of IBGKP's min-KE plan from the

@@ -1,5 +1,5 @@
 # The validation line (case 1a) on planar3r with a motor and gearhead on every joint, minimising
-# the electrical energy drawn from the supply [J] (issue 16). Every actuator number is
+# the electrical energy drawn from the supply [J]. Every actuator number is
 # ILLUSTRATIVE (the thesis's Table 3-1 gives no motors): of the order of a 20 W brushed DC motor
 # datasheet behind a 50:1 planetary gearhead, chosen so that the Table 4-2 torque limit
 # (0.4 N m) is about 0.3 A and the 3.8 rad/s speed limit about 4.8 V of back-EMF.

@@ -14,6 +14,6 @@ constraints:
   joint_velocity: robot            # [rad/s] the URDF's limits
   joint_torque: robot              # [N m] the URDF's limits (gravity is on)
 initial:
-  kind: fixed                      # the campaign's fixed start (issue 18): the task's start configuration
+  kind: fixed                      # the campaign's fixed start: the task's start configuration
   configuration: [-0.3, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785]   # [rad]
   zero_velocity: true
