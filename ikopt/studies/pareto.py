@@ -44,7 +44,10 @@ class ParetoMethod(Enum):
 @dataclass(eq=False)
 class Point:
     """One solve: objective values f (2,), which sweep and level produced it, the bound or
-    weight used, solver status, feasibility and the largest constraint violation."""
+    weight used, solver status, feasibility and the largest constraint violation. On a problem
+    with free timing, ``timing`` holds the optimised duration ``duration_s`` [s] and the
+    ``fixed_law_objective`` (the minimised cost, in its unit, at the fixed-law optimum the
+    run's free-timing refinement started from); None otherwise."""
 
     f: np.ndarray
     sweep: str
@@ -55,8 +58,13 @@ class Point:
     violation: float
     payload: Any = None
     nondominated: bool = False
+    timing: dict | None = None
 
     def row(self) -> dict:
+        timed = {} if self.timing is None else {
+            "duration_s": self.timing["duration_s"],
+            "fixed_law_objective": self.timing["fixed_law_objective"],
+        }  # fmt: skip
         return {
             "f1": float(self.f[0]),
             "f2": float(self.f[1]),
@@ -67,6 +75,7 @@ class Point:
             "feasible": self.feasible,
             "max_constraint_violation": self.violation,
             "nondominated": self.nondominated,
+            **timed,
         }
 
 
@@ -143,8 +152,18 @@ def _repair(problem: BiObjective, points: list[Point]) -> None:
             best = q if q.feasible and q.f[i] <= o.f[i] else o
             if best.f[i] < p.f[i]:
                 p.f, p.violation, p.payload = best.f.copy(), best.violation, best.payload
+                p.timing = _repaired_timing(p, best, q)
                 origin = "re-solved" if best is q else "kept"
                 p.status = f"{best.status} ({origin} from {o.sweep} level {o.level})"
+
+
+def _repaired_timing(p: Point, best: Point, q: Point) -> dict | None:
+    """The timing entry of a repaired level: the re-solve's own, or (the start kept) the kept
+    trajectory's duration with the level's own fixed-law objective (still an upper bound: the
+    kept point is lower)."""
+    if best is q or best.timing is None or p.timing is None:
+        return best.timing
+    return {**best.timing, "fixed_law_objective": p.timing["fixed_law_objective"]}
 
 
 #: The sweeps of each method, by key prefix: (kind, minimised objective or None).
@@ -317,9 +336,15 @@ class IbgkpBiObjective(BiObjective):
     def __init__(self, problem, costs, settings, seed: int = 0, feasibility_tol: float = 1e-6):
         import dataclasses
 
+        objective = getattr(problem.timing, "objective", "cost")
+        if objective != "cost":  # the study's two objectives are what every solve minimises
+            problem.fail("timing.objective", objective,
+                         "a Pareto study minimises its own two objectives: timing.objective "
+                         "must be cost (a duration free within timing.max_duration is allowed)")  # fmt: skip
         self.problem, self.costs = problem, tuple(costs)
         self.settings = dataclasses.replace(settings, processes=1)
         self.seed, self.tol = seed, feasibility_tol
+        self._timed: dict = {}  # free timing: the epsilon levels' timed NLPs, by (i, intervals)
 
     def _values(self, ev) -> np.ndarray:
         return np.array([ev.integral(c) for c in self.costs])
@@ -334,21 +359,74 @@ class IbgkpBiObjective(BiObjective):
         res = planner.solve(self.problem)
         f = self._values(res.evaluation)
         best = res.details["optima"][0]
+        timing = None
+        if self.problem.timing.free:  # the optimised timing's duration and the fixed-law start
+            timing = {"duration_s": float(res.trajectory.t[-1]),
+                      "fixed_law_objective": best.get("fixed_law_objective")}  # fmt: skip
         feasible = res.success and (bound is None or f[bound_index] <= bound + self.tol)
         return Point(
             f=f, sweep="", level=0, parameter=float("nan"), status=best["status"],
             feasible=bool(feasible), violation=float(best["max_constraint_violation"]),
-            payload=res.trajectory,
+            payload=res.trajectory, timing=timing,
         )  # fmt: skip
 
     def minimise(self, i, bound=None, warm=None):
         other = 1 - i
         if bound is None:
             return self._run(self.costs[i], warm=warm)
-        return self._run(
+        point = self._run(
             self.costs[i], extra=(self.costs[other],), upper=[bound], warm=warm,
             bound_index=other, bound=bound,
         )  # fmt: skip
+        if warm is None or getattr(warm, "path_parameter", None) is None:
+            return point
+        # free timing: the level also solved from the neighbouring point's own timing (a
+        # bound only free timing reaches leaves IBGKP's fixed-law levels infeasible)
+        timed = self._timed_level(i, bound, warm)
+        better = timed.feasible and (not point.feasible or timed.f[i] < point.f[i])
+        if not better:
+            return point
+        timed.timing["fixed_law_objective"] = point.timing["fixed_law_objective"]  # this bound's
+        return timed
+
+    def _timed_level(self, i: int, bound: float, warm) -> Point:
+        """Objective ``i`` with the other <= ``bound`` on the free-timing NLP of the warm
+        trajectory's grid, started from its positions, path parameters and duration; the point
+        evaluated (numeric Pinocchio) on its optimised timing."""
+        import dataclasses
+
+        from ikopt.evaluation import JointTrajectory, evaluate
+        from ikopt.planners.ibgkp import outcome_status
+        from ikopt.problem.problem import InitialKind
+        from ikopt.transcription.nlp import IpoptOptions
+        from ikopt.transcription.timed import TimedTranscription
+
+        p, other = self.problem, 1 - i
+        intervals = len(warm.t) - 1
+        key = (i, intervals)
+        if key not in self._timed:
+            options = IpoptOptions(tol=self.settings.tol, max_iter=self.settings.max_iter)
+            self._timed[key] = TimedTranscription(p, intervals, cost=self.costs[i],
+                                                  extra=(self.costs[other],), options=options)  # fmt: skip
+        trans = self._timed[key]
+        out = trans.solve(warm.q, [bound], timing=warm.path_parameter,
+                          duration=float(warm.t[-1]) if trans.free_duration else None)  # fmt: skip
+        cyclic = p.initial.kind is InitialKind.CYCLIC
+        traj = JointTrajectory.from_positions(trans.times(out.duration), out.Q,
+                                              p.initial.zero_velocity, cyclic)  # fmt: skip
+        traj = dataclasses.replace(traj, path_parameter=out.timing)
+        ev = evaluate(p, traj)
+        f = self._values(ev)
+        ok = outcome_status(out, ev.continuity.ok()).value == "success"
+        return Point(
+            f=f, sweep="", level=0, parameter=float("nan"), status=f"{out.status} (timed from "
+            "the warm start)", feasible=bool(ok and f[other] <= bound + self.tol),
+            violation=float(out.violation), payload=traj,
+            timing={"duration_s": float(traj.t[-1]), "fixed_law_objective": None},
+        )  # fmt: skip
+
+    def __getstate__(self) -> dict:  # the compiled NLPs stay in the process that built them
+        return {**self.__dict__, "_timed": {}}
 
     def minimise_weighted(self, w, scales, warm=None):
         from ikopt.costs import WeightedSum
