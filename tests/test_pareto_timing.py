@@ -159,3 +159,25 @@ def test_pareto_config_takes_the_problem_timing(tmp_path):
         fingerprints.append(study_fingerprint(cfg))
     assert cfg.problem.timing == TIMING
     assert fingerprints[0] != fingerprints[1]
+
+
+def test_nlp_planner_from_a_timed_start_keeps_the_bound():
+    """The nlp planner from a timed start (the torque anchor: its grid, positions, path
+    parameters and duration) with the study's cost, extra cost and bound: one timed solve on
+    the start's own 41 nodes (no fixed-law solve), and the kinetic-energy bound, which the start
+    breaks, kept to 1e-6 by the evaluation (Pinocchio) of the result on its optimised timing."""
+    from ikopt.planners.nlp import NlpPlanner, NlpSettings
+
+    a0, a1 = front().anchors
+    bound = 0.5 * (a0.f[0] + a1.f[0])  # [J s] between the anchors' kinetic energies
+    assert a1.f[0] > bound + 1e-3
+    planner = NlpPlanner(NlpSettings(trust_radius=None, tol=SMALL.tol, max_iter=SMALL.max_iter),
+                         start=a1.payload, cost=SquaredTorque(), extra=(KineticEnergy(),),
+                         extra_upper=[bound])  # fmt: skip
+    res = planner.solve(problem())
+    assert res.success, res.message
+    assert res.details["solves"] == 1 and res.details["timing"]["fixed_law_objective"] is None
+    assert len(res.trajectory.t) == 41 and res.trajectory.path_parameter is not None
+    ev = evaluate(problem(), res.trajectory)
+    assert ev.integral(KineticEnergy()) <= bound + BOUND_TOL
+    assert ev.integral(SquaredTorque()) > a1.f[1]  # the bound costs torque

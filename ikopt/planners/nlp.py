@@ -11,6 +11,11 @@ each joint position within the radius of the previous solution, so the solution 
 continuously from the start to the nearest real optimum (0.0498 J s from that start). Whatever
 the solve returns, a motion that is not continuous between the nodes has status
 ``discontinuous``, never success (:class:`~ikopt.evaluation.Continuity`).
+
+With free timing the fixed-law optimum is solved once more with the timing free. A timed start
+(a trajectory that carries its ``path_parameter``, e.g. a free-timing plan) skips the fixed-law
+solve: the timed NLP is solved once, directly from its positions, path parameters and (a free
+duration) its duration t[-1], on its own grid.
 """
 
 from __future__ import annotations
@@ -60,25 +65,55 @@ class NlpSettings(Settings):
 
 class NlpPlanner(Planner):
     """One local NLP solve from the start motion (``settings.start``, or ``start`` given here:
-    a :class:`~ikopt.evaluation.JointTrajectory` over the task's duration)."""
+    a :class:`~ikopt.evaluation.JointTrajectory` over the task's duration; with free timing
+    and a free duration a timed start, one carrying ``path_parameter``, may span its own).
+
+    Studies may pass ``cost`` (replaces the problem's objective) and ``extra`` costs whose
+    integrals are constrained by ``extra_upper`` (in their units, e.g. [J s]), as with
+    :class:`~ikopt.planners.ibgkp.IbgkpPlanner`."""
 
     kind = "nlp"
     settings_class = NlpSettings
     free_timing = True  # solved once more with the timing free, from its fixed-law solution
 
-    def __init__(self, settings=None, seed: int = 0, start: JointTrajectory | None = None):
+    def __init__(
+        self,
+        settings=None,
+        seed: int = 0,
+        start: JointTrajectory | None = None,
+        cost=None,
+        extra=(),
+        extra_upper=None,
+    ):
         super().__init__(settings, seed)
         self.start = start
+        self.cost = cost
+        self.extra = tuple(extra)
+        self.extra_upper = None if extra_upper is None else list(extra_upper)
 
-    def intervals(self, problem: Problem) -> int:
+    def intervals(self, problem: Problem, start: JointTrajectory | None = None) -> int:
+        """The NLP's steps: a timed start's own (:meth:`timed`), else the task's duration over
+        ``dt``."""
+        if start is not None and self.timed(problem, start):
+            return len(start.t) - 1
         return max(2, round(problem.task.duration / self.settings.dt))
+
+    @staticmethod
+    def timed(problem: Problem, start: JointTrajectory) -> bool:
+        """Whether ``start`` is a timed start on ``problem``: free timing with its redundancy
+        free, and the start carries its path parameters."""
+        return (problem.timing.free and problem.timing.redundancy != "frozen"
+                and start.path_parameter is not None)  # fmt: skip
 
     def check(self, problem: Problem) -> None:
         s = self.settings
-        n = self.intervals(problem)
+        start = self._start(problem)
+        n = self.intervals(problem, start)
         check_count(s, "dt", n + 1, MAX_NLP_NODES, "nodes of the NLP")
         check_count(s, "dt", (n + 1) * problem.robot.nq, MAX_NLP_VARIABLES, "variables of the NLP")
-        self._start(problem)
+
+    def _options(self) -> IpoptOptions:
+        return IpoptOptions(tol=self.settings.tol, max_iter=self.settings.max_iter)
 
     def _start(self, problem: Problem) -> JointTrajectory:
         """The start motion, checked against the problem (a bad one fails naming it)."""
@@ -98,32 +133,70 @@ class NlpPlanner(Planner):
             problem.fail("planner.start", getattr(q, "shape", None),
                          f"expected finite joint positions (nodes, {problem.robot.nq})")  # fmt: skip
         T = problem.task.duration
-        if abs(traj.t[0]) > 1e-9 or abs(traj.t[-1] - T) > 1e-6:
+        timed = self.timed(problem, traj)
+        if timed and np.shape(traj.path_parameter) != (len(traj.t),):
+            problem.fail("planner.start", np.shape(traj.path_parameter),
+                         f"expected one path parameter per node ({len(traj.t)},)")  # fmt: skip
+        own_span = timed and problem.timing.free_duration and traj.t[-1] > 0
+        if abs(traj.t[0]) > 1e-9 or (not own_span and abs(traj.t[-1] - T) > 1e-6):
             problem.fail("planner.start", f"[{traj.t[0]:g}, {traj.t[-1]:g}] s",
                          f"the start must span the task's [0, {T:g}] s")  # fmt: skip
         return traj
 
-    def plan(self, problem: Problem, progress=None) -> Result:
-        s: NlpSettings = self.settings
-        timings = {}
+    def _solve_timed(self, problem: Problem, start: JointTrajectory, timings: dict):
+        """The timed NLP on the timed start's grid, solved once from its positions and path
+        parameters (interpolated onto the grid's times if its nodes are not there) and, with a
+        free duration, its duration t[-1] [s]."""
         t0 = time.perf_counter()
-        trans = Transcription(problem, self.intervals(problem),
-                              options=IpoptOptions(tol=s.tol, max_iter=s.max_iter))  # fmt: skip
+        trans = TimedTranscription(problem, self.intervals(problem, start), cost=self.cost,
+                                   extra=self.extra, options=self._options())  # fmt: skip
+        timings["build_free_timing"] = time.perf_counter() - t0
+        T = float(start.t[-1]) if trans.free_duration else None
+        t_start, t_grid = np.asarray(start.t, dtype=float), trans.times(T)
+        Q, s = np.asarray(start.q, dtype=float), np.asarray(start.path_parameter, dtype=float)
+        if not np.allclose(t_start, t_grid, rtol=0, atol=1e-12):
+            cyclic = problem.initial.kind is InitialKind.CYCLIC
+            Q, s = interpolate(Q, t_start, t_grid, cyclic), np.interp(t_grid, t_start, s)
+        t0 = time.perf_counter()
+        outcome = trans.solve(Q, self.extra_upper, timing=s, duration=T)
+        timings["free_timing"] = time.perf_counter() - t0
+        return trans, outcome, Q
+
+    def _solve_fixed(self, problem: Problem, start: JointTrajectory, timings: dict):
+        """The fixed-law NLP on the ``dt`` grid from the start interpolated onto it (the moving
+        trust region unless ``trust_radius`` is None): (transcription, outcome, guess, solves)."""
+        s: NlpSettings = self.settings
+        t0 = time.perf_counter()
+        trans = Transcription(problem, self.intervals(problem), cost=self.cost,
+                              extra=self.extra, options=self._options())  # fmt: skip
         timings["build"] = time.perf_counter() - t0
-        start = self._start(problem)
         cyclic = problem.initial.kind is InitialKind.CYCLIC
         guess = interpolate(np.asarray(start.q, dtype=float), np.asarray(start.t), trans.t, cyclic)
         t0 = time.perf_counter()
         if s.trust_radius is None:
-            outcome, rounds = trans.solve(guess), 1
+            outcome, rounds = trans.solve(guess, self.extra_upper), 1
         else:
-            outcome, rounds = trans.solve_near(guess, s.trust_radius, s.rounds)
+            outcome, rounds = trans.solve_near(guess, s.trust_radius, s.rounds, self.extra_upper)
         timings["solve"] = time.perf_counter() - t0
+        return trans, outcome, guess, rounds
+
+    def plan(self, problem: Problem, progress=None) -> Result:
+        s: NlpSettings = self.settings
+        timings = {}
+        start = self._start(problem)
+        cyclic = problem.initial.kind is InitialKind.CYCLIC
         fixed_law_objective = None
-        if problem.timing.free:  # the timing freed, warm-started from the fixed-law solution
+        timed = self.timed(problem, start)
+        if timed:  # no fixed-law solve: the timed NLP from the start
+            trans, outcome, guess = self._solve_timed(problem, start, timings)
+            rounds = 1
+        else:
+            trans, outcome, guess, rounds = self._solve_fixed(problem, start, timings)
+        if problem.timing.free and not timed:
+            # the timing freed, warm-started from the fixed-law solution
             t0 = time.perf_counter()
-            trans = TimedTranscription(problem, trans.intervals,
-                                       options=IpoptOptions(tol=s.tol, max_iter=s.max_iter))  # fmt: skip
+            trans = TimedTranscription(problem, trans.intervals, cost=self.cost,
+                                       extra=self.extra, options=self._options())  # fmt: skip
             timings["build_free_timing"] = time.perf_counter() - t0
             t0 = time.perf_counter()
             fixed_law_objective = outcome.objective
@@ -133,7 +206,7 @@ class NlpPlanner(Planner):
                 outcome = as_outcome(problem, frozen_solve(problem, start, trans.intervals,
                                                            problem.timing, trans.options))  # fmt: skip
             else:
-                outcome = trans.solve(outcome.Q)
+                outcome = trans.solve(outcome.Q, self.extra_upper)
             rounds += 1
             timings["free_timing"] = time.perf_counter() - t0
         traj = JointTrajectory.from_positions(trans.times(outcome.duration), outcome.Q,

@@ -344,7 +344,6 @@ class IbgkpBiObjective(BiObjective):
         self.problem, self.costs = problem, tuple(costs)
         self.settings = dataclasses.replace(settings, processes=1)
         self.seed, self.tol = seed, feasibility_tol
-        self._timed: dict = {}  # free timing: the epsilon levels' timed NLPs, by (i, intervals)
 
     def _values(self, ev) -> np.ndarray:
         return np.array([ev.integral(c) for c in self.costs])
@@ -390,43 +389,26 @@ class IbgkpBiObjective(BiObjective):
         return timed
 
     def _timed_level(self, i: int, bound: float, warm) -> Point:
-        """Objective ``i`` with the other <= ``bound`` on the free-timing NLP of the warm
-        trajectory's grid, started from its positions, path parameters and duration; the point
-        evaluated (numeric Pinocchio) on its optimised timing."""
-        import dataclasses
+        """Objective ``i`` with the other <= ``bound`` by the ``nlp`` planner from the warm
+        trajectory's own timing (a timed start: its grid, positions, path parameters and
+        duration), one plain solve; the point evaluated (numeric Pinocchio) on its optimised
+        timing."""
+        from ikopt.planners.nlp import NlpPlanner, NlpSettings
 
-        from ikopt.evaluation import JointTrajectory, evaluate
-        from ikopt.planners.ibgkp import outcome_status
-        from ikopt.problem.problem import InitialKind
-        from ikopt.transcription.nlp import IpoptOptions
-        from ikopt.transcription.timed import TimedTranscription
-
-        p, other = self.problem, 1 - i
-        intervals = len(warm.t) - 1
-        key = (i, intervals)
-        if key not in self._timed:
-            options = IpoptOptions(tol=self.settings.tol, max_iter=self.settings.max_iter)
-            self._timed[key] = TimedTranscription(p, intervals, cost=self.costs[i],
-                                                  extra=(self.costs[other],), options=options)  # fmt: skip
-        trans = self._timed[key]
-        out = trans.solve(warm.q, [bound], timing=warm.path_parameter,
-                          duration=float(warm.t[-1]) if trans.free_duration else None)  # fmt: skip
-        cyclic = p.initial.kind is InitialKind.CYCLIC
-        traj = JointTrajectory.from_positions(trans.times(out.duration), out.Q,
-                                              p.initial.zero_velocity, cyclic)  # fmt: skip
-        traj = dataclasses.replace(traj, path_parameter=out.timing)
-        ev = evaluate(p, traj)
-        f = self._values(ev)
-        ok = outcome_status(out, ev.continuity.ok()).value == "success"
+        other = 1 - i
+        settings = NlpSettings(trust_radius=None, tol=self.settings.tol,
+                               max_iter=self.settings.max_iter)  # fmt: skip
+        planner = NlpPlanner(settings, seed=self.seed, start=warm, cost=self.costs[i],
+                             extra=(self.costs[other],), extra_upper=[bound])  # fmt: skip
+        res = planner.solve(self.problem)
+        f = self._values(res.evaluation)
         return Point(
-            f=f, sweep="", level=0, parameter=float("nan"), status=f"{out.status} (timed from "
-            "the warm start)", feasible=bool(ok and f[other] <= bound + self.tol),
-            violation=float(out.violation), payload=traj,
-            timing={"duration_s": float(traj.t[-1]), "fixed_law_objective": None},
+            f=f, sweep="", level=0, parameter=float("nan"),
+            status=f"{res.details['ipopt_status']} (timed from the warm start)",
+            feasible=bool(res.success and f[other] <= bound + self.tol),
+            violation=float(res.details["max_constraint_violation"]), payload=res.trajectory,
+            timing={"duration_s": float(res.trajectory.t[-1]), "fixed_law_objective": None},
         )  # fmt: skip
-
-    def __getstate__(self) -> dict:  # the compiled NLPs stay in the process that built them
-        return {**self.__dict__, "_timed": {}}
 
     def minimise_weighted(self, w, scales, warm=None):
         from ikopt.costs import WeightedSum
