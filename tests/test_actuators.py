@@ -436,3 +436,24 @@ def test_yaml_smoothing_power_width_is_refused(tmp_path):
     cost = "{kind: electrical_energy, smoothing: {velocity: 0.05, power: 0.1}}"
     with pytest.raises(ConfigError, match="power"):
         load_problem(write_problem(tmp_path, ONE_MOTOR, cost=cost))
+
+
+def test_motor_limit_expression_uses_its_own_smoothing_near_rest():
+    """Near rest (|qd| below the width) the SX current of a motor limit is the smoothed motor
+    equation with the limit's own width: (tau + G^2 J_r qdd + b qd + f_c tanh(qd / delta))
+    / (G k_t) on rnea, delta = 0.05 rad/s, not the exact sign (1e-10)."""
+    from ikopt.model.actuators import Smoothing
+
+    robot = vertical_robot()
+    q, qd, qdd = random_states(robot, 20, 31)
+    qd = 0.05 * np.linspace(-0.9, 0.9, qd.size).reshape(qd.shape)
+    con = MotorCurrentLimit(np.full(3, 1.0), Smoothing(velocity=0.05))
+    sq, sqd, sqdd = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("qdd", 3)
+    fn = ca.Function("h", [sq, sqd, sqdd], [con.expression(robot, sq, sqd, sqdd)])
+    got = np.array([np.asarray(fn(a, b, c)).ravel() for a, b, c in zip(q, qd, qdd)])
+    data = robot.model.createData()
+    tau = np.array([pin.rnea(robot.model, data, a, b, c) for a, b, c in zip(q, qd, qdd)])
+    G, m = MOTOR.gear_ratio, MOTOR
+    tm = (tau + G**2 * m.rotor_inertia * qdd + m.viscous_friction * qd
+          + m.coulomb_friction * np.tanh(qd / 0.05))  # fmt: skip
+    assert_close(got, tm / (G * m.torque_constant), TOL, "smoothed current")

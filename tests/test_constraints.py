@@ -253,3 +253,32 @@ def test_position_limit_refuses_lower_above_upper_and_accepts_equal_bounds():
     assert locked.bounds()[0].tolist() == [0.5, -1.0]
     ints = JointPositionLimit([-1, 0], [2, 3])
     assert ints.lower.dtype == np.float64 and ints.upper.dtype == np.float64
+
+
+@pytest.mark.parametrize(("lower", "upper", "message"), [
+    ("abc", [1.0], "JointPositionLimit: lower = 'abc': expected numbers [rad], one per joint"),
+    ([0.0], ["x"], "JointPositionLimit: upper = ['x']: expected numbers [rad], one per joint"),
+])  # fmt: skip
+def test_position_limit_names_itself_the_key_and_the_unit_of_a_bound_that_is_not_numbers(
+    lower, upper, message
+):
+    """A lower or upper bound that is not numbers is the one line 'JointPositionLimit: KEY =
+    VALUE: expected numbers [rad], one per joint', the key being the bound that is wrong."""
+    from ikopt.constraints import JointPositionLimit
+    from ikopt.errors import ProblemError
+
+    with pytest.raises(ProblemError) as err:
+        JointPositionLimit(lower, upper)
+    assert str(err.value) == message
+
+
+def test_a_limit_without_a_finite_bound_is_never_violated():
+    """A joint limit whose every entry is inf has no rows: its violation along any motion is
+    0.0 (the largest of no excess is none), whatever the velocities."""
+    from ikopt.model.series import NodeSeries
+
+    robot = get_robot("planar3r")
+    q, qd, qdd = states(robot, 21)
+    c = JointVelocityLimit([INF, INF, INF])
+    assert c.values(NodeSeries(robot, q, qd, qdd)).shape == (SAMPLES, 0)
+    assert c.violation(NodeSeries(robot, q, 100.0 * qd, qdd)) == 0.0

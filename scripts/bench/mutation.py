@@ -15,6 +15,7 @@ time keeps its last row).
     python -m scripts.bench.mutation --ci                 # the fixed CI sample: fails on a survivor
     python -m scripts.bench.mutation --list               # the modules and their test files
     python -m scripts.bench.mutation --rerun costs        # costs' survivors again, on the current tests
+    python -m scripts.bench.mutation --resume costs       # an interrupted costs run continued
 
 Score = (killed + timeout) / (mutants - equivalent); mutants no selected test reaches ("no
 tests") count as not killed. Exit status 1 when a module scores below ``--target`` (90 %) or,
@@ -125,11 +126,24 @@ def prepare(name: str, module: Module, work: Path) -> Path:
             shutil.copytree(src, scratch / item, ignore=ignore)
         else:
             shutil.copy2(src, scratch / item)
+    configure(scratch, module)
+    return scratch
+
+
+def configure(scratch: Path, module: Module) -> None:
+    """The scratch copy's ``pyproject.toml`` with the repository's ``[tool.mutmut]`` section
+    for this module (again on a rerun or a resume: a changed timeout reclassifies timeouts)."""
+    shutil.copy2(ROOT / "pyproject.toml", scratch / "pyproject.toml")
     text = (scratch / "pyproject.toml").read_text(encoding="utf-8")
     text = re.sub(r"\n\[tool\.mutmut\]\n(?:(?!\n\[).)*", "\n", text, flags=re.S)
     (scratch / "pyproject.toml").write_text(text.rstrip() + "\n\n" + mutmut_section(module),
                                             encoding="utf-8")  # fmt: skip
-    return scratch
+
+
+def refresh_tests(scratch: Path) -> None:
+    """The current tests copied into a kept scratch copy."""
+    shutil.copytree(ROOT / "tests", scratch / "tests", dirs_exist_ok=True,
+                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))  # fmt: skip
 
 
 def mutmut_env() -> dict[str, str]:
@@ -203,19 +217,29 @@ class Row:
 
 
 def run_module(name: str, work: Path, jobs: int, last: dict | None = None,
-               module: Module | None = None, names: list[str] | None = None) -> Row:
+               module: Module | None = None, names: list[str] | None = None,
+               resume: bool = False) -> Row:
     """One module's mutmut run in a fresh scratch copy (``names``: only the mutants matching
     these patterns). With ``last`` (the module's row of the previous run, whose scratch copy is
     kept): only the mutants that run did not kill, on the current tests copied in; the others
-    keep their verdict (killed: tests are added to, not weakened), and the time adds up."""
+    keep their verdict (killed: tests are added to, not weakened), and the time adds up. With
+    ``resume``: an interrupted run continued in its kept scratch copy, on the current tests and
+    settings (mutmut tests what it had not, and again its timeouts when the timeout setting
+    changed); the time adds up over the invocations (``seconds.txt`` in the copy)."""
     module = module or MODULES[name]
     scratch = work / name
     before, earlier = 0.0, None
-    if last is not None and (scratch / "mutants").is_dir():
+    kept = (scratch / "mutants").is_dir()
+    if last is not None and kept:
         earlier = dict(s.rsplit(": ", 1) for s in last["not_killed"])
         names, before = list(earlier), last["seconds"]
-        shutil.copytree(ROOT / "tests", scratch / "tests", dirs_exist_ok=True,
-                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))  # fmt: skip
+        refresh_tests(scratch)
+        configure(scratch, module)
+    elif resume and kept:
+        refresh_tests(scratch)
+        configure(scratch, module)
+        spent = scratch / "seconds.txt"
+        before = float(spent.read_text(encoding="utf-8")) if spent.exists() else 0.0
     else:
         scratch = prepare(name, module, work)
     start = time.perf_counter()
@@ -223,6 +247,8 @@ def run_module(name: str, work: Path, jobs: int, last: dict | None = None,
         mutmut(scratch, "run", "--max-children", str(jobs), *(names or ()),
                log=scratch / ("rerun.log" if earlier is not None else "run.log"))  # fmt: skip
     seconds = before + time.perf_counter() - start
+    if earlier is None:
+        (scratch / "seconds.txt").write_text(f"{seconds:.1f}\n", encoding="utf-8")
     found = statuses(scratch)
     if earlier is not None:  # mutmut marks "not checked" what the changed tests reach
         found = {m: v if m in earlier else "killed" for m, v in found.items()}
@@ -259,6 +285,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--list", action="store_true", help="print the modules and exit")
     ap.add_argument("--rerun", action="store_true",
                     help="only the mutants a module's last run did not kill, on the current tests")
+    ap.add_argument("--resume", action="store_true",
+                    help="continue an interrupted run of the modules in their kept scratch copies")
     ap.add_argument("--jobs", type=int, default=1, help="mutants tested at once (default 1)")
     ap.add_argument("--target", type=float, default=90.0, help="lowest score [%%] that passes")
     ap.add_argument("--work", type=Path, default=Path("/tmp/ikopt-mutation"),
@@ -285,7 +313,7 @@ def main(argv: list[str] | None = None) -> int:
     failed = []
     for name in chosen:
         last = rows.get(name) if args.rerun else None
-        row = run_module(name, args.work, args.jobs, last)
+        row = run_module(name, args.work, args.jobs, last, resume=args.resume)
         print(f"{name}: {row.mutants} mutants, {row.killed} killed, {row.survived} survived, "
               f"{row.no_tests} no tests, {row.timeout} timeout, {row.equivalent} equivalent: "
               f"{row.score:.1f} % in {row.seconds} s", flush=True)  # fmt: skip
