@@ -457,3 +457,23 @@ def test_motor_limit_expression_uses_its_own_smoothing_near_rest():
     tm = (tau + G**2 * m.rotor_inertia * qdd + m.viscous_friction * qd
           + m.coulomb_friction * np.tanh(qd / 0.05))  # fmt: skip
     assert_close(got, tm / (G * m.torque_constant), TOL, "smoothed current")
+
+
+def test_electrical_energy_describes_scheme_smoothing_clip_and_regeneration():
+    """describe(): kind, unit [J], the difference scheme, the smoothing width [rad/s], the
+    lifted clip, and the regeneration only when it overrides the actuators' own."""
+    from ikopt.model.actuators import Smoothing
+
+    assert ElectricalEnergy().describe() == {
+        "kind": "electrical_energy", "unit": "J", "scheme": "central",
+        "smoothing": {"velocity_rad_s": 0.01}, "clip": "lifted"}  # fmt: skip
+    cost = ElectricalEnergy(Smoothing(velocity=0.02), regeneration=0.4).with_scheme("backward")
+    assert cost.describe() == {
+        "kind": "electrical_energy", "unit": "J", "scheme": "backward",
+        "smoothing": {"velocity_rad_s": 0.02}, "clip": "lifted", "regeneration": 0.4}  # fmt: skip
+
+
+def test_motor_cost_repr_names_the_class_and_its_smoothing():
+    from ikopt.model.actuators import Smoothing
+
+    assert repr(PositiveWork(Smoothing(velocity=0.02))) == "PositiveWork(Smoothing(velocity=0.02))"

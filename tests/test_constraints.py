@@ -282,3 +282,51 @@ def test_a_limit_without_a_finite_bound_is_never_violated():
     c = JointVelocityLimit([INF, INF, INF])
     assert c.values(NodeSeries(robot, q, qd, qdd)).shape == (SAMPLES, 0)
     assert c.violation(NodeSeries(robot, q, 100.0 * qd, qdd)) == 0.0
+
+
+def test_position_limit_refuses_bounds_of_different_lengths_naming_upper():
+    """Two lower bounds and three upper bounds: the one line 'JointPositionLimit: upper =
+    [1.0, 1.0, 1.0]: expected 2 values, as lower has'."""
+    from ikopt.constraints import JointPositionLimit
+    from ikopt.errors import ProblemError
+
+    with pytest.raises(ProblemError) as err:
+        JointPositionLimit([0, 0], [1, 1, 1])
+    assert str(err.value) == ("JointPositionLimit: upper = [1.0, 1.0, 1.0]: expected 2 values, "
+                              "as lower has")  # fmt: skip
+
+
+@pytest.mark.parametrize(("limit", "shown", "reason"), [
+    (b"ab", "b'ab'", "expected numbers [N m], one per joint"),
+    (["x", 1.0], "['x', 1.0]", "expected numbers [N m], one per joint"),
+    ([1j, 1.0], "[1j, 1.0]", "expected numbers [N m], one per joint"),
+    ([[1.0, 2.0]], "[[1.0, 2.0]]", "expected a list of numbers [N m], one per joint"),
+    (3.0, "3.0", "expected a list of numbers [N m], one per joint"),
+    ([1.0, np.nan], "[1.0, nan]", "expected numbers, not NaN"),
+    ([-1.0, 2.0], "[-1.0, 2.0]", "cannot be negative"),
+])  # fmt: skip
+def test_a_joint_limit_that_is_not_a_list_of_non_negative_numbers_is_one_line(limit, shown,
+                                                                               reason):
+    """JointTorqueLimit(limit) with bytes, non-numbers, a nested list, a scalar, NaN or a
+    negative entry: the one line 'JointTorqueLimit: limit = VALUE: reason' with the unit."""
+    from ikopt.errors import ProblemError
+
+    with pytest.raises(ProblemError) as err:
+        JointTorqueLimit(limit)
+    assert str(err.value) == f"JointTorqueLimit: limit = {shown}: {reason}"
+
+
+def test_a_joint_limit_too_large_for_a_float_is_refused():
+    """An integer beyond the float range (10^400) is refused on one line naming the key."""
+    from ikopt.errors import ProblemError
+
+    with pytest.raises(ProblemError) as err:
+        JointTorqueLimit([10**400, 1.0])
+    assert str(err.value).startswith("JointTorqueLimit: limit = [1000")
+    assert err.value.reason == "expected numbers [N m], one per joint"
+
+
+def test_a_zero_joint_limit_is_accepted_and_kept_as_a_bound():
+    """A limit of 0 (a joint held still) is not negative: bounds (-0, 0) on that row."""
+    lo, hi = JointTorqueLimit([0.0, INF, 2]).bounds()
+    assert lo.tolist() == [-0.0, -2.0] and hi.tolist() == [0.0, 2.0]
