@@ -477,3 +477,21 @@ def test_motor_cost_repr_names_the_class_and_its_smoothing():
     from ikopt.model.actuators import Smoothing
 
     assert repr(PositiveWork(Smoothing(velocity=0.02))) == "PositiveWork(Smoothing(velocity=0.02))"
+
+
+def test_electrical_smoothing_bound_per_node_is_its_stated_formula():
+    """ElectricalEnergy.node_bound per node and joint is (1/eta) [d |qd| + R k^2 d (2 |tau_m|
+    + d)], k = 1/(G k_t), d = f_c (1 - tanh(|qd| / delta)), written out here on rnea's motor
+    torques (1e-10 relative)."""
+    robot = vertical_robot()
+    q, qd, qdd = random_states(robot, 20, 32)
+    qd = qd * np.linspace(0.0005, 0.015, len(qd))[:, None]  # within 3 widths of rest
+    tm = motor_by_hand(robot, q, qd, qdd, MOTOR)[0]
+    delta = 1e-2
+    d = MOTOR.coulomb_friction * (1.0 - np.tanh(np.abs(qd) / delta))
+    k = 1.0 / (MOTOR.gear_ratio * MOTOR.torque_constant)
+    want = (d * np.abs(qd) + MOTOR.resistance * k**2 * d * (2.0 * np.abs(tm) + d)) / MOTOR.efficiency
+    series = NodeSeries(robot, q, qd, qdd)
+    got = ElectricalEnergy().node_bound(robot.actuators, series.motor, qd)
+    assert np.all(want > 0)
+    assert_close(got, want, TOL, "node bound")

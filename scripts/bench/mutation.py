@@ -95,12 +95,13 @@ MODULES: dict[str, Module] = {
                        "tests/test_correlation.py")),
 }  # fmt: skip
 
-#: The CI sample: every mutant of a few functions of the rotation numerics (the right Jacobian
-#: of exp3, exp3 and vee, numeric and symbolic), tested by tests/test_rotation.py alone: about
-#: 120 mutants, a few minutes on one core. Any survivor not listed as equivalent fails it.
+#: The CI sample: every mutant of three functions of the rotation numerics (the right Jacobian
+#: of exp3, exp3 and vee), tested by tests/test_rotation.py alone: 156 mutants (65 + 70 + 21),
+#: about 2 minutes on one core (with the symbolic exp3 too, 244 mutants took 247 s on the
+#: shared machine). Any survivor not listed as equivalent fails it.
 CI_MODULE = Module(("ikopt/task/rotation.py",), ("tests/test_rotation.py",))
 CI_SAMPLE = ("ikopt.task.rotation.x_right_jacobian__mutmut_*", "ikopt.task.rotation.x_exp3__mutmut_*",
-             "ikopt.task.rotation.x_vee__mutmut_*", "ikopt.task.rotation.x_sx_exp3__mutmut_*")
+             "ikopt.task.rotation.x_vee__mutmut_*")
 
 
 def mutmut_section(module: Module) -> str:
