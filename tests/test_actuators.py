@@ -495,3 +495,19 @@ def test_electrical_smoothing_bound_per_node_is_its_stated_formula():
     got = ElectricalEnergy().node_bound(robot.actuators, series.motor, qd)
     assert np.all(want > 0)
     assert_close(got, want, TOL, "node bound")
+
+
+def test_smoothing_bound_of_nodes_without_a_grid_weights_the_node_bounds():
+    """On nodes without a grid (no central twin) smoothing_bound is the given weights [s] times
+    the per-node sum over the joints of the stated bound (1/eta) [d |qd| + R k^2 d (2 |tau_m| +
+    d)] written out here on rnea (1e-10 relative)."""
+    robot = vertical_robot()
+    q, qd, qdd = random_states(robot, 20, 33)
+    qd = qd * np.linspace(0.0005, 0.015, len(qd))[:, None]
+    tm = motor_by_hand(robot, q, qd, qdd, MOTOR)[0]
+    d = MOTOR.coulomb_friction * (1.0 - np.tanh(np.abs(qd) / 1e-2))
+    k = 1.0 / (MOTOR.gear_ratio * MOTOR.torque_constant)
+    node = (d * np.abs(qd) + MOTOR.resistance * k**2 * d * (2.0 * np.abs(tm) + d)) / MOTOR.efficiency
+    weights = np.random.default_rng(33).uniform(0.001, 0.01, len(q))
+    got = ElectricalEnergy().smoothing_bound(NodeSeries(robot, q, qd, qdd), weights)
+    assert_close(got, float(weights @ node.sum(axis=1)), TOL, "smoothing bound")

@@ -225,31 +225,34 @@ def run_module(name: str, work: Path, jobs: int, last: dict | None = None,
     kept): only the mutants that run did not kill, on the current tests copied in; the others
     keep their verdict (killed: tests are added to, not weakened), and the time adds up. With
     ``resume``: an interrupted run continued in its kept scratch copy, on the current tests and
-    settings (mutmut tests what it had not, and again its timeouts when the timeout setting
-    changed); the time adds up over the invocations (``seconds.txt`` in the copy)."""
+    settings: the mutants it had not killed (not checked yet, survived, timeout, no tests) are
+    run, the killed keep their verdict (mutmut itself would test again every mutant of a
+    function that an edited test file reaches); the time adds up over the invocations
+    (``seconds.txt`` in the copy)."""
     module = module or MODULES[name]
     scratch = work / name
     before, earlier = 0.0, None
     kept = (scratch / "mutants").is_dir()
+    spent = scratch / "seconds.txt"
     if last is not None and kept:
         earlier = dict(s.rsplit(": ", 1) for s in last["not_killed"])
         names, before = list(earlier), last["seconds"]
-        refresh_tests(scratch)
-        configure(scratch, module)
     elif resume and kept:
-        refresh_tests(scratch)
-        configure(scratch, module)
-        spent = scratch / "seconds.txt"
+        earlier = {m: v for m, v in statuses(scratch).items() if v != "killed"}
+        names = list(earlier)
         before = float(spent.read_text(encoding="utf-8")) if spent.exists() else 0.0
     else:
         scratch = prepare(name, module, work)
+    if earlier is not None:
+        refresh_tests(scratch)
+        configure(scratch, module)
     start = time.perf_counter()
     if names != []:
-        mutmut(scratch, "run", "--max-children", str(jobs), *(names or ()),
-               log=scratch / ("rerun.log" if earlier is not None else "run.log"))  # fmt: skip
+        log = "rerun.log" if last is not None else "resume.log" if resume else "run.log"
+        mutmut(scratch, "run", "--max-children", str(jobs), *(names or ()), log=scratch / log)
     seconds = before + time.perf_counter() - start
-    if earlier is None:
-        (scratch / "seconds.txt").write_text(f"{seconds:.1f}\n", encoding="utf-8")
+    if last is None and module is MODULES.get(name):
+        spent.write_text(f"{seconds:.1f}\n", encoding="utf-8")
     found = statuses(scratch)
     if earlier is not None:  # mutmut marks "not checked" what the changed tests reach
         found = {m: v if m in earlier else "killed" for m, v in found.items()}
