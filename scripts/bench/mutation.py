@@ -97,8 +97,9 @@ MODULES: dict[str, Module] = {
 
 #: The CI sample: every mutant of three functions of the rotation numerics (the right Jacobian
 #: of exp3, exp3 and vee), tested by tests/test_rotation.py alone: 156 mutants (65 + 70 + 21),
-#: about 2 minutes on one core (with the symbolic exp3 too, 244 mutants took 247 s on the
-#: shared machine). Any survivor not listed as equivalent fails it.
+#: 56 s of CPU time (user + system, /usr/bin/time) for the whole run, within 2 minutes on one
+#: free core (with the symbolic exp3 too, 244 mutants took 247 s wall on the shared machine).
+#: Any survivor not listed as equivalent fails it.
 CI_MODULE = Module(("ikopt/task/rotation.py",), ("tests/test_rotation.py",))
 CI_SAMPLE = ("ikopt.task.rotation.x_right_jacobian__mutmut_*", "ikopt.task.rotation.x_exp3__mutmut_*",
              "ikopt.task.rotation.x_vee__mutmut_*")
