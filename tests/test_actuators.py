@@ -511,3 +511,25 @@ def test_smoothing_bound_of_nodes_without_a_grid_weights_the_node_bounds():
     weights = np.random.default_rng(33).uniform(0.001, 0.01, len(q))
     got = ElectricalEnergy().smoothing_bound(NodeSeries(robot, q, qd, qdd), weights)
     assert_close(got, float(weights @ node.sum(axis=1)), TOL, "smoothing bound")
+
+
+@pytest.mark.parametrize("smoothed", (False, True), ids=("exact", "smoothed"))
+def test_motor_integrals_of_nodes_without_a_grid_use_the_given_weights(smoothed):
+    """On nodes without a grid PositiveWork's integral (exact sign) and smoothed integral
+    (tanh(qd / 0.01)) are the given weights [s] times sum_i max(tau_m,i qd_i, 0), tau_m
+    written out here on rnea (1e-10 relative)."""
+    robot = vertical_robot()
+    q, qd, qdd = random_states(robot, 20, 34)
+    qd = qd * np.linspace(0.002, 0.2, len(qd))[:, None]  # from within the width to 0.4 rad/s
+    data = robot.model.createData()
+    tau = np.array([pin.rnea(robot.model, data, a, b, c) for a, b, c in zip(q, qd, qdd)])
+    m = MOTOR
+    sign = np.tanh(qd / 1e-2) if smoothed else np.sign(qd)
+    tm = (tau + m.gear_ratio**2 * m.rotor_inertia * qdd + m.viscous_friction * qd
+          + m.coulomb_friction * sign)  # fmt: skip
+    weights = np.random.default_rng(34).uniform(0.001, 0.01, len(q))
+    want = float(weights @ np.maximum(tm * qd, 0.0).sum(axis=1))
+    series = NodeSeries(robot, q, qd, qdd)
+    cost = PositiveWork()
+    got = cost.smoothed_integral(series, weights) if smoothed else cost.integral(series, weights)
+    assert_close(got, want, TOL, "integral")
