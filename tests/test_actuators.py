@@ -533,3 +533,25 @@ def test_motor_integrals_of_nodes_without_a_grid_use_the_given_weights(smoothed)
     cost = PositiveWork()
     got = cost.smoothed_integral(series, weights) if smoothed else cost.integral(series, weights)
     assert_close(got, want, TOL, "integral")
+
+
+def test_copper_losses_lifted_is_its_smooth_integrand_with_nothing_clipped():
+    """CopperLosses has no clip: lifted() is sum_i R i_i^2 (i from the smoothed motor torque,
+    tanh(qd / 0.01), written out here on rnea; 1e-10 relative) with no weights and an empty
+    (0 x 1) clipped column."""
+    robot = vertical_robot()
+    q, qd, qdd = random_states(robot, 20, 35)
+    qd = qd * np.linspace(0.002, 0.2, len(qd))[:, None]
+    sq, sqd, sqdd = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("qdd", 3)
+    lifted = CopperLosses().lifted(robot, sq, sqd, sqdd)
+    assert lifted.size == 0 and lifted.weights.shape == (0,)
+    assert lifted.clipped.shape == (0, 1)
+    fn = ca.Function("copper", [sq, sqd, sqdd], [lifted.smooth])
+    got = np.array([float(fn(a, b, c)) for a, b, c in zip(q, qd, qdd)])
+    data = robot.model.createData()
+    tau = np.array([pin.rnea(robot.model, data, a, b, c) for a, b, c in zip(q, qd, qdd)])
+    m = MOTOR
+    tm = (tau + m.gear_ratio**2 * m.rotor_inertia * qdd + m.viscous_friction * qd
+          + m.coulomb_friction * np.tanh(qd / 1e-2))  # fmt: skip
+    i = tm / (m.gear_ratio * m.torque_constant)
+    assert_close(got, (m.resistance * i**2).sum(axis=1), TOL, "copper losses")
