@@ -309,3 +309,83 @@ def test_cyclic_violations(tmp_path):
     q[-1] += np.array([0.0, 0.03, 0.0])
     ev = evaluate(problem, JointTrajectory.from_positions(t, q, cyclic=True))
     assert ev.violations["cyclic_position"] == pytest.approx(0.03, abs=1e-12)
+
+
+def synthetic_evaluation():
+    """An Evaluation of three nodes with hand-picked series (weights 0.5, 1, 0.5 [s]), whose
+    summary is worked out by hand in the test below."""
+    from ikopt.evaluation import Evaluation
+
+    t = np.array([0.0, 0.1, 0.2])
+    qd = np.array([[0.0, 0.0], [1.0, -7.0], [2.0, 0.0]])
+    traj = JointTrajectory(t, np.zeros((3, 2)), qd, np.zeros((3, 2)))
+    tau = np.array([[1.0, -2.0], [0.0, 3.0], [-1.0, 0.0]])
+    return Evaluation(
+        trajectory=traj, x=np.zeros((3, 2)), x_ref=np.zeros((3, 2)), error=np.zeros((3, 2)),
+        tracking_error=np.array([3.0, 5.0, 1.0]),
+        tracking_errors={"position_m": np.array([3.0, 4.0, 0.0]),
+                         "orientation_rad": np.array([0.1, 0.2, 0.05])},
+        kinetic_energy=np.array([0.0, 2.0, 4.0]), tau=tau, tau_friction=2.0 * tau,
+        power=np.array([[0.0, 0.0], [0.0, -21.0], [-2.0, 0.0]]),
+        weights=np.array([0.5, 1.0, 0.5]), objective=2.5, cost_integrals={"kinetic_energy": 4.0},
+        violations={"joint_velocity": 0.0, "joint_torque": 0.3}, clearance={"margin_m": 0.01},
+    )  # fmt: skip
+
+
+def test_summary_reports_every_metric_under_its_key():
+    """Evaluation.summary of the synthetic evaluation, by hand: integrals w @ series (KE 4 J s,
+    sum tau^2 12 N^2 m^2 s, with friction 4x: 48), max/RMS of the position error (4 m,
+    sqrt(25/3) m), the worst tracking norm (5) and orientation error (0.2 rad), the peaks
+    (KE 4 J, |tau| 3 N m, |qd| 7 rad/s, |P| 21 W), the violations and the worst (0.3), the
+    clearance as given."""
+    out = synthetic_evaluation().summary()
+    rms = out.pop("rms_tracking_error_m")
+    assert rms == pytest.approx(np.sqrt(25.0 / 3.0), rel=1e-12)
+    assert out == {
+        "objective": 2.5, "kinetic_energy_integral_Js": 4.0, "torque_integral_N2m2s": 12.0,
+        "torque_friction_integral_N2m2s": 48.0, "cost_integrals": {"kinetic_energy": 4.0},
+        "max_tracking_error_m": 4.0, "max_tracking_norm": 5.0,
+        "max_tracking_error_orientation_rad": 0.2, "max_kinetic_energy_J": 4.0,
+        "max_abs_torque_Nm": 3.0, "max_abs_joint_velocity_rad_s": 7.0, "max_abs_power_W": 21.0,
+        "limit_violations": {"joint_velocity": 0.0, "joint_torque": 0.3},
+        "max_limit_violation": 0.3, "clearance": {"margin_m": 0.01},
+    }  # fmt: skip
+
+
+def test_cumulative_is_the_running_weighted_sum():
+    """cumulative([2, 2, 2]) with weights (0.5, 1, 0.5) [s] is (1, 3, 4)."""
+    got = synthetic_evaluation().cumulative(np.array([2.0, 2.0, 2.0]))
+    assert got.tolist() == [1.0, 3.0, 4.0]
+
+
+def continuity_of(step_ratio: float, between_error: float):
+    from ikopt.evaluation import Continuity
+
+    return Continuity(max_step=np.array([0.1, 0.5]), step_limit=np.array([1.0, 0.2]),
+                      step_ratio=step_ratio, step_time=0.3, step_joint=1,
+                      between_error=between_error, between_time=0.25)  # fmt: skip
+
+
+def test_continuity_message_names_the_joint_its_step_and_the_ratio():
+    """A step 2.5 times the bound: the line names joint 2 (1-based), 0.5 rad, t = 0.3 s, 2.5."""
+    c = continuity_of(2.5, 0.0)
+    assert not c.ok()
+    assert c.message() == ("discontinuous: joint 2 steps 0.5 rad between two nodes (at t = "
+                           "0.3 s), 2.5 times what its velocity bound allows")  # fmt: skip
+
+
+def test_continuity_message_names_the_departure_between_the_nodes():
+    """Steps within their bounds, the spline 0.02 off the task between the nodes (tolerance
+    1e-3): leaves the path, and the line gives the departure, its time, the tolerance and the
+    largest step."""
+    c = continuity_of(1.0, 0.02)
+    assert c.leaves_path() and not c.leaves_path(0.05) and not c.ok()
+    assert c.message() == ("discontinuous: between the nodes the motion leaves the task by "
+                           "0.02 (m or rad) at t = 0.25 s (tolerance 0.001; largest joint step "
+                           "0.5 rad)")  # fmt: skip
+
+
+def test_continuity_message_is_empty_for_a_continuous_motion():
+    """Step ratio at the bound's slack edge (1 + 1e-6) and the spline within tolerance."""
+    c = continuity_of(1.0 + 1e-6, 1e-3)
+    assert c.ok() and not c.leaves_path() and c.message() == ""
