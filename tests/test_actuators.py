@@ -555,3 +555,30 @@ def test_copper_losses_lifted_is_its_smooth_integrand_with_nothing_clipped():
           + m.coulomb_friction * np.tanh(qd / 1e-2))  # fmt: skip
     i = tm / (m.gear_ratio * m.torque_constant)
     assert_close(got, (m.resistance * i**2).sum(axis=1), TOL, "copper losses")
+
+
+def test_summary_reports_the_peak_current_and_voltage_of_every_joint():
+    """The electrical block's per-joint peaks are max |i_j|, max |V_j| over the nodes of the
+    motor equations written out here on the central scheme's velocities and accelerations
+    (1e-10), one per actuated joint."""
+    problem = load_problem(ELECTRICAL / "validation_line.yaml")
+    traj = quickstart_trajectory(problem)
+    out = evaluate(problem, traj).summary()["electrical"]
+    act = problem.robot.actuators.actuators[0]
+    qd, qdd = central_by_hand(traj.q, traj.dt)
+    _, i, V, _ = motor_by_hand(problem.robot, traj.q, qd, qdd, act)
+    assert len(out["peak_current_per_joint_A"]) == problem.robot.nv
+    assert_close(np.array(out["peak_current_per_joint_A"]), np.abs(i).max(axis=0), TOL)
+    assert_close(np.array(out["peak_voltage_per_joint_V"]), np.abs(V).max(axis=0), TOL)
+
+
+def test_summary_electrical_energy_is_the_no_regeneration_one_for_motors_without_it():
+    """The validation line's motors regenerate nothing (r = 0): the electrical energy with
+    the actuators' own r equals the one without regeneration (1e-12 relative), and full
+    recovery (r = 1) draws strictly less (the motion brakes)."""
+    problem = load_problem(ELECTRICAL / "validation_line.yaml")
+    assert all(a.regeneration == 0.0 for a in problem.robot.actuators.actuators)
+    out = evaluate(problem, quickstart_trajectory(problem)).summary()["electrical"]
+    own, none = out["electrical_energy_J"], out["electrical_energy_no_regeneration_J"]
+    assert own == pytest.approx(none, rel=1e-12)
+    assert out["electrical_energy_full_regeneration_J"] < none - 1e-9
