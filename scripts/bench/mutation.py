@@ -50,10 +50,13 @@ COPY = ("ikopt", "tests", "problems", "configs", "examples", "pyproject.toml")
 
 @dataclass(frozen=True)
 class Module:
-    """Source files to mutate (globs relative to the root) and the test files run on them."""
+    """Source files to mutate (globs relative to the root) and the test files run on them;
+    ``sample``: when not empty, only the mutants whose names match these patterns (a fixed
+    sample of a module too large to run whole, said so in the table)."""
 
     sources: tuple[str, ...]
     tests: tuple[str, ...]
+    sample: tuple[str, ...] = ()
 
 
 MODULES: dict[str, Module] = {
@@ -73,7 +76,10 @@ MODULES: dict[str, Module] = {
                           "tests/test_actuators.py")),
     "export": Module(("ikopt/results/export.py",),
                      ("tests/test_export.py", "tests/test_obstacles.py")),
-    "workspace": Module(("ikopt/studies/workspace.py",), ("tests/test_workspace.py",)),
+    "workspace": Module(("ikopt/studies/workspace.py",), ("tests/test_workspace.py",),
+                        tuple(f"ikopt.studies.workspace.x_{f}__mutmut_*" for f in (
+                            "fibonacci_sphere", "line_directions", "rule_counts",
+                            "reached_area", "reached_volume"))),
     "tasks": Module(("ikopt/task/base.py", "ikopt/task/orientation.py", "ikopt/task/planar_task.py",
                      "ikopt/task/pose_task.py", "ikopt/task/position_axis_task.py",
                      "ikopt/task/position_task.py", "ikopt/task/profile.py",
@@ -240,11 +246,13 @@ def run_module(name: str, work: Path, jobs: int, last: dict | None = None,
         earlier = dict(s.rsplit(": ", 1) for s in last["not_killed"])
         names, before = list(earlier), last["seconds"]
     elif resume and kept:
-        earlier = {m: v for m, v in statuses(scratch).items() if v != "killed"}
+        earlier = {m: v for m, v in statuses(scratch).items() if v != "killed"
+                   and (not module.sample or any(fnmatch(m, p) for p in module.sample))}
         names = list(earlier)
         before = float(spent.read_text(encoding="utf-8")) if spent.exists() else 0.0
     else:
         scratch = prepare(name, module, work)
+        names = names or list(module.sample) or None
     if earlier is not None:
         refresh_tests(scratch)
         configure(scratch, module)
@@ -260,6 +268,8 @@ def run_module(name: str, work: Path, jobs: int, last: dict | None = None,
         found = {m: v if m in earlier else "killed" for m, v in found.items()}
     elif names:
         found = {m: v for m, v in found.items() if any(fnmatch(m, p) for p in names)}
+    if module.sample:
+        found = {m: v for m, v in found.items() if any(fnmatch(m, p) for p in module.sample)}
     if not found:
         raise SystemExit(f"{name}: mutmut produced no results; see {scratch / 'run.log'}")
     return Row.of(name, found, equivalents(), seconds)
@@ -274,6 +284,9 @@ def table(rows: dict[str, dict]) -> str:
         r = rows.get(name)
         m = MODULES[name]
         files = ", ".join(f"`{s}`" for s in m.sources)
+        if m.sample:
+            picked = ", ".join(f"`{p.split('.x_')[-1].split('__mutmut_')[0]}`" for p in m.sample)
+            files += f" (fixed sample: every mutant of {picked})"
         tests = ", ".join(f"`{Path(t).name}`" for t in m.tests)
         if r is None:
             body.append(f"| {name} | {files} | {tests} | not run | | | | | | | |")
