@@ -317,3 +317,77 @@ def test_workspaces_csv_area_is_the_shoelace_area_of_lines_csv_end_points(study)
         points = np.array([[float(r["end_x"]), float(r["end_y"])] for r in own])
         expected = shoelace(points)
         assert abs(float(row["reached_area_m2"]) - expected) <= 1e-9 * expected, row["workspace"]
+
+
+def test_fibonacci_sphere_is_the_lattice_of_unit_vectors():
+    """50 lattice points: unit vectors (1e-12), z_k = 1 - (2k + 1)/50 (1e-15), azimuth
+    advancing by the golden angle pi (3 - sqrt 5) from 0 at k = 0 (1e-9)."""
+    from ikopt.studies.workspace import fibonacci_sphere
+
+    u = fibonacci_sphere(50)
+    k = np.arange(50)
+    assert u.shape == (50, 3)
+    assert np.max(np.abs(np.linalg.norm(u, axis=1) - 1.0)) <= 1e-12
+    assert np.max(np.abs(u[:, 2] - (1.0 - (2 * k + 1) / 50))) <= 1e-15
+    az = np.arctan2(u[:, 1], u[:, 0])
+    want = np.angle(np.exp(1j * k * np.pi * (3.0 - np.sqrt(5.0))))
+    assert np.max(np.abs(np.angle(np.exp(1j * (az - want))))) <= 1e-9
+
+
+def test_spatial_line_directions_give_the_angles_of_their_vectors():
+    """m = 3: the Fibonacci lattice, with azimuth in [0, 2 pi) and elevation such that
+    (cos el cos az, cos el sin az, sin el) is each vector again (1e-12)."""
+    from ikopt.studies.workspace import fibonacci_sphere
+
+    dirs = line_directions(40, 3)
+    assert dirs.spatial and len(dirs) == 40
+    assert np.array_equal(dirs.vectors, fibonacci_sphere(40))
+    assert np.all((dirs.azimuth >= 0.0) & (dirs.azimuth < 2 * np.pi))
+    az, el = dirs.azimuth, dirs.elevation
+    back = np.column_stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    assert np.max(np.abs(back - dirs.vectors)) <= 1e-12
+
+
+def test_line_directions_refuse_a_task_space_that_is_neither_planar_nor_spatial():
+    with pytest.raises(ValueError, match=r"planar or spatial position task, m = 4$"):
+        line_directions(8, 4)
+
+
+def test_planar_line_directions_are_the_equal_angles_from_x():
+    """m = 2, D = 8: angles k pi / 4 from +x, vectors (cos, sin), elevations 0 (1e-15)."""
+    dirs = line_directions(8, 2)
+    angles = np.arange(8) * np.pi / 4
+    assert not dirs.spatial
+    assert np.max(np.abs(dirs.azimuth - angles)) <= 1e-15
+    assert np.max(np.abs(dirs.vectors - np.column_stack([np.cos(angles), np.sin(angles)]))) <= 1e-15
+    assert np.array_equal(dirs.elevation, np.zeros(8))
+
+
+def test_reached_volume_is_the_sum_of_the_cones():
+    """Lengths d_k on D = 6 directions: 4 pi / 6 * sum d_k^3 / 3 [m^3]; all equal to R: the
+    ball's 4/3 pi R^3 (1e-12 relative); no lines: 0."""
+    from ikopt.studies.workspace import WorkspaceRun, reached_volume
+
+    lengths = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
+    run = _run_with_lengths(lengths)
+    want = 4 * np.pi / 6 * sum(d**3 for d in lengths) / 3
+    assert abs(reached_volume(run) - want) <= 1e-12 * want
+    ball = reached_volume(_run_with_lengths(np.full(6, 0.3)))
+    assert abs(ball - 4.0 / 3.0 * np.pi * 0.3**3) <= 1e-12 * ball
+    assert reached_volume(WorkspaceRun("1", "lse", np.zeros(3), [], {})) == 0.0
+
+
+def test_rule_counts_counts_the_lines_each_rule_ended():
+    from ikopt.studies.workspace import rule_counts
+
+    run = _run_with_lengths([0.1, 0.2, 0.3])
+    for line, rule in zip(run.lines, ("joint_speed", "max_duration", "joint_speed")):
+        line.rule = rule
+    assert rule_counts(run) == {"joint_speed": 2, "max_duration": 1}
+
+
+def test_reached_area_of_two_lines_or_fewer_is_zero():
+    """Fewer than three reach points bound no region: 0 m^2."""
+    from ikopt.studies.workspace import reached_area
+
+    assert reached_area(_run_with_lengths([0.2, 0.3])) == 0.0
