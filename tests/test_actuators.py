@@ -582,3 +582,23 @@ def test_summary_electrical_energy_is_the_no_regeneration_one_for_motors_without
     own, none = out["electrical_energy_J"], out["electrical_energy_no_regeneration_J"]
     assert own == pytest.approx(none, rel=1e-12)
     assert out["electrical_energy_full_regeneration_J"] < none - 1e-9
+
+
+def test_electrical_energy_lifts_the_clip_of_every_joint_with_a_positive_weight():
+    """Motors with eta = 0.85 and r = 0.4: the lifted integrand clips all 3 terminal powers
+    with weight 1/eta - r eta (1e-15); lossless motors with full recovery (eta = r = 1,
+    weight 0) clip nothing."""
+    sq, sqd, sqdd = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("qdd", 3)
+    lifted = ElectricalEnergy().lifted(vertical_robot(), sq, sqd, sqdd)
+    assert lifted.size == 3 and lifted.clipped.shape == (3, 1)
+    w = 1.0 / MOTOR.efficiency - MOTOR.regeneration * MOTOR.efficiency
+    assert np.max(np.abs(lifted.weights - w)) <= 1e-15
+    ideal = dataclasses.replace(MOTOR, efficiency=1.0, regeneration=1.0)
+    robot = vertical_robot(ActuatorSet.uniform(3, ideal))
+    assert ElectricalEnergy().lifted(robot, sq, sqd, sqdd).size == 0
+
+
+def test_electrical_energy_refuses_a_regeneration_above_one():
+    with pytest.raises(ModelError) as err:
+        ElectricalEnergy(regeneration=1.5)
+    assert str(err.value) == "electrical_energy: regeneration = 1.5: not in [0, 1]"
