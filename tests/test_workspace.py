@@ -391,3 +391,12 @@ def test_reached_area_of_two_lines_or_fewer_is_zero():
     from ikopt.studies.workspace import reached_area
 
     assert reached_area(_run_with_lengths([0.2, 0.3])) == 0.0
+
+
+def test_reached_area_of_three_equal_lines_is_the_equilateral_triangle():
+    """Three lines reaching R = 0.3 m: the inscribed equilateral triangle, 3 sqrt(3)/4 R^2
+    (1e-12 relative)."""
+    from ikopt.studies.workspace import reached_area
+
+    want = 3.0 * np.sqrt(3.0) / 4.0 * 0.3**2
+    assert abs(reached_area(_run_with_lengths(np.full(3, 0.3))) - want) <= 1e-12 * want
