@@ -436,3 +436,169 @@ def test_yaml_smoothing_power_width_is_refused(tmp_path):
     cost = "{kind: electrical_energy, smoothing: {velocity: 0.05, power: 0.1}}"
     with pytest.raises(ConfigError, match="power"):
         load_problem(write_problem(tmp_path, ONE_MOTOR, cost=cost))
+
+
+def test_motor_limit_expression_uses_its_own_smoothing_near_rest():
+    """Near rest (|qd| below the width) the SX current of a motor limit is the smoothed motor
+    equation with the limit's own width: (tau + G^2 J_r qdd + b qd + f_c tanh(qd / delta))
+    / (G k_t) on rnea, delta = 0.05 rad/s, not the exact sign (1e-10)."""
+    from ikopt.model.actuators import Smoothing
+
+    robot = vertical_robot()
+    q, qd, qdd = random_states(robot, 20, 31)
+    qd = 0.05 * np.linspace(-0.9, 0.9, qd.size).reshape(qd.shape)
+    con = MotorCurrentLimit(np.full(3, 1.0), Smoothing(velocity=0.05))
+    sq, sqd, sqdd = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("qdd", 3)
+    fn = ca.Function("h", [sq, sqd, sqdd], [con.expression(robot, sq, sqd, sqdd)])
+    got = np.array([np.asarray(fn(a, b, c)).ravel() for a, b, c in zip(q, qd, qdd)])
+    data = robot.model.createData()
+    tau = np.array([pin.rnea(robot.model, data, a, b, c) for a, b, c in zip(q, qd, qdd)])
+    G, m = MOTOR.gear_ratio, MOTOR
+    tm = (tau + G**2 * m.rotor_inertia * qdd + m.viscous_friction * qd
+          + m.coulomb_friction * np.tanh(qd / 0.05))  # fmt: skip
+    assert_close(got, tm / (G * m.torque_constant), TOL, "smoothed current")
+
+
+def test_electrical_energy_describes_scheme_smoothing_clip_and_regeneration():
+    """describe(): kind, unit [J], the difference scheme, the smoothing width [rad/s], the
+    lifted clip, and the regeneration only when it overrides the actuators' own."""
+    from ikopt.model.actuators import Smoothing
+
+    assert ElectricalEnergy().describe() == {
+        "kind": "electrical_energy", "unit": "J", "scheme": "central",
+        "smoothing": {"velocity_rad_s": 0.01}, "clip": "lifted"}  # fmt: skip
+    cost = ElectricalEnergy(Smoothing(velocity=0.02), regeneration=0.4).with_scheme("backward")
+    assert cost.describe() == {
+        "kind": "electrical_energy", "unit": "J", "scheme": "backward",
+        "smoothing": {"velocity_rad_s": 0.02}, "clip": "lifted", "regeneration": 0.4}  # fmt: skip
+
+
+def test_motor_cost_repr_names_the_class_and_its_smoothing():
+    from ikopt.model.actuators import Smoothing
+
+    assert repr(PositiveWork(Smoothing(velocity=0.02))) == "PositiveWork(Smoothing(velocity=0.02))"
+
+
+def test_electrical_smoothing_bound_per_node_is_its_stated_formula():
+    """ElectricalEnergy.node_bound per node and joint is (1/eta) [d |qd| + R k^2 d (2 |tau_m|
+    + d)], k = 1/(G k_t), d = f_c (1 - tanh(|qd| / delta)), written out here on rnea's motor
+    torques (1e-10 relative)."""
+    robot = vertical_robot()
+    q, qd, qdd = random_states(robot, 20, 32)
+    qd = qd * np.linspace(0.0005, 0.015, len(qd))[:, None]  # within 3 widths of rest
+    tm = motor_by_hand(robot, q, qd, qdd, MOTOR)[0]
+    delta = 1e-2
+    d = MOTOR.coulomb_friction * (1.0 - np.tanh(np.abs(qd) / delta))
+    k = 1.0 / (MOTOR.gear_ratio * MOTOR.torque_constant)
+    want = (d * np.abs(qd) + MOTOR.resistance * k**2 * d * (2.0 * np.abs(tm) + d)) / MOTOR.efficiency
+    series = NodeSeries(robot, q, qd, qdd)
+    got = ElectricalEnergy().node_bound(robot.actuators, series.motor, qd)
+    assert np.all(want > 0)
+    assert_close(got, want, TOL, "node bound")
+
+
+def test_smoothing_bound_of_nodes_without_a_grid_weights_the_node_bounds():
+    """On nodes without a grid (no central twin) smoothing_bound is the given weights [s] times
+    the per-node sum over the joints of the stated bound (1/eta) [d |qd| + R k^2 d (2 |tau_m| +
+    d)] written out here on rnea (1e-10 relative)."""
+    robot = vertical_robot()
+    q, qd, qdd = random_states(robot, 20, 33)
+    qd = qd * np.linspace(0.0005, 0.015, len(qd))[:, None]
+    tm = motor_by_hand(robot, q, qd, qdd, MOTOR)[0]
+    d = MOTOR.coulomb_friction * (1.0 - np.tanh(np.abs(qd) / 1e-2))
+    k = 1.0 / (MOTOR.gear_ratio * MOTOR.torque_constant)
+    node = (d * np.abs(qd) + MOTOR.resistance * k**2 * d * (2.0 * np.abs(tm) + d)) / MOTOR.efficiency
+    weights = np.random.default_rng(33).uniform(0.001, 0.01, len(q))
+    got = ElectricalEnergy().smoothing_bound(NodeSeries(robot, q, qd, qdd), weights)
+    assert_close(got, float(weights @ node.sum(axis=1)), TOL, "smoothing bound")
+
+
+@pytest.mark.parametrize("smoothed", (False, True), ids=("exact", "smoothed"))
+def test_motor_integrals_of_nodes_without_a_grid_use_the_given_weights(smoothed):
+    """On nodes without a grid PositiveWork's integral (exact sign) and smoothed integral
+    (tanh(qd / 0.01)) are the given weights [s] times sum_i max(tau_m,i qd_i, 0), tau_m
+    written out here on rnea (1e-10 relative)."""
+    robot = vertical_robot()
+    q, qd, qdd = random_states(robot, 20, 34)
+    qd = qd * np.linspace(0.002, 0.2, len(qd))[:, None]  # from within the width to 0.4 rad/s
+    data = robot.model.createData()
+    tau = np.array([pin.rnea(robot.model, data, a, b, c) for a, b, c in zip(q, qd, qdd)])
+    m = MOTOR
+    sign = np.tanh(qd / 1e-2) if smoothed else np.sign(qd)
+    tm = (tau + m.gear_ratio**2 * m.rotor_inertia * qdd + m.viscous_friction * qd
+          + m.coulomb_friction * sign)  # fmt: skip
+    weights = np.random.default_rng(34).uniform(0.001, 0.01, len(q))
+    want = float(weights @ np.maximum(tm * qd, 0.0).sum(axis=1))
+    series = NodeSeries(robot, q, qd, qdd)
+    cost = PositiveWork()
+    got = cost.smoothed_integral(series, weights) if smoothed else cost.integral(series, weights)
+    assert_close(got, want, TOL, "integral")
+
+
+def test_copper_losses_lifted_is_its_smooth_integrand_with_nothing_clipped():
+    """CopperLosses has no clip: lifted() is sum_i R i_i^2 (i from the smoothed motor torque,
+    tanh(qd / 0.01), written out here on rnea; 1e-10 relative) with no weights and an empty
+    (0 x 1) clipped column."""
+    robot = vertical_robot()
+    q, qd, qdd = random_states(robot, 20, 35)
+    qd = qd * np.linspace(0.002, 0.2, len(qd))[:, None]
+    sq, sqd, sqdd = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("qdd", 3)
+    lifted = CopperLosses().lifted(robot, sq, sqd, sqdd)
+    assert lifted.size == 0 and lifted.weights.shape == (0,)
+    assert lifted.clipped.shape == (0, 1)
+    fn = ca.Function("copper", [sq, sqd, sqdd], [lifted.smooth])
+    got = np.array([float(fn(a, b, c)) for a, b, c in zip(q, qd, qdd)])
+    data = robot.model.createData()
+    tau = np.array([pin.rnea(robot.model, data, a, b, c) for a, b, c in zip(q, qd, qdd)])
+    m = MOTOR
+    tm = (tau + m.gear_ratio**2 * m.rotor_inertia * qdd + m.viscous_friction * qd
+          + m.coulomb_friction * np.tanh(qd / 1e-2))  # fmt: skip
+    i = tm / (m.gear_ratio * m.torque_constant)
+    assert_close(got, (m.resistance * i**2).sum(axis=1), TOL, "copper losses")
+
+
+def test_summary_reports_the_peak_current_and_voltage_of_every_joint():
+    """The electrical block's per-joint peaks are max |i_j|, max |V_j| over the nodes of the
+    motor equations written out here on the central scheme's velocities and accelerations
+    (1e-10), one per actuated joint."""
+    problem = load_problem(ELECTRICAL / "validation_line.yaml")
+    traj = quickstart_trajectory(problem)
+    out = evaluate(problem, traj).summary()["electrical"]
+    act = problem.robot.actuators.actuators[0]
+    qd, qdd = central_by_hand(traj.q, traj.dt)
+    _, i, V, _ = motor_by_hand(problem.robot, traj.q, qd, qdd, act)
+    assert len(out["peak_current_per_joint_A"]) == problem.robot.nv
+    assert_close(np.array(out["peak_current_per_joint_A"]), np.abs(i).max(axis=0), TOL)
+    assert_close(np.array(out["peak_voltage_per_joint_V"]), np.abs(V).max(axis=0), TOL)
+
+
+def test_summary_electrical_energy_is_the_no_regeneration_one_for_motors_without_it():
+    """The validation line's motors regenerate nothing (r = 0): the electrical energy with
+    the actuators' own r equals the one without regeneration (1e-12 relative), and full
+    recovery (r = 1) draws strictly less (the motion brakes)."""
+    problem = load_problem(ELECTRICAL / "validation_line.yaml")
+    assert all(a.regeneration == 0.0 for a in problem.robot.actuators.actuators)
+    out = evaluate(problem, quickstart_trajectory(problem)).summary()["electrical"]
+    own, none = out["electrical_energy_J"], out["electrical_energy_no_regeneration_J"]
+    assert own == pytest.approx(none, rel=1e-12)
+    assert out["electrical_energy_full_regeneration_J"] < none - 1e-9
+
+
+def test_electrical_energy_lifts_the_clip_of_every_joint_with_a_positive_weight():
+    """Motors with eta = 0.85 and r = 0.4: the lifted integrand clips all 3 terminal powers
+    with weight 1/eta - r eta (1e-15); lossless motors with full recovery (eta = r = 1,
+    weight 0) clip nothing."""
+    sq, sqd, sqdd = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("qdd", 3)
+    lifted = ElectricalEnergy().lifted(vertical_robot(), sq, sqd, sqdd)
+    assert lifted.size == 3 and lifted.clipped.shape == (3, 1)
+    w = 1.0 / MOTOR.efficiency - MOTOR.regeneration * MOTOR.efficiency
+    assert np.max(np.abs(lifted.weights - w)) <= 1e-15
+    ideal = dataclasses.replace(MOTOR, efficiency=1.0, regeneration=1.0)
+    robot = vertical_robot(ActuatorSet.uniform(3, ideal))
+    assert ElectricalEnergy().lifted(robot, sq, sqd, sqdd).size == 0
+
+
+def test_electrical_energy_refuses_a_regeneration_above_one():
+    with pytest.raises(ModelError) as err:
+        ElectricalEnergy(regeneration=1.5)
+    assert str(err.value) == "electrical_energy: regeneration = 1.5: not in [0, 1]"

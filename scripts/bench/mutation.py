@@ -15,6 +15,7 @@ time keeps its last row).
     python -m scripts.bench.mutation --ci                 # the fixed CI sample: fails on a survivor
     python -m scripts.bench.mutation --list               # the modules and their test files
     python -m scripts.bench.mutation --rerun costs        # costs' survivors again, on the current tests
+    python -m scripts.bench.mutation --resume costs       # an interrupted costs run continued
 
 Score = (killed + timeout) / (mutants - equivalent); mutants no selected test reaches ("no
 tests") count as not killed. Exit status 1 when a module scores below ``--target`` (90 %) or,
@@ -49,10 +50,13 @@ COPY = ("ikopt", "tests", "problems", "configs", "examples", "pyproject.toml")
 
 @dataclass(frozen=True)
 class Module:
-    """Source files to mutate (globs relative to the root) and the test files run on them."""
+    """Source files to mutate (globs relative to the root) and the test files run on them;
+    ``sample``: when not empty, only the mutants whose names match these patterns (a fixed
+    sample of a module too large to run whole, said so in the table)."""
 
     sources: tuple[str, ...]
     tests: tuple[str, ...]
+    sample: tuple[str, ...] = ()
 
 
 MODULES: dict[str, Module] = {
@@ -68,10 +72,14 @@ MODULES: dict[str, Module] = {
     "rotation": Module(("ikopt/task/rotation.py",),
                        ("tests/test_rotation.py", "tests/test_spatial_tasks.py")),
     "evaluation": Module(("ikopt/evaluation.py",),
-                         ("tests/test_evaluation.py", "tests/test_obstacles.py")),
+                         ("tests/test_evaluation.py", "tests/test_obstacles.py",
+                          "tests/test_actuators.py")),
     "export": Module(("ikopt/results/export.py",),
                      ("tests/test_export.py", "tests/test_obstacles.py")),
-    "workspace": Module(("ikopt/studies/workspace.py",), ("tests/test_workspace.py",)),
+    "workspace": Module(("ikopt/studies/workspace.py",), ("tests/test_workspace.py",),
+                        tuple(f"ikopt.studies.workspace.x_{f}__mutmut_*" for f in (
+                            "fibonacci_sphere", "line_directions", "rule_counts",
+                            "reached_area", "reached_volume"))),
     "tasks": Module(("ikopt/task/base.py", "ikopt/task/orientation.py", "ikopt/task/planar_task.py",
                      "ikopt/task/pose_task.py", "ikopt/task/position_axis_task.py",
                      "ikopt/task/position_task.py", "ikopt/task/profile.py",
@@ -94,12 +102,14 @@ MODULES: dict[str, Module] = {
                        "tests/test_correlation.py")),
 }  # fmt: skip
 
-#: The CI sample: every mutant of a few functions of the rotation numerics (the right Jacobian
-#: of exp3, exp3 and vee, numeric and symbolic), tested by tests/test_rotation.py alone: about
-#: 120 mutants, a few minutes on one core. Any survivor not listed as equivalent fails it.
+#: The CI sample: every mutant of three functions of the rotation numerics (the right Jacobian
+#: of exp3, exp3 and vee), tested by tests/test_rotation.py alone: 156 mutants (65 + 70 + 21),
+#: 56 s of CPU time (user + system, /usr/bin/time) for the whole run, within 2 minutes on one
+#: free core (with the symbolic exp3 too, 244 mutants took 247 s wall on the shared machine).
+#: Any survivor not listed as equivalent fails it.
 CI_MODULE = Module(("ikopt/task/rotation.py",), ("tests/test_rotation.py",))
 CI_SAMPLE = ("ikopt.task.rotation.x_right_jacobian__mutmut_*", "ikopt.task.rotation.x_exp3__mutmut_*",
-             "ikopt.task.rotation.x_vee__mutmut_*", "ikopt.task.rotation.x_sx_exp3__mutmut_*")
+             "ikopt.task.rotation.x_vee__mutmut_*")
 
 
 def mutmut_section(module: Module) -> str:
@@ -125,11 +135,24 @@ def prepare(name: str, module: Module, work: Path) -> Path:
             shutil.copytree(src, scratch / item, ignore=ignore)
         else:
             shutil.copy2(src, scratch / item)
+    configure(scratch, module)
+    return scratch
+
+
+def configure(scratch: Path, module: Module) -> None:
+    """The scratch copy's ``pyproject.toml`` with the repository's ``[tool.mutmut]`` section
+    for this module (again on a rerun or a resume: a changed timeout reclassifies timeouts)."""
+    shutil.copy2(ROOT / "pyproject.toml", scratch / "pyproject.toml")
     text = (scratch / "pyproject.toml").read_text(encoding="utf-8")
     text = re.sub(r"\n\[tool\.mutmut\]\n(?:(?!\n\[).)*", "\n", text, flags=re.S)
     (scratch / "pyproject.toml").write_text(text.rstrip() + "\n\n" + mutmut_section(module),
                                             encoding="utf-8")  # fmt: skip
-    return scratch
+
+
+def refresh_tests(scratch: Path) -> None:
+    """The current tests copied into a kept scratch copy."""
+    shutil.copytree(ROOT / "tests", scratch / "tests", dirs_exist_ok=True,
+                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))  # fmt: skip
 
 
 def mutmut_env() -> dict[str, str]:
@@ -203,31 +226,50 @@ class Row:
 
 
 def run_module(name: str, work: Path, jobs: int, last: dict | None = None,
-               module: Module | None = None, names: list[str] | None = None) -> Row:
+               module: Module | None = None, names: list[str] | None = None,
+               resume: bool = False) -> Row:
     """One module's mutmut run in a fresh scratch copy (``names``: only the mutants matching
     these patterns). With ``last`` (the module's row of the previous run, whose scratch copy is
     kept): only the mutants that run did not kill, on the current tests copied in; the others
-    keep their verdict (killed: tests are added to, not weakened), and the time adds up."""
+    keep their verdict (killed: tests are added to, not weakened), and the time adds up. With
+    ``resume``: an interrupted run continued in its kept scratch copy, on the current tests and
+    settings: the mutants it had not killed (not checked yet, survived, timeout, no tests) are
+    run, the killed keep their verdict (mutmut itself would test again every mutant of a
+    function that an edited test file reaches); the time adds up over the invocations
+    (``seconds.txt`` in the copy)."""
     module = module or MODULES[name]
     scratch = work / name
     before, earlier = 0.0, None
-    if last is not None and (scratch / "mutants").is_dir():
+    kept = (scratch / "mutants").is_dir()
+    spent = scratch / "seconds.txt"
+    if last is not None and kept:
         earlier = dict(s.rsplit(": ", 1) for s in last["not_killed"])
         names, before = list(earlier), last["seconds"]
-        shutil.copytree(ROOT / "tests", scratch / "tests", dirs_exist_ok=True,
-                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))  # fmt: skip
+    elif resume and kept:
+        earlier = {m: v for m, v in statuses(scratch).items() if v != "killed"
+                   and (not module.sample or any(fnmatch(m, p) for p in module.sample))}
+        names = list(earlier)
+        before = float(spent.read_text(encoding="utf-8")) if spent.exists() else 0.0
     else:
         scratch = prepare(name, module, work)
+        names = names or list(module.sample) or None
+    if earlier is not None:
+        refresh_tests(scratch)
+        configure(scratch, module)
     start = time.perf_counter()
     if names != []:
-        mutmut(scratch, "run", "--max-children", str(jobs), *(names or ()),
-               log=scratch / ("rerun.log" if earlier is not None else "run.log"))  # fmt: skip
+        log = "rerun.log" if last is not None else "resume.log" if resume else "run.log"
+        mutmut(scratch, "run", "--max-children", str(jobs), *(names or ()), log=scratch / log)
     seconds = before + time.perf_counter() - start
+    if last is None and module is MODULES.get(name):
+        spent.write_text(f"{seconds:.1f}\n", encoding="utf-8")
     found = statuses(scratch)
     if earlier is not None:  # mutmut marks "not checked" what the changed tests reach
         found = {m: v if m in earlier else "killed" for m, v in found.items()}
     elif names:
         found = {m: v for m, v in found.items() if any(fnmatch(m, p) for p in names)}
+    if module.sample:
+        found = {m: v for m, v in found.items() if any(fnmatch(m, p) for p in module.sample)}
     if not found:
         raise SystemExit(f"{name}: mutmut produced no results; see {scratch / 'run.log'}")
     return Row.of(name, found, equivalents(), seconds)
@@ -242,6 +284,9 @@ def table(rows: dict[str, dict]) -> str:
         r = rows.get(name)
         m = MODULES[name]
         files = ", ".join(f"`{s}`" for s in m.sources)
+        if m.sample:
+            picked = ", ".join(f"`{p.split('.x_')[-1].split('__mutmut_')[0]}`" for p in m.sample)
+            files += f" (fixed sample: every mutant of {picked})"
         tests = ", ".join(f"`{Path(t).name}`" for t in m.tests)
         if r is None:
             body.append(f"| {name} | {files} | {tests} | not run | | | | | | | |")
@@ -259,6 +304,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--list", action="store_true", help="print the modules and exit")
     ap.add_argument("--rerun", action="store_true",
                     help="only the mutants a module's last run did not kill, on the current tests")
+    ap.add_argument("--resume", action="store_true",
+                    help="continue an interrupted run of the modules in their kept scratch copies")
     ap.add_argument("--jobs", type=int, default=1, help="mutants tested at once (default 1)")
     ap.add_argument("--target", type=float, default=90.0, help="lowest score [%%] that passes")
     ap.add_argument("--work", type=Path, default=Path("/tmp/ikopt-mutation"),
@@ -285,7 +332,7 @@ def main(argv: list[str] | None = None) -> int:
     failed = []
     for name in chosen:
         last = rows.get(name) if args.rerun else None
-        row = run_module(name, args.work, args.jobs, last)
+        row = run_module(name, args.work, args.jobs, last, resume=args.resume)
         print(f"{name}: {row.mutants} mutants, {row.killed} killed, {row.survived} survived, "
               f"{row.no_tests} no tests, {row.timeout} timeout, {row.equivalent} equivalent: "
               f"{row.score:.1f} % in {row.seconds} s", flush=True)  # fmt: skip
