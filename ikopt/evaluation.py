@@ -446,10 +446,13 @@ def clearance_report(problem: Problem, traj: JointTrajectory) -> dict | None:
 
 def boundary_violations(problem: Problem, traj: JointTrajectory) -> dict[str, float]:
     """Violations of the boundary conditions: rest start, cyclic closure, fixed start and fixed
-    end (max |q_0 - q0|, max |q_N - q_T| [rad])."""
+    end (max |q_0 - q0|, max |q_N - q_T| [rad]). A spacecraft with a nonzero conserved momentum
+    cannot start at rest (its base drifts and the joints hold the hand on the task): no rest
+    check there."""
     cyclic = problem.initial.kind is InitialKind.CYCLIC
     viol = {}
-    if problem.initial.zero_velocity and not cyclic:
+    drifting = np.any(getattr(problem.robot, "momentum", 0.0))
+    if problem.initial.zero_velocity and not cyclic and not drifting:
         viol["initial_velocity"] = float(np.abs(traj.qd[0]).max())
     if cyclic:
         viol["cyclic_position"] = float(np.abs(traj.q[-1] - traj.q[0]).max())

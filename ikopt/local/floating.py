@@ -1,4 +1,4 @@
-"""Local methods on a free-floating arm with zero momentum (thesis §5.5): a batched runner with the
+"""Local methods on a free-floating arm with a conserved momentum (thesis §5.5): a batched runner with the
 same logs, integrals and stop rules as :func:`ikopt.local.engine.run_batch`.
 
 Methods (:data:`FLOATING_METHODS`), all holding the base attitude (target attitude rate zero):
@@ -14,18 +14,21 @@ Methods (:data:`FLOATING_METHODS`), all holding the base attitude (target attitu
 
 Stepping (Euler, eq. 3-19, explicit): node k holds the configuration q_k (all nq coordinates,
 base included) and the actuated joint velocities u_k; its full velocity is
-qd_k = [G(q_k) u_k; u_k] (the zero-momentum base velocity of eq. 3-25, evaluated at q_k, so the
-system's linear and angular momentum vanish at every node) and q_{k+1} = q_k + dt qd_k.
+qd_k = [G(q_k) u_k + b(q_k); u_k] (the base velocity of eq. 3-25 with the conserved momentum h_0
+on its right-hand side, evaluated at q_k, so the system's linear and angular momentum is h_0 at
+every node; b = 0 for zero momentum) and q_{k+1} = q_k (+) dt qd_k. The momentum's drift
+c = [J_b b; Jw_b b] is taken out of the task and attitude rates the joints must give.
 Velocity-level methods resolve u_k at q_k from the reference chord
-(x_ref(t_{k+1}) - x_ref(t_k)) / dt + K e_k and attitude rate K e_att (zero open loop), so the
+(x_ref(t_{k+1}) - x_ref(t_k)) / dt + K e_k - c and attitude rate K e_att - c (zero open loop), so the
 attitude row holds exactly on every step and the base attitude does not move; their node
 accelerations are backward differences of u (node 0: the forward one). Acceleration-level LSE
-resolves qdd_k at (q_k, u_k) with the exact drift term d/dt([J*; W]) u (CasADi), then
+resolves qdd_k at (q_k, u_k) with the exact drift term d/dt([J*; W] u + c) (CasADi), then
 u_{k+1} = u_k + dt qdd_k; its attitude is held to second order in dt per step.
 
 Logs: q, qd, qdd (full nq / nv, base included; the base accelerations are backward differences
 of the base velocities, zero at node 0), tau (nv; zero on the base), series kinetic_energy (whole
-system) [J], power_total [W], tracking_error [m], torque_norm2 [N^2 m^2] (actuated joints,
+system, 1/2 u^T H* u: with a nonzero momentum the motion's own, less the constant-free part
+1/2 b^T H_b b the momentum carries) [J], power_total [W], tracking_error [m], torque_norm2 [N^2 m^2] (actuated joints,
 reaction wheel included), total_energy (eq. 5-5 up to each node) [J], and the five indices of the
 generalised Jacobian J* (eq. 3-26) over the joints the method drives, weighted by H* over them;
 ``extra`` holds constrained_manipulability (sqrt det(A A^T) of the method's Jacobian, eq. 5-16 /
@@ -42,7 +45,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from ikopt.errors import ConfigError, ModelError
+from ikopt.errors import ConfigError
 from ikopt.local.engine import (
     BatchRun,
     EngineSettings,
@@ -57,7 +60,7 @@ from ikopt.local.engine import (
 from ikopt.local.indices import kinematic_indices
 from ikopt.local.methods import LMKE, LSE, LSV, Level, LocalMethod
 from ikopt.local.terms import Terms
-from ikopt.model.floating import FloatingFunctions, build_floating_functions, conserved_momentum
+from ikopt.model.floating import FloatingFunctions, build_floating_functions
 from ikopt.model.robot import Robot
 from ikopt.task.base import Task, common_task
 
@@ -126,11 +129,17 @@ class _Evaluator:
         if self.rows != L:
             self.geometry = _Mapped(self.fns.geometry, L, self.threads)
             self.dynamics = _Mapped(self.fns.dynamics, L, self.threads)
+            self.momentum = _Mapped(self.fns.momentum, L, self.threads)
             self.rows = L
 
     def geom(self, q):
         self._ensure(q.shape[0])
         return self.geometry(q)
+
+    def drift(self, q):
+        """b (L, nb) and c (L, m + r): the momentum's base velocity and its task rates."""
+        self._ensure(q.shape[0])
+        return self.momentum(q)
 
     def dyn(self, q, u):
         self._ensure(q.shape[0])
@@ -158,11 +167,13 @@ class _Node:
     H: np.ndarray
     R: np.ndarray
     Jstar: np.ndarray
+    b: np.ndarray  # (L, nb) the base velocity the momentum carries [m/s, rad/s]
+    c: np.ndarray  # (L, m + r) its task velocity and attitude rate [m/s, rad/s]
 
     def qd_full(self, base, actuated, nv) -> np.ndarray:
         v = np.zeros((self.q.shape[0], nv))
         v[:, actuated] = self.u
-        v[:, base] = (self.G @ self.u[..., None])[..., 0]
+        v[:, base] = (self.G @ self.u[..., None])[..., 0] + self.b
         return v
 
     def take(self, keep: np.ndarray) -> _Node:
@@ -241,17 +252,20 @@ class _Scheme:
         """Node k of the batch trajectories ``rows`` at configurations q [m, rad]: geometry,
         A = [J*; W] and, unless given, the actuated velocities u [rad/s] resolved at q."""
         x, Jstar, W, G, H, R = self.ev.geom(q)
+        b, c = self.ev.drift(q)
         W = W.reshape(len(q), self.r_all, self.na)[:, : self.r_att]
         A = np.concatenate([Jstar, W], axis=1)
+        c = c[:, : A.shape[1]]  # the task rows and the attitude rows the method holds
         G = G.reshape(len(q), self.base.size, self.na)
         if u is None:  # velocity level (or the LSE start): resolve u at q_k
-            u = self._resolve_velocity(k, q, x, A, H, R, rows)
-        return _Node(q=q, u=u, x=x, A=A, G=G, H=H, R=R, Jstar=Jstar)
+            u = self._resolve_velocity(k, q, x, A, H, R, rows, c)
+        return _Node(q=q, u=u, x=x, A=A, G=G, H=H, R=R, Jstar=Jstar, b=b, c=c)
 
-    def _resolve_velocity(self, k, q, x, A, H, R, rows) -> np.ndarray:
+    def _resolve_velocity(self, k, q, x, A, H, R, rows, c) -> np.ndarray:
         """Velocity level: u_k [rad/s] from the reference chord (x_ref(t_k+1) (-) x_ref(t_k)) /
         dt + K e (the reference velocity at the last node, and at LSE's start, where the
-        minimum-norm solution is taken) and attitude rate K e_att [rad/s]."""
+        minimum-norm solution is taken) and attitude rate K e_att [rad/s], less the momentum's
+        drift c [m/s, rad/s]."""
         diff, dt, gain, level = self.space.difference, self.dt, self.gain, self.level
         (X, Xd, _), j = self.reference(k)
         x_ref = X[j][rows]
@@ -259,7 +273,7 @@ class _Scheme:
         if level is Level.ACCELERATION:
             v = Xd[j][rows]  # LSE starts on the task's initial velocity, minimum norm
         e_att = _attitude_error(self.R0[rows], R, self.att_rows)
-        w = np.concatenate([v + gain * diff(x, x_ref), gain * e_att], axis=1)
+        w = np.concatenate([v + gain * diff(x, x_ref), gain * e_att], axis=1) - c
         cols = self.cols
         sub = Terms(x=x, J=A[:, :, cols], Jdqd=None, M=H[:, cols][:, :, cols], n=None)
         solver = self.method.solver if level is Level.VELOCITY else LSV()
@@ -298,7 +312,7 @@ class _Scheme:
         e_att = _attitude_error(self.R0[rows], cur.R, self.att_rows)
         vel = np.concatenate([Xd[j][rows], np.zeros((L, self.r_att))], axis=1)
         acc = np.concatenate([Xdd[j][rows], np.zeros((L, self.r_att))], axis=1)
-        Au = (cur.A @ cur.u[..., None])[..., 0]
+        Au = (cur.A @ cur.u[..., None])[..., 0] + cur.c  # the task and attitude rates
         a = acc + 2 * gain * (vel - Au) + gain**2 * np.concatenate([e, e_att], 1) - drift
         sub = Terms(x=cur.x, J=cur.A[:, :, cols], Jdqd=drift, M=cur.H[:, cols][:, :, cols],
                     n=nstar[:, cols])  # fmt: skip
@@ -417,13 +431,10 @@ def run_floating_batch(
     method: FloatingMethod | None = None,
 ) -> BatchRun:
     """Run the floating method ``method_name`` (or ``method``, one not in the registry) on every
-    task from the matching row of ``q0`` (B, nq) [m, rad] at zero momentum, holding the base
+    task from the matching row of ``q0`` (B, nq) [m, rad] at the robot's momentum, holding the base
     attitude of q0 (unless the method leaves it free). ``progress(done, total)`` is called every
     500 nodes. See the module docstring for the scheme and the logs."""
     method = method or floating_method(method_name)
-    if np.any(conserved_momentum(robot)):
-        raise ModelError(f"robot {robot.name}: the local methods step a floating base at zero "
-                         "momentum (the robot states a nonzero one)")  # fmt: skip
     settings = settings or EngineSettings()
     space = common_task(tasks)
     fns = build_floating_functions(robot, space)  # ModelError for a fixed base

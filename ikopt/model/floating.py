@@ -208,12 +208,35 @@ class FloatingFunctions:
     ``geometry(q)`` -> x (m) [m], Jstar (m x na), W (r x na), G (nb x na), H (na x na) [kg m^2],
     R (3 x 3) base orientation;
     ``dynamics(q, u)`` -> n (na) [N m] the reduced nonlinear torques n* at joint velocities u with
-    the zero-momentum base velocity, drift (m + r) [m/s^2, rad/s^2] = d/dt([J*; W]) u.
+    the momentum-conserving base velocity G u + b, drift (m + r) [m/s^2, rad/s^2] =
+    d/dt([J*; W] u + c) along that motion;
+    ``momentum(q)`` -> b (nb) [m/s, rad/s] the base velocity the conserved momentum carries,
+    c (m + r) [m/s, rad/s] its task velocity and attitude rate [J_b b; Jw_b b] (zero for zero
+    momentum).
     """
 
     geometry: ca.Function
     dynamics: ca.Function
     split: FloatingSplit
+    momentum: ca.Function | None = None
+
+
+def base_momentum(robot: Robot, q):
+    """h_0 at the base (nb) on CasADi SX: the conserved momentum (linear [N s], angular about
+    the inertial origin [N m s]) expressed at the base joint's frame, the right-hand side of the
+    base rows of H v (zero for zero momentum; a nonzero one needs a free-flyer root)."""
+    s = floating_split(robot)
+    h0 = conserved_momentum(robot)
+    model = robot.model
+    if not np.any(h0):
+        return ca.SX.zeros(s.base.size)
+    if model.joints[s.base_joint].shortname() != "JointModelFreeFlyer" or s.base_joint != 1:
+        raise ModelError(f"robot {robot.name}: a nonzero momentum needs a free-flyer root base")
+    P = model.jointPlacements[1]
+    R = P.rotation @ quaternion_rotation(q[3], q[4], q[5], q[6])
+    p = P.translation + P.rotation @ q[:3]
+    f, n = h0[:3], h0[3:]
+    return ca.vertcat(R.T @ f, R.T @ (n - ca.cross(p, ca.DM(f))))
 
 
 def _vee(S):
@@ -282,19 +305,22 @@ def _build_floating_functions(robot: Robot, task) -> FloatingFunctions:
     Hstar = H[act, act] + Hbm.T @ G
     Hstar = 0.5 * (Hstar + Hstar.T)
     x = T.value(q)
+    b = ca.solve(Hb, base_momentum(robot, q))  # zero for zero momentum
+    c = ca.vertcat(J[:, base] @ b, Jw_b[s.attitude_rows.tolist(), :] @ b)
     geometry = ca.Function(
         "floating_geometry", [q], [x, Jstar, W, G, Hstar, R],
         ["q"], ["x", "Jstar", "W", "G", "H", "R"], {"cse": True},
     )  # fmt: skip
+    momentum = ca.Function("floating_momentum", [q], [b, c], ["q"], ["b", "c"], {"cse": True})
     v = ca.SX.zeros(model.nv)
     v[act] = u
-    v[base] = G @ u
+    v[base] = G @ u + b
     n = S.nonlinear(q, v)
     nstar = n[act] + G.T @ n[base]
     A = ca.vertcat(Jstar, W)
-    # d/dt of [J*; W] u along the zero-momentum motion
-    drift = ca.jtimes(A @ u, q, configuration_rate(model, q, v))
+    # d/dt of [J*; W] u + c along the momentum-conserving motion
+    drift = ca.jtimes(A @ u + c, q, configuration_rate(model, q, v))
     dynamics = ca.Function(
         "floating_dynamics", [q, u], [nstar, drift], ["q", "u"], ["n", "drift"], {"cse": True}
     )
-    return FloatingFunctions(geometry=geometry, dynamics=dynamics, split=s)
+    return FloatingFunctions(geometry=geometry, dynamics=dynamics, split=s, momentum=momentum)

@@ -7,11 +7,13 @@ Grid: N intervals of dt = T / N [s], nodes k = 0..N. Decision variables: the con
 (q_0 fixed: the problem's start, at rest) and the base velocity v_b,k (6: linear [m/s], angular
 [rad/s], base frame) of each interval k = 1..N. The joint velocities are backward differences
 qd_m,k = (q_m,k - q_m,k-1) / dt (eq. 3-20), accelerations the differences of the full velocity
-v_k = [v_b,k; qd_m,k] (v_0 = 0). Constraints, each with exact CasADi derivatives:
+v_k = [v_b,k; qd_m,k] (v_0: the arm at rest, the base at the drift b(q_0) the momentum carries;
+zero for zero momentum). Constraints, each with exact CasADi derivatives:
 
 * the base pose integrated on SE(3) between nodes: base_k = base_k-1 exp(dt v_b,k) (Pinocchio's
   free-flyer integration: the attitude stays a unit quaternion on SO(3));
-* momentum conservation at every node: the base rows of M(q_k) v_k vanish (zero momentum);
+* momentum conservation at every node: the base rows of M(q_k) v_k equal the conserved momentum
+  h_0 expressed at the base (zero unless the spacecraft states one);
 * exact tracking of the task at every node (eq. 4-8);
 * the problem's path constraints (joint speed and torque limits: the wheels' too);
 * the base attitude's deviation from its start at every node at most ``max_attitude_deviation``
@@ -34,6 +36,7 @@ import casadi as ca
 import numpy as np
 
 from ikopt.evaluation import JointTrajectory, evaluate
+from ikopt.model.floating import base_momentum, momentum_base_velocity
 from ikopt.model.spatial import quaternion_rotation, skew
 from ikopt.planners.base import Planner, Result, Status
 from ikopt.problem.problem import Problem
@@ -93,6 +96,16 @@ def attitude_row(quat0, q, limit: float):
     return (1 - c * c) / math.sin(min(limit, math.pi) / 2) ** 2
 
 
+def start_velocity(problem: Problem) -> np.ndarray:
+    """v_0 (nv) [m/s, rad/s]: the arm and wheels at rest, the base at the velocity the conserved
+    momentum carries at the start (zero for zero momentum)."""
+    robot = problem.robot
+    q0 = np.asarray(problem.initial.configuration, float)
+    v0 = np.zeros(robot.nv)
+    v0[:6] = momentum_base_velocity(robot, q0)
+    return v0
+
+
 class FloatingIbgkpPlanner(Planner):
     """IBGKP's NLP on a free-floating base (see the module docstring)."""
 
@@ -105,9 +118,6 @@ class FloatingIbgkpPlanner(Planner):
         if not robot.floating_base or robot.nq != robot.nv + 1 or robot.actuated[:6].any():
             problem.fail("robot", robot.name, "ibgkp_floating plans a spacecraft (a free-flyer "
                          "base: robot.floating_base)")  # fmt: skip
-        if np.any(getattr(robot, "momentum", np.zeros(6))):
-            problem.fail("robot.floating_base", "momentum", "ibgkp_floating starts at rest: "
-                         "the momentum must be zero")  # fmt: skip
         if problem.initial.configuration is None or not problem.initial.zero_velocity:
             problem.fail("initial", problem.initial.kind.value, "ibgkp_floating needs a fixed "
                          "start at rest (the spacecraft's given pose)")  # fmt: skip
@@ -126,7 +136,7 @@ class FloatingIbgkpPlanner(Planner):
         quat0 = ca.SX.sym("quat0", 4)
         a = (v - v_prev) / dt
         se3 = q[:7] - base_integrate(q_prev[:7], v[:6], dt)
-        momentum = (robot.symbolic.mass_matrix(q) @ v)[:6]
+        momentum = (robot.symbolic.mass_matrix(q) @ v)[:6] - base_momentum(robot, q)
         track = task.functions(robot).error(q, ref)
         rows = [se3, momentum, track, attitude_row(quat0, q, s.max_attitude_deviation)]
         lo = [np.zeros(7), np.zeros(6), np.zeros(task.dim), np.array([-np.inf])]
@@ -147,7 +157,7 @@ class FloatingIbgkpPlanner(Planner):
 
     def _solver(self, problem: Problem, N: int, dt: float):
         robot, task = problem.robot, problem.task
-        nq, nv = robot.nq, robot.nv
+        nq = robot.nq
         g_node, lo, hi = self._node_function(problem, dt)
         Q = ca.MX.sym("Q", nq, N + 1)
         VB = ca.MX.sym("VB", 6, N)
@@ -156,7 +166,7 @@ class FloatingIbgkpPlanner(Planner):
         qm = Q[7:, :]
         Vm = (qm[:, 1:] - qm[:, :-1]) / dt
         V = ca.vertcat(VB, Vm)
-        V_all = ca.horzcat(ca.MX.zeros(nv, 1), V)
+        V_all = ca.horzcat(ca.DM(start_velocity(problem)), V)
         G, C = g_node.map(N)(Q[:, :-1], Q[:, 1:], V_all[:, :-1], V_all[:, 1:], REF[:, 1:],
                              ca.repmat(quat0, 1, N))  # fmt: skip
         final = attitude_row(quat0, Q[:, -1], self.settings.final_attitude_deviation)
@@ -237,6 +247,7 @@ class FloatingIbgkpPlanner(Planner):
         Q = x[: nq * (N + 1)].reshape(N + 1, nq)
         VB = x[nq * (N + 1):].reshape(N, 6)
         qd = np.zeros((N + 1, robot.nv))
+        qd[0] = start_velocity(problem)
         qd[1:, :6] = VB
         qd[1:, 6:] = np.diff(Q[:, 7:], axis=0) / dt
         qdd = np.zeros_like(qd)

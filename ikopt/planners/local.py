@@ -243,7 +243,7 @@ class LocalPlanner(Planner):
 
     def _check_floating(self, problem: Problem) -> None:
         """A floating base runs the generalised-Jacobian methods (:data:`FLOATING_SOLVERS`),
-        without obstacles, from rest at zero momentum."""
+        without obstacles, from rest (arm joints) at the robot's conserved momentum."""
         s = self.settings
         if s.method not in FLOATING_SOLVERS:
             s.fail("method", s.method, f"a floating base runs {', '.join(FLOATING_SOLVERS)} "
