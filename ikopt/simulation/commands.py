@@ -74,6 +74,30 @@ def _executor(args):
     return local_executor(args.processes)
 
 
+def _simulate_floating(args) -> bool:
+    """A spacecraft's result (a free-flyer base) is replayed by
+    :func:`ikopt.simulation.floating.replay_floating` (base free, joints servoed) and written
+    to its simulation folder; False for any other result."""
+    from ikopt.errors import ConfigError
+    from ikopt.results.folder import load_result_folder
+    from ikopt.simulation import floating
+
+    if not floating.is_floating_result(load_result_folder(args.result, rebuild=False)):
+        return False
+    for flag, value, default in (("--contacts", args.contacts, False),
+                                 ("--model-error", args.model_error, None),
+                                 ("--controller", args.controller, "pd")):  # fmt: skip
+        if value != default:
+            raise ConfigError("command line", flag, value, "a free-floating base is replayed "
+                              "with its own joint servo (base free)")  # fmt: skip
+    sim = floating.simulate_floating(load_result_folder(args.result), args.optimum, args.rate)
+    out = floating.write_floating_simulation(sim, args.out)
+    for line in floating.floating_summary_lines(sim):
+        print(line)
+    print(f"  written to {out}/")
+    return True
+
+
 def cmd_simulate(args) -> int:
     from ikopt.errors import ConfigError
     from ikopt.files import check_target
@@ -93,6 +117,8 @@ def cmd_simulate(args) -> int:
     # refused before any work (only an earlier ikopt simulate output is replaced)
     check_target(args.out if args.out is not None else Path(args.result) / "simulation",
                  "simulation", protect=(Path(args.result) / "result.json",))  # fmt: skip
+    if _simulate_floating(args):
+        return 0
     problem, plan = exported_plan(args.result, args.rate, args.optimum)
     scene = None
     if args.contacts:

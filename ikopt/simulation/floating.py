@@ -16,6 +16,7 @@ Pinocchio's configuration (x, y, z, w quaternion) to compare.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -110,3 +111,104 @@ def replay_floating(robot, t_plan: np.ndarray, q_plan: np.ndarray, timestep: flo
         ee[k] = np.linalg.norm(robot.frame_placement(Q[k]).translation
                                - robot.frame_placement(q_plan[k]).translation)  # fmt: skip
     return FloatingReplay(t=np.asarray(t_plan), q=Q, attitude_error=att, ee_error=ee, momentum=H)
+
+
+# -- `ikopt simulate` on a spacecraft's result folder ----------------------------------------
+
+
+def is_floating_result(folder) -> bool:
+    """Whether a result folder (:class:`~ikopt.results.folder.ResultFolder`) holds a plan on a
+    configuration manifold larger than its velocities (nq != nv: a free-flyer base)."""
+    traj = folder.trajectories[0]
+    return traj.q.shape[1] != traj.qd.shape[1]
+
+
+@dataclass(frozen=True)
+class FloatingSimulation:
+    """``ikopt simulate`` on a spacecraft: the replay of optimum ``optimum`` of the result
+    folder ``source`` at ``rate`` [Hz] (MuJoCo step 1 / rate [s]), and its summary ``metrics``:
+    base attitude error [rad], end-effector error [m] (max and final, against the plan at its
+    nodes) and the momentum's drift (max |h_k - h_0|, linear [N s] and angular [N m s])."""
+
+    problem_name: str
+    source: object
+    optimum: int
+    rate: float
+    replay: FloatingReplay
+    metrics: dict
+
+
+def simulate_floating(folder, optimum: int, rate: float) -> FloatingSimulation:
+    """Replay optimum ``optimum`` (1 = the best) of ``folder`` (a rebuilt
+    :class:`~ikopt.results.folder.ResultFolder` of a spacecraft) with :func:`replay_floating`."""
+    from ikopt.errors import ConfigError
+    from ikopt.model.floating import conserved_momentum
+
+    if not 1 <= optimum <= len(folder.trajectories):
+        raise ConfigError(str(folder.path), "--optimum", optimum,
+                          f"the result holds {len(folder.trajectories)} optima")  # fmt: skip
+    robot = folder.problem.robot
+    if np.any(conserved_momentum(robot)):
+        raise ConfigError(str(folder.path), "robot.floating_base.momentum",
+                          conserved_momentum(robot).tolist(), "the MuJoCo replay starts the "
+                          "spacecraft at rest (zero momentum only)")  # fmt: skip
+    traj = folder.trajectories[optimum - 1]
+    rep = replay_floating(robot, traj.t, traj.q, timestep=1.0 / rate)
+    drift = rep.momentum - rep.momentum[0]
+    metrics = {
+        "duration_s": float(traj.t[-1]),
+        "base_attitude_rad": {"max": float(rep.attitude_error.max()),
+                              "final": float(rep.attitude_error[-1])},
+        "end_effector_m": {"max": float(rep.ee_error.max()), "final": float(rep.ee_error[-1])},
+        "momentum_drift": {"linear_Ns": float(np.abs(drift[:, :3]).max()),
+                           "angular_Nms": float(np.abs(drift[:, 3:]).max())},
+    }  # fmt: skip
+    return FloatingSimulation(folder.name, folder.path, optimum, rate, rep, metrics)
+
+
+def write_floating_simulation(sim: FloatingSimulation, out_dir=None) -> Path:
+    """Write ``simulation.json`` (the plant and the metrics) and ``simulation.csv`` (per plan
+    node: t [s], the base attitude error [rad], the end-effector error [m], MuJoCo's momentum
+    [N s, N m s] and the simulated configuration) into ``out_dir`` (default ``simulation/`` in
+    the result folder), staged and renamed in one step. Returns the folder."""
+    import json
+
+    from ikopt.files import staged_folder
+    from ikopt.report.writer import jsonable
+
+    source = Path(sim.source)
+    out = Path(out_dir) if out_dir is not None else source / "simulation"
+    rep = sim.replay
+    doc = {"result": str(source), "problem": sim.problem_name, "optimum": sim.optimum,
+           "rate_hz": sim.rate, "samples": len(rep.t),
+           "controller": {"kind": "computed_torque_servo", "base": "free (no force)"},
+           "plant": {"model": "MJCF from the Pinocchio model, free joint, zero gravity",
+                     "timestep_s": 1.0 / sim.rate, "integrator": "RK4"},
+           "metrics": sim.metrics}  # fmt: skip
+    header = ["t", "attitude_error_rad", "ee_error_m", "h_x", "h_y", "h_z", "l_x", "l_y", "l_z",
+              *(f"q_{i}" for i in range(rep.q.shape[1]))]  # fmt: skip
+    table = np.column_stack([rep.t, rep.attitude_error, rep.ee_error, rep.momentum, rep.q])
+    lines = [",".join(header)] + [",".join(repr(float(v)) for v in row) for row in table]
+    with staged_folder(out, "simulation", protect=(source / "result.json",)) as stage:
+        (stage / "simulation.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
+        (stage / "simulation.json").write_text(json.dumps(jsonable(doc), indent=2),
+                                               encoding="utf-8")  # fmt: skip
+        stage.chmod(0o755)
+        for path in stage.iterdir():
+            path.chmod(0o644)
+    return out
+
+
+def floating_summary_lines(sim: FloatingSimulation) -> list[str]:
+    """What ``ikopt simulate`` prints for a spacecraft."""
+    m = sim.metrics
+    return [
+        f"{sim.problem_name}: optimum {sim.optimum} replayed in MuJoCo (free base, joints "
+        f"servoed) at {sim.rate:g} Hz over {m['duration_s']:.6g} s",
+        f"  base attitude     error max {m['base_attitude_rad']['max']:.3g} rad, final "
+        f"{m['base_attitude_rad']['final']:.3g} rad",
+        f"  end effector      error max {m['end_effector_m']['max']:.3g} m, final "
+        f"{m['end_effector_m']['final']:.3g} m",
+        f"  momentum drift    linear {m['momentum_drift']['linear_Ns']:.3g} N s, angular "
+        f"{m['momentum_drift']['angular_Nms']:.3g} N m s",
+    ]
