@@ -103,3 +103,20 @@ def test_ibgkp_floating_plans_with_a_nonzero_momentum():
     r = FloatingIbgkpPlanner(FloatingIbgkpSettings(intervals=5, seeds=("lmke",))).solve(p)
     assert r.status is Status.SUCCESS, r.message
     check_momentum_and_tracking(r, 1e-8)
+
+
+def test_mujoco_replay_of_a_drifting_plan():
+    """LMKE's plan on the drifting spacecraft with wheels (attitude held) replayed in MuJoCo from
+    the plan's start velocity: base attitude within 1e-4 rad and hand within 1e-4 m of the plan,
+    MuJoCo's momentum constant to 1e-9 relative (and nonzero: the drift is simulated)."""
+    pytest.importorskip("mujoco")
+    from ikopt.simulation.floating import replay_floating
+
+    r = LocalPlanner(LocalSettings(method="lmke", hold_attitude=True, dt=0.001)).plan(
+        drifting_problem(True))
+    traj = r.trajectory
+    rep = replay_floating(r.problem.robot, traj.t, traj.q, timestep=1e-3, v0=traj.qd[0])
+    assert rep.attitude_error.max() < 1e-4 and rep.ee_error.max() < 1e-4
+    h0 = np.linalg.norm(rep.momentum[0])
+    assert h0 > 1.0  # [N s, N m s] about H0's size
+    assert np.max(np.abs(rep.momentum - rep.momentum[0])) < 1e-9 * h0

@@ -59,10 +59,13 @@ def _system_momentum(mujoco, mjmodel, data) -> np.ndarray:
 
 
 def replay_floating(robot, t_plan: np.ndarray, q_plan: np.ndarray, timestep: float = 1e-3,
-                    kp: float = 400.0, kd: float = 40.0) -> FloatingReplay:  # fmt: skip
+                    kp: float = 400.0, kd: float = 40.0,
+                    v0: np.ndarray | None = None) -> FloatingReplay:  # fmt: skip
     """Replay the plan ``q_plan`` (K, nq) at times ``t_plan`` (K,) [s] of the spacecraft
     ``robot`` (a free-flyer base, :mod:`ikopt.model.spacecraft`) in MuJoCo at ``timestep`` [s]
-    with the servo gains ``kp`` [1/s^2] and ``kd`` [1/s]; the plan starts at rest."""
+    with the servo gains ``kp`` [1/s^2] and ``kd`` [1/s]; the plan starts at rest, or at the
+    velocity ``v0`` (nv, Pinocchio's: base linear and angular in the base frame [m/s, rad/s],
+    joints [rad/s]; a spacecraft with a nonzero momentum starts moving)."""
     model = robot.model
     if not (model.njoints > 1 and model.joints[1].shortname() == "JointModelFreeFlyer"):
         raise ModelError(f"robot {robot.name}: replay_floating needs a free-flyer base")
@@ -72,13 +75,19 @@ def replay_floating(robot, t_plan: np.ndarray, q_plan: np.ndarray, timestep: flo
     act_q = np.array([model.joints[j].idx_q for j in range(2, model.njoints)])
     act_v = np.array([mjmodel.joint(model.names[j]).dofadr[0] for j in range(2, model.njoints)])
     act_p = np.array([mjmodel.joint(model.names[j]).qposadr[0] for j in range(2, model.njoints)])
+    v0 = np.zeros(model.nv) if v0 is None else np.asarray(v0, dtype=float)
+    act_pv = np.array([model.joints[j].idx_v for j in range(2, model.njoints)])
     spline = CubicSpline(t_plan, q_plan[:, act_q], axis=0,
-                         bc_type=((1, np.zeros(len(act_q))), "not-a-knot"))  # fmt: skip
+                         bc_type=((1, v0[act_pv]), "not-a-knot"))  # fmt: skip
     q0 = q_plan[0]
     data.qpos[:3] = q0[:3]
     data.qpos[3:7] = (q0[6], q0[3], q0[4], q0[5])
     data.qpos[act_p] = q0[act_q]
     data.qvel[:] = 0.0
+    # MuJoCo's free joint: linear velocity in the world frame, angular in the body frame
+    data.qvel[:3] = pin.XYZQUATToSE3(q0[:7]).rotation @ v0[:3]
+    data.qvel[3:6] = v0[3:6]
+    data.qvel[act_v] = v0[act_pv]
     base = np.arange(6)
     steps = round(t_plan[-1] / timestep)
     node_steps = {round(t / timestep): k for k, t in enumerate(t_plan)}
@@ -142,18 +151,13 @@ def simulate_floating(folder, optimum: int, rate: float) -> FloatingSimulation:
     """Replay optimum ``optimum`` (1 = the best) of ``folder`` (a rebuilt
     :class:`~ikopt.results.folder.ResultFolder` of a spacecraft) with :func:`replay_floating`."""
     from ikopt.errors import ConfigError
-    from ikopt.model.floating import conserved_momentum
 
     if not 1 <= optimum <= len(folder.trajectories):
         raise ConfigError(str(folder.path), "--optimum", optimum,
                           f"the result holds {len(folder.trajectories)} optima")  # fmt: skip
     robot = folder.problem.robot
-    if np.any(conserved_momentum(robot)):
-        raise ConfigError(str(folder.path), "robot.floating_base.momentum",
-                          conserved_momentum(robot).tolist(), "the MuJoCo replay starts the "
-                          "spacecraft at rest (zero momentum only)")  # fmt: skip
     traj = folder.trajectories[optimum - 1]
-    rep = replay_floating(robot, traj.t, traj.q, timestep=1.0 / rate)
+    rep = replay_floating(robot, traj.t, traj.q, timestep=1.0 / rate, v0=traj.qd[0])
     drift = rep.momentum - rep.momentum[0]
     metrics = {
         "duration_s": float(traj.t[-1]),
