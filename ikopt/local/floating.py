@@ -60,7 +60,7 @@ from ikopt.local.engine import (
 from ikopt.local.indices import kinematic_indices
 from ikopt.local.methods import LMKE, LSE, LSV, Level, LocalMethod
 from ikopt.local.terms import Terms
-from ikopt.model.floating import FloatingFunctions, build_floating_functions
+from ikopt.model.floating import FloatingFunctions, build_floating_functions, conserved_momentum
 from ikopt.model.robot import Robot
 from ikopt.task.base import Task, common_task
 
@@ -225,6 +225,7 @@ class _Scheme:
         self.model = robot.model
         self.friction = robot.friction[split.actuated] if settings.friction else np.zeros(self.na)
         self.ev = _Evaluator(fns, settings.threads)
+        self.drifting = bool(np.any(conserved_momentum(robot)))  # else b = c = 0
         self.ref, self.ref_start = None, 0
 
     def integrate(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
@@ -252,10 +253,13 @@ class _Scheme:
         """Node k of the batch trajectories ``rows`` at configurations q [m, rad]: geometry,
         A = [J*; W] and, unless given, the actuated velocities u [rad/s] resolved at q."""
         x, Jstar, W, G, H, R = self.ev.geom(q)
-        b, c = self.ev.drift(q)
         W = W.reshape(len(q), self.r_all, self.na)[:, : self.r_att]
         A = np.concatenate([Jstar, W], axis=1)
-        c = c[:, : A.shape[1]]  # the task rows and the attitude rows the method holds
+        if self.drifting:  # the task rows and the attitude rows the method holds
+            b, c = self.ev.drift(q)
+            c = c[:, : A.shape[1]]
+        else:
+            b, c = np.zeros((len(q), self.base.size)), np.zeros((len(q), A.shape[1]))
         G = G.reshape(len(q), self.base.size, self.na)
         if u is None:  # velocity level (or the LSE start): resolve u at q_k
             u = self._resolve_velocity(k, q, x, A, H, R, rows, c)
