@@ -327,7 +327,7 @@ def test_final_optima_are_below_their_coarse_level_parents(case):
     objective, 1e-9 relative), the parent interpolated onto the final grid as IBGKP's warm start
     and evaluated by Pinocchio on the same problem; each final optimum has a parent."""
     from ikopt.evaluation import JointTrajectory, evaluate
-    from ikopt.planners.ibgkp import interpolate
+    from ikopt.transcription.spline import interpolate
 
     cfg, res = solved(case)
     problem = cfg.problem

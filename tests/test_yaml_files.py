@@ -51,7 +51,8 @@ def test_file_loads_and_starts_on_its_path(path):
         return
     # run and Pareto configs name one problem; a campaign names many (check its first)
     problems = getattr(loaded, "problems", None)
-    problem = problems[0] if problems else getattr(loaded, "problem", loaded)
+    context = getattr(loaded, "context", None)  # an energy/cycle-time front: its problem
+    problem = problems[0] if problems else getattr(context or loaded, "problem", loaded)
     robot, task = problem.robot, problem.task
     assert problem.seed_configuration is not None
     assert problem.seed_configuration.shape == (robot.nq,)

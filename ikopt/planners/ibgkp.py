@@ -61,7 +61,7 @@ from ikopt.planners.sizes import (
 from ikopt.problem.problem import InitialKind, Problem
 from ikopt.settings import Settings, field, non_negative, positive
 from ikopt.transcription.nlp import IpoptOptions, SolveOutcome, Transcription
-from ikopt.transcription.spline import cubic_spline
+from ikopt.transcription.spline import interpolate
 from ikopt.transcription.timed import TimedTranscription
 
 
@@ -237,15 +237,6 @@ def solve_many(
         if progress is not None:
             progress(1 + len(solved), total)
     return out + [solved[k] for k in rest]
-
-
-def interpolate(Q: np.ndarray, t_from: np.ndarray, t_to: np.ndarray, cyclic: bool) -> np.ndarray:
-    """Cubic-spline interpolation of joint positions (nodes, nq) onto a new grid (not-a-knot
-    ends, periodic for cyclic problems: :func:`ikopt.transcription.spline.cubic_spline`)."""
-    if cyclic:
-        Q = Q.copy()
-        Q[-1] = Q[0]
-    return cubic_spline(t_from, Q, t_to, periodic=cyclic)
 
 
 def cluster(

@@ -127,7 +127,7 @@ def minimum_time(
         problem.fail("initial.kind", "cyclic", "minimum time along a frozen joint path needs a "
                      "path with two ends (redundancy: free times a closed one)")  # fmt: skip
     if cyclic:  # no frozen warm start: the start itself, on the grid at the task's law
-        from ikopt.planners.ibgkp import interpolate  # (ibgkp imports this module)
+        from ikopt.transcription.spline import interpolate
 
         frozen, elapsed, iterations = None, 0.0, 0
         timed = TimedTranscription(problem, n, options=options, timing=timing)

@@ -30,13 +30,14 @@ import numpy as np
 from ikopt.errors import IkoptError
 from ikopt.evaluation import CONTINUITY_TOLERANCE, JointTrajectory, evaluate
 from ikopt.planners.base import Planner, Result, Status
-from ikopt.planners.ibgkp import interpolate, outcome_status
+from ikopt.planners.ibgkp import outcome_status
 from ikopt.planners.minimum_time import as_outcome, frozen_solve
 from ikopt.planners.replay import read_trajectory
 from ikopt.planners.sizes import MAX_NLP_NODES, MAX_NLP_VARIABLES, check_count
 from ikopt.problem.problem import InitialKind, Problem
 from ikopt.settings import Settings, field, positive
 from ikopt.transcription.nlp import IpoptOptions, Transcription
+from ikopt.transcription.spline import interpolate
 from ikopt.transcription.timed import TimedTranscription
 
 

@@ -68,3 +68,12 @@ def cubic_spline(t_from: np.ndarray, Y: np.ndarray, t_to: np.ndarray, periodic: 
     y0, y1, m0, m1 = Y[i], Y[i + 1], M[i], M[i + 1]
     b = (y1 - y0) / h - h * (2 * m0 + m1) / 6
     return y0 + b * s + m0 / 2 * s**2 + (m1 - m0) / (6 * h) * s**3
+
+
+def interpolate(Q: np.ndarray, t_from: np.ndarray, t_to: np.ndarray, cyclic: bool) -> np.ndarray:
+    """Cubic-spline interpolation of joint positions (nodes, nq) onto a new grid (not-a-knot
+    ends, periodic for cyclic problems: :func:`cubic_spline`)."""
+    if cyclic:
+        Q = Q.copy()
+        Q[-1] = Q[0]
+    return cubic_spline(t_from, Q, t_to, periodic=cyclic)
