@@ -315,6 +315,28 @@ def wait_for(condition, proc: subprocess.Popen, what: str) -> None:
         time.sleep(0.05)
 
 
+def interrupt_when_ready(hold: str, flag: Path, argv: list, cwd: Path, what: str, sig,
+                         check=lambda: None) -> tuple[int, str]:
+    """``ikopt ARGV`` run under the hold script ``hold`` (it writes ``flag`` at the moment to
+    interrupt, then waits), ``check()`` once the flag is there, then ``sig`` sent: the exit
+    status and the standard error."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(
+        [sys.executable, "-c", hold, str(flag), *argv], cwd=cwd, env=env,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=default_signals,
+    )  # fmt: skip
+    try:
+        wait_for(flag.exists, proc, what)
+        check()
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=DEADLINE_S)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return proc.returncode, err.decode()
+
+
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP], ids=["SIGTERM", "SIGHUP"])
 def test_a_signal_mid_write_keeps_the_old_result(tmp_path, config, sig):
     """SIGTERM (or SIGHUP) while the result is being written: exit 128 + the signal's number,
@@ -323,24 +345,16 @@ def test_a_signal_mid_write_keeps_the_old_result(tmp_path, config, sig):
     assert run(out, config) == 0
     before = tree(tmp_path / "results")
     flag = tmp_path / "staging.txt"
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen(
-        [sys.executable, "-c", HOLD, str(flag), "run", str(config), "--out", str(out)],
-        cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-        preexec_fn=default_signals,
-    )  # fmt: skip
-    try:
-        wait_for(flag.exists, proc, "the staging folder")
+
+    def staged():
         staging = Path(flag.read_text())
         assert staging.is_dir() and staging.parent == out.parent
-        proc.send_signal(sig)
-        _, err = proc.communicate(timeout=DEADLINE_S)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 128 + sig, err.decode()
-    lines = messages(err.decode())
+
+    status, err = interrupt_when_ready(HOLD, flag, ["run", str(config), "--out", str(out)],
+                                       tmp_path, "the staging folder", sig, staged)  # fmt: skip
+    staging = Path(flag.read_text())
+    assert status == 128 + sig, err
+    lines = messages(err)
     assert lines == [f"ikopt: interrupted ({signal.Signals(sig).name}): no output replaced, "
                      "the staging folder removed"]  # fmt: skip
     assert tree(tmp_path / "results") == before
@@ -672,22 +686,10 @@ def test_a_signal_while_the_command_starts_is_one_line(tmp_path, config, sig):
     signal with one line (not a silent 143 nor a KeyboardInterrupt traceback), nothing made."""
     flag = tmp_path / "importing"
     out = tmp_path / "res"
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen(
-        [sys.executable, "-c", HOLD_IMPORT, str(flag), "run", str(config), "--out", str(out)],
-        cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-        preexec_fn=default_signals,
-    )  # fmt: skip
-    try:
-        wait_for(flag.exists, proc, "the import of the command")
-        proc.send_signal(sig)
-        _, err = proc.communicate(timeout=DEADLINE_S)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 128 + sig, err.decode()
-    assert err.decode().splitlines() == [f"ikopt: interrupted ({signal.Signals(sig).name})"]
+    status, err = interrupt_when_ready(HOLD_IMPORT, flag, ["run", str(config), "--out", str(out)],
+                                       tmp_path, "the import of the command", sig)  # fmt: skip
+    assert status == 128 + sig, err
+    assert err.splitlines() == [f"ikopt: interrupted ({signal.Signals(sig).name})"]
     assert not out.exists()
 
 

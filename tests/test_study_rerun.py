@@ -6,12 +6,9 @@ the earlier output byte-identical (SHA-256 of every file before and after) and n
 
 from __future__ import annotations
 
-import os
 import pickle
 import shutil
 import signal
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -22,13 +19,10 @@ from ikopt.cli import main
 from ikopt.execution import RecordStore
 from tests.helpers import PROBLEMS
 from tests.test_output_safety import (
-    DEADLINE_S,
-    ROOT,
     WORKSPACE,
-    default_signals,
+    interrupt_when_ready,
     messages,
     tree,
-    wait_for,
 )
 
 #: The smallest study of each kind (a few tasks each, seconds on one process, no figures).
@@ -184,24 +178,16 @@ def test_a_signal_mid_rerun_leaves_the_earlier_study_byte_identical(tmp_path, ca
     capsys.readouterr()
     before = tree(out.parent)
     flag = tmp_path / "record.txt"
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen(
-        [sys.executable, "-c", HOLD_RECORD, str(flag), "workspace", str(cfg), "--out", str(out)],
-        cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-        preexec_fn=default_signals,
-    )  # fmt: skip
-    try:
-        wait_for(flag.exists, proc, "the first task record")
+
+    def staged():
         record = Path(flag.read_text())
         assert record.is_file() and out not in record.parents  # staged, not in the old study
-        proc.send_signal(sig)
-        _, err = proc.communicate(timeout=DEADLINE_S)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 128 + sig, err.decode()
-    assert messages(err.decode()) == [f"ikopt: interrupted ({signal.Signals(sig).name}): no "
+
+    status, err = interrupt_when_ready(HOLD_RECORD, flag, ["workspace", str(cfg), "--out", str(out)],
+                                       tmp_path, "the first task record", sig, staged)  # fmt: skip
+    record = Path(flag.read_text())
+    assert status == 128 + sig, err
+    assert messages(err) == [f"ikopt: interrupted ({signal.Signals(sig).name}): no "
                                       "output replaced, the staging folder removed"]  # fmt: skip
     assert tree(out.parent) == before
     assert not record.exists()
