@@ -139,20 +139,8 @@ def _parser() -> argparse.ArgumentParser:
     par.add_argument("--no-figures", action="store_true", help="skip the figures")
     par.add_argument("--progress", action="store_true", help=PROGRESS_HELP)
     _execution_arguments(par)
-    fr = sub.add_parser("front", help="trace the energy against cycle-time front (free timing)")
-    fr.add_argument("config", type=Path, metavar="CONFIG", help=CONFIG_HELP)
-    fr.add_argument("--out", type=Path, default=None, help="result folder (overrides the config)")
-    _overwrite_argument(fr)
-    fr.add_argument("--no-figures", action="store_true", help="skip the figures")
-    fr.add_argument("--progress", action="store_true", help=PROGRESS_HELP)
-    _execution_arguments(fr)
-    cam = sub.add_parser("campaign", help="run local methods over a problem set (chapter 6)")
-    cam.add_argument("config", type=Path, metavar="CONFIG", help=CONFIG_HELP)
-    cam.add_argument("--out", type=Path, default=None, help="result folder (overrides the config)")
-    _overwrite_argument(cam)
-    cam.add_argument("--no-figures", action="store_true", help="skip the figures")
-    cam.add_argument("--progress", action="store_true", help=PROGRESS_HELP)
-    _execution_arguments(cam)
+    _study_parser(sub, "front", "trace the energy against cycle-time front (free timing)")
+    _study_parser(sub, "campaign", "run local methods over a problem set (chapter 6)")
     ws = sub.add_parser(
         "workspace", help="straight-path workspace study and index statistics (chapter 5)"
     )
@@ -234,6 +222,19 @@ def cmd_examples(args) -> int:
         print(f"{name:<{width}}  {shipped.example_summary(name)}")
     print("copy one with: ikopt examples copy NAME [DIR]")
     return EXIT_SUCCESS
+
+
+def _study_parser(sub, name: str, help_: str) -> argparse.ArgumentParser:
+    """The subcommand ``name`` of a study with no options of its own: CONFIG, ``--out``,
+    ``--overwrite``, ``--no-figures``, ``--progress`` and the execution arguments."""
+    par = sub.add_parser(name, help=help_)
+    par.add_argument("config", type=Path, metavar="CONFIG", help=CONFIG_HELP)
+    par.add_argument("--out", type=Path, default=None, help="result folder (overrides the config)")
+    _overwrite_argument(par)
+    par.add_argument("--no-figures", action="store_true", help="skip the figures")
+    par.add_argument("--progress", action="store_true", help=PROGRESS_HELP)
+    _execution_arguments(par)
+    return par
 
 
 def _overwrite_argument(parser: argparse.ArgumentParser) -> None:
