@@ -89,3 +89,24 @@ def test_an_atomic_write_has_the_permissions_of_a_plain_write(tmp_path):
     atomic_write(tmp_path / "atomic.txt", b"x", durable=True)
     modes = [stat.S_IMODE(os.stat(p).st_mode) for p in (plain, tmp_path / "atomic.txt")]
     assert modes[1] == modes[0]
+
+
+@pytest.mark.parametrize("mask", [0o022, 0o077])
+def test_a_staged_folder_has_the_permissions_of_a_plain_mkdir(tmp_path, mask):
+    """An output folder swapped in whole (a run, an export, a simulation) has the mode a plain
+    ``mkdir`` and ``open`` would give its folder and files under the user's umask: readable by
+    others under 022, private under 077 (not mkdtemp's private 0700, nor a fixed 0755)."""
+    import os
+    import stat
+
+    old = os.umask(mask)
+    try:
+        with staged_folder(tmp_path / "out", "run") as stage:
+            (stage / "a.txt").write_text("x", encoding="utf-8")
+        (tmp_path / "plain").mkdir()
+        (tmp_path / "plain" / "a.txt").write_text("x", encoding="utf-8")
+    finally:
+        os.umask(old)
+    modes = [stat.S_IMODE(os.stat(tmp_path / d / n).st_mode)
+             for d in ("out", "plain") for n in ("", "a.txt", )]  # fmt: skip
+    assert modes[:2] == modes[2:] == [0o777 & ~mask, 0o666 & ~mask]

@@ -102,9 +102,6 @@ def write_simulation(sim: Simulation, out_dir: str | Path | None = None,
             figure(sim, stage / "simulation.png")
         (stage / MARKER).write_text(json.dumps(jsonable(document(sim)), indent=2),
                                     encoding="utf-8")  # fmt: skip
-        stage.chmod(0o755)
-        for path in stage.iterdir():
-            path.chmod(0o644)
     return out
 
 

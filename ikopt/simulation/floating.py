@@ -197,9 +197,6 @@ def write_floating_simulation(sim: FloatingSimulation, out_dir=None) -> Path:
         (stage / "simulation.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
         (stage / "simulation.json").write_text(json.dumps(jsonable(doc), indent=2),
                                                encoding="utf-8")  # fmt: skip
-        stage.chmod(0o755)
-        for path in stage.iterdir():
-            path.chmod(0o644)
     return out
 
 
