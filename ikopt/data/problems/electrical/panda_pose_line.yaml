@@ -19,7 +19,7 @@ robot:
       regeneration: 0.0           # [-] braking energy not recovered
       max_current: 10.0           # [A] illustrative
       max_voltage: 48.0           # [V] illustrative supply
-      source: "illustrative (issue 16), not a Franka datasheet"
+      source: "illustrative (chosen for the electrical-energy study), not a Franka datasheet"
     - *big
     - *big
     - *big
@@ -34,7 +34,7 @@ robot:
       regeneration: 0.0           # [-]
       max_current: 3.0            # [A] illustrative
       max_voltage: 48.0           # [V] illustrative
-      source: "illustrative (issue 16), not a Franka datasheet"
+      source: "illustrative (chosen for the electrical-energy study), not a Franka datasheet"
     - *small
     - *small
 task:

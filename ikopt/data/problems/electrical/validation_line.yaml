@@ -18,7 +18,7 @@ robot:
     regeneration: 0.0            # [-] braking energy not recovered (clipped at zero)
     max_current: 2.0             # [A] illustrative rated current
     max_voltage: 24.0            # [V] illustrative supply
-    source: "illustrative (issue 16), not a datasheet"
+    source: "illustrative (chosen for the electrical-energy study), not a datasheet"
 task:
   kind: line
   start: [0.4678, 0]             # [m]
