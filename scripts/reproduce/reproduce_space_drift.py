@@ -113,8 +113,8 @@ def main() -> None:
         f"Command: `python -m scripts.reproduce.reproduce_space_drift --write` — commit "
         f"{commit()}, {machine()}; {wall:.0f} s wall.",
         "",
-        "The spacecraft of the section above (without and with the three wheels) on its 0.2 m "
-        f"line, drifting: h_0 = ({h0}) [N s, N m s] (linear, angular about the inertial "
+        "The spacecraft of \"Every method on the spacecraft with an arm\" (without and with "
+        f"the three wheels) on its 0.2 m line, drifting: h_0 = ({h0}) [N s, N m s] (linear, angular about the inertial "
         "origin; illustrative, stated in the problems' files). Local methods at dt = 0.001 s, "
         "the attitude free or held; ibgkp_floating on N = "
         f"{args.intervals} intervals, attitude free or within {LIMIT:g} rad of its start at "
@@ -122,7 +122,8 @@ def main() -> None:
         "plan's own grid), which includes the drift's own: "
         f"{drift_energy(p):.5f} J s with the arm and wheels still. Gap: (local - global) / "
         "global against the free-attitude global optimum of the same problem. Momentum error: "
-        "max over the nodes of |h - h_0| / |h_0|, h Pinocchio's centroidal momentum of the plan.",
+        "max over the nodes of |h - h_0| / |h_0|, h Pinocchio's centroidal momentum of the plan "
+        "(a failed run's row describes the trajectory the planner returns, not a plan).",
         "",
         *table(rows),
     ])  # fmt: skip
