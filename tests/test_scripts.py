@@ -9,6 +9,7 @@ private name; no function is over 60 lines."""
 from __future__ import annotations
 
 import ast
+import runpy
 import subprocess
 import sys
 
@@ -34,18 +35,35 @@ def test_every_script_is_in_a_purpose_folder():
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: str(p.relative_to(ROOT / "scripts")))
-def test_script_help(script):
+def test_script_help(script, monkeypatch, capsys):
     """``python -m scripts.GROUP.NAME --help`` exits 0, prints its usage and writes nothing
     into the repository's top folder (a script that took ``--help`` for its output folder
-    once wrote a whole audit into ``./--help``)."""
+    once wrote a whole audit into ``./--help``). Run in this process as ``python -m`` runs it
+    (``runpy``: the module as ``__main__``, from the repository root): what is checked is the
+    script's imports and argument parser, not the interpreter's start, which
+    ``test_script_help_as_a_process`` checks (a fresh process per script paid 1-8 s of imports
+    on a loaded machine; at their top level the scripts only import and define, see
+    ``test_scripts_do_their_work_under_the_main_guard``, so nothing is left behind here)."""
     before = set(ROOT.iterdir())
+    monkeypatch.chdir(ROOT)
+    monkeypatch.setattr(sys, "argv", [str(script), "--help"])
+    with pytest.raises(SystemExit) as done:
+        runpy.run_module(_module(script), run_name="__main__", alter_sys=True)
+    out = capsys.readouterr()
+    assert done.value.code == 0, out.err
+    assert "usage:" in out.out
+    assert set(ROOT.iterdir()) <= before, sorted(p.name for p in set(ROOT.iterdir()) - before)
+
+
+def test_script_help_as_a_process():
+    """One script's ``--help`` as a fresh ``python -m`` process from the repository root
+    (the form every script's usage line gives): it exits 0 with its usage."""
     done = subprocess.run(
-        [sys.executable, "-m", _module(script), "--help"], capture_output=True, text=True,
-        cwd=ROOT, timeout=120,
+        [sys.executable, "-m", "scripts.bench.bench_startup", "--help"], capture_output=True,
+        text=True, cwd=ROOT, timeout=120,
     )  # fmt: skip
     assert done.returncode == 0, done.stderr
     assert "usage:" in done.stdout
-    assert set(ROOT.iterdir()) <= before, sorted(p.name for p in set(ROOT.iterdir()) - before)
 
 
 def _private(name: str) -> bool:
