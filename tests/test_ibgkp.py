@@ -36,6 +36,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import itertools
+from unittest import mock
 
 import numpy as np
 import pinocchio as pin
@@ -71,13 +72,35 @@ def config_path(case: str):
     return CONFIGS / "global" / f"{name}.yaml"
 
 
+#: (case, seed) -> how many final-level NLP solves (``Transcription.solve`` on the final grid)
+#: its run in ``solved`` made
+FINAL_SOLVES: dict[tuple[str, int | None], int] = {}
+
+
+def solve_counted(planner, problem, final: int):
+    """``planner.solve(problem)`` and how many of its NLP solves were on the ``final``-interval
+    grid (``Transcription.solve`` wrapped for the call)."""
+    solve, count = Transcription.solve, [0]
+
+    def counted(trans, *args, **kwargs):
+        count[0] += trans.intervals == final
+        return solve(trans, *args, **kwargs)
+
+    with mock.patch.object(Transcription, "solve", counted):
+        return planner.solve(problem), count[0]
+
+
 @functools.cache
 def solved(case: str, seed: int | None = None):
     """(run config, IBGKP result) of a case with the config's settings (reduced for the default
-    Panda run, ``REDUCED``), solved once per session."""
+    Panda run, ``REDUCED``), solved once per session; its final-level solves in
+    ``FINAL_SOLVES``."""
     cfg = load_run(config_path(case), seed=seed)
     settings = dataclasses.replace(cfg.settings, **REDUCED.get(case, {}))
-    return cfg, make_planner(cfg.planner, settings, seed=cfg.seed).solve(cfg.problem)
+    final = settings.level_intervals(cfg.problem.task.duration)[-1]
+    planner = make_planner(cfg.planner, settings, seed=cfg.seed)
+    res, FINAL_SOLVES[case, seed] = solve_counted(planner, cfg.problem, final)
+    return cfg, res
 
 
 @functools.cache
@@ -388,24 +411,21 @@ def test_dense_reference_direct_finds_nothing_lower_on_1a():
     assert res.details["optima"][0]["objective"] <= dense_best * (1 + DENSE_RTOL)
 
 
-def test_stop_repeated_solves_fewer_and_keeps_case_2c_optima(monkeypatch):
+def test_stop_repeated_solves_fewer_and_keeps_case_2c_optima():
     """stop_repeated on case 2c (two of its chains reach one point): fewer final-level solves
-    than following every chain, the same optima (count, objectives within 1e-9 relative)."""
-    cfg = load_run(config_path("2c"))
+    than following every chain, the same optima (count, objectives within 1e-9 relative). The
+    run following every chain is the config's own (stop_repeated off by default), solved once
+    for the module by ``solved``."""
+    cfg, follow = solved("2c")
+    assert not cfg.settings.stop_repeated
     final = cfg.settings.level_intervals(cfg.problem.task.duration)[-1]
-    solve, counts = Transcription.solve, []
-
-    def counted(trans, *args, **kwargs):
-        counts[-1] += trans.intervals == final
-        return solve(trans, *args, **kwargs)
-
-    monkeypatch.setattr(Transcription, "solve", counted)
-    objectives = []
-    for stop in (False, True):
-        counts.append(0)
-        settings = dataclasses.replace(cfg.settings, stop_repeated=stop)
-        res = make_planner(cfg.planner, settings, seed=cfg.seed).solve(cfg.problem)
-        objectives.append(np.array([o["objective"] for o in res.details["optima"]]))
+    settings = dataclasses.replace(cfg.settings, stop_repeated=True)
+    planner = make_planner(cfg.planner, settings, seed=cfg.seed)
+    stop, stop_solves = solve_counted(planner, cfg.problem, final)
+    counts = [FINAL_SOLVES["2c", None], stop_solves]
+    objectives = [
+        np.array([o["objective"] for o in res.details["optima"]]) for res in (follow, stop)
+    ]
     assert counts[1] < counts[0], counts
     assert len(objectives[1]) == len(objectives[0])
     np.testing.assert_allclose(objectives[1], objectives[0], rtol=1e-9)
