@@ -85,19 +85,16 @@ def test_wheels_take_the_attitude_rows():
     assert np.max(np.abs(free.trajectory.qd[:, w])) == 0.0
 
 
-def test_a_predictive_method_on_a_floating_base_is_one_clear_error():
-    with pytest.raises(ikopt.ConfigError, match="a floating base runs lsv, lmke, lse"):
-        LocalPlanner(LocalSettings(method="pmke")).plan(short_problem(False))
-
-
-def test_ikopt_run_on_a_space_config(tmp_path, capsys):
-    """`ikopt run` on a shipped space config (cut short by a copy with a 0.2 s task) writes its
-    result with the attitude deviation."""
+@pytest.mark.parametrize("method", ["lmke", "pmke"])
+def test_ikopt_run_on_a_space_config(tmp_path, capsys, method):
+    """`ikopt run` on a shipped space config (cut short by a copy with a 0.2 s task; its method
+    and PMKE) writes its result with the attitude deviation."""
     text = (SPACE / "spacecraft_line.yaml").read_text()
     (tmp_path / "p.yaml").write_text(text.replace("duration: 2.0", "duration: 0.2")
                                      .replace("length: 0.2 ", "length: 0.01 "))  # fmt: skip
     cfg = (CONFIGS / "space" / "local_line.yaml").read_text()
-    cfg = cfg.replace("../../problems/space/spacecraft_line.yaml", "p.yaml")
+    cfg = cfg.replace("../../problems/space/spacecraft_line.yaml", "p.yaml").replace(
+        "method: lmke ", f"method: {method} ")
     (tmp_path / "run.yaml").write_text(cfg)
     rc = main(["run", str(tmp_path / "run.yaml"), "--out", str(tmp_path / "out"), "--no-view",
                "--no-figures"])  # fmt: skip
@@ -106,6 +103,7 @@ def test_ikopt_run_on_a_space_config(tmp_path, capsys):
 
     d = json.loads((tmp_path / "out" / "result.json").read_text())
     assert d["status"] == "success" and d["details"]["max_attitude_deviation_rad"] > 0
+    assert d["details"]["method"] == method
 
 
 SHIPPED = [("spacecraft_line", False), ("spacecraft_line_wheels", True),

@@ -208,8 +208,12 @@ class _Scheme:
 
     chunk = 500
 
-    def __init__(self, robot, method, space, fns, tasks, settings, N: int) -> None:
-        """The scheme for ``tasks`` in task space ``space`` over N steps, from ``fns``."""
+    def __init__(self, robot, method, space, fns, tasks, settings, N: int,
+                 prediction=None) -> None:  # fmt: skip
+        """The scheme for ``tasks`` in task space ``space`` over N steps, from ``fns``; with
+        ``prediction`` (a :class:`~ikopt.local.predictive.PredictionSettings`), LSV with
+        PMKE's or PMCI's predicted null-space task over the method's joints
+        (:mod:`ikopt.local.floating_predictive`)."""
         split = fns.split
         self.method, self.level, self.split = method, method.solver.level, split
         self.space, self.tasks, self.settings, self.N = space, tasks, settings, N
@@ -227,6 +231,12 @@ class _Scheme:
         self.ev = _Evaluator(fns, settings.threads)
         self.drifting = bool(np.any(conserved_momentum(robot)))  # else b = c = 0
         self.ref, self.ref_start = None, 0
+        self.secondary = None
+        if prediction is not None:
+            from ikopt.local.floating_predictive import FloatingPredictiveSecondary
+
+            self.secondary = FloatingPredictiveSecondary(robot, tasks, prediction, self.dt, fns,
+                                                         self.cols, method.attitude)  # fmt: skip
 
     def integrate(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """q (+) dt qd on every row [m, rad]: q + dt qd, or Pinocchio's integration on the
@@ -249,9 +259,12 @@ class _Scheme:
             self.ref_start = k
         return self.ref, k - self.ref_start
 
-    def node(self, k: int, q: np.ndarray, u: np.ndarray | None, rows: np.ndarray) -> _Node:
+    def node(self, k: int, q: np.ndarray, u: np.ndarray | None, rows: np.ndarray,
+             u_prev: np.ndarray | None = None) -> _Node:  # fmt: skip
         """Node k of the batch trajectories ``rows`` at configurations q [m, rad]: geometry,
-        A = [J*; W] and, unless given, the actuated velocities u [rad/s] resolved at q."""
+        A = [J*; W] and, unless given, the actuated velocities u [rad/s] resolved at q (from
+        u_prev [rad/s], the velocities that reached q, zero at the start, with a secondary
+        task)."""
         x, Jstar, W, G, H, R = self.ev.geom(q)
         W = W.reshape(len(q), self.r_all, self.na)[:, : self.r_att]
         A = np.concatenate([Jstar, W], axis=1)
@@ -262,14 +275,14 @@ class _Scheme:
             b, c = np.zeros((len(q), self.base.size)), np.zeros((len(q), A.shape[1]))
         G = G.reshape(len(q), self.base.size, self.na)
         if u is None:  # velocity level (or the LSE start): resolve u at q_k
-            u = self._resolve_velocity(k, q, x, A, H, R, rows, c)
+            u = self._resolve_velocity(k, q, x, A, H, R, rows, c, u_prev)
         return _Node(q=q, u=u, x=x, A=A, G=G, H=H, R=R, Jstar=Jstar, b=b, c=c)
 
-    def _resolve_velocity(self, k, q, x, A, H, R, rows, c) -> np.ndarray:
+    def _resolve_velocity(self, k, q, x, A, H, R, rows, c, u_prev=None) -> np.ndarray:
         """Velocity level: u_k [rad/s] from the reference chord (x_ref(t_k+1) (-) x_ref(t_k)) /
         dt + K e (the reference velocity at the last node, and at LSE's start, where the
         minimum-norm solution is taken) and attitude rate K e_att [rad/s], less the momentum's
-        drift c [m/s, rad/s]."""
+        drift c [m/s, rad/s]; plus the secondary task's null-space velocities, if any."""
         diff, dt, gain, level = self.space.difference, self.dt, self.gain, self.level
         (X, Xd, _), j = self.reference(k)
         x_ref = X[j][rows]
@@ -281,8 +294,12 @@ class _Scheme:
         cols = self.cols
         sub = Terms(x=x, J=A[:, :, cols], Jdqd=None, M=H[:, cols][:, :, cols], n=None)
         solver = self.method.solver if level is Level.VELOCITY else LSV()
+        qd0 = None
+        if self.secondary is not None and level is Level.VELOCITY:
+            u_prev = np.zeros((len(q), self.na)) if u_prev is None else u_prev
+            qd0 = self.secondary.velocities(k, k * dt, q, u_prev, rows)
         u = np.zeros((len(q), self.na))
-        u[:, cols] = solver.joint_velocity(sub, w)
+        u[:, cols] = solver.joint_velocity(sub, w, qd0)
         return u
 
     def advance(self, k, cur: _Node, qd_full, dyn, rows, u_prev, ref, j):
@@ -296,7 +313,9 @@ class _Scheme:
         """Velocity level: node k+1 at q_k + dt qd_k with its u resolved there; qdd_m is the
         backward difference of u [rad/s^2] (node 0: the forward one; zero for one node)."""
         dt = self.dt
-        nxt = self.node(k + 1, self.integrate(cur.q, qd_full), None, rows) if k < self.N else None
+        nxt = None
+        if k < self.N:
+            nxt = self.node(k + 1, self.integrate(cur.q, qd_full), None, rows, u_prev=cur.u)
         if k > 0:
             qdd_m = (cur.u - u_prev) / dt
         elif nxt is not None:
@@ -433,18 +452,23 @@ def run_floating_batch(
     settings: EngineSettings | None = None,
     progress=None,
     method: FloatingMethod | None = None,
+    prediction=None,
 ) -> BatchRun:
     """Run the floating method ``method_name`` (or ``method``, one not in the registry) on every
     task from the matching row of ``q0`` (B, nq) [m, rad] at the robot's momentum, holding the base
     attitude of q0 (unless the method leaves it free). ``progress(done, total)`` is called every
-    500 nodes. See the module docstring for the scheme and the logs."""
+    500 nodes. With ``prediction`` (:class:`~ikopt.local.predictive.PredictionSettings`, an
+    LSV method), PMKE or PMCI: the prediction's null-space task (its secondary in
+    ``extra["secondary"]``). See the module docstring for the scheme and the logs."""
     method = method or floating_method(method_name)
     settings = settings or EngineSettings()
     space = common_task(tasks)
     fns = build_floating_functions(robot, space)  # ModelError for a fixed base
     q0, N = _checked_start(robot, method, tasks, q0, settings)
     B, nq = q0.shape
-    scheme = _Scheme(robot, method, space, fns, tasks, settings, N)
+    if prediction is not None and not isinstance(method.solver, LSV):
+        raise ValueError(f"a prediction needs LSV's null space, not {method.solver.name}")
+    scheme = _Scheme(robot, method, space, fns, tasks, settings, N, prediction)
     logged = np.arange(0, N + 1, max(1, settings.log_every))
     logs, series, integrals = empty_logs(B, len(logged), nq, robot.nv, settings.indices)
     extra_series = {s: np.full((B, len(logged)), np.nan) for s in ("constrained_manipulability",
@@ -455,6 +479,8 @@ def run_floating_batch(
         progress(N, N)
     q_log, qd_log, qdd_log, tau_log = logs
     extra = {**extra_series, "method": method.name, "joints": scheme.actuated[scheme.cols]}
+    if scheme.secondary is not None:
+        extra["secondary"] = scheme.secondary
     return BatchRun(
         t=(np.arange(N + 1) * settings.dt)[logged], q=q_log, qd=qd_log, qdd=qdd_log,
         tau=tau_log, series=series, integrals=integrals, fired=record.fired,

@@ -78,7 +78,13 @@ def index_cost(robot: Robot, task: Task, q, a: float, b: float):
     """KI(q) = a w_d(q) + b k(q) (eq. 5-15): thesis dynamic manipulability and condition number
     of the task Jacobian."""
     J, M = task.functions(robot).jacobian(q), robot.symbolic.mass_matrix(q)
-    m = task.dim
+    return configuration_index(J, M, a, b)
+
+
+def configuration_index(J, M, a: float, b: float):
+    """KI = a w_d + b k (eq. 5-15) of a task Jacobian J (m x n) weighted by the inertia M
+    (n x n) [kg m^2], on CasADi SX: the thesis's dynamic manipulability and condition number."""
+    m = J.shape[0]
     JJt = J @ J.T
     Jp = J.T @ ca.inv(JJt) if m <= 3 else J.T @ ca.solve(JJt, ca.SX.eye(m))
     MJp = M @ Jp
@@ -138,24 +144,8 @@ class PredictionNlp:
             np.isfinite(self._vmax).any() or np.isfinite(self.lbx).any()
             or np.isfinite(self.ubx).any()
         )  # fmt: skip
-        q0s, zs, dTs = ca.MX.sym("q0", n), ca.MX.sym("z", n * h), ca.MX.sym("dT")
-        self._keeps = ca.Function("prediction_keeps_limits", [q0s, zs, dTs],
-                                  [self.keeps_limits_graph(q0s, zs, dTs)])  # fmt: skip
-        self.tolerance = 1e-9  # the SQP's tol_pr and tol_du
-        opts = {
-            "qpsol": "qrqp",
-            "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
-            "print_header": False,
-            "print_iteration": False,
-            "print_status": False,
-            "print_time": False,
-            "max_iter": s.max_iter,
-            "tol_pr": self.tolerance,
-            "tol_du": self.tolerance,
-            "hessian_approximation": "exact",
-            "error_on_fail": False,
-            "calc_lam_p": False,  # not used (and not generated into the compiled solve)
-        }
+        self._build_keeps()
+        opts = self.sqp_options()
         if s.hessian == "samples":
             opts["hess_lag"], opts["jac_fg"] = self.sample_hessian(), self.sample_jacobian()
         elif s.hessian != "graph":
@@ -165,6 +155,33 @@ class PredictionNlp:
         self.ascents = 0  # solutions costlier than their guess, replaced by it
         # the solve and its checks as one compiled function (None: no compiler, interpreted)
         self.compiled = CompiledSolve.build(self)
+
+    #: the SQP's tol_pr and tol_du
+    tolerance = 1e-9
+
+    def _build_keeps(self) -> None:
+        """The compiled-once limit check :meth:`_keeps_limits` evaluates."""
+        n, h = self.n, self.h
+        q0s, zs, dTs = ca.MX.sym("q0", n), ca.MX.sym("z", n * h), ca.MX.sym("dT")
+        self._keeps = ca.Function("prediction_keeps_limits", [q0s, zs, dTs],
+                                  [self.keeps_limits_graph(q0s, zs, dTs)])  # fmt: skip
+
+    def sqp_options(self) -> dict:
+        """sqpmethod's options: qrqp, exact Hessian, ``max_iter``, tolerance, quiet."""
+        return {
+            "qpsol": "qrqp",
+            "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+            "print_header": False,
+            "print_iteration": False,
+            "print_status": False,
+            "print_time": False,
+            "max_iter": self.s.max_iter,
+            "tol_pr": self.tolerance,
+            "tol_du": self.tolerance,
+            "hessian_approximation": "exact",
+            "error_on_fail": False,
+            "calc_lam_p": False,  # not used (and not generated into the compiled solve)
+        }
 
     def _sample(self, prev, qi, x_i, dT):
         """Sample i's objective term [J s] and constraint rows (with their bounds) of the
@@ -420,11 +437,11 @@ class PredictiveSecondary:
         self._clock = time.perf_counter
         self.robot, self.tasks, self.s, self.dt = robot, list(tasks), settings, dt
         space = common_task(self.tasks)
-        self.nlp = PredictionNlp(robot, space, settings, scene)
         self.space = space
+        self.nlp = self.prediction_nlp(robot, space, settings, scene)
         self.spline = HermiteSpline(settings.horizon)
         self.interval_steps = max(1, round(settings.interval / dt))
-        B, n = len(self.tasks), robot.nv
+        B, n = len(self.tasks), self.nlp.n
         self.coef = [None] * B
         self.t0 = np.zeros(B)
         self.dT = np.full(B, settings.step)
@@ -435,6 +452,10 @@ class PredictiveSecondary:
         self.failures = 0
         self.frozen = np.zeros(B, dtype=bool)
         self.n = n
+
+    def prediction_nlp(self, robot, space, settings, scene) -> PredictionNlp:
+        """The prediction NLP the updates solve (built once)."""
+        return PredictionNlp(robot, space, settings, scene)
 
     def __call__(self, k, t, q, qd, terms):
         B = q.shape[0]
@@ -488,14 +509,25 @@ class PredictiveSecondary:
         x_ref = self.tasks[b].reference(times).value
         start = self._clock()
         if self.coef[b] is None:
-            seed = np.repeat(q[None], s.horizon, axis=0)
+            guess = self.first_guess(q, x_ref, dT)
         else:  # warm start: the previous prediction's spline at the new sample times
             seed = self.spline.basis_at((times - self.t0[b]) / self.dT[b]) @ self.coef[b]
-        guess = self.onto_path(q, seed, x_ref)
+            guess = self.onto_path(q, seed, x_ref)
         Q, iters, ok = self.nlp.solve(q, x_ref, dT, guess)
         self.update_times.append(self._clock() - start)
         self.iterations.append(iters)
-        self._adopt(b, t, q, qd, qdd, Q if ok and np.all(np.isfinite(Q)) else None, dT)
+        self._adopt(b, t, self.own(q), qd, qdd, Q if ok and np.all(np.isfinite(Q)) else None,
+                    dT)  # fmt: skip
+
+    def first_guess(self, q, x_ref, dT: float) -> np.ndarray:
+        """The first prediction's guess (h, n) [rad]: a pseudoinverse rollout from q [rad] onto
+        the reference samples x_ref (h, m) (:meth:`onto_path` of q held)."""
+        return self.onto_path(q, np.repeat(q[None], self.s.horizon, axis=0), x_ref)
+
+    def own(self, q: np.ndarray) -> np.ndarray:
+        """The predicted coordinates (n) [rad] of the configuration q the updates get (all of
+        them for a fixed base)."""
+        return q
 
     def _adopt(self, b, t, q, qd, qdd, Q, dT) -> None:
         """Trajectory b's new prediction Q (h, n) [rad] made at t [s] with step dT [s]: its

@@ -37,7 +37,7 @@ import numpy as np
 
 from ikopt.evaluation import JointTrajectory, evaluate
 from ikopt.model.floating import base_momentum, momentum_base_velocity
-from ikopt.model.spatial import quaternion_rotation, skew
+from ikopt.model.spatial import base_integrate
 from ikopt.planners.base import Planner, Result, Status
 from ikopt.problem.problem import Problem
 from ikopt.settings import Settings, field, positive
@@ -63,29 +63,6 @@ class FloatingIbgkpSettings(Settings):
     tracking_tolerance: float = field(1e-8, unit="[m or rad]", check=positive,
                                       reason="must be positive",
                                       doc="success: the task tracked within this")  # fmt: skip
-
-
-def base_integrate(base, v, dt):
-    """The free-flyer's pose base (7: position [m], quaternion (x, y, z, w)) moved by the body
-    velocity v (6: linear [m/s], angular [rad/s], base frame) for dt [s]: base exp(dt v) on
-    SE(3), on CasADi SX (Pinocchio's ``integrate``; series below 1e-4 rad per step)."""
-    p, quat = base[:3], base[3:7]
-    R = quaternion_rotation(quat[0], quat[1], quat[2], quat[3])
-    w, u = dt * v[3:6], dt * v[:3]
-    t2 = ca.dot(w, w)
-    small = t2 < 1e-8
-    ts = ca.sqrt(t2 + 1e-30)
-    half_sinc = ca.if_else(small, 0.5 - t2 / 48 + t2 * t2 / 3840, ca.sin(ts / 2) / ts)
-    c1 = ca.if_else(small, 0.5 - t2 / 24 + t2 * t2 / 720, (1 - ca.cos(ts)) / (ts * ts))
-    c2 = ca.if_else(small, 1.0 / 6 - t2 / 120 + t2 * t2 / 5040, (ts - ca.sin(ts)) / (ts**3))
-    W = skew(w)
-    V = ca.DM.eye(3) + c1 * W + c2 * (W @ W)
-    p_new = p + R @ (V @ u)
-    dq_v = half_sinc * w
-    dq_w = ca.if_else(small, 1 - t2 / 8 + t2 * t2 / 384, ca.cos(ts / 2))
-    qv, qw = quat[:3], quat[3]
-    quat_new = ca.vertcat(qw * dq_v + dq_w * qv + ca.cross(qv, dq_v), qw * dq_w - ca.dot(qv, dq_v))
-    return ca.vertcat(p_new, quat_new)
 
 
 def attitude_row(quat0, q, limit: float):

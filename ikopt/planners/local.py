@@ -23,8 +23,9 @@ from ikopt.planners.sizes import MAX_STEPS, check_bytes, check_count, check_grid
 from ikopt.problem.problem import Problem
 from ikopt.settings import Settings, field, non_negative, positive
 
-#: The methods a floating base runs, on the generalised Jacobian (:mod:`ikopt.local.floating`).
-FLOATING_SOLVERS = {"lsv": LSV, "lmke": LMKE, "lse": LSE}
+#: The methods a floating base runs, on the generalised Jacobian (:mod:`ikopt.local.floating`);
+#: PMKE and PMCI are LSV with their prediction (:mod:`ikopt.local.floating_predictive`).
+FLOATING_SOLVERS = {"lsv": LSV, "lmke": LMKE, "lse": LSE, "pmke": LSV, "pmci": LSV}
 
 
 class MethodKind(Enum):
@@ -285,7 +286,8 @@ class LocalPlanner(Planner):
         if robot.floating_base:
             for problem in problems:
                 self._check_floating(problem)
-            run, secondary = self._floating_run(robot, tasks, q0, engine, progress), None
+            run = self._floating_run(robot, tasks, q0, engine, progress)
+            secondary = run.extra.get("secondary")
             elapsed = time.perf_counter() - start
             return [self._result(p, run, b, q0[b], secondary, elapsed)
                     for b, p in enumerate(problems)]  # fmt: skip
@@ -299,7 +301,7 @@ class LocalPlanner(Planner):
     def _floating_run(self, robot, tasks, q0, engine: EngineSettings, progress):
         """The method on the generalised Jacobian J* (eq. 3-26), with the base attitude rows W
         held when ``hold_attitude`` (eq. 5-16; over the reaction wheels too when the robot has
-        them, eq. 5-17)."""
+        them, eq. 5-17); PMKE and PMCI predict over the same Jacobian."""
         from ikopt.local.floating import FloatingMethod, run_floating_batch
         from ikopt.model.floating import floating_split
 
@@ -307,7 +309,8 @@ class LocalPlanner(Planner):
         wheels = s.hold_attitude and floating_split(robot).momentum_only.size > 0
         method = FloatingMethod(s.method, FLOATING_SOLVERS[s.method](), wheels,
                                 "generalised Jacobian", attitude=s.hold_attitude)  # fmt: skip
-        return run_floating_batch(robot, None, tasks, q0, engine, progress, method=method)
+        return run_floating_batch(robot, None, tasks, q0, engine, progress, method=method,
+                                  prediction=s.prediction())  # fmt: skip
 
     def _result(self, problem: Problem, run, b: int, q0, secondary, elapsed: float) -> Result:
         """The :class:`Result` of trajectory ``b`` of a batch run."""
