@@ -1,9 +1,10 @@
 """Beyond the thesis: an arm on a free-floating spacecraft (the Panda on panda_spacecraft): every
 method on the four shipped space problems (a line and a circle of the hand in the inertial
-frame, with and without reaction wheels), the base attitude free or held/limited. Energy is the
+frame, with and without reaction wheels), the base attitude free or held/limited (LSV, LMKE,
+LSE, PMKE and PMCI; the global planner free and limited on every problem). Energy is the
 whole system's kinetic-energy integral [J s] (evaluated by Pinocchio on each plan), the attitude
 disturbance the base's largest rotation from its start [rad]; the global optimum's gap to each
-local method. Writes the ``space`` section of REPRODUCTION.md.
+local method of the same attitude class. Writes the ``space`` section of REPRODUCTION.md.
 
 Usage: python -m scripts.reproduce.reproduce_space [--write] [--intervals N]
 """
@@ -21,7 +22,7 @@ from scripts.report import ROOT, commit, machine, write_section
 
 PROBLEMS = ("spacecraft_line", "spacecraft_line_wheels", "spacecraft_circle",
             "spacecraft_circle_wheels")  # fmt: skip
-LOCAL = ("lsv", "lmke", "lse")
+LOCAL = ("lsv", "lmke", "lse", "pmke", "pmci")
 LIMIT = 1e-3  # [rad] the attitude limit of the global planner's limited runs
 
 
@@ -47,8 +48,7 @@ def main() -> None:
                 r = LocalPlanner(LocalSettings(method=m, hold_attitude=hold, dt=0.001)).plan(p)
                 rows.append(row(name, f"local {m}", "held" if hold else "free", r))
                 print(rows[-1], flush=True)
-        wheels = len(p.robot.wheels) > 0  # without wheels the arm alone would hold it
-        for limit in (np.inf, LIMIT) if wheels else (np.inf,):
+        for limit in (np.inf, LIMIT):  # without wheels the arm alone holds the limit
             s = FloatingIbgkpSettings(intervals=args.intervals, max_attitude_deviation=limit)
             r = FloatingIbgkpPlanner(s).solve(p)
             label = "free" if limit == np.inf else f"<= {limit:g} rad"
@@ -66,18 +66,22 @@ def main() -> None:
         f"{args.intervals} intervals (momentum conserved at every node, the base pose "
         "integrated on SE(3)), attitude free or limited. Energy: the whole system's kinetic-"
         "energy integral (Pinocchio, on each plan's own grid); gap: (local - global) / global "
-        "against the free-attitude global optimum of the same problem. The attitude-limited "
-        "global runs are on the problems with wheels.",
+        "against the global optimum of the same problem and attitude class: a free-attitude "
+        "local method against the free global optimum, a held-attitude one against the "
+        f"global optimum with the attitude within {LIMIT:g} rad (a held attitude keeps that "
+        "limit). PMKE and PMCI with their defaults (Table 6-2: PMKE h = 2, PMCI h = 1, "
+        "dT = 0.1 s, I = 0.05 s, the thesis's KI coefficients).",
         "",
         "| problem | method | attitude | status | energy [J s] | gap | max attitude deviation "
         "[rad] | max tracking error [m] |",
         "| --- | --- | --- | --- | ---: | ---: | ---: | ---: |",
     ]
-    best = {r["problem"]: r["energy"] for r in rows
-            if r["method"] == "ibgkp_floating" and r["attitude"] == "free"}  # fmt: skip
+    best = {(r["problem"], r["attitude"] == "free"): r["energy"] for r in rows
+            if r["method"] == "ibgkp_floating" and r["status"] == "success"}  # fmt: skip
     for r in rows:
-        gap = "" if r["method"] == "ibgkp_floating" else \
-            f"{(r['energy'] - best[r['problem']]) / best[r['problem']]:+.1%}"
+        ref = best.get((r["problem"], r["attitude"] == "free"))
+        gap = "" if r["method"] == "ibgkp_floating" or ref is None else \
+            f"{(r['energy'] - ref) / ref:+.1%}"
         lines.append(f"| {r['problem']} | {r['method']} | {r['attitude']} | {r['status']} | "
                      f"{r['energy']:.5f} | {gap} | {r['deviation']:.3g} | {r['tracking']:.2g} |")
     body = "\n".join(lines)
