@@ -92,3 +92,54 @@ def test_held_prediction_keeps_the_attitude_rows():
 def test_pmke_global_on_a_floating_base_is_one_clear_error():
     with pytest.raises(ikopt.ConfigError, match="a floating base runs lsv, lmke, lse, pmke, pmci"):
         LocalPlanner(LocalSettings(method="pmke_global")).plan(short_problem(False))
+
+
+@pytest.mark.slow
+def test_pmke_with_a_nonzero_momentum():
+    """PMKE on the drifting spacecraft (h_0 nonzero, attitude free): Pinocchio's momentum is h_0
+    at every node to 1e-9 relative, the hand within 1e-3 m, the base drifted."""
+    from tests.test_spacecraft_momentum import check_momentum_and_tracking, drifting_problem
+
+    r = LocalPlanner(LocalSettings(method="pmke", hold_attitude=False, dt=0.001)).plan(
+        drifting_problem(False)
+    )
+    assert r.status is Status.SUCCESS, r.message
+    assert r.details["prediction_updates"]["failures"] == 0
+    check_momentum_and_tracking(r, 1e-3)
+
+
+def test_pmci_with_a_nonzero_momentum():
+    """PMCI on the drifting spacecraft (attitude free): over the nodes it ran (its fast
+    reconfiguration may stop it on a rule), Pinocchio's momentum is h_0 to 1e-9 relative and
+    the hand within 1e-3 m of the task."""
+    from tests.test_spacecraft_momentum import H0, drifting_problem, world_momentum
+
+    r = LocalPlanner(LocalSettings(method="pmci", hold_attitude=False, dt=0.001)).plan(
+        drifting_problem(False)
+    )
+    assert r.details["prediction_updates"]["count"] >= 1
+    problem, traj = r.problem, r.trajectory
+    robot, h0 = problem.robot, np.asarray(H0)
+    assert len(traj.t) > 10
+    h = np.array([world_momentum(robot, q, v) for q, v in zip(traj.q, traj.qd)])
+    assert np.max(np.linalg.norm(h - h0, axis=1)) <= 1e-9 * np.linalg.norm(h0)
+    ee = np.array([robot.frame_placement(q).translation for q in traj.q])
+    ref = problem.task.reference(traj.t).value
+    assert np.max(np.linalg.norm(ee - ref, axis=1)) < 1e-3
+
+
+@pytest.mark.slow
+def test_pmke_spends_no_more_than_lmke_on_the_shipped_line():
+    """On the shipped spacecraft_line (0.2 m in 2 s, attitude free, dt 0.001 s) PMKE's
+    whole-system kinetic-energy integral (Pinocchio's, on the plan) is not above LMKE's (measured
+    0.02804 against 0.02999 J s, REPRODUCTION.md), and it keeps the Pinocchio checks."""
+    from tests.helpers import PROBLEMS
+
+    p = ikopt.load_problem(PROBLEMS / "space" / "spacecraft_line.yaml")
+    energy = {}
+    for method in ("pmke", "lmke"):
+        r = LocalPlanner(LocalSettings(method=method, hold_attitude=False, dt=0.001)).plan(p)
+        assert r.status is Status.SUCCESS, r.message
+        check_motion(r, False)
+        energy[method] = r.evaluation.cost_integrals["kinetic_energy"]
+    assert energy["pmke"] <= energy["lmke"]
