@@ -21,6 +21,7 @@ from ikopt.planners import (
     PLANNERS,
     LocalSettings,
     ReplaySettings,
+    planner_class,
 )
 from ikopt.planners.local_methods import LOCAL_METHODS
 from ikopt.problem.problem import Problem
@@ -60,9 +61,10 @@ def load_run(
         known = ", ".join(sorted(PLANNERS))
         reader.fail("planner.kind", kind, f"unknown planner (known: {known})")
     raw = {k: v for k, v in spec.planner.items() if k != "kind"}
-    settings = read_settings(PLANNERS[kind].settings_class, raw, reader, "planner", path.parent)
-    check_planner(PLANNERS[kind](settings), problem, reader, "planner")
-    executor = _run_executor(spec.executor, kind, settings, reader, scheduler)
+    cls = planner_class(kind, problem)  # ibgkp on a floating base: the floating planner
+    settings = read_settings(cls.settings_class, raw, reader, "planner", path.parent)
+    check_planner(cls(settings), problem, reader, "planner")
+    executor = _run_executor(spec.executor, cls.kind, settings, reader, scheduler)
     out = out_dir or spec.output.dir or Path("results") / path.stem
     return RunConfig(
         source=str(path),

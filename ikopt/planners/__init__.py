@@ -39,12 +39,29 @@ for _cls in (ReplayPlanner, LocalPlanner, IbgkpPlanner, VariationalPlanner, NlpP
     register_planner(_cls)
 
 
-def make_planner(kind: str, settings: Any = None, seed: int = 0, executor=None) -> Planner:
-    """The planner of ``kind`` with its ``settings`` (its settings class's defaults if None);
-    ``executor`` (an :class:`~ikopt.execution.Executor`) runs IBGKP's multi-start."""
+#: Planner kinds that plan a floating-base problem with another class: ``ibgkp`` on a spacecraft
+#: is the floating global planner (:class:`FloatingIbgkpPlanner`, also kind ``ibgkp_floating``).
+FLOATING_KINDS: dict[str, type[Planner]] = {"ibgkp": FloatingIbgkpPlanner}
+
+
+def planner_class(kind: str, problem=None) -> type[Planner]:
+    """The planner class of ``kind`` for ``problem`` (given: a floating-base problem maps
+    ``ibgkp`` to :class:`FloatingIbgkpPlanner`)."""
     if not isinstance(kind, str) or kind not in PLANNERS:
         raise IkoptError(f"planner = {kind!r}: unknown planner (known: {', '.join(PLANNERS)})")
-    cls = PLANNERS[kind]
+    if problem is not None and problem.robot.floating_base and kind in FLOATING_KINDS:
+        return FLOATING_KINDS[kind]
+    return PLANNERS[kind]
+
+
+def make_planner(kind: str, settings: Any = None, seed: int = 0, executor=None) -> Planner:
+    """The planner of ``kind`` with its ``settings`` (its settings class's defaults if None);
+    ``executor`` (an :class:`~ikopt.execution.Executor`) runs IBGKP's multi-start. ``ibgkp``
+    with :class:`FloatingIbgkpSettings` is the floating global planner."""
+    cls = planner_class(kind)
+    floating = FLOATING_KINDS.get(kind)
+    if floating is not None and isinstance(settings, floating.settings_class):
+        cls = floating
     if executor is None:
         return cls(settings, seed=seed)
     if not cls.distributed:
@@ -91,11 +108,11 @@ def plan(
         if settings:
             raise IkoptError("plan: settings given with a planner instance: give one or the other")
         return planner.solve(problem, progress)
-    cls = PLANNERS.get(planner)
-    if cls is None:
+    if not isinstance(planner, str) or planner not in PLANNERS:
         raise IkoptError(
             f"plan: planner = {planner!r}: unknown planner (known: {', '.join(PLANNERS)})"
         )
+    cls = planner_class(planner, problem)  # ibgkp on a floating base: FloatingIbgkpPlanner
     return make_planner(planner, make_settings(cls.settings_class, settings), seed).solve(
         problem, progress
     )
@@ -153,6 +170,7 @@ __all__ = [
     "make_planner",
     "make_settings",
     "plan",
+    "planner_class",
     "register_local_method",
     "register_planner",
 ]

@@ -145,8 +145,8 @@ class Planner(ABC):
                          "time (no ends to start and stop at): use redundancy: free")  # fmt: skip
         if problem.robot.floating_base and not self.floating_base:
             problem.fail("robot", problem.robot.name, f"robot {problem.robot.name} has a floating "
-                         f"base; planner {self.kind} needs a fixed one (the local planner takes "
-                         "a floating base)")  # fmt: skip
+                         f"base; planner {self.kind} needs a fixed one (the local planner and "
+                         "the planner kind ibgkp, FloatingIbgkpPlanner, take a floating base)")  # fmt: skip
         self.check(problem)
 
     def solve(self, problem: Problem, progress=None) -> Result:
