@@ -56,3 +56,42 @@ def test_simulate_refuses_fixed_base_options_on_a_spacecraft(short_result, capsy
     assert main(["simulate", str(short_result), "--contacts"]) == 2
     err = capsys.readouterr().err
     assert "--contacts" in err and len(err.strip().splitlines()) == 1
+
+
+def test_python_simulate_gives_the_cli_metrics(short_result, capsys):
+    """ikopt.simulate() on the spacecraft's result folder, and on the same plan made in Python
+    (a Result), gives the metrics `ikopt simulate` writes, each within 1e-9."""
+    import dataclasses
+
+    import ikopt
+    from ikopt.planners import LocalPlanner, LocalSettings
+
+    capsys.readouterr()
+    out = short_result.parent / "cli_sim"
+    assert main(["simulate", str(short_result), "--out", str(out)]) == 0
+    cli = json.loads((out / "simulation.json").read_text())["metrics"]
+    by_folder = ikopt.simulate(short_result)
+    problem = ikopt.load_problem(short_result.parent / "p.yaml")
+    result = LocalPlanner(LocalSettings(method="lmke", hold_attitude=False, dt=0.001)).plan(problem)
+    by_result = ikopt.simulate(result)
+
+    def flat(m, prefix=""):
+        for k, v in m.items():
+            yield from flat(v, f"{prefix}{k}.") if isinstance(v, dict) else [(prefix + k, v)]
+
+    expected = dict(flat(cli))
+    assert expected["end_effector_m.max"] > 0
+    for sim in (by_folder, by_result):
+        got = dict(flat(sim.metrics))
+        assert got.keys() == expected.keys()
+        for key, value in expected.items():
+            assert abs(got[key] - value) <= 1e-9 * max(abs(value), 1.0) + 1e-15, key
+    assert dataclasses.is_dataclass(by_folder) and by_folder.rate == 1000.0
+
+
+def test_python_simulate_refuses_a_controller_on_a_spacecraft(short_result):
+    """A controller other than the joint servo on a spacecraft: one ConfigError naming it."""
+    import ikopt
+
+    with pytest.raises(ikopt.ConfigError, match="controller"):
+        ikopt.simulate(short_result, controller="feedforward")

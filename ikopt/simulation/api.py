@@ -60,10 +60,21 @@ def simulate(
     spheres and capsules; ``auto``, meshes when the robot has a URDF) and reports the
     contacts. Write the outcome with :func:`ikopt.simulation.files.write_simulation`.
 
+    A spacecraft's result (a free-flyer base) is replayed as ``ikopt simulate`` does
+    (:func:`ikopt.simulation.floating.simulate_floating`: free joint, zero gravity, the base
+    free, the arm's and wheels' joints servoed) and returns a
+    :class:`~ikopt.simulation.floating.FloatingSimulation` (its ``metrics``: base attitude and
+    end-effector errors against the plan, momentum drift; write it with
+    :func:`~ikopt.simulation.floating.write_floating_simulation`, given ``out_dir`` for a
+    Result); ``controller`` and ``contacts`` then keep their defaults.
+
     Raises :class:`~ikopt.errors.IkoptError` without MuJoCo (saying how to install it), and
     :class:`~ikopt.errors.ConfigError` for a bad rate, optimum or folder."""
     mujoco_module()
     export.check_rate(rate)
+    floating = _simulate_spacecraft(result, optimum, rate, controller, contacts)
+    if floating is not None:
+        return floating
     problem, plan = exported_plan(result, rate, optimum)
     scene = None
     if contacts:
@@ -71,3 +82,29 @@ def simulate(
 
         scene = ContactModel.of(problem, contact_geometry)
     return replay(problem, plan, controller, scene_mjcf=scene)
+
+
+def _simulate_spacecraft(result, optimum: int, rate: float, controller, contacts: bool):
+    """The free-floating replay of a spacecraft's ``result`` (folder or Result), None for any
+    other result; a controller or contacts other than the defaults are refused in one line."""
+    from ikopt.results.folder import load_result_folder
+    from ikopt.simulation import floating
+
+    if isinstance(result, (str, Path)):
+        if not floating.is_floating_result(load_result_folder(result, rebuild=False)):
+            return None
+        folder = None
+    else:
+        robot = getattr(getattr(result, "problem", None), "robot", None)
+        if robot is None or robot.nq == robot.nv or not hasattr(result, "save"):
+            return None
+        folder = result
+    for key, value, default in (("controller", controller, "pd"), ("contacts", contacts, False)):
+        if value != default:
+            raise ConfigError("simulate", key, value, "a free-floating base is replayed with its "
+                              "own joint servo (base free)")  # fmt: skip
+    if folder is None:
+        return floating.simulate_floating(load_result_folder(result), optimum, rate)
+    with tempfile.TemporaryDirectory(prefix="ikopt-simulate-") as tmp:
+        saved = folder.save(Path(tmp) / "result")
+        return floating.simulate_floating(load_result_folder(saved), optimum, rate)
