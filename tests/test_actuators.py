@@ -497,6 +497,19 @@ def test_electrical_smoothing_bound_per_node_is_its_stated_formula():
     assert_close(got, want, TOL, "node bound")
 
 
+def test_positive_work_smoothing_bound_per_node_is_its_stated_formula():
+    """PositiveWork.node_bound per node and joint is d |qd|, d = f_c (1 - tanh(|qd| / delta))
+    the Coulomb torque's smoothing error, written out here (1e-10 relative)."""
+    robot = vertical_robot()
+    q, qd, qdd = random_states(robot, 20, 36)
+    qd = qd * np.linspace(0.0005, 0.015, len(qd))[:, None]  # within 3 widths of rest
+    d = MOTOR.coulomb_friction * (1.0 - np.tanh(np.abs(qd) / 1e-2))
+    series = NodeSeries(robot, q, qd, qdd)
+    got = PositiveWork().node_bound(robot.actuators, series.motor, qd)
+    assert np.all(d * np.abs(qd) > 0)
+    assert_close(got, d * np.abs(qd), TOL, "node bound")
+
+
 def test_smoothing_bound_of_nodes_without_a_grid_weights_the_node_bounds():
     """On nodes without a grid (no central twin) smoothing_bound is the given weights [s] times
     the per-node sum over the joints of the stated bound (1/eta) [d |qd| + R k^2 d (2 |tau_m| +
@@ -555,6 +568,28 @@ def test_copper_losses_lifted_is_its_smooth_integrand_with_nothing_clipped():
           + m.coulomb_friction * np.tanh(qd / 1e-2))  # fmt: skip
     i = tm / (m.gear_ratio * m.torque_constant)
     assert_close(got, (m.resistance * i**2).sum(axis=1), TOL, "copper losses")
+
+
+def test_electrical_summary_of_nodes_without_a_grid_integrates_with_the_given_weights():
+    """On nodes without a grid electrical_summary's energies are the given weights [s] times
+    the per-node sums written out here on rnea: the supply power with the motors' own
+    regeneration (0.4), none and full, the positive work max(tau_m qd, 0) and the copper
+    losses R i^2 (1e-10 relative), each under its key."""
+    from ikopt.evaluation import electrical_summary
+
+    robot = vertical_robot()
+    q, qd, qdd = random_states(robot, 20, 37)
+    tm, i, _, P = motor_by_hand(robot, q, qd, qdd, MOTOR)
+    weights = np.random.default_rng(37).uniform(0.001, 0.01, len(q))
+    out = electrical_summary(NodeSeries(robot, q, qd, qdd), weights)
+    eta = MOTOR.efficiency
+    want = {"electrical_energy_J": supply_by_hand(P, eta, MOTOR.regeneration),
+            "electrical_energy_no_regeneration_J": supply_by_hand(P, eta, 0.0),
+            "electrical_energy_full_regeneration_J": supply_by_hand(P, eta, 1.0),
+            "positive_work_J": np.maximum(tm * qd, 0.0),
+            "copper_losses_J": MOTOR.resistance * i**2}  # fmt: skip
+    for key, node in want.items():
+        assert_close(out[key], float(weights @ node.sum(axis=1)), TOL, key)
 
 
 def test_summary_reports_the_peak_current_and_voltage_of_every_joint():

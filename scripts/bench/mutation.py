@@ -52,18 +52,30 @@ COPY = ("ikopt", "tests", "problems", "configs", "examples", "pyproject.toml")
 class Module:
     """Source files to mutate (globs relative to the root) and the test files run on them;
     ``sample``: when not empty, only the mutants whose names match these patterns (a fixed
-    sample of a module too large to run whole, said so in the table)."""
+    sample of a module too large to run whole, said so in the table); ``note``: how the table
+    describes a sample that is not a list of functions (:func:`every_fifth`)."""
 
     sources: tuple[str, ...]
     tests: tuple[str, ...]
     sample: tuple[str, ...] = ()
+    note: str = ""
+
+
+def every_fifth(module: str) -> tuple[str, ...]:
+    """A deterministic sample of a module: every mutant whose number ends in 0 or 5 (a fifth of
+    each function's mutants, so that every function of the module is sampled)."""
+    return (f"{module}.*__mutmut_*0", f"{module}.*__mutmut_*5")
+
+
+#: How the table names that sample.
+FIFTH = "sample: every mutant numbered 5 k, a fifth of each function's"
 
 
 MODULES: dict[str, Module] = {
     "costs": Module(("ikopt/costs/base.py", "ikopt/costs/kinetic_energy.py",
                      "ikopt/costs/squared_torque.py", "ikopt/costs/positive_work.py",
                      "ikopt/costs/copper_losses.py"),
-                    ("tests/test_costs.py",)),
+                    ("tests/test_costs.py", "tests/test_actuators.py")),
     "motor-costs": Module(("ikopt/costs/motor.py", "ikopt/costs/electrical_energy.py"),
                           ("tests/test_costs.py", "tests/test_actuators.py")),
     "constraints": Module(("ikopt/constraints/*",),
@@ -75,7 +87,8 @@ MODULES: dict[str, Module] = {
                          ("tests/test_evaluation.py", "tests/test_obstacles.py",
                           "tests/test_actuators.py")),
     "export": Module(("ikopt/results/export.py",),
-                     ("tests/test_export.py", "tests/test_obstacles.py")),
+                     ("tests/test_export.py", "tests/test_obstacles.py"),
+                     every_fifth("ikopt.results.export"), FIFTH),
     "workspace": Module(("ikopt/studies/workspace.py",), ("tests/test_workspace.py",),
                         tuple(f"ikopt.studies.workspace.x_{f}__mutmut_*" for f in (
                             "fibonacci_sphere", "line_directions", "rule_counts",
@@ -86,7 +99,8 @@ MODULES: dict[str, Module] = {
                      "ikopt/task/projection.py", "ikopt/task/trajectory.py",
                      "ikopt/task/waypoints.py"),
                     ("tests/test_spatial_tasks.py", "tests/test_trajectory.py",
-                     "tests/test_waypoints.py", "tests/test_projection.py")),
+                     "tests/test_waypoints.py", "tests/test_projection.py"),
+                    every_fifth("ikopt.task"), FIFTH),
     "model": Module(("ikopt/model/*",),
                     ("tests/test_symbolic.py", "tests/test_actuators.py", "tests/test_batch.py",
                      "tests/test_cache.py", "tests/test_floating.py")),
@@ -284,7 +298,9 @@ def table(rows: dict[str, dict]) -> str:
         r = rows.get(name)
         m = MODULES[name]
         files = ", ".join(f"`{s}`" for s in m.sources)
-        if m.sample:
+        if m.note:
+            files += f" ({m.note})"
+        elif m.sample:
             picked = ", ".join(f"`{p.split('.x_')[-1].split('__mutmut_')[0]}`" for p in m.sample)
             files += f" (fixed sample: every mutant of {picked})"
         tests = ", ".join(f"`{Path(t).name}`" for t in m.tests)
