@@ -99,6 +99,19 @@ def test_kinetic_energy_integral_matches_crba_sum(tmp_path):
     assert expected > 1e-3
 
 
+def test_integral_of_a_cost_outside_the_problem_is_its_weighted_sum(tmp_path):
+    """Evaluation.integral(cost) of a cost the problem does not minimise (squared torque, on a
+    kinetic-energy problem) is sum_k |rnea(q_k, qd_k, qdd_k)|^2 dt (1e-12 relative)."""
+    from ikopt.costs import SquaredTorque
+
+    problem = make_problem(tmp_path)
+    traj = JointTrajectory.from_positions(grid(), smooth_motion(grid()))
+    expected = independent_sums(problem.robot, traj, np.full(N + 1, DT))["torque"]
+    got = evaluate(problem, traj).integral(SquaredTorque())
+    assert got == pytest.approx(expected, rel=1e-12)
+    assert expected > 1e-3
+
+
 def test_torque_integral_matches_rnea_sum(tmp_path):
     """The torque integral is sum_k |rnea(q_k, qd_k, qdd_k)|^2 dt to 1e-12 relative."""
     problem = make_problem(tmp_path, cost="torque")
@@ -210,6 +223,16 @@ def test_differences_agree_on_casadi_input():
         np.testing.assert_allclose(
             np.array(qdd_ca), differences.accelerations(qd, DT, cyclic), rtol=0, atol=1e-14
         )
+
+
+def test_integer_times_and_positions_give_a_float_trajectory():
+    """Integer input (lists of ints) becomes float64 t [s] and q [rad], the type Pinocchio's
+    algorithms take (they refuse integer arrays), with the same values; the backward
+    differences of q = t (one joint) are 1 rad/s after a rest start (exact)."""
+    traj = JointTrajectory.from_positions([0, 1, 2, 3], [[0], [1], [2], [3]])
+    assert traj.t.dtype == np.float64 and traj.q.dtype == np.float64
+    assert traj.t.tolist() == [0.0, 1.0, 2.0, 3.0] and traj.q[:, 0].tolist() == [0, 1, 2, 3]
+    assert traj.qd[:, 0].tolist() == [0.0, 1.0, 1.0, 1.0]
 
 
 def test_non_uniform_grid_is_refused():
@@ -352,6 +375,28 @@ def test_summary_reports_every_metric_under_its_key():
     }  # fmt: skip
 
 
+def test_summary_of_a_problem_without_limits_reports_no_violation():
+    """No limit and no boundary condition checked (an empty violations dict): the worst
+    violation reported is 0.0, not an error or None."""
+    import dataclasses
+
+    out = dataclasses.replace(synthetic_evaluation(), violations={}).summary()
+    assert out["limit_violations"] == {}
+    assert out["max_limit_violation"] == 0.0
+
+
+def test_summary_carries_the_continuity_and_the_timing_under_their_keys():
+    """With a continuity check and a free timing, the summary holds continuity.summary() under
+    "continuity" and the timing dict as given under "timing"."""
+    import dataclasses
+
+    c = continuity_of(0.5, 1e-4)
+    timing = {"kind": "free", "duration_s": 0.2}
+    out = dataclasses.replace(synthetic_evaluation(), continuity=c, timing=timing).summary()
+    assert out["continuity"] == c.summary()
+    assert out["timing"] == timing
+
+
 def test_cumulative_is_the_running_weighted_sum():
     """cumulative([2, 2, 2]) with weights (0.5, 1, 0.5) [s] is (1, 3, 4)."""
     got = synthetic_evaluation().cumulative(np.array([2.0, 2.0, 2.0]))
@@ -364,6 +409,22 @@ def continuity_of(step_ratio: float, between_error: float):
     return Continuity(max_step=np.array([0.1, 0.5]), step_limit=np.array([1.0, 0.2]),
                       step_ratio=step_ratio, step_time=0.3, step_joint=1,
                       between_error=between_error, between_time=0.25)  # fmt: skip
+
+
+def test_continuity_summary_by_hand():
+    """Steps (0.1, 0.5) rad against limits (1.0 rad, none): the largest step 0.5, both steps,
+    the limits with None for the unlimited joint, the ratio and where the tracking between the
+    nodes is worst, each under its key."""
+    from ikopt.evaluation import Continuity
+
+    c = Continuity(max_step=np.array([0.1, 0.5]), step_limit=np.array([1.0, np.inf]),
+                   step_ratio=0.1, step_time=0.3, step_joint=0, between_error=2e-4,
+                   between_time=0.25)  # fmt: skip
+    assert c.summary() == {
+        "max_joint_step_rad": 0.5, "max_joint_step_per_joint_rad": [0.1, 0.5],
+        "step_limit_per_joint_rad": [1.0, None], "step_ratio": 0.1,
+        "max_between_nodes_tracking": 2e-4, "max_between_nodes_tracking_at_s": 0.25,
+    }  # fmt: skip
 
 
 def test_continuity_message_names_the_joint_its_step_and_the_ratio():
@@ -389,3 +450,47 @@ def test_continuity_message_is_empty_for_a_continuous_motion():
     """Step ratio at the bound's slack edge (1 + 1e-6) and the spline within tolerance."""
     c = continuity_of(1.0 + 1e-6, 1e-3)
     assert c.ok() and not c.leaves_path() and c.message() == ""
+
+
+def test_continuity_message_reports_a_step_just_beyond_its_bound():
+    """A step 1.5 times its bound (beyond the slack 1e-6, below twice the bound) is reported:
+    the message's threshold is ok()'s."""
+    c = continuity_of(1.5, 0.0)
+    assert not c.ok()
+    assert c.message().startswith("discontinuous: joint 2 steps 0.5 rad")
+
+
+# -- the path parameter between the nodes (free timing) ------------------------------------------
+
+
+def path_spline(tmp_path, s, **initial):
+    from ikopt.evaluation import path_parameter_spline
+
+    task = CIRCLE if initial.get("kind") == "cyclic" else LINE
+    problem = make_problem(tmp_path, task=task, initial=initial)
+    return path_parameter_spline(problem, np.linspace(0.0, 0.4, len(s)), s)
+
+
+@pytest.mark.parametrize("initial", ({"kind": "free", "zero_velocity": False}, {"kind": "cyclic"}),
+                         ids=("moving-start", "cyclic"))  # fmt: skip
+def test_path_parameter_spline_of_a_uniform_motion_is_that_line(tmp_path, initial):
+    """s_k = 2 t_k [m] on t = 0, 0.1, .., 0.4 s without a rest start (a moving start, or a
+    cyclic problem: no rest even with zero_velocity): PCHIP's slopes are 2 at every node, so
+    s(t) = 2 t and ds/dt = 2 between them too (1e-12)."""
+    fit = path_spline(tmp_path, 2.0 * np.linspace(0.0, 0.4, 5), **initial)
+    ts = np.linspace(0.0, 0.4, 41)
+    np.testing.assert_allclose(fit(ts), 2.0 * ts, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fit(ts, 1), 2.0, rtol=0, atol=1e-12)
+
+
+def test_path_parameter_spline_starts_at_rest_when_the_problem_does(tmp_path):
+    """The same nodes s_k = 2 t_k, h = 0.1 s, on a problem starting at rest: slope 0 at t = 0,
+    so the first interval is the cubic Hermite s = (4/h) t^2 - (2/h^2) t^3 (values 0, 2h,
+    slopes 0, 2): s(h/2) = 0.75 h, ds/dt(h/2) = 2.5 (1e-12); the other intervals stay s = 2 t."""
+    h = 0.1
+    fit = path_spline(tmp_path, 2.0 * np.linspace(0.0, 0.4, 5), kind="free", zero_velocity=True)
+    assert fit(0.0, 1) == pytest.approx(0.0, abs=1e-12)
+    assert fit(h / 2) == pytest.approx(0.75 * h, abs=1e-12)
+    assert fit(h / 2, 1) == pytest.approx(2.5, abs=1e-12)
+    ts = np.linspace(0.1, 0.4, 31)
+    np.testing.assert_allclose(fit(ts), 2.0 * ts, rtol=0, atol=1e-12)

@@ -446,3 +446,106 @@ def test_missing_optima_file_exits_2(panda_result, tmp_path, capsys):
     assert main(["export", str(copy), "--rate", "1000"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "trajectory.npz" in err[0] and "missing file" in err[0]
+
+
+# -- the report and the printed lines of a synthetic export ------------------------------------------
+
+
+def synthetic_export(**changes) -> export.ExportedTrajectory:
+    """An export of three samples at 10 Hz of two revolute joints, with hand-picked checks (a
+    position margin, a violated velocity, an unlimited power, a tracking error within its
+    tolerance), whose report and printed lines are written out by hand below."""
+    t = np.array([0.0, 0.1, 0.2])
+    z = np.zeros((3, 2))
+    checks = (
+        export.Check("joint_position", 1.5, 2.0, -0.5, 0.1, "a", False),
+        export.Check("joint_velocity", -3.0, -2.5, 0.5, 0.2, "b", True),
+        export.Check("joint_power", 4.0, None, None, 0.0, "a", False),
+        export.Check("tracking_position", 2e-5, 1e-4, -8e-5, 0.1, None, False),
+    )
+    fields = dict(source=Path("/results/run"), problem_name="demo", optimum=2, count=3,
+                  rate=10.0, t=t, q=z, qd=z, qdd=z, tau_rigid_body=z, tau_friction=z,
+                  joint_names=("a", "b"), joint_units=(export.REVOLUTE_UNITS,) * 2,
+                  start="clamped", end="rest", end_note="", node_error=1e-12, checks=checks,
+                  tolerances={"limit": 1e-6, "tracking": 1e-4})  # fmt: skip
+    fields.update(changes)
+    return export.ExportedTrajectory(**fields)
+
+
+def test_report_of_a_synthetic_export_by_hand():
+    """report(): every field of report.json, written out (the timing fixed, one violation)."""
+    ex = synthetic_export()
+    assert not ex.ok and [c.quantity for c in ex.violations] == ["joint_velocity"]
+    assert ex.report() == {
+        "result": "/results/run", "problem": "demo", "optimum": 2, "optima": 3,
+        "rate_hz": 10.0, "samples": 3, "duration_s": 0.2,
+        "interpolation": {
+            "method": "C2 cubic spline through the nodes (scipy CubicSpline; with a rest end "
+            "make_interp_spline, one more knot in the last interval)",
+            "start": "clamped", "end": "rest", "ends_at_rest": True, "end_note": ""},
+        "torques": {
+            "tau_rigid_body": "pinocchio rnea(q, qd, qdd) [N m]",
+            "tau_friction": "viscous joint friction: friction * qd [N m]",
+            "checked": "tau_rigid_body + tau_friction (what the drives must give)",
+            "joint_trajectory_effort": "tau_rigid_body"},
+        "timing": {"kind": "fixed"}, "node_error_rad": 1e-12,
+        "tolerances": {"limit": 1e-6, "tracking": 1e-4},
+        "checks": [c.describe() for c in ex.checks], "ok": False,
+    }  # fmt: skip
+    assert ex.checks[1].describe() == {"quantity": "joint_velocity", "value": -3.0,
+                                       "limit": -2.5, "excess": 0.5, "time_s": 0.2,
+                                       "joint": "b", "violated": True}  # fmt: skip
+
+
+def test_summary_lines_of_a_synthetic_export_by_hand():
+    """The printed lines: the header, the rest end, then one line per check: a margin, an
+    excess with VIOLATED, no limit, a tracking error against its tolerance."""
+    assert export.summary_lines(synthetic_export()) == [
+        "demo: optimum 2 of 3 resampled at 10 Hz (3 points over 0.2 s), cubic spline: start "
+        "clamped, end rest; through the nodes within 1e-12 rad",
+        "  ends at rest (qd = qdd = 0 at t = T)",
+        "  joint_position  worst 1.5 rad at t = 0.1 s, a (limit 2 rad, margin 0.5 rad): ok",
+        "  joint_velocity  worst -3 rad/s at t = 0.2 s, b (limit -2.5 rad/s, exceeds by 0.5 "
+        "rad/s): VIOLATED",
+        "  joint_power     worst 4 W at t = 0 s, a (no limit)",
+        "  tracking_position max 2e-05 m at t = 0.1 s (tolerance 0.0001 m): ok",
+    ]  # fmt: skip
+
+
+def test_a_free_timing_export_reports_its_path_columns_and_units():
+    """A free-timing export on arc length [m]: rate unit m/s, the CSV's last columns
+    "s [m]" and "ds/dt [m/s]", the timing block of report.json and the printed line; on a
+    waypoint spline's time [s] the rate is [-]."""
+    s = np.array([0.0, 0.05, 0.1])
+    ex = synthetic_export(end="not-a-knot", end_note="still moving", path_parameter=s,
+                          path_rate=np.array([0.0, 1.0, 0.5]), path_unit="m")  # fmt: skip
+    assert ex.rate_unit == "m/s" and not ex.ends_at_rest
+    assert export.timing_columns(ex) == ("s [m]", "ds/dt [m/s]")
+    assert export.csv_header(ex)[-2:] == ["s [m]", "ds/dt [m/s]"]
+    assert export.csv_header(ex)[:2] == ["t [s]", "q_a [rad]"] and len(export.csv_header(ex)) == 13
+    rows = export.csv_text(ex).splitlines()
+    assert rows[2].split(",")[-2:] == ["0.05", "1.0"]
+    assert ex.timing_report() == {
+        "kind": "free", "parameter_unit": "m", "rate_unit": "m/s",
+        "columns": ["s [m]", "ds/dt [m/s]"], "s_end": 0.1, "peak_rate": 1.0,
+        "interpolation": "monotone cubic Hermite through the nodes' s_k (PCHIP slopes, zero "
+        "at a start at rest)"}  # fmt: skip
+    lines = export.summary_lines(ex)
+    assert lines[1] == "  does NOT end at rest: still moving"
+    assert lines[2] == ("  free timing: s from 0 to 0.1 m, peak ds/dt 1 m/s (columns s [m], "
+                        "ds/dt [m/s])")  # fmt: skip
+    assert synthetic_export(path_parameter=s, path_rate=s, path_unit="s").rate_unit == "-"
+
+
+def test_default_export_folder_names_the_rate_and_the_optimum():
+    """At 2.5 Hz, optimum 2: export_2p5hz_optimum2 inside the result folder."""
+    ex = synthetic_export(rate=2.5)
+    assert export.default_out_dir(ex) == Path("/results/run") / "export_2p5hz_optimum2"
+
+
+@pytest.mark.parametrize("rate", (0.0, -1.0, float("nan"), float("inf"), "10"))
+def test_a_rate_that_is_not_a_positive_number_is_refused(rate):
+    """check_rate: 0, negative, nan, inf and a string are refused naming --rate."""
+    with pytest.raises(ConfigError, match="--rate"):
+        export.check_rate(rate)
+    assert export.check_rate(250) == 250.0
