@@ -243,6 +243,15 @@ def test_non_uniform_grid_is_refused():
         check_uniform(t)
 
 
+def test_three_nodes_are_the_fewest_a_grid_may_have():
+    """check_uniform: three nodes 0.1 s apart give the step 0.1 s (1e-15); two nodes and a 2-D
+    array are refused naming the 3 nodes a trajectory needs."""
+    assert check_uniform(np.array([0.0, 0.1, 0.2])) == pytest.approx(0.1, abs=1e-15)
+    for bad in (np.array([0.0, 0.1]), np.zeros((3, 1))):
+        with pytest.raises(IkoptError, match="at least 3 time nodes"):
+            check_uniform(bad)
+
+
 # -- limit violations --------------------------------------------------------------------------
 
 

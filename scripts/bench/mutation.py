@@ -67,8 +67,24 @@ def every_fifth(module: str) -> tuple[str, ...]:
     return (f"{module}.*__mutmut_*0", f"{module}.*__mutmut_*5")
 
 
-#: How the table names that sample.
+def every_tenth(module: str) -> tuple[str, ...]:
+    """As :func:`every_fifth`, every mutant whose number ends in 0 (a tenth of each function's
+    mutants; for modules whose tests build a solved plan per mutant)."""
+    return (f"{module}.*__mutmut_*0",)
+
+
+#: The evaluation's functions sampled (every fifth mutant of each). The mutants of evaluate,
+#: continuity, clearance_report, timing_summary, boundary_violations, velocity_bound,
+#: joint_steps and reference_between run most of the evaluation's tests (minutes per mutant on
+#: the loaded 2-core machine, the first run judged 17 of evaluate's 24 sampled mutants in 45
+#: min): they are left for a run on a free machine.
+EVALUATION_SAMPLE = ("xǁJointTrajectoryǁfrom_positions", "x_check_uniform", "xǁEvaluationǁsummary",
+                     "x_electrical_summary", "xǁContinuityǁok", "xǁContinuityǁmessage",
+                     "xǁContinuityǁsummary", "x_path_parameter_spline")
+
+#: How the table names those samples.
 FIFTH = "sample: every mutant numbered 5 k, a fifth of each function's"
+TENTH = "sample: every mutant numbered 10 k, a tenth of each function's"
 
 
 MODULES: dict[str, Module] = {
@@ -85,10 +101,15 @@ MODULES: dict[str, Module] = {
                        ("tests/test_rotation.py", "tests/test_spatial_tasks.py")),
     "evaluation": Module(("ikopt/evaluation.py",),
                          ("tests/test_evaluation.py", "tests/test_obstacles.py",
-                          "tests/test_actuators.py")),
+                          "tests/test_actuators.py"),
+                         tuple(f"ikopt.evaluation.{f}__mutmut_*{d}" for f in EVALUATION_SAMPLE
+                               for d in "05"),
+                         "sample: every mutant numbered 5 k of " + ", ".join(
+                             f"`{f.lstrip('x_').replace('ǁ', '.').strip('.')}`"
+                             for f in EVALUATION_SAMPLE)),
     "export": Module(("ikopt/results/export.py",),
                      ("tests/test_export.py", "tests/test_obstacles.py"),
-                     every_fifth("ikopt.results.export"), FIFTH),
+                     every_tenth("ikopt.results.export"), TENTH),
     "workspace": Module(("ikopt/studies/workspace.py",), ("tests/test_workspace.py",),
                         tuple(f"ikopt.studies.workspace.x_{f}__mutmut_*" for f in (
                             "fibonacci_sphere", "line_directions", "rule_counts",
@@ -289,6 +310,25 @@ def run_module(name: str, work: Path, jobs: int, last: dict | None = None,
     return Row.of(name, found, equivalents(), seconds)
 
 
+def retabulate(name: str, work: Path, last: dict) -> Row:
+    """A module's row again from its last verdicts (``last``, the module's row, and the names
+    of its mutants in the kept scratch copy), restricted to the module's current ``sample``
+    and with the current list of equivalents; no mutant is run. A mutant of the sample that the
+    last run had not checked yet refuses the row (it would count as not killed)."""
+    module = MODULES[name]
+    scratch = work / name
+    if not (scratch / "mutants").is_dir():
+        raise SystemExit(f"{name}: no kept scratch copy in {scratch}: run the module first")
+    verdict = dict(s.rsplit(": ", 1) for s in last["not_killed"])
+    found = {m: verdict.get(m, "killed") for m in statuses(scratch)
+             if not module.sample or any(fnmatch(m, p) for p in module.sample)}
+    unchecked = sorted(m for m, v in found.items() if v == "not checked")
+    if unchecked:
+        raise SystemExit(f"{name}: {len(unchecked)} mutants of the sample not checked yet, "
+                         f"for example {unchecked[0]}: --resume the module")  # fmt: skip
+    return Row.of(name, found, equivalents(), last["seconds"])
+
+
 def table(rows: dict[str, dict]) -> str:
     head = ("| module | source files | test files | mutants | killed | survived | no tests | "
             "timeout | equivalent | score | time [s] |\n"
@@ -322,6 +362,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="only the mutants a module's last run did not kill, on the current tests")
     ap.add_argument("--resume", action="store_true",
                     help="continue an interrupted run of the modules in their kept scratch copies")
+    ap.add_argument("--retabulate", action="store_true",
+                    help="the modules' rows again from their last verdicts, on their current "
+                    "sample and equivalents, without running a mutant")  # fmt: skip
     ap.add_argument("--jobs", type=int, default=1, help="mutants tested at once (default 1)")
     ap.add_argument("--target", type=float, default=90.0, help="lowest score [%%] that passes")
     ap.add_argument("--work", type=Path, default=Path("/tmp/ikopt-mutation"),
@@ -348,7 +391,12 @@ def main(argv: list[str] | None = None) -> int:
     failed = []
     for name in chosen:
         last = rows.get(name) if args.rerun else None
-        row = run_module(name, args.work, args.jobs, last, resume=args.resume)
+        if args.retabulate:
+            if name not in rows:
+                raise SystemExit(f"{name}: no row in {RESULTS.name} to tabulate again")
+            row = retabulate(name, args.work, rows[name])
+        else:
+            row = run_module(name, args.work, args.jobs, last, resume=args.resume)
         print(f"{name}: {row.mutants} mutants, {row.killed} killed, {row.survived} survived, "
               f"{row.no_tests} no tests, {row.timeout} timeout, {row.equivalent} equivalent: "
               f"{row.score:.1f} % in {row.seconds} s", flush=True)  # fmt: skip
