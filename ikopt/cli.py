@@ -482,7 +482,7 @@ def cmd_workspace(args) -> int:
     timings = {**result.timings, "run": run_s, "statistics": time.perf_counter() - start - run_s}
     out = write_workspace(
         cfg.out_dir, result, stats, cfg, timings, cfg.figures and not args.no_figures, store,
-        args.overwrite,
+        args.overwrite, cfg.processes or os.cpu_count() or 1,
     )  # fmt: skip
     wall = time.perf_counter() - start
     for w in result.workspaces:

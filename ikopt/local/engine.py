@@ -80,7 +80,10 @@ class EngineSettings:
     are not logged); avoidance: the null-space obstacle avoidance of velocity-level methods
     (:class:`ikopt.local.avoidance.AvoidanceSettings`: gain [1/s], activation distance [m];
     needs a scene); compiled: the per-configuration terms compiled to C through the cache
-    (:func:`ikopt.model.cache.compiled`, interpreted when that is not possible)."""
+    (:func:`ikopt.model.cache.compiled`, interpreted when that is not possible);
+    compiled_march: the whole time loop compiled, 500 steps per call
+    (:mod:`ikopt.local.compiled_march`; the same numbers within 1e-12; batches it cannot run,
+    e.g. with a secondary task or a scene, step as before)."""
 
     dt: float = 0.001
     feedback_gain: float = 0.0
@@ -92,6 +95,7 @@ class EngineSettings:
     dynamics: bool = True
     avoidance: object = None  # AvoidanceSettings (ikopt.local.avoidance) or None: off
     compiled: bool = False
+    compiled_march: bool = False
 
 
 @dataclass
@@ -448,7 +452,12 @@ def run_batch(
     record = StopRecord.start(B, N)
     if N < 1:
         raise ValueError(f"duration {T} s is shorter than one step of {dt} s")
-    _march(scheme, q0, N, logs, series, integrals, record, progress)
+    march = _march
+    if settings.compiled_march:
+        from ikopt.local import compiled_march
+
+        march = compiled_march.march if compiled_march.supported(scheme) else _march
+    march(scheme, q0, N, logs, series, integrals, record, progress)
     if progress is not None:
         progress(N, N)
     q_log, qd_log, qdd_log, tau_log = logs

@@ -11,6 +11,7 @@ import contextlib
 from abc import ABC, abstractmethod
 from enum import Enum
 
+import casadi as ca
 import numpy as np
 
 from ikopt.local.terms import Terms
@@ -43,6 +44,45 @@ def gram_solve(J, Winv_JT, v, damping: float):
     return (Winv_JT @ batched_solve(G, v)[..., None])[..., 0]
 
 
+def lu_solve_sx(A, b):
+    """A x = b for one square CasADi matrix A (n, n) and right-hand sides b (n, k): LU with
+    partial pivoting (the largest pivot of each column, the first of equals, swapped in by
+    ``if_else``; rows scaled by the pivot's reciprocal), then back substitution, the steps of
+    LAPACK's getrf/getrs that :func:`batched_solve` calls (rounding within a few ulps of it,
+    not bit for bit: its kernels fuse multiply-adds). A singular A gives inf or NaN."""
+    n = A.shape[0]
+    a = [[A[i, j] for j in range(n)] for i in range(n)]
+    r = [b[i, :] for i in range(n)]
+    for j in range(n):
+        for i in range(j + 1, n):
+            swap = ca.fabs(a[i][j]) > ca.fabs(a[j][j])
+            for k in range(j, n):
+                a[i][k], a[j][k] = ca.if_else(swap, a[j][k], a[i][k]), ca.if_else(swap, a[i][k], a[j][k])
+            r[i], r[j] = ca.if_else(swap, r[j], r[i]), ca.if_else(swap, r[i], r[j])
+        inv = 1 / a[j][j]
+        for i in range(j + 1, n):
+            factor = a[i][j] * inv
+            for k in range(j + 1, n):
+                a[i][k] = a[i][k] - factor * a[j][k]
+            r[i] = r[i] - factor * r[j]
+    x = [None] * n
+    for i in reversed(range(n)):
+        s = r[i]
+        for k in range(n - 1, i, -1):
+            s = s - a[i][k] * x[k]
+        x[i] = s / a[i][i]
+    return ca.vertcat(*x)
+
+
+def gram_solve_sx(J, Winv_JT, v, damping: float):
+    """:func:`gram_solve` of one configuration in CasADi symbols (J (m, n), W^-1 J^T (n, m),
+    v (m, 1)): the compiled march's twin (a singular Gram matrix gives NaN)."""
+    G = J @ Winv_JT
+    if damping:
+        G = G + damping**2 * ca.SX.eye(J.shape[0])
+    return Winv_JT @ lu_solve_sx(G, v)
+
+
 class LocalMethod(ABC):
     """A local redundancy resolution scheme; ``damping`` [m/rad] adds the damped-least-squares
     term damping^2 I to the task-space Gram matrix (0 = exact, the thesis's methods)."""
@@ -60,6 +100,12 @@ class LocalMethod(ABC):
     def joint_acceleration(self, terms: Terms, qd: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Joint accelerations [rad/s^2] with J qdd = a, ``a`` = task acceleration - Jdot qd."""
         raise NotImplementedError(f"{self.name} is not an acceleration-level method")
+
+    #: The same solution for one configuration in CasADi symbols, for the compiled march
+    #: (:mod:`ikopt.local.compiled_march`): ``symbolic(J, M, nle, rate)`` with J (m, n), M (n, n),
+    #: the bias torques nle (n, 1) [N m] and the task rate (m, 1) of the method's level (v [m/s]
+    #: or a [m/s^2]); None: the method has no twin and runs on the stepped march only.
+    symbolic = None
 
 
 class VelocityMethod(LocalMethod):
@@ -86,6 +132,10 @@ class LSV(VelocityMethod):
         """(I - J+ J) qd0 with the exact (SVD) pseudoinverse: changes no end-effector velocity,
         also at a singular J."""
         return qd0 - (np.linalg.pinv(J) @ (J @ qd0[..., None]))[..., 0]
+
+    def symbolic(self, J, M, nle, v):
+        """:meth:`joint_velocity` (without a secondary task) in CasADi symbols."""
+        return gram_solve_sx(J, J.T, v, self.damping)
 
 
 class WeightedPseudoinverse(VelocityMethod):
@@ -115,6 +165,10 @@ class LMKE(VelocityMethod):
         Minv_JT = np.linalg.solve(terms.M, np.swapaxes(J, 1, 2))
         return gram_solve(J, Minv_JT, v, self.damping)
 
+    def symbolic(self, J, M, nle, v):
+        """:meth:`joint_velocity` in CasADi symbols."""
+        return gram_solve_sx(J, lu_solve_sx(M, J.T), v, self.damping)
+
 
 class LSE(LocalMethod):
     """Least squares with equality constraints (eq. 5-4 as corrected in ERRATA.md): the joint
@@ -141,6 +195,13 @@ class LSE(LocalMethod):
             K[:, nv:, nv:] = -(self.damping**2) * np.eye(m)
         rhs = np.concatenate([-(MT @ n[..., None])[..., 0], a], axis=1)
         return batched_solve(K, rhs)[:, :nv]
+
+    def symbolic(self, J, M, nle, a):
+        """:meth:`joint_acceleration` in CasADi symbols (the same KKT system)."""
+        m, nv = J.shape
+        corner = -(self.damping**2) * ca.SX.eye(m) if self.damping else ca.SX.zeros(m, m)
+        K = ca.blockcat([[M.T @ M, J.T], [J, corner]])
+        return lu_solve_sx(K, ca.vertcat(-(M.T @ nle), a))[:nv]
 
 
 METHODS: dict[str, type[LocalMethod]] = {"lsv": LSV, "lmke": LMKE, "lse": LSE}

@@ -213,7 +213,8 @@ def contour_map(
     ax.set_title(f"{title}, configuration {run.configuration}, {run.method.upper()}")
     ax.legend(loc="lower left", fontsize=7)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
+    # a fixed layout: tight_layout measured every tick label again, 40% of a map's time
+    fig.subplots_adjust(left=0.11, right=0.93, bottom=0.09, top=0.94)
     return fig
 
 
@@ -245,20 +246,37 @@ def sphere_map(run: WorkspaceRun):
     return fig
 
 
-def write_figures(staging: Path, result: WorkspaceResult, cfg) -> None:
-    """Planar tasks: contour maps of :data:`MAPS`; spatial tasks: the sphere maps."""
+def _draw_figure(context, item) -> None:
+    """Draw and save one figure: ``item`` = (workspace index, quantity or None for the sphere
+    map); ``context`` = (figures folder, result, cfg)."""
     from ikopt.report.figures import save
 
-    (staging / "figures").mkdir()
-    for w in result.workspaces:
+    folder, result, cfg = context
+    w = result.workspaces[item[0]]
+    if item[1] is None:
+        save(sphere_map(w), folder / f"{w.label}_sphere.png")
+        return
+    fig = contour_map(w, item[1], cfg.robot, result.directions, w.start, cfg.dt * cfg.log_every)
+    save(fig, folder / f"{w.label}_{item[1]}.png")
+
+
+def write_figures(staging: Path, result: WorkspaceResult, cfg, processes: int = 1) -> None:
+    """Planar tasks: contour maps of :data:`MAPS`; spatial tasks: the sphere maps; drawn in
+    ``processes`` forked processes (each figure is independent: 45 maps of a planar study)."""
+    from ikopt.execution.processes import ProcessExecutor
+
+    folder = staging / "figures"
+    folder.mkdir()
+    items = {}
+    for i, w in enumerate(result.workspaces):
         if _spatial(w):
-            save(sphere_map(w), staging / "figures" / f"{w.label}_sphere.png")
+            items[f"{w.label}_sphere"] = (i, None)
             continue
         for quantity in MAPS:
             if quantity in w.points:
-                fig = contour_map(w, quantity, cfg.robot, result.directions, w.start,
-                                  cfg.dt * cfg.log_every)  # fmt: skip
-                save(fig, staging / "figures" / f"{w.label}_{quantity}.png")
+                items[f"{w.label}_{quantity}"] = (i, quantity)
+    for _ in ProcessExecutor(processes).run(_draw_figure, (folder, result, cfg), items):
+        pass
 
 
 def write_workspace(
@@ -270,9 +288,10 @@ def write_workspace(
     figures: bool,
     store: RecordStore | None = None,
     overwrite: bool = False,
+    processes: int = 1,
 ) -> Path:
     """Write every output of the study into ``out_dir`` (replaced in one rename; the task
-    records of ``store`` are kept in it)."""
+    records of ``store`` are kept in it); the figures drawn in ``processes`` processes."""
     out_dir = Path(out_dir)
     with staged_folder(out_dir, "workspace", overwrite) as staging:
         lines = []
@@ -340,7 +359,7 @@ def write_workspace(
             for w in result.workspaces:
                 np.savez_compressed(staging / "points" / f"{w.label}.npz", **w.points)
         if figures:
-            write_figures(staging, result, cfg)
+            write_figures(staging, result, cfg, processes)
         if store is not None:
             store.link_into(staging)
     return out_dir

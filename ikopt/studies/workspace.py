@@ -110,14 +110,15 @@ def line_tasks(
 
 def engine_settings(cfg) -> EngineSettings:
     """Engine settings of a workspace config: the two stop rules, indices every log_every-th
-    node, no power rule (the thesis's workspace analysis has none)."""
+    node, no power rule (the thesis's workspace analysis has none), the march compiled
+    (:mod:`ikopt.local.compiled_march`: a batch steps until its longest line stops)."""
     rules = (
         StopRule(RuleKind.JOINT_SPEED, cfg.joint_speed_limit, singular=False),
         StopRule(RuleKind.TRACKING_ERROR, cfg.tracking_error_limit, singular=False),
     )
     return EngineSettings(
         dt=cfg.dt, feedback_gain=cfg.feedback_gain, rules=rules, log_every=cfg.log_every,
-        indices=True, threads=1,
+        indices=True, threads=1, compiled_march=True,
     )  # fmt: skip
 
 
