@@ -74,9 +74,17 @@ def main() -> None:
     args = parser.parse_args()
     base_commit = subprocess.run(["git", "-C", str(args.baseline), "rev-parse", "--short", "HEAD"],
                                  capture_output=True, text=True).stdout.strip()  # fmt: skip
-    load = [os.getloadavg()[0]]
-    results = {lines: measure(args.baseline.resolve(), lines, args.repeats) for lines in args.lines}
-    load.append(os.getloadavg()[0])
+    load, results = [os.getloadavg()[0]], {}
+    for lines in args.lines:  # the section is written after each line count (a cut run keeps it)
+        results[lines] = measure(args.baseline.resolve(), lines, args.repeats)
+        text = section(args, base_commit, [*load, os.getloadavg()[0]], results)
+        if args.write:
+            write_section(ROOT / "BENCHMARKS.md", "bench_workspace_short", text)
+    print(text)
+
+
+def section(args, base_commit: str, load: list[float], results: dict) -> str:
+    """The BENCHMARKS.md section of the pairs measured so far."""
 
     def med(values) -> str:
         return f"{statistics.median(values):.1f}"
@@ -102,10 +110,7 @@ def main() -> None:
         rows.append(f"| {lines} | {med([x[0] for x in a])} | {med([y[0] for y in b])} | "
                     f"{ratio:.3f} | {med([x[1] for x in a])} | {med([y[1] for y in b])} | "
                     f"{'yes' if r['identical'] else 'NO'} |")  # fmt: skip
-    text = "\n".join(rows)
-    print(text)
-    if args.write:
-        write_section(ROOT / "BENCHMARKS.md", "bench_workspace_short", text)
+    return "\n".join(rows)
 
 
 if __name__ == "__main__":
