@@ -409,3 +409,35 @@ def test_stop_repeated_solves_fewer_and_keeps_case_2c_optima(monkeypatch):
     assert counts[1] < counts[0], counts
     assert len(objectives[1]) == len(objectives[0])
     np.testing.assert_allclose(objectives[1], objectives[0], rtol=1e-9)
+
+
+def test_parallel_refinement_gives_the_serial_plan(monkeypatch):
+    """parallel_refinement on case 1a, the refinement's solves on two forked workers (fewer
+    solves in this process): the same optima as the serial refinement, every objective and
+    every node bit for bit."""
+    from ikopt.execution import ProcessExecutor
+
+    cfg = load_run(config_path("1a"))
+    first = cfg.settings.level_intervals(cfg.problem.task.duration)[0]
+    solve, counts = Transcription.solve, []
+
+    def counted(trans, *args, **kwargs):  # the refinement's solves run in this process
+        counts[-1] += trans.intervals != first
+        return solve(trans, *args, **kwargs)
+
+    monkeypatch.setattr(Transcription, "solve", counted)
+    plans = []
+    for parallel in (False, True):
+        counts.append(0)
+        settings = dataclasses.replace(cfg.settings, parallel_refinement=parallel)
+        executor = ProcessExecutor(2) if parallel else None
+        plans.append(make_planner(cfg.planner, settings, seed=cfg.seed,
+                                  executor=executor).solve(cfg.problem))  # fmt: skip
+    serial, parallel = plans
+    assert counts[1] < counts[0], counts
+    assert len(serial.optima) == len(parallel.optima) >= 2
+    assert [o["objective"] for o in parallel.details["optima"]] == [
+        o["objective"] for o in serial.details["optima"]
+    ]
+    for a, b in zip(serial.optima, parallel.optima, strict=True):
+        np.testing.assert_array_equal(a.q, b.q)

@@ -174,11 +174,13 @@ def _compile(folder: Path, key: str, functions: Sequence[ca.Function], cc: list[
     return so
 
 
-def _load_compiled(so: Path, names: Sequence[str]) -> list[ca.Function] | None:
+def _load_compiled(
+    so: Path, names: Sequence[str], finite_differences: Sequence[str] = ()
+) -> list[ca.Function] | None:
     if not so.exists():
         return None
     try:
-        return [ca.external(n, str(so)) for n in names]
+        return [ca.external(n, str(so), {"enable_fd": n in finite_differences}) for n in names]
     except Exception as exc:
         log.warning("compiled cache file %s does not load (%s); rebuilding it", so, exc)
         return None
@@ -189,18 +191,21 @@ def node_functions(
     names: Sequence[str],
     build: Callable[[], list[ca.Function]],
     compiled: bool | None = None,
+    finite_differences: Sequence[str] = (),
 ) -> tuple[list[ca.Function], list[ca.Function] | None, str]:
     """The functions ``build()`` returns (named ``names``, derived from ``node_fn`` alone), from
     the cache when it holds them, else built and stored; compiled to C when ``compiled`` (None:
     whenever a compiler is available and the cache is on). Returns the interpreted SX functions
     (differentiable), the compiled ones (not differentiable; None when not compiled) and how they
-    were obtained: "built", "cache", "memory", plus "+compiled" / "+compiled (cache)"."""
+    were obtained: "built", "cache", "memory", plus "+compiled" / "+compiled (cache)". The
+    compiled functions named in ``finite_differences`` are loaded with CasADi's finite-difference
+    derivatives enabled (for a caller that must declare a derivative it never evaluates)."""
     folder = usable_dir()
     cc = compiler() if compiled is not False and folder is not None else None
     if compiled and cc is None:
         log.info("no C compiler (or the cache is off): the interpreted functions are used")
     key = _key(node_fn)
-    memo = key if cc is None else _compiled_key(key, cc)
+    memo = key if cc is None else _compiled_key(key, cc) + " fd " + ",".join(finite_differences)
     if memo in _MEMO:
         interpreted, native, how = _MEMO[memo]
         return interpreted, native, "memory" + ("+compiled" if native else "")
@@ -216,12 +221,14 @@ def node_functions(
             stored = {"format": FORMAT, "functions": {f.name(): f.serialize() for f in functions}}
             _store(path, json.dumps(stored).encode())
         if cc is not None:
-            loaded = _load_compiled(folder / f"{memo}.so", names)
+            so_key = _compiled_key(key, cc)
+            loaded = _load_compiled(folder / f"{so_key}.so", names, finite_differences)
             tag = "+compiled (cache)"
             if loaded is None:
                 tag = "+compiled"
                 try:
-                    loaded = _load_compiled(_compile(folder, memo, functions, cc), names)
+                    so = _compile(folder, so_key, functions, cc)
+                    loaded = _load_compiled(so, names, finite_differences)
                 except (OSError, subprocess.CalledProcessError) as exc:
                     log.warning("compiling the node derivatives failed (%s); interpreted", exc)
             if loaded is not None:

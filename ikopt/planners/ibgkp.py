@@ -131,6 +131,12 @@ class IbgkpSettings(Settings):
         "BENCHMARKS.md: the same best optimum on 19 problems, but on the xArm7 one optimum "
         "more, so off by default",
     )
+    parallel_refinement: bool = field(
+        False,
+        doc="solve each refinement level's chains, and the final level's re-solves from the "
+        "first level, like the multi-start: on the planner's executor or in `processes` "
+        "processes when that pays (the same plan; measured in BENCHMARKS.md)",
+    )
     cluster_cost_rtol: float = field(1e-3, check=positive, reason="must be positive")
     cluster_joint_tol: float = field(0.02, unit="[rad]", check=positive, reason="must be positive")
     end_guess: EndGuess = field(
@@ -567,21 +573,29 @@ class IbgkpPlanner(Planner):
         # the level where it got there, and only its re-solve from the first level goes on
         stopped = [o for o in optima if o.repeated]
         active = [o for o in optima if not o.repeated]
-        for opt in active:
-            guess = interpolate(opt.outcome.Q, trans.t, nxt.t, cyclic)
-            opt.outcome = nxt.solve(guess, self.extra_upper)
+        guesses = [interpolate(opt.outcome.Q, trans.t, nxt.t, cyclic) for opt in active]
+        for opt, outcome in zip(active, self._solve_level(nxt, guesses), strict=True):
+            opt.outcome = outcome
             opt.history.append(self._record(n, opt.outcome))
         self._mark_drift(active)
         # final level only; with two levels the chain's guess is the coarse one already
-        for opt in active + stopped if resolve else ():
-            if s.refine_drifted_only and not opt.drifted:
-                continue
-            t_c, Q_c = opt.coarse
-            other = nxt.solve(interpolate(Q_c, t_c, nxt.t, cyclic), self.extra_upper)
+        again = [opt for opt in (active + stopped if resolve else ())
+                 if opt.drifted or not s.refine_drifted_only]  # fmt: skip
+        guesses = [interpolate(opt.coarse[1], opt.coarse[0], nxt.t, cyclic) for opt in again]
+        for opt, other in zip(again, self._solve_level(nxt, guesses), strict=True):
             if other.converged:
                 chain = opt.history if any(opt is o for o in stopped) else opt.history[:-1]
                 found.append(Optimum(other, [*chain, self._record(n, other)], opt.coarse))
         return self._merge_found(active, found) if last else active + stopped
+
+    def _solve_level(self, trans: Transcription, guesses: list[np.ndarray]) -> list[SolveOutcome]:
+        """The refinement's solves of one level from ``guesses`` (outcomes in guess order): in
+        this process, or with ``parallel_refinement`` as the multi-start's (:func:`solve_many`)."""
+        s: IbgkpSettings = self.settings
+        if not s.parallel_refinement:
+            return [trans.solve(g, self.extra_upper) for g in guesses]
+        processes = s.processes or os.cpu_count() or 1
+        return solve_many(trans, guesses, processes, None, self.extra_upper, self.executor)
 
     def _mark_drift(self, optima: list[Optimum]) -> None:
         """Mark the optima whose chain outcome on this level is one optimum with a better

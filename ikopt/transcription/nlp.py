@@ -66,7 +66,9 @@ class IpoptOptions:
     Lagrangian from per-node SX derivatives (:mod:`ikopt.transcription.structured`; ``expand``
     does not apply); "casadi" lets CasADi differentiate the whole mapped graph. ``compiled``:
     the per-node functions compiled to C (None: when a compiler and the cache are available,
-    :mod:`ikopt.model.cache`; False: interpreted)."""
+    :mod:`ikopt.model.cache`; False: interpreted). ``compiled_values``: with compiled per-node
+    functions, Ipopt's objective and constraint callbacks evaluate the compiled per-node values
+    too (False: the interpreted SX values; the same numbers, measured in BENCHMARKS.md)."""
 
     tol: float = 1e-10
     constr_viol_tol: float = 1e-10
@@ -77,6 +79,7 @@ class IpoptOptions:
     linear_solver: str = "mumps"
     derivatives: str = "structured"
     compiled: bool | None = None
+    compiled_values: bool = True
 
 
 @dataclass(frozen=True)
@@ -252,8 +255,9 @@ class Transcription:
                 "mu_strategy": "adaptive",
             },
         }
+        f_solver, g_solver = self.__dict__.pop("_solver_fg", None) or (f, g)
         self.solver = ca.nlpsol(
-            "ibgkp_level", "ipopt", {"x": X, "p": ca.vec(P), "f": f, "g": g}, opts
+            "ibgkp_level", "ipopt", {"x": X, "p": ca.vec(P), "f": f_solver, "g": g_solver}, opts
         )
         self.evaluate_fn = ca.Function("evaluate", [X, ca.vec(P)], [f, g], ["x", "p"], ["f", "g"])
         self.x_ref = task.reference(self.t).value.T
@@ -413,8 +417,9 @@ class Transcription:
             return [nd.value, nd.jacobian, nd.hessian, nd.objective_gradient]
 
         fns, native, self.derivatives_source = cache.node_functions(
-            self.node_fn, structured.NODE_FUNCTIONS, build, self.options.compiled
-        )
+            self.node_fn, structured.NODE_FUNCTIONS, build, self.options.compiled,
+            finite_differences=("node_value",),
+        )  # fmt: skip
         self.compiled = native is not None
         # CasADi differentiates the NLP's f and g once more (its multipliers): SX values there
         value = fns[0]
@@ -458,6 +463,13 @@ class Transcription:
                 "nlp_hess_l", [x, p, lam_f, lam_g], [H], ["x", "p", "lam_f", "lam_g"], ["hess"]
             ),
         }
+        if self.options.compiled_values and value is not nd.value:
+            # Ipopt's f and g callbacks on the compiled values. nlpsol still builds (never calls,
+            # with calc_lam_x/p off: Ipopt's own bound multipliers are returned) a gradient of
+            # f and g, hence the compiled value's declared finite differences; the evaluation
+            # function (differentiated by reduced_hessian_eigenvalues) keeps the SX values
+            self._solver_fg = (f, g)
+            opts.update(calc_lam_x=False, calc_lam_p=False)
         return ca.mtimes(KF, c_sx), ca.mtimes(KG, c_sx), opts
 
     def _bounds(self) -> None:
