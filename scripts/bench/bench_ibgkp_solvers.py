@@ -11,23 +11,30 @@ process.
    node's cost, tracking and path rows on its stage) solved by FATROP (``structure_detection:
    auto``) and by Ipopt on that same stage NLP, both with CasADi's SX derivatives of it,
    against ikopt's transcription solved by Ipopt from the same start;
-3. ``--parallel``: whole plans with one process, with the multi-start in 2 processes (the
+3. ``--compile``: the final level's transcription built with an empty cache per compiler flag
+   (Panda pose line and case 1a), and ``--plans``: whole plans in one process with the f and g
+   callbacks on SX values, on compiled values, and at -O2 (cache filled);
+4. ``--parallel``: whole plans with one process, with the multi-start in 2 processes (the
    default on 2 cores), and with the refinement's solves in 2 processes too
    (``parallel_refinement``; each level's solves forked when they would take over
    ``PARALLEL_THRESHOLD`` serially, as the multi-start's),
    planned in turn (cache filled); planner and per-level times, the optima compared bit for
    bit.
 
-    python -m scripts.bench.bench_ibgkp_solvers --functions --fatrop --parallel --write
+    python -m scripts.bench.bench_ibgkp_solvers --functions --fatrop --compile --plans \
+        --parallel --rounds 2 --write
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import functools
 import itertools
 import os
 import sys
+import tempfile
 import time
 
 import casadi as ca
@@ -35,6 +42,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ikopt.config import load_run
+from ikopt.model import cache
 from ikopt.planners import make_planner
 from ikopt.transcription.nlp import IpoptOptions, Transcription
 from scripts.bench.bench_ibgkp_profile import gkp_start
@@ -299,12 +307,116 @@ def parallel_table(rounds: int) -> str:
     return "\n".join(lines)
 
 
+FLAGS = ("-O0", "-O1", "-O2 -ffp-contract=off")
+CASE_1A = ROOT / "configs/global/case_1a.yaml"
+
+
+@contextlib.contextmanager
+def _environment(**values: str | None):
+    """The environment variables set (None: unset) inside the block."""
+    saved = {k: os.environ.get(k) for k in values}
+    for k, v in values.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def compile_table(rounds: int) -> str:
+    """Building the final level's transcription with an empty cache (a temporary folder) per
+    compiler flag: the per-node functions built, their C code generated and compiled."""
+    lines = [
+        "| problem | " + " | ".join(f"empty-cache build {f} [s]" for f in FLAGS) + " |",
+        "| --- | " + " | ".join("---:" for _ in FLAGS) + " |",
+    ]
+    for name, path in (("Panda pose line", CONFIG), ("case 1a", CASE_1A)):
+        cfg = load_run(path)
+        final = cfg.settings.level_intervals(cfg.problem.task.duration)[-1]
+        row = []
+        for flags in FLAGS:
+            with (
+                tempfile.TemporaryDirectory() as tmp,
+                _environment(IKOPT_CACHE_DIR=tmp, IKOPT_CFLAGS=flags),
+            ):
+                cache.clear_memory()
+                t0 = time.perf_counter()
+                Transcription(cfg.problem, final)
+                row.append(time.perf_counter() - t0)
+            cache.clear_memory()
+            print(name, flags, f"{row[-1]:.1f} s", flush=True)
+        lines.append(f"| {name} | " + " | ".join(f"{t:.1f}" for t in row) + " |")
+    return "\n".join(lines)
+
+
+def plans_table(rounds: int) -> str:
+    """Whole plans in one process (cache filled): the f and g callbacks on SX values (before),
+    on compiled values (the default), and the per-node functions at -O2 -ffp-contract=off."""
+    from ikopt.planners import ibgkp
+
+    variants = {  # name: (IKOPT_CFLAGS, compiled_values)
+        "-O0, SX values in f and g (before)": (None, False),
+        "-O0, compiled values (default)": (None, True),
+        "-O2 -ffp-contract=off, compiled values": ("-O2 -ffp-contract=off", True),
+    }
+    lines = [
+        "| problem | node functions | planner [s] | ratio to before | final level [s] | "
+        "best objective | optima | same objectives and nodes as before |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | --- |",
+    ]
+    original = ibgkp.IpoptOptions
+    for problem_name, path in (("Panda pose line", CONFIG), ("case 1a", CASE_1A)):
+        cfg = load_run(path)
+        settings = dataclasses.replace(cfg.settings, processes=1)
+        runs = {k: [] for k in variants}
+        for _ in range(rounds + 1):  # the first round fills the cache, not counted
+            for name, (flags, values) in variants.items():
+                ibgkp.IpoptOptions = functools.partial(original, compiled_values=values)
+                try:
+                    with _environment(IKOPT_CFLAGS=flags):
+                        planner = make_planner(cfg.planner, settings, seed=cfg.seed)
+                        runs[name].append(planner.solve(cfg.problem))
+                finally:
+                    ibgkp.IpoptOptions = original
+        ref = runs[next(iter(variants))][1]
+        base = min(r.timings["total"] for r in runs[next(iter(variants))][1:])
+        last = f"level_{len(ref.details['levels_intervals']) - 1}"
+        for name, results in runs.items():
+            results = results[1:]
+            res = min(results, key=lambda r: r.timings["total"])
+            same = all(
+                [o["objective"] for o in r.details["optima"]]
+                == [o["objective"] for o in ref.details["optima"]]
+                and all(np.array_equal(a.q, b.q) for a, b in zip(r.optima, ref.optima, strict=True))
+                for r in results
+            )
+            t = res.timings
+            lines.append(
+                f"| {problem_name} | {name} | {t['total']:.2f} | {base / t['total']:.2f}x | "
+                f"{t[last]:.2f} | {res.details['optima'][0]['objective']:.10g} | "
+                f"{len(res.optima)} | {'yes' if same else 'NO'} |"
+            )
+            print(lines[-1], flush=True)
+    return "\n".join(lines)
+
+
 PARTS = (
     ("functions", "Ipopt's callbacks, one final-level solve (100 intervals) from one GKP start, "
                   "best of the interleaved rounds; the relative difference and dq against the "
                   "first row:"),
     ("fatrop", "The same final-level NLP solved by FATROP on its stage form, from the same GKP "
                "start (best of the interleaved rounds):"),
+    ("compile", "Building the final level's transcription with an empty cache, per compiler "
+                "flag of the per-node functions (their C code generated and compiled):"),
+    ("plans", "Whole plans in one process, cache filled, the variants in turn (a first round "
+              "fills the cache), best of the rounds:"),
     ("parallel", "Whole plans (cache filled), the variants in turn, best of the rounds:"),
 )  # fmt: skip
 
@@ -313,11 +425,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--functions", action="store_true", help="compiled values and flags")
     ap.add_argument("--fatrop", action="store_true", help="FATROP on the stage form")
+    ap.add_argument("--compile", action="store_true", help="empty-cache builds per flag")
+    ap.add_argument("--plans", action="store_true", help="whole plans, compiled values, -O2")
     ap.add_argument("--parallel", action="store_true", help="the refinement in processes")
     ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds")
     ap.add_argument("--write", action="store_true", help="write BENCHMARKS.md's section")
     args = ap.parse_args()
-    tables = {"functions": functions_table, "fatrop": fatrop_table, "parallel": parallel_table}
+    tables = {"functions": functions_table, "fatrop": fatrop_table, "compile": compile_table,
+              "plans": plans_table, "parallel": parallel_table}  # fmt: skip
     loads = [_load()]
     parts = []
     for flag, intro in PARTS:
