@@ -1,4 +1,4 @@
-"""IBGKP on the Panda pose line: three ways to make its solves cheaper, each A against B in one
+"""IBGKP on the Panda pose line: four ways to make its solves cheaper, each A against B in one
 process.
 
 1. ``--functions``: Ipopt's callbacks of one final-level solve (100 intervals, one GKP start):
