@@ -471,3 +471,41 @@ def test_solve_with_a_lifted_integral_constraint_is_deterministic():
     a, b = tr.solve(guess, [0.2933]), tr.solve(guess, [0.2933])
     assert a.iterations == b.iterations
     assert np.array_equal(a.Q, b.Q)
+
+
+def test_ipopt_values_from_the_compiled_node_values_equal_the_sx_ones():
+    """With compiled per-node functions Ipopt's f and g callbacks evaluate the compiled node
+    values (the objective callback calls the compiled function, with compiled_values off the
+    SX one): at a random point they equal the interpreted SX evaluation function's (1e-12
+    relative; kinetic-energy objective, the electrical energy as a lifted integral constraint),
+    and a solve from an LSV guess takes the same iterations to the same objective as with the
+    SX values in the callbacks (compiled_values off)."""
+    import casadi
+
+    from ikopt.costs import ElectricalEnergy, KineticEnergy
+    from ikopt.transcription.nlp import IpoptOptions
+
+    prob = load_problem(PROBLEMS / "electrical" / "validation_line.yaml")
+    tr = Transcription(prob, 13, cost=KineticEnergy(), extra=[ElectricalEnergy()])
+    if not tr.compiled:
+        pytest.skip("no C compiler or no cache: the callbacks are the SX values already")
+    sx = Transcription(prob, 13, cost=KineticEnergy(), extra=[ElectricalEnergy()],
+                       options=IpoptOptions(compiled_values=False))  # fmt: skip
+    for trans, kind in ((tr, "External"), (sx, "SXFunction")):  # what the callbacks call
+        fn = trans.solver.get_function("nlp_f")
+        calls = [fn.instruction_MX(k).which_function() for k in range(fn.n_instructions())
+                 if fn.instruction_id(k) == casadi.OP_CALL]  # fmt: skip
+        assert [[c.get_function(n).class_name() for n in c.get_function()] for c in calls] == [
+            [kind]
+        ]
+    x = np.random.default_rng(5).uniform(-1.0, 1.0, tr.n_variables)
+    p = tr.x_ref.reshape(-1, order="F")
+    f_ref, g_ref = (np.asarray(v).ravel() for v in tr.evaluate_fn(x, p))
+    f = np.asarray(tr.solver.get_function("nlp_f")(x, p)).ravel()
+    g = np.asarray(tr.solver.get_function("nlp_g")(x, p)).ravel()
+    np.testing.assert_allclose(f, f_ref, rtol=1e-12)
+    np.testing.assert_allclose(g, g_ref, rtol=1e-12, atol=1e-12 * np.max(np.abs(g_ref)))
+    guess = lsv_guess(prob, planar_start(0.4, +1), 13)
+    a, b = tr.solve(guess, [0.2933]), sx.solve(guess, [0.2933])
+    assert a.iterations == b.iterations
+    assert abs(a.objective - b.objective) <= 1e-12 * abs(b.objective)
