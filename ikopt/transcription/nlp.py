@@ -422,6 +422,7 @@ class Transcription:
         )  # fmt: skip
         self.compiled = native is not None
         # CasADi differentiates the NLP's f and g once more (its multipliers): SX values there
+        # (in the evaluation function; Ipopt's callbacks take the compiled ones, compiled_values)
         value = fns[0]
         nd = structured.NodeDerivatives(*(native or fns), objective_rows=(m, m + 1))
         self.node_derivatives = nd
