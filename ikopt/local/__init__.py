@@ -32,3 +32,6 @@ __all__ = [
     "kinematic_indices",
     "run_batch",
 ]
+
+# the compiled march registers itself with the engine (engine.COMPILED_MARCH)
+from ikopt.local import compiled_march as _compiled_march  # noqa: F401

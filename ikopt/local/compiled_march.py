@@ -28,7 +28,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ikopt.local.engine import RuleKind, node_metrics, reference_samples
+from ikopt.local.engine import COMPILED_MARCH, RuleKind, node_metrics, reference_samples
 from ikopt.local.indices import kinematic_indices
 from ikopt.local.methods import Level
 from ikopt.model import cache
@@ -269,3 +269,6 @@ def march(scheme, q0, N: int, logs, series, integrals, record, progress) -> None
         k0 += C
         if progress is not None:
             progress(min(k0, N), N)
+
+
+COMPILED_MARCH[:] = [supported, march]

@@ -378,6 +378,12 @@ def _log_node(logs, series, integrals, rows, j, q, qd, qdd, m: NodeMetrics, term
             series[name][rows, j] = value[rows]
 
 
+COMPILED_MARCH: list = []
+"""The compiled march, ``[supported(scheme) -> bool, march]``: registered by
+:mod:`ikopt.local.compiled_march` when the package is imported (it imports this module, so this
+module does not import it)."""
+
+
 def _march(scheme: _Scheme, q0, N: int, logs, series, integrals, record: StopRecord, progress):
     """The time loop over nodes k = 0..N at t_k = k dt [s]: terms, step k -> k+1, node metrics,
     stop rules, integrals and logs of node k, then the state of the active trajectories
@@ -453,10 +459,8 @@ def run_batch(
     if N < 1:
         raise ValueError(f"duration {T} s is shorter than one step of {dt} s")
     march = _march
-    if settings.compiled_march:
-        from ikopt.local import compiled_march
-
-        march = compiled_march.march if compiled_march.supported(scheme) else _march
+    if settings.compiled_march and COMPILED_MARCH and COMPILED_MARCH[0](scheme):
+        march = COMPILED_MARCH[1]
     march(scheme, q0, N, logs, series, integrals, record, progress)
     if progress is not None:
         progress(N, N)

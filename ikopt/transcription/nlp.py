@@ -373,7 +373,7 @@ class Transcription:
         )
         return A.tocsr()
 
-    def _combination(self, R: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    def combination(self, R: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
         """K_f (1 x R nodes) and K_g (n_g x R nodes): the objective and the constraints as
         linear combinations of the stacked node outputs c_k = (track, G, G_central, extras as
         (backward, central) pairs, path): backward parts with the rectangle weights, central
@@ -428,7 +428,7 @@ class Transcription:
         self.node_derivatives = nd
         R = nd.value.size1_out(0)
         A = self.node_map()
-        kf, kg = self._combination(R)
+        kf, kg = self.combination(R)
         x, p = X, ca.vec(P)
         Z = ca.reshape(ca.mtimes(structured.casadi_sparse(A), x), A.shape[0] // N, N)
         Pm = ca.reshape(p, P.shape[0], N)

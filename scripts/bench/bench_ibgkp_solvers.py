@@ -139,7 +139,7 @@ def stage_nlp(trans: Transcription):
     nz = A.shape[0] // N
     value = _node_value(trans.node_fn)
     R = value.size1_out(0)
-    kf, kg = (sp.csr_matrix(m) for m in trans._combination(R))
+    kf, kg = (sp.csr_matrix(m) for m in trans.combination(R))
     window = []
     for k in range(N):
         nodes = A[k * nz : (k + 1) * nz].indices // nq
@@ -147,11 +147,7 @@ def stage_nlp(trans: Transcription):
     a = max(w[0] for w in window)
     if max(w[1] for w in window) > 1 or window[-1][1]:
         raise SystemExit("a node reaches more than one node ahead")
-    row_node = np.array([np.unique(kg.indices[kg.indptr[i] : kg.indptr[i + 1]] // R)
-                         for i in range(kg.shape[0])], dtype=object)  # fmt: skip
-    if any(len(r) != 1 for r in row_node):
-        raise SystemExit("a constraint row couples nodes")
-    row_node = np.array([r[0] for r in row_node])
+    row_node = row_nodes(kg, R)
     X = [ca.SX.sym(f"x{k}", nq * (min(k, a) + 1)) for k in range(N)]
     U = [ca.SX.sym(f"u{k}", nq) for k in range(N - 1)] + [ca.SX.sym("u_last", 0)]
     P = ca.SX.sym("X_ref", value.size1_in(1), N)
@@ -184,15 +180,33 @@ def stage_nlp(trans: Transcription):
             ubg += list(trans.ubg[mine])
             eq += list(trans.lbg[mine] == trans.ubg[mine])
     W = ca.vertcat(*w)
-    lbx, ubx = np.full(W.numel(), -np.inf), np.full(W.numel(), np.inf)
-    off = 0
-    for k in range(N):  # the box on each node's own q_k (the first block of x_k)
-        lbx[off : off + nq] = trans.lbx[k * nq : (k + 1) * nq]
-        ubx[off : off + nq] = trans.ubx[k * nq : (k + 1) * nq]
-        off += X[k].numel() + U[k].numel()
+    lbx, ubx = stage_box(trans, X, U)
     nlp = {"x": W, "p": ca.vec(P), "f": f, "g": ca.vertcat(*g)}
     bounds = {"lbx": lbx, "ubx": ubx, "lbg": np.array(lbg), "ubg": np.array(ubg)}
     return nlp, bounds, eq, np.array(index), a
+
+
+def row_nodes(kg, R: int) -> np.ndarray:
+    """The node each constraint row of K_g belongs to (SystemExit if a row couples nodes)."""
+    rows = [np.unique(kg.indices[kg.indptr[i] : kg.indptr[i + 1]] // R)
+            for i in range(kg.shape[0])]  # fmt: skip
+    if any(len(r) != 1 for r in rows):
+        raise SystemExit("a constraint row couples nodes")
+    return np.array([r[0] for r in rows])
+
+
+def stage_box(trans, X, U) -> tuple[np.ndarray, np.ndarray]:
+    """The variable bounds of the stage form: the box on each node's own q_k (the first block
+    of x_k), the rest free."""
+    nq = trans.problem.robot.nq
+    size = sum(x.numel() for x in X) + sum(u.numel() for u in U)
+    lbx, ubx = np.full(size, -np.inf), np.full(size, np.inf)
+    off = 0
+    for k in range(len(X)):
+        lbx[off : off + nq] = trans.lbx[k * nq : (k + 1) * nq]
+        ubx[off : off + nq] = trans.ubx[k * nq : (k + 1) * nq]
+        off += X[k].numel() + U[k].numel()
+    return lbx, ubx
 
 
 def fatrop_table(rounds: int) -> str:
@@ -233,6 +247,11 @@ def fatrop_table(rounds: int) -> str:
             runs[name].append((t, st.get("iter_count"), float(sol["f"]),
                                Q.reshape(trans.nodes, -1), status, _callbacks(st)))  # fmt: skip
     best = {k: min(v, key=lambda r: r[0]) for k, v in runs.items()}
+    return fatrop_lines(best, nlp, eq, a, t_form, builds, trans)
+
+
+def fatrop_lines(best, nlp, eq, a, t_form, builds, trans) -> str:
+    """The FATROP table: each solver's best round against ikopt's own transcription."""
     ref = best["ikopt"]
     lines = [
         f"Stage form: {nlp['x'].numel()} variables, {nlp['g'].numel()} constraints "

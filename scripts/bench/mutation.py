@@ -353,7 +353,8 @@ def table(rows: dict[str, dict]) -> str:
     return head + "\n" + "\n".join(body)
 
 
-def main(argv: list[str] | None = None) -> int:
+def parse(argv: list[str] | None) -> argparse.Namespace:
+    """The command line."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("modules", nargs="*", help=f"modules to run (default: all of {list(MODULES)})")
     ap.add_argument("--ci", action="store_true", help="the fixed CI sample; no report")
@@ -369,18 +370,27 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--target", type=float, default=90.0, help="lowest score [%%] that passes")
     ap.add_argument("--work", type=Path, default=Path("/tmp/ikopt-mutation"),
                     help="scratch folder (one copy of the tree per module)")  # fmt: skip
-    args = ap.parse_args(argv)
+    return ap.parse_args(argv)
+
+
+def run_ci(args: argparse.Namespace) -> int:
+    """The fixed CI sample: 0 when every mutant is killed or equivalent."""
+    row = run_module("ci", args.work, args.jobs, module=CI_MODULE, names=list(CI_SAMPLE))
+    print(f"CI sample: {row.mutants} mutants, {row.killed} killed, {row.survived} survived, "
+          f"{row.equivalent} equivalent: {row.score:.1f} % in {row.seconds} s")  # fmt: skip
+    for s in row.survivors:
+        print(f"  {s}")
+    return 1 if row.survivors else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(argv)
     if args.list:
         for name, m in MODULES.items():
             print(f"{name}: {' '.join(m.sources)} <- {' '.join(m.tests)}")
         return 0
     if args.ci:
-        row = run_module("ci", args.work, args.jobs, module=CI_MODULE, names=list(CI_SAMPLE))
-        print(f"CI sample: {row.mutants} mutants, {row.killed} killed, {row.survived} survived, "
-              f"{row.equivalent} equivalent: {row.score:.1f} % in {row.seconds} s")  # fmt: skip
-        for s in row.survivors:
-            print(f"  {s}")
-        return 1 if row.survivors else 0
+        return run_ci(args)
     chosen = args.modules or list(MODULES)
     unknown = [m for m in chosen if m not in MODULES]
     if unknown:
