@@ -93,9 +93,9 @@ class FloatingIbgkpPlanner(Planner):
     def check(self, problem: Problem) -> None:
         robot = problem.robot
         if not robot.floating_base or robot.nq != robot.nv + 1 or robot.actuated[:6].any():
-            problem.fail("robot", robot.name, "ibgkp plans a floating base only on a spacecraft "
-                         "(a free-flyer base: robot.floating_base); a planar floating base is "
-                         "planned by the local methods (lsv, lmke, lse)")  # fmt: skip
+            problem.fail("robot", robot.name, "ibgkp_floating plans a spacecraft (a free-flyer "
+                         "base: robot.floating_base); a planar floating base is planned by the "
+                         "local methods (lsv, lmke, lse)")  # fmt: skip
         if problem.initial.configuration is None or not problem.initial.zero_velocity:
             problem.fail("initial", problem.initial.kind.value, "ibgkp_floating needs a fixed "
                          "start at rest (the spacecraft's given pose)")  # fmt: skip
