@@ -311,12 +311,7 @@ def parallel_table(rounds: int) -> str:
     base = min(r.timings["total"] for r in runs["one process"])
     for name, results in runs.items():
         res = min(results, key=lambda r: r.timings["total"])
-        same = all(
-            [o["objective"] for o in r.details["optima"]]
-            == [o["objective"] for o in ref.details["optima"]]
-            and all(np.array_equal(a.q, b.q) for a, b in zip(r.optima, ref.optima, strict=True))
-            for r in results
-        )
+        same = same_plans(results, ref)
         t = res.timings
         lines.append(
             f"| {name} | {t['total']:.2f} | {base / t['total']:.2f}x | {t['candidates']:.2f} | "
@@ -410,12 +405,7 @@ def plans_table(rounds: int) -> str:
         for name, results in runs.items():
             results = results[1:]
             res = min(results, key=lambda r: r.timings["total"])
-            same = all(
-                [o["objective"] for o in r.details["optima"]]
-                == [o["objective"] for o in ref.details["optima"]]
-                and all(np.array_equal(a.q, b.q) for a, b in zip(r.optima, ref.optima, strict=True))
-                for r in results
-            )
+            same = same_plans(results, ref)
             t = res.timings
             lines.append(
                 f"| {problem_name} | {name} | {t['total']:.2f} | {base / t['total']:.2f}x | "
@@ -424,6 +414,17 @@ def plans_table(rounds: int) -> str:
             )
             print(lines[-1], flush=True)
     return "\n".join(lines)
+
+
+
+def same_plans(results, ref) -> bool:
+    """Whether every result has ref's optima: the same objectives and nodes bit for bit."""
+    return all(
+        [o["objective"] for o in r.details["optima"]]
+        == [o["objective"] for o in ref.details["optima"]]
+        and all(np.array_equal(a.q, b.q) for a, b in zip(r.optima, ref.optima, strict=True))
+        for r in results
+    )
 
 
 PARTS = (
